@@ -1,0 +1,26 @@
+"""stereo_uq: how well do linearisation and the unscented transform describe a
+stereo-triangulated point? Monte Carlo ground truth, vectorised propagators,
+and the metrics that compare them.
+
+Modules: :mod:`~stereo_uq.camera`, :mod:`~stereo_uq.stereo`,
+:mod:`~stereo_uq.twoview`, :mod:`~stereo_uq.models`, :mod:`~stereo_uq.numdiff`,
+:mod:`~stereo_uq.propagate`, :mod:`~stereo_uq.montecarlo`,
+:mod:`~stereo_uq.metrics`, :mod:`~stereo_uq.scenes`, :mod:`~stereo_uq.io`.
+"""
+
+from . import camera, io, metrics, models, montecarlo, numdiff, propagate, scenes, stereo, twoview
+from .camera import PinholeCamera
+from .checks import check_covariance
+from .montecarlo import MonteCarloMoments, moments
+from .propagate import PROPAGATORS, cubature, gauss_hermite, linearised, second_order, unscented
+from .stereo import RectifiedStereo
+from .twoview import TwoViewRig, rectify
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "camera", "io", "metrics", "models", "montecarlo", "numdiff", "propagate", "scenes", "stereo", "twoview",
+    "PinholeCamera", "RectifiedStereo", "TwoViewRig", "rectify", "check_covariance",
+    "MonteCarloMoments", "moments", "PROPAGATORS",
+    "linearised", "unscented", "second_order", "cubature", "gauss_hermite",
+]

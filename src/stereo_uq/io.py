@@ -1,0 +1,227 @@
+"""Parquet tables: one schema per table, atomic writes, checked reads.
+
+Every file carries key-value metadata ``stereo_uq.table`` (the table name),
+``stereo_uq.schema_version``, ``stereo_uq.provenance`` (JSON: config hash,
+seed, package versions and whatever the writer adds). Reading checks that the
+file is readable Parquet, names the expected table, and has the expected
+columns with the expected types; anything else raises :class:`CorruptTableError`
+naming the file. Writes go to a temporary file in the destination folder and
+are renamed into place, so a killed job never leaves a readable partial file.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import platform
+import tempfile
+from importlib import metadata as importlib_metadata
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+__all__ = [
+    "CorruptTableError",
+    "SCHEMAS",
+    "SCHEMA_VERSION",
+    "COV_PAIRS",
+    "AXES",
+    "atomic_path",
+    "write_table",
+    "read_table",
+    "config_hash",
+    "package_versions",
+    "provenance",
+    "cov_to_columns",
+    "cov_from_columns",
+    "vec_columns",
+]
+
+SCHEMA_VERSION = "1"
+AXES = ("x", "y", "z")
+#: Upper-triangle pairs of a 3x3 covariance, in the stored column order.
+COV_PAIRS = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
+
+
+class CorruptTableError(ValueError):
+    """A Parquet file is unreadable, truncated, or not the table it should be."""
+
+
+def vec_columns(prefix: str, unit: str = "m") -> list[str]:
+    return [f"{prefix}_{a}_{unit}" for a in AXES]
+
+
+def cov_columns(prefix: str, unit: str = "m2") -> list[str]:
+    return [f"{prefix}_{AXES[i]}{AXES[j]}_{unit}" for i, j in COV_PAIRS]
+
+
+def cov_to_columns(cov: np.ndarray, prefix: str, unit: str = "m2") -> dict[str, np.ndarray]:
+    """``(N, 3, 3)`` -> the 6 upper-triangle columns ``{prefix}_xx_{unit}``, ..."""
+    return {name: cov[:, i, j] for name, (i, j) in zip(cov_columns(prefix, unit), COV_PAIRS)}
+
+
+def cov_from_columns(df: pd.DataFrame, prefix: str, unit: str = "m2") -> np.ndarray:
+    """Inverse of :func:`cov_to_columns`: rebuild symmetric ``(N, 3, 3)``."""
+    N = len(df)
+    C = np.empty((N, 3, 3))
+    for name, (i, j) in zip(cov_columns(prefix, unit), COV_PAIRS):
+        C[:, i, j] = C[:, j, i] = df[name].to_numpy(dtype=float)
+    return C
+
+
+def _f(names):
+    return [(n, pa.float64()) for n in names]
+
+
+def _i(names):
+    return [(n, pa.int64()) for n in names]
+
+
+_STATS = _i(["count", "rejected"]) + _f(vec_columns("mean")) + _f(cov_columns("m2"))
+
+SCHEMAS: dict[str, list[tuple[str, pa.DataType]]] = {
+    "scene": [("scenario", pa.string()), ("sweep", pa.string()), ("sweep_value", pa.float64()), ("point_id", pa.int64())]
+    + _f(["x_true_m", "y_true_m", "z_true_m", "focal_px", "baseline_m", "cx_px", "cy_px", "sigma_px",
+          "corr_u", "corr_v", "vergence_deg"])
+    + _f(["k1", "k2", "p1", "p2", "k3"])
+    + [("geometry", pa.string())]
+    + _f(["uL_px", "vL_px", "uR_px", "vR_px", "disparity_px", "sigma_disparity_px", "d_over_sigma_d"]),
+    "mc_shard": [("point_id", pa.int64()), ("block", pa.int64())] + _STATS,
+    "mc_groups": [("point_id", pa.int64()), ("group", pa.int64())] + _STATS,
+    "montecarlo": [("point_id", pa.int64())]
+    + _i(["n_used", "n_rejected"])
+    + _f(["rejected_fraction"])
+    + _f(vec_columns("mean"))
+    + _f(cov_columns("cov"))
+    + _f(vec_columns("mean_se"))
+    + _f(cov_columns("cov_se"))
+    + _f(["var_z_rel_se"])
+    + [("moments_unstable", pa.bool_())],
+    "propagated": [("point_id", pa.int64()), ("method", pa.string()), ("variant", pa.string())]
+    + _f(vec_columns("mean"))
+    + _f(cov_columns("cov"))
+    + _f(["seconds_per_point"]),
+}
+
+
+def atomic_path(path: str | os.PathLike):
+    """Context manager yielding a temporary path beside ``path``; renamed onto it on success."""
+    import contextlib
+
+    @contextlib.contextmanager
+    def _cm():
+        dest = Path(path)
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
+        os.close(fd)
+        try:
+            yield Path(tmp)
+            os.replace(tmp, dest)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+
+    return _cm()
+
+
+def package_versions() -> dict[str, str]:
+    """Versions of the packages that determine results."""
+    out = {"python": platform.python_version()}
+    for pkg in ("stereo_uq", "numpy", "scipy", "pandas", "pyarrow", "snakemake", "matplotlib"):
+        try:
+            out[pkg] = importlib_metadata.version(pkg.replace("_", "-"))
+        except importlib_metadata.PackageNotFoundError:
+            out[pkg] = "not installed"
+    return out
+
+
+def config_hash(config: dict) -> str:
+    """SHA-256 (first 16 hex digits) of the canonical JSON of ``config``."""
+    blob = json.dumps(config, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def provenance(config: dict | None = None, **extra) -> dict:
+    """Provenance record: config hash, seed, package versions, and ``extra``."""
+    rec = {"package_versions": package_versions()}
+    if config is not None:
+        rec["config_hash"] = config_hash(config)
+        rec["seed"] = config.get("seed")
+    rec.update(extra)
+    return rec
+
+
+def _arrow_schema(table: str, df: pd.DataFrame) -> pa.Schema:
+    if table in SCHEMAS:
+        return pa.schema(SCHEMAS[table])
+    return pa.Schema.from_pandas(df, preserve_index=False)
+
+
+def write_table(df: pd.DataFrame, path, table: str, prov: dict | None = None) -> None:
+    """Write ``df`` atomically as Parquet table ``table`` with provenance metadata.
+
+    For tables in :data:`SCHEMAS` the columns must be exactly the schema's
+    (extra columns are an error, missing columns are an error).
+    """
+    if table in SCHEMAS:
+        want = [n for n, _ in SCHEMAS[table]]
+        missing = [c for c in want if c not in df.columns]
+        extra = [c for c in df.columns if c not in want]
+        if missing or extra:
+            raise ValueError(f"table {table!r}: missing columns {missing}, unexpected columns {extra}")
+        df = df[want]
+    schema = _arrow_schema(table, df)
+    at = pa.Table.from_pandas(df, schema=schema, preserve_index=False)
+    meta = {
+        b"stereo_uq.table": table.encode(),
+        b"stereo_uq.schema_version": SCHEMA_VERSION.encode(),
+        b"stereo_uq.provenance": json.dumps(prov or {}, sort_keys=True, default=str).encode(),
+    }
+    at = at.replace_schema_metadata({**(at.schema.metadata or {}), **meta})
+    with atomic_path(path) as tmp:
+        pq.write_table(at, tmp, compression="zstd")
+
+
+def read_table(path, table: str) -> tuple[pd.DataFrame, dict]:
+    """Read and check a table written by :func:`write_table`.
+
+    Returns
+    -------
+    df : pandas.DataFrame
+    provenance : dict
+
+    Raises
+    ------
+    CorruptTableError
+        If the file is missing, unreadable or truncated, names another table,
+        or lacks a column of the schema.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise CorruptTableError(f"{path}: file does not exist")
+    try:
+        pf = pq.ParquetFile(path)
+        at = pf.read()
+    except (pa.ArrowException, OSError) as exc:
+        raise CorruptTableError(f"{path}: not a readable Parquet file ({exc})") from None
+    meta = at.schema.metadata or {}
+    got = meta.get(b"stereo_uq.table", b"").decode()
+    if got != table:
+        raise CorruptTableError(f"{path}: expected a {table!r} table, metadata says {got or 'nothing'!r}")
+    if meta.get(b"stereo_uq.schema_version", b"").decode() != SCHEMA_VERSION:
+        raise CorruptTableError(f"{path}: schema version {meta.get(b'stereo_uq.schema_version')!r}, expected {SCHEMA_VERSION}")
+    if table in SCHEMAS:
+        want = pa.schema(SCHEMAS[table])
+        for field in want:
+            if field.name not in at.schema.names:
+                raise CorruptTableError(f"{path}: column {field.name!r} is missing")
+            if not at.schema.field(field.name).type.equals(field.type):
+                raise CorruptTableError(
+                    f"{path}: column {field.name!r} has type {at.schema.field(field.name).type}, expected {field.type}"
+                )
+    prov = json.loads(meta.get(b"stereo_uq.provenance", b"{}").decode() or "{}")
+    return at.to_pandas(), prov

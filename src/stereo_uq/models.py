@@ -1,0 +1,141 @@
+"""Measurement models: how a true 3D point becomes pixels and pixels become a point.
+
+A :class:`Model` bundles ``project`` (true point -> clean measured pixels),
+``triangulate`` (pixels -> point, NaN where no point exists), ``jacobian`` and
+``hessian`` of ``triangulate``. Geometries:
+
+``rectified``
+    :class:`~stereo_uq.stereo.RectifiedStereo`, all derivatives analytic.
+``distorted``
+    The rectified rig seen through Brown-Conrady lenses: pixels are measured
+    (and noisy) in distorted coordinates, undistorted, then triangulated.
+``verged_dlt`` / ``verged_midpoint``
+    A toed-in pair (:meth:`~stereo_uq.twoview.TwoViewRig.verged`) triangulated
+    by linear DLT or by the midpoint method.
+``verged_rectified``
+    The same toed-in pair rectified first (Fusiello et al. 2000), then
+    triangulated with the rectified formulas.
+
+Numerical derivatives (central differences) are used where analytic ones are
+not implemented; they are tested against the analytic rectified ones.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .camera import PinholeCamera, distort, undistort
+from .numdiff import central_jacobian
+from .stereo import RectifiedStereo
+from .twoview import TwoViewRig, rectify
+
+__all__ = ["Model", "build_model", "GEOMETRIES", "numerical_hessian"]
+
+GEOMETRIES = ("rectified", "distorted", "verged_dlt", "verged_midpoint", "verged_rectified")
+
+
+def numerical_hessian(jacobian: Callable, x) -> np.ndarray:
+    """Central differences of a Jacobian ``(..., n) -> (..., m, n)``, giving ``(..., m, n, n)``."""
+    x = np.asarray(x, dtype=float)
+
+    def flat(z):
+        J = np.asarray(jacobian(z))
+        return J.reshape(J.shape[:-2] + (-1,))
+
+    H = central_jacobian(flat, x)  # (..., m*n, n)
+    n = x.shape[-1]
+    H = H.reshape(x.shape[:-1] + (-1, n, n))
+    return 0.5 * (H + np.swapaxes(H, -1, -2))
+
+
+@dataclass(frozen=True)
+class Model:
+    """A measurement model (see module docstring).
+
+    Attributes
+    ----------
+    geometry : str
+    project : callable, ``(N, 3) -> (N, 4)``
+        True points (metres, rig frame) to clean measured pixels.
+    triangulate : callable, ``(..., 4) -> (..., 3)``
+    jacobian : callable, ``(..., 4) -> (..., 3, 4)``
+    hessian : callable, ``(..., 4) -> (..., 3, 4, 4)``
+    rectified : RectifiedStereo
+        The rectified pair the model reduces to (for d / sigma_d).
+    """
+
+    geometry: str
+    project: Callable
+    triangulate: Callable
+    jacobian: Callable
+    hessian: Callable
+    rectified: RectifiedStereo
+    rectify_pixels: Callable
+
+    def derivative(self, name: str) -> Callable:
+        return {"jacobian": self.jacobian, "hessian": self.hessian}[name]
+
+
+class _Distorted:
+    """Rectified rig behind identical distorting lenses."""
+
+    def __init__(self, stereo: RectifiedStereo, dist):
+        self.stereo = stereo
+        self.cam = PinholeCamera(stereo.focal_px, stereo.focal_px, stereo.cx, stereo.cy, dist=tuple(dist))
+
+    def _ideal(self, pixels):
+        p = np.asarray(pixels, dtype=float)
+        out = np.empty_like(p)
+        for sl in (slice(0, 2), slice(2, 4)):
+            out[..., sl] = self.cam.normalised_to_pixels(undistort(self.cam.pixels_to_normalised(p[..., sl]), self.cam.dist))
+        return out
+
+    def project(self, points):
+        ideal = self.stereo.project(points)
+        out = np.empty_like(ideal)
+        for sl in (slice(0, 2), slice(2, 4)):
+            out[..., sl] = self.cam.normalised_to_pixels(distort(self.cam.pixels_to_normalised(ideal[..., sl]), self.cam.dist))
+        return out
+
+    def triangulate(self, pixels):
+        return self.stereo.triangulate(self._ideal(pixels))
+
+
+def build_model(geometry: str, focal_px: float, baseline_m: float, cx: float, cy: float,
+                dist=(0.0, 0.0, 0.0, 0.0, 0.0), vergence_deg: float = 0.0) -> Model:
+    """Build the measurement model of one rig.
+
+    Parameters
+    ----------
+    geometry : str
+        One of :data:`GEOMETRIES`.
+    focal_px, baseline_m, cx, cy : float
+        Intrinsics (pixels) and baseline (metres).
+    dist : sequence of float
+        ``(k1, k2, p1, p2, k3)``; used by ``distorted`` and the verged geometries.
+    vergence_deg : float
+        Total toe-in angle of the verged geometries, degrees.
+    """
+    stereo = RectifiedStereo(focal_px, baseline_m, cx, cy)
+    ident = lambda p: np.asarray(p, dtype=float)  # noqa: E731
+    if geometry == "rectified":
+        return Model(geometry, stereo.project, stereo.triangulate, stereo.jacobian, stereo.hessian, stereo, ident)
+    if geometry == "distorted":
+        m = _Distorted(stereo, dist)
+        jac = lambda p: central_jacobian(m.triangulate, p)  # noqa: E731
+        return Model(geometry, m.project, m.triangulate, jac, lambda p: numerical_hessian(jac, p), stereo, m._ideal)
+    if geometry in ("verged_dlt", "verged_midpoint", "verged_rectified"):
+        cam = PinholeCamera(focal_px, focal_px, cx, cy, dist=tuple(dist))
+        rig = TwoViewRig.verged(cam, baseline_m, vergence_deg)
+        rect = rectify(rig)
+        tri = {
+            "verged_dlt": rig.triangulate_dlt,
+            "verged_midpoint": rig.triangulate_midpoint,
+            "verged_rectified": rect.triangulate,
+        }[geometry]
+        jac = lambda p: central_jacobian(tri, p)  # noqa: E731
+        return Model(geometry, rig.project, tri, jac, lambda p: numerical_hessian(jac, p), rect.stereo, rect.rectify_pixels)
+    raise ValueError(f"geometry must be one of {GEOMETRIES}, got {geometry!r}")

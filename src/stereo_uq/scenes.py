@@ -1,0 +1,151 @@
+"""Synthetic stereo scenes: one row per point, every parameter resolved.
+
+A *scenario* sweeps one point parameter over a list of values and takes every
+other parameter from the config defaults (optionally overridden by the
+scenario's ``set``). Point parameters (:data:`POINT_PARAMS`):
+
+- ``depth_m``, ``lateral_m``, ``height_m``: the true point ``(X, Y, Z)`` in the
+  rig frame (left camera at the origin, metres);
+- ``sigma_px``: pixel noise standard deviation, the same on uL, vL, uR, vR;
+- ``corr_u`` / ``corr_v``: correlation of the noise of uL with uR / vL with vR;
+- ``baseline_m``, ``focal_px``, ``vergence_deg``: the rig.
+
+Points outside either image or behind a camera raise ``ValueError`` naming
+the scenario and the value: a scene never drops points silently.
+"""
+
+from __future__ import annotations
+
+import hashlib
+
+import numpy as np
+import pandas as pd
+
+from .models import GEOMETRIES, build_model
+
+__all__ = ["POINT_PARAMS", "pixel_covariance", "scenario_key", "sweep_values", "resolve_points", "build_scene", "model_of"]
+
+POINT_PARAMS = ("depth_m", "lateral_m", "height_m", "sigma_px", "corr_u", "corr_v", "baseline_m", "focal_px", "vergence_deg")
+
+
+def scenario_key(name: str) -> int:
+    """A stable 31-bit integer for a scenario name, used in its seeds."""
+    return int(hashlib.sha256(name.encode()).hexdigest()[:8], 16) & 0x7FFFFFFF
+
+
+def pixel_covariance(sigma_px, corr_u=0.0, corr_v=0.0) -> np.ndarray:
+    """Covariance of ``(uL, vL, uR, vR)``, shape ``(N, 4, 4)`` (pixels^2).
+
+    Equal standard deviation ``sigma_px`` on each coordinate, correlation
+    ``corr_u`` between uL and uR and ``corr_v`` between vL and vR (e.g. from a
+    matcher), none otherwise.
+    """
+    s = np.atleast_1d(np.asarray(sigma_px, dtype=float))
+    cu = np.broadcast_to(np.asarray(corr_u, dtype=float), s.shape)
+    cv = np.broadcast_to(np.asarray(corr_v, dtype=float), s.shape)
+    if np.any(~(s > 0)):
+        raise ValueError(f"sigma_px must be > 0, got {s[~(s > 0)][0]!r}")
+    if np.any(np.abs(cu) >= 1) or np.any(np.abs(cv) >= 1):
+        raise ValueError("pixel noise correlations must lie in (-1, 1)")
+    C = np.zeros(s.shape + (4, 4))
+    for i in range(4):
+        C[..., i, i] = s * s
+    C[..., 0, 2] = C[..., 2, 0] = cu * s * s
+    C[..., 1, 3] = C[..., 3, 1] = cv * s * s
+    return C
+
+
+def sweep_values(spec) -> np.ndarray:
+    """Values of a sweep: a list, or ``{start, stop, num, spacing: linear|log}``."""
+    if isinstance(spec, dict):
+        start, stop, num = float(spec["start"]), float(spec["stop"]), int(spec["num"])
+        if spec.get("spacing", "linear") == "log":
+            return np.geomspace(start, stop, num)
+        return np.linspace(start, stop, num)
+    return np.asarray(spec, dtype=float)
+
+
+def resolve_points(name: str, scenario: dict, config: dict) -> pd.DataFrame:
+    """Per-point parameters of one scenario (one row per sweep value)."""
+    rig, noise, dflt = config["rig"], config["noise"], config["defaults"]
+    base = {
+        "depth_m": dflt["depth_m"],
+        "lateral_m": dflt["lateral_m"],
+        "height_m": dflt["height_m"],
+        "sigma_px": noise["sigma_px"],
+        "corr_u": noise.get("corr_u", 0.0),
+        "corr_v": noise.get("corr_v", 0.0),
+        "baseline_m": rig["baseline_m"],
+        "focal_px": rig["focal_px"],
+        "vergence_deg": rig.get("vergence_deg", 0.0),
+    }
+    base.update(scenario.get("set", {}))
+    sweep = scenario["sweep"]
+    if sweep not in POINT_PARAMS:
+        raise ValueError(f"scenarios.{name}.sweep must be one of {POINT_PARAMS}, got {sweep!r}")
+    values = sweep_values(scenario["values"])
+    if values.size == 0:
+        raise ValueError(f"scenarios.{name}.values is empty")
+    rows = []
+    for v in values:
+        row = dict(base)
+        row[sweep] = float(v)
+        rows.append(row)
+    df = pd.DataFrame(rows)
+    df.insert(0, "sweep_value", values)
+    return df
+
+
+def model_of(row) -> "object":
+    """The :class:`~stereo_uq.models.Model` of one scene row (a mapping or pandas row)."""
+    return build_model(
+        row["geometry"], row["focal_px"], row["baseline_m"], row["cx_px"], row["cy_px"],
+        dist=(row["k1"], row["k2"], row["p1"], row["p2"], row["k3"]), vergence_deg=row["vergence_deg"],
+    )
+
+
+def build_scene(name: str, config: dict) -> pd.DataFrame:
+    """The scene table of scenario ``name`` (columns of :data:`stereo_uq.io.SCHEMAS` ``["scene"]``).
+
+    Raises
+    ------
+    ValueError
+        If a point is behind a camera or projects outside an image, naming the
+        scenario, the swept variable and its value.
+    """
+    scenario = config["scenarios"][name]
+    rig = config["rig"]
+    geometry = scenario.get("geometry", "rectified")
+    if geometry not in GEOMETRIES:
+        raise ValueError(f"scenarios.{name}.geometry must be one of {GEOMETRIES}, got {geometry!r}")
+    pts = resolve_points(name, scenario, config)
+    dist = list(rig.get("distortion", [0.0] * 5)) + [0.0] * (5 - len(rig.get("distortion", [])))
+    W, H = rig["image_width_px"], rig["image_height_px"]
+    out = []
+    for pid, p in enumerate(pts.itertuples(index=False)):
+        row = {
+            "scenario": name, "sweep": scenario["sweep"], "sweep_value": float(p.sweep_value), "point_id": pid,
+            "x_true_m": p.lateral_m, "y_true_m": p.height_m, "z_true_m": p.depth_m,
+            "focal_px": p.focal_px, "baseline_m": p.baseline_m, "cx_px": float(rig["cx"]), "cy_px": float(rig["cy"]),
+            "sigma_px": p.sigma_px, "corr_u": p.corr_u, "corr_v": p.corr_v, "vergence_deg": p.vergence_deg,
+            "k1": dist[0], "k2": dist[1], "p1": dist[2], "p2": dist[3], "k3": dist[4], "geometry": geometry,
+        }
+        where = f"scenarios.{name}: point {pid} ({scenario['sweep']} = {p.sweep_value:g})"
+        model = model_of(row)
+        X = np.array([[p.lateral_m, p.height_m, p.depth_m]])
+        try:
+            pix = model.project(X)[0]
+        except ValueError as exc:
+            raise ValueError(f"{where} is behind a camera: {exc}") from None
+        if not (np.all(pix[[0, 2]] >= 0) and np.all(pix[[0, 2]] < W) and np.all(pix[[1, 3]] >= 0) and np.all(pix[[1, 3]] < H)):
+            raise ValueError(
+                f"{where} projects outside the {W}x{H} image at (uL, vL, uR, vR) = {np.round(pix, 1).tolist()}"
+            )
+        cov = pixel_covariance(p.sigma_px, p.corr_u, p.corr_v)[0]
+        rect = model.rectify_pixels(pix[None])[0]
+        d = rect[0] - rect[2]
+        sd = float(np.sqrt(cov[0, 0] + cov[2, 2] - 2 * cov[0, 2]))
+        row.update({"uL_px": pix[0], "vL_px": pix[1], "uR_px": pix[2], "vR_px": pix[3],
+                    "disparity_px": d, "sigma_disparity_px": sd, "d_over_sigma_d": d / sd})
+        out.append(row)
+    return pd.DataFrame(out)
