@@ -46,6 +46,7 @@ __all__ = [
     "leave_one_out",
     "jackknife_se",
     "moments",
+    "sample_diagnostics",
     "DEFAULT_BLOCK_SIZE",
     "DEFAULT_GROUPS",
 ]
@@ -324,7 +325,7 @@ def leave_one_out(groups: BlockStats) -> tuple[np.ndarray, np.ndarray]:
 def jackknife_se(values_loo: np.ndarray) -> np.ndarray:
     """Delete-a-group jackknife standard error from leave-one-out values ``(N, G, ...)`` -> ``(N, ...)``.
 
-    Returns NaN-free zeros-free output only for ``G >= 2``; with ``G < 2`` raises ``ValueError``.
+    Needs ``G >= 2``; with fewer groups raises ``ValueError``.
     """
     G = values_loo.shape[1]
     if G < 2:
@@ -335,6 +336,11 @@ def jackknife_se(values_loo: np.ndarray) -> np.ndarray:
 
 def finalise(stats: BlockStats, n_groups: int = DEFAULT_GROUPS) -> MonteCarloMoments:
     """Turn per-block statistics (all blocks of a run) into :class:`MonteCarloMoments`."""
+    if stats.blocks.size < 2 or n_groups < 2:
+        raise ValueError(
+            f"the jackknife needs at least 2 groups of blocks, got {stats.blocks.size} block(s) and "
+            f"n_groups={n_groups} (raise n_samples or lower block_size)"
+        )
     n, r, mean, M = merge_blocks(stats)
     cov = _cov_from(n, M)
     groups = group_blocks(stats, n_groups)
@@ -373,3 +379,63 @@ def moments(func, mean, cov, n_samples: int, seed, block_size: int = DEFAULT_BLO
     """
     stats = block_statistics(func, mean, cov, n_samples, seed, block_size, point_ids=point_ids, progress=progress)
     return finalise(stats, n_groups)
+
+
+def sample_diagnostics(func, mean, cov, n_samples: int, seed, block_size: int, max_samples: int,
+                       gaussians: dict, level: float = 0.95, quantiles=(0.025, 0.5, 0.975),
+                       point_ids=None) -> dict:
+    """Statistics that need the samples themselves, from the first blocks of the run.
+
+    The first ``ceil(max_samples / block_size)`` blocks of each point are
+    re-drawn with the run's seeds, so these are exactly samples of the Monte
+    Carlo run. For each Gaussian ``name -> (mu (N, m), S (N, m, m))`` the
+    fraction of accepted samples inside its ``level`` ellipsoid
+    ``(y - mu)^T S^-1 (y - mu) <= chi2.ppf(level, m)`` is returned.
+
+    Returns
+    -------
+    dict with
+        ``n`` (N,) accepted samples used; ``n_drawn`` (N,);
+        ``coverage``: name -> (N,) fraction;
+        ``depth_quantiles_m``: (N, len(quantiles)) of the last output (depth);
+        ``inv_depth_mean``, ``inv_depth_std``: (N,) of ``1 / y[-1]`` (1/m).
+    """
+    from scipy import linalg, stats
+
+    mu, S = broadcast_mean_cov(mean, cov)
+    N, n = mu.shape
+    sizes = block_sizes(n_samples, block_size)
+    K = min(sizes.size, -(-int(max_samples) // int(block_size)))
+    point_ids = np.arange(N) if point_ids is None else np.asarray(point_ids, dtype=np.int64)
+    L = np.linalg.cholesky(S)
+    seed = _seed_tuple(seed)
+    out = {"n": np.zeros(N, np.int64), "n_drawn": np.zeros(N, np.int64),
+           "coverage": {k: np.zeros(N) for k in gaussians},
+           "depth_quantiles_m": np.zeros((N, len(quantiles))),
+           "inv_depth_mean": np.zeros(N), "inv_depth_std": np.zeros(N)}
+    chol = {k: np.linalg.cholesky(np.asarray(v[1], dtype=float)) for k, v in gaussians.items()}
+    buf = np.empty(n * int(sizes[:K].max()))
+    for i in range(N):
+        depths, inside = [], {k: 0 for k in gaussians}
+        for k in range(K):
+            xT = draw_block(seed, point_ids[i], k, int(sizes[k]), mu[i], L[i], out=buf)
+            yT = np.asarray(func(xT.T)).T
+            yT = yT[:, np.isfinite(yT).all(axis=0)]
+            out["n_drawn"][i] += int(sizes[k])
+            out["n"][i] += yT.shape[1]
+            m = yT.shape[0]
+            thr = stats.chi2.ppf(level, m)
+            for name, (gm, _) in gaussians.items():
+                w = linalg.solve_triangular(chol[name][i], yT - np.asarray(gm)[i][:, None], lower=True)
+                inside[name] += int(np.count_nonzero(np.einsum("ij,ij->j", w, w) <= thr))
+            depths.append(yT[-1].copy())
+        z = np.concatenate(depths)
+        if z.size < 2:
+            raise ValueError(f"point {int(point_ids[i])}: fewer than 2 accepted samples for diagnostics")
+        for name in gaussians:
+            out["coverage"][name][i] = inside[name] / z.size
+        out["depth_quantiles_m"][i] = np.quantile(z, quantiles)
+        inv = 1.0 / z
+        out["inv_depth_mean"][i] = inv.mean()
+        out["inv_depth_std"][i] = inv.std(ddof=1)
+    return out

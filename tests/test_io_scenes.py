@@ -1,0 +1,89 @@
+import numpy as np
+import pandas as pd
+import pytest
+
+from stereo_uq import io
+from stereo_uq.scenes import build_scene, pixel_covariance, scenario_key, sweep_values
+
+CONFIG = {
+    "seed": 1,
+    "rig": {"focal_px": 718.856, "baseline_m": 0.5372, "cx": 607.1928, "cy": 185.2157,
+            "image_width_px": 1242, "image_height_px": 375, "distortion": [0, 0, 0, 0, 0], "vergence_deg": 0.0},
+    "noise": {"sigma_px": 0.5, "corr_u": 0.0, "corr_v": 0.0},
+    "defaults": {"depth_m": 20.0, "lateral_m": 0.0, "height_m": 0.0},
+    "scenarios": {"depth": {"sweep": "depth_m", "values": {"start": 2, "stop": 120, "num": 5, "spacing": "log"}},
+                  "wide": {"sweep": "lateral_m", "values": [0.0, 50.0]}},
+}
+
+
+def _mc_frame(n=3):
+    cols = {name: (np.arange(n) if t == io.pa.int64() else np.linspace(0, 1, n)) for name, t in io.SCHEMAS["mc_shard"]}
+    return pd.DataFrame(cols)
+
+
+def test_round_trip_with_provenance(tmp_path):
+    df = _mc_frame()
+    p = tmp_path / "a" / "shard.parquet"
+    io.write_table(df, p, "mc_shard", io.provenance(CONFIG, shard=0))
+    back, prov = io.read_table(p, "mc_shard")
+    pd.testing.assert_frame_equal(back, df)
+    assert prov["config_hash"] == io.config_hash(CONFIG) and prov["seed"] == 1 and prov["shard"] == 0
+    assert prov["package_versions"]["numpy"] == np.__version__
+    assert [f.name for f in p.parent.iterdir()] == ["shard.parquet"]  # no temp file left
+
+
+def test_truncated_and_foreign_files_are_detected(tmp_path):
+    p = tmp_path / "shard.parquet"
+    io.write_table(_mc_frame(), p, "mc_shard")
+    data = p.read_bytes()
+    p.write_bytes(data[: len(data) // 2])
+    with pytest.raises(io.CorruptTableError, match="shard.parquet: not a readable Parquet"):
+        io.read_table(p, "mc_shard")
+    io.write_table(_mc_frame(), p, "mc_shard")
+    with pytest.raises(io.CorruptTableError, match="expected a 'montecarlo' table"):
+        io.read_table(p, "montecarlo")
+    pd.DataFrame({"x": [1.0]}).to_parquet(p)
+    with pytest.raises(io.CorruptTableError, match="metadata says 'nothing'"):
+        io.read_table(p, "mc_shard")
+    with pytest.raises(io.CorruptTableError, match="does not exist"):
+        io.read_table(tmp_path / "nope.parquet", "mc_shard")
+
+
+def test_schema_enforced_on_write_and_failed_write_leaves_nothing(tmp_path):
+    with pytest.raises(ValueError, match="missing columns"):
+        io.write_table(_mc_frame().drop(columns=["count"]), tmp_path / "x.parquet", "mc_shard")
+    assert list(tmp_path.iterdir()) == []
+    with pytest.raises(RuntimeError):
+        with io.atomic_path(tmp_path / "y.parquet") as tmp:
+            tmp.write_text("partial")
+            raise RuntimeError("killed")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_scene_contents():
+    df = build_scene("depth", CONFIG)
+    assert len(df) == 5 and [c for c, _ in io.SCHEMAS["scene"]] == list(df.columns)
+    np.testing.assert_allclose(df["z_true_m"], np.geomspace(2, 120, 5))
+    np.testing.assert_allclose(df["disparity_px"], 718.856 * 0.5372 / df["z_true_m"])
+    np.testing.assert_allclose(df["d_over_sigma_d"], df["disparity_px"] / (0.5 * np.sqrt(2)))
+
+
+def test_scene_rejects_points_outside_the_image():
+    with pytest.raises(ValueError, match=r"scenarios.wide: point 1 \(lateral_m = 50\) projects outside"):
+        build_scene("wide", CONFIG)
+    cfg = {**CONFIG, "scenarios": {"behind": {"sweep": "depth_m", "values": [-5.0]}}}
+    with pytest.raises(ValueError, match="behind a camera"):
+        build_scene("behind", cfg)
+
+
+def test_pixel_covariance_and_helpers():
+    C = pixel_covariance(np.array([0.5, 2.0]), corr_u=0.4)
+    assert C.shape == (2, 4, 4)
+    sd2 = C[:, 0, 0] + C[:, 2, 2] - 2 * C[:, 0, 2]
+    np.testing.assert_allclose(sd2, 2 * np.array([0.25, 4.0]) * (1 - 0.4))
+    with pytest.raises(ValueError, match="sigma_px"):
+        pixel_covariance(np.array([0.0]))
+    with pytest.raises(ValueError, match="correlations"):
+        pixel_covariance(np.array([1.0]), corr_u=1.0)
+    assert scenario_key("depth") == scenario_key("depth") != scenario_key("noise")
+    np.testing.assert_allclose(sweep_values({"start": 1, "stop": 3, "num": 3}), [1, 2, 3])

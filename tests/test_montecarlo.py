@@ -1,0 +1,121 @@
+import tracemalloc
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from stereo_uq import montecarlo as mc
+from stereo_uq.scenes import pixel_covariance
+
+
+def _point(stereo, d_over_sd, sigma=0.5, X=1.0, Y=-0.5):
+    sd = sigma * np.sqrt(2)
+    Z = stereo.focal_px * stereo.baseline_m / (d_over_sd * sd)
+    return stereo.project(np.array([[X, Y, Z]])), pixel_covariance(np.array([sigma])), Z
+
+
+def test_agrees_with_plain_independent_monte_carlo(stereo):
+    mu, S, _ = _point(stereo, 30)
+    res = mc.moments(stereo.triangulate, mu, S, 2**20, seed=3, block_size=2**16)
+    x = np.random.default_rng(99).multivariate_normal(mu[0], S[0], size=2**20)
+    y = stereo.triangulate(x)
+    y = y[np.isfinite(y).all(1)]
+    m_ref, C_ref = y.mean(0), np.cov(y.T)
+    z = (res.mean[0] - m_ref) / (res.mean_se[0] * np.sqrt(2))
+    assert np.all(np.abs(z) < 4.5), z
+    # variances: two independent estimates, each with relative s.e. ~ sqrt(2/n) for near-Gaussian y
+    rel = np.diag(res.cov[0]) / np.diag(C_ref) - 1
+    assert np.all(np.abs(rel) < 4.5 * np.sqrt(2 / 2**20) * np.sqrt(2)), rel
+    # the jackknife s.e. of the variances is close to the Gaussian-theory value
+    ratio = np.diag(res.cov_se[0]) / (np.diag(res.cov[0]) * np.sqrt(2 / 2**20))
+    assert np.all((ratio > 0.5) & (ratio < 2.0)), ratio
+
+
+def test_rejected_fraction_matches_gaussian_disparity(stereo):
+    mu, S, _ = _point(stereo, 2.0)
+    n = 2**19
+    res = mc.moments(stereo.triangulate, mu, S, n, seed=5, block_size=2**15)
+    p = stats.norm.cdf(-2.0)
+    assert res.n_used[0] + res.n_rejected[0] == n
+    assert abs(res.rejected_fraction[0] - p) < 4.5 * np.sqrt(p * (1 - p) / n)
+
+
+def test_depth_bias_matches_sibley(stereo):
+    """E[Z] - Z = Z sigma_d^2 / d^2 to second order (Sibley et al. 2005); at d / sigma_d = 20 the
+    next term (3 Z sigma_d^4 / d^4) is below one standard error."""
+    mu, S, Z = _point(stereo, 20.0)
+    res = mc.moments(stereo.triangulate, mu, S, 2**22, seed=11, block_size=2**16)
+    bias = res.mean[0, 2] - Z
+    expected = Z / 20.0**2
+    assert abs(bias - expected) < 4 * res.mean_se[0, 2], (bias, expected, res.mean_se[0, 2])
+    assert bias > 20 * res.mean_se[0, 2]  # and the bias is resolved, not noise
+
+
+def test_merge_equals_direct_two_pass(stereo):
+    mu, S, _ = _point(stereo, 15)
+    n, bs = 10_000, 1024
+    res = mc.moments(stereo.triangulate, mu, S, n, seed=(7, 8), block_size=bs, n_groups=4)
+    sizes = mc.block_sizes(n, bs)
+    L = np.linalg.cholesky(S[0])
+    x = np.concatenate([mc.draw_block((7, 8), 0, k, int(s), mu[0], L).T for k, s in enumerate(sizes)])
+    assert x.shape == (n, 4)
+    y = stereo.triangulate(x)
+    np.testing.assert_allclose(res.mean[0], y.mean(0), rtol=1e-13)
+    np.testing.assert_allclose(res.cov[0], np.cov(y.T), rtol=1e-10)
+
+
+def test_blocks_grouped_any_way_give_identical_results(stereo, rng):
+    mu = stereo.project(np.array([[0.0, 0.0, 10.0], [2.0, 1.0, 60.0], [-1.0, 0.0, 150.0]]))
+    S = pixel_covariance(np.array([0.5, 1.0, 0.7]))
+    kw = dict(n_samples=50_000, seed=(1, 2), block_size=4096)
+    whole = mc.block_statistics(stereo.triangulate, mu, S, **kw)
+    K = whole.blocks.size
+    for n_shards in (2, 3, 4):
+        parts = [mc.block_statistics(stereo.triangulate, mu, S, blocks=b, **kw)
+                 for b in np.array_split(np.arange(K), n_shards)]
+        cat = mc.BlockStats.concat(parts[::-1])
+        for name in ("count", "rejected", "mean", "m2"):
+            assert np.array_equal(getattr(cat, name), getattr(whole, name))
+    # points computed in separate calls (with their global ids) are the same samples
+    single = mc.block_statistics(stereo.triangulate, mu[1:2], S[1:2], point_ids=[1], **kw)
+    assert np.array_equal(single.m2[0], whole.m2[1])
+    a, b = mc.finalise(whole), mc.finalise(mc.BlockStats.concat(parts))
+    assert np.array_equal(a.cov, b.cov) and np.array_equal(a.cov_se, b.cov_se)
+
+
+def test_seed_determinism(stereo):
+    mu, S, _ = _point(stereo, 10)
+    r1 = mc.moments(stereo.triangulate, mu, S, 20_000, seed=1, block_size=2048)
+    r2 = mc.moments(stereo.triangulate, mu, S, 20_000, seed=1, block_size=2048)
+    r3 = mc.moments(stereo.triangulate, mu, S, 20_000, seed=2, block_size=2048)
+    assert np.array_equal(r1.mean, r2.mean) and np.array_equal(r1.cov, r2.cov)
+    assert not np.array_equal(r1.mean, r3.mean)
+
+
+def test_memory_is_bounded_by_block_size(stereo):
+    mu, S, _ = _point(stereo, 10)
+
+    def peak(n):
+        tracemalloc.start()
+        mc.moments(stereo.triangulate, mu, S, n, seed=1, block_size=2**14)
+        p = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        return p
+
+    small, large = peak(2**17), peak(2**21)
+    assert large <= 1.2 * small, (small, large)
+
+
+def test_shapes_and_errors(stereo):
+    mu = stereo.project(np.array([[0.0, 0.0, 10.0], [1.0, 0.0, 20.0]]))
+    res = mc.moments(stereo.triangulate, mu, np.eye(4) * 0.25, 8192, seed=0, block_size=1024)
+    assert res.mean.shape == (2, 3) and res.cov.shape == (2, 3, 3) and res.mean_se.shape == (2, 3)
+    assert res.n_used.shape == res.n_rejected.shape == (2,)
+    with pytest.raises(ValueError, match="positive definite"):
+        mc.moments(stereo.triangulate, mu, -np.eye(4), 1000, seed=0)
+    with pytest.raises(ValueError, match="n_samples"):
+        mc.moments(stereo.triangulate, mu, np.eye(4), 0, seed=0)
+    with pytest.raises(ValueError, match="at least 2 groups"):
+        mc.moments(stereo.triangulate, mu, np.eye(4), 1000, seed=0, block_size=2048)
+    with pytest.raises(ValueError, match="seed"):
+        mc.moments(stereo.triangulate, mu, np.eye(4), 1000, seed=-1, block_size=100)
