@@ -1,0 +1,31 @@
+# stereo-uq: linearisation vs the scaled unscented transform for stereo
+# triangulation, judged against Monte Carlo. See README.md.
+from snakemake.utils import min_version, validate
+
+min_version("9.0")
+
+# `snakemake --configfile X` runs X alone (not merged over the full config).
+if not workflow.overwrite_configfiles:
+
+    configfile: "config/config.yaml"
+
+
+validate(config, "workflow/schemas/config.schema.yaml")
+
+
+report: "workflow/report/workflow.rst"
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/scenes.smk"
+include: "workflow/rules/montecarlo.smk"
+include: "workflow/rules/propagate.smk"
+include: "workflow/rules/metrics.smk"
+include: "workflow/rules/figures.smk"
+include: "workflow/rules/report.smk"
+
+
+rule all:
+    input:
+        all_targets(),
+    default_target: True

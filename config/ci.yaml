@@ -1,0 +1,51 @@
+# Small version of the chapter experiment for CI and tests (well under a minute).
+# Same scenarios, fewer points and samples.
+seed: 20261213
+
+rig:
+  focal_px: 718.856
+  baseline_m: 0.5372
+  cx: 607.1928
+  cy: 185.2157
+  image_width_px: 1241
+  image_height_px: 376
+
+noise:
+  sigma_px: 0.5
+
+defaults:
+  depth_m: 20.0
+  lateral_m: 1.0
+  height_m: 0.5
+
+montecarlo:
+  samples: 100000
+  block_size: 8192
+  shards: 2
+  groups: 8
+
+methods:
+  enabled: [linearised, unscented]
+
+metrics:
+  coverage_samples: 50000
+
+scenarios:
+  depth:
+    description: Depth from 2 m to 160 m (CI size).
+    sweep: depth_m
+    values: {start: 2.0, stop: 160.0, num: 6, spacing: log}
+  noise:
+    description: Pixel noise from 0.1 px to 3 px at 30 m (CI size).
+    sweep: sigma_px
+    values: [0.1, 0.5, 3.0]
+    set: {depth_m: 30.0}
+  baseline:
+    description: Baseline from 0.1 m to 1.2 m at 30 m (CI size).
+    sweep: baseline_m
+    values: [0.1, 0.5372, 1.2]
+    set: {depth_m: 30.0}
+  lateral:
+    description: Lateral position at 20 m (CI size).
+    sweep: lateral_m
+    values: [-15.0, 0.0, 15.0]

@@ -1,0 +1,62 @@
+# The full chapter experiment: `snakemake --cores 2` runs this.
+# Every value here is an ASSUMPTION (the chapter's experiment sections are not
+# available); see report/tables/setup.csv for the list with reasons.
+seed: 20261213
+
+rig:                      # KITTI-like rectified pair (Geiger et al. 2012, seq. 00)
+  focal_px: 718.856
+  baseline_m: 0.5372
+  cx: 607.1928
+  cy: 185.2157
+  image_width_px: 1241
+  image_height_px: 376
+  distortion: [0.0, 0.0, 0.0, 0.0, 0.0]
+  vergence_deg: 0.0
+
+noise:                    # sub-pixel matcher, isotropic Gaussian
+  sigma_px: 0.5
+  corr_u: 0.0
+  corr_v: 0.0
+
+defaults:                 # the point every sweep perturbs
+  depth_m: 20.0
+  lateral_m: 1.0
+  height_m: 0.5
+
+montecarlo:
+  samples: 10000000
+  block_size: 65536
+  shards: 4
+  groups: 16
+
+methods:
+  enabled: [linearised, unscented]
+  unscented: {alpha: 1.0, beta: 2.0, kappa: 0.0}
+  gauss_hermite: {order: 5}
+
+metrics:
+  coverage_level: 0.95
+  coverage_samples: 1000000
+  unstable_rel_se: 0.1
+  trust_coverage_min: 0.9
+  trust_kl_max: 0.05
+
+scenarios:
+  depth:
+    description: Depth from 2 m to 160 m in front of the rig (d / sigma_d from 273 down to 3.4).
+    sweep: depth_m
+    values: {start: 2.0, stop: 160.0, num: 24, spacing: log}
+  noise:
+    description: Pixel noise from 0.1 px to 3 px at 30 m.
+    sweep: sigma_px
+    values: {start: 0.1, stop: 3.0, num: 12, spacing: log}
+    set: {depth_m: 30.0}
+  baseline:
+    description: Baseline from 0.1 m to 1.2 m at 30 m.
+    sweep: baseline_m
+    values: {start: 0.1, stop: 1.2, num: 10, spacing: log}
+    set: {depth_m: 30.0}
+  lateral:
+    description: Lateral position across the field of view at 20 m.
+    sweep: lateral_m
+    values: {start: -15.0, stop: 15.0, num: 11}

@@ -1,0 +1,28 @@
+"""Rule `montecarlo_shard`: the Monte Carlo blocks of one shard of one scenario.
+
+Input: results/scenes/{scenario}.parquet. Output:
+results/montecarlo/{scenario}/shard-{shard}.parquet (table `mc_shard`: per
+point and block, count, rejected, mean and M2 - exactly mergeable).
+"""
+
+from stereo_uq import io
+from stereo_uq.pipeline import mc_shard, setup_logging
+
+
+def main(scene_path, out_path, shard, seed, samples, block_size, shards, fail_shard=-1, log_path=None):
+    log = setup_logging(log_path)
+    scene, _ = io.read_table(scene_path, "scene")
+    if shard == fail_shard:
+        raise RuntimeError(f"testing.fail_shard = {fail_shard}: shard {shard} fails on purpose")
+    log.info("scenario %s shard %d/%d: %d points x %d samples (block %d)", scene["scenario"].iloc[0],
+             shard, shards, len(scene), samples, block_size)
+    df = mc_shard(scene, seed, samples, block_size, shards, shard)
+    params = dict(seed=seed, samples=samples, block_size=block_size, shards=shards, shard=shard)
+    io.write_table(df, out_path, "mc_shard", io.provenance(params, **params))
+    log.info("wrote %s (%d rows)", out_path, len(df))
+
+
+if "snakemake" in globals():
+    p = snakemake.params
+    main(snakemake.input.scene, snakemake.output.shard, int(snakemake.wildcards.shard), p.seed, p.samples,
+         p.block_size, p.shards, p.fail_shard, snakemake.log[0])

@@ -1,0 +1,18 @@
+rule propagate:
+    input:
+        scene="results/scenes/{scenario}.parquet",
+    output:
+        propagated="results/propagated/{scenario}/{method}.parquet",
+    log:
+        "logs/propagate/{scenario}/{method}.log",
+    benchmark:
+        "results/benchmarks/propagate/{scenario}/{method}.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    params:
+        method=lambda w: w.method,
+        method_params=method_params,
+    script:
+        "../../scripts/propagate.py"

@@ -1,0 +1,2 @@
+def all_targets():
+    return data_targets()

@@ -1,0 +1,150 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: >
+  Configuration of the stereo-uq pipeline. Every experimental setting is an
+  ASSUMPTION: the thesis chapter's own experiment sections are not available.
+type: object
+additionalProperties: false
+required: [scenarios]
+definitions:
+  point_params:
+    type: object
+    additionalProperties: false
+    description: Point parameters a scenario may override (see stereo_uq.scenes.POINT_PARAMS).
+    properties:
+      depth_m: {type: number, exclusiveMinimum: 0, description: "True depth Z of the point, metres."}
+      lateral_m: {type: number, description: "True lateral position X of the point (right positive), metres."}
+      height_m: {type: number, description: "True vertical position Y of the point (down positive), metres."}
+      sigma_px: {type: number, exclusiveMinimum: 0, description: "Pixel noise standard deviation, pixels."}
+      corr_u: {type: number, exclusiveMinimum: -1, exclusiveMaximum: 1, description: "Noise correlation of uL with uR."}
+      corr_v: {type: number, exclusiveMinimum: -1, exclusiveMaximum: 1, description: "Noise correlation of vL with vR."}
+      baseline_m: {type: number, exclusiveMinimum: 0, description: "Stereo baseline, metres."}
+      focal_px: {type: number, exclusiveMinimum: 0, description: "Focal length, pixels."}
+      vergence_deg: {type: number, minimum: 0, maximum: 60, description: "Total toe-in angle of verged geometries, degrees."}
+properties:
+  seed:
+    type: integer
+    minimum: 0
+    default: 20261213
+    description: Root seed; block k of point i of scenario s is seeded by SeedSequence([seed, key(s), i, k]).
+  rig:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: The stereo rig (ASSUMPTION - KITTI-like rectified pair, Geiger et al. 2012, sequence 00 calibration).
+    properties:
+      focal_px: {type: number, exclusiveMinimum: 0, default: 718.856, description: "Focal length, pixels."}
+      baseline_m: {type: number, exclusiveMinimum: 0, default: 0.5372, description: "Baseline, metres."}
+      cx: {type: number, default: 607.1928, description: "Principal point u, pixels."}
+      cy: {type: number, default: 185.2157, description: "Principal point v, pixels."}
+      image_width_px: {type: integer, minimum: 1, default: 1241, description: "Image width; points must project inside."}
+      image_height_px: {type: integer, minimum: 1, default: 376, description: "Image height; points must project inside."}
+      distortion:
+        type: array
+        items: {type: number}
+        minItems: 5
+        maxItems: 5
+        default: [0.0, 0.0, 0.0, 0.0, 0.0]
+        description: "Brown-Conrady (k1, k2, p1, p2, k3), OpenCV order; used by the distorted and verged geometries."
+      vergence_deg: {type: number, minimum: 0, maximum: 60, default: 0.0, description: "Total toe-in angle of the verged geometries, degrees."}
+  noise:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: Pixel measurement noise (ASSUMPTION - isotropic Gaussian, sub-pixel matcher).
+    properties:
+      sigma_px: {type: number, exclusiveMinimum: 0, default: 0.5, description: "Standard deviation on each of uL, vL, uR, vR, pixels."}
+      corr_u: {type: number, exclusiveMinimum: -1, exclusiveMaximum: 1, default: 0.0, description: "Correlation of uL and uR noise."}
+      corr_v: {type: number, exclusiveMinimum: -1, exclusiveMaximum: 1, default: 0.0, description: "Correlation of vL and vR noise."}
+  defaults:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: The point every sweep perturbs (ASSUMPTION).
+    properties:
+      depth_m: {type: number, exclusiveMinimum: 0, default: 20.0, description: "Depth Z, metres."}
+      lateral_m: {type: number, default: 1.0, description: "Lateral X, metres."}
+      height_m: {type: number, default: 0.5, description: "Vertical Y (down positive), metres."}
+  montecarlo:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: Monte Carlo ground truth.
+    properties:
+      samples: {type: integer, minimum: 1000, default: 10000000, description: "Samples per point (accepted + rejected)."}
+      block_size: {type: integer, minimum: 256, maximum: 4194304, default: 65536, description: "Samples per seeded block; fixes the random stream and bounds memory."}
+      shards: {type: integer, minimum: 1, maximum: 1024, default: 4, description: "Jobs per scenario; results do not depend on it."}
+      groups: {type: integer, minimum: 2, maximum: 256, default: 16, description: "Jackknife groups of blocks for MC uncertainty of every metric."}
+  methods:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: Propagators compared against Monte Carlo.
+    properties:
+      enabled:
+        type: array
+        items: {enum: [linearised, unscented, second_order, cubature, gauss_hermite]}
+        minItems: 1
+        uniqueItems: true
+        default: [linearised, unscented]
+        description: Which propagators run.
+      unscented:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: Scaled UT parameters (eqs. 3.9-3.11).
+        properties:
+          alpha: {type: number, exclusiveMinimum: 0, maximum: 10, default: 1.0, description: "Spread of the sigma points."}
+          beta: {type: number, default: 2.0, description: "Prior knowledge of the distribution (2 is optimal for Gaussians)."}
+          kappa: {type: number, default: 0.0, description: "Secondary scaling; n + lambda = alpha^2 (n + kappa) must be > 0."}
+      gauss_hermite:
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          order: {type: integer, minimum: 1, maximum: 20, default: 5, description: "Nodes per dimension (order^4 points)."}
+        description: Tensor-product Gauss-Hermite quadrature.
+  metrics:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: How methods are scored.
+    properties:
+      coverage_level: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.95, description: "Probability of the ellipsoid whose coverage is measured."}
+      coverage_samples: {type: integer, minimum: 1000, default: 1000000, description: "MC samples (the run's first blocks) used for coverage and quantiles."}
+      unstable_rel_se: {type: number, exclusiveMinimum: 0, default: 0.1, description: "Flag a point when the jackknife relative s.e. of its depth variance exceeds this."}
+      trust_coverage_min: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.9, description: "A method is trusted while its ellipsoid covers at least this fraction of samples."}
+      trust_kl_max: {type: number, exclusiveMinimum: 0, default: 0.05, description: "... and its KL(MC || method) stays below this (nats)."}
+  scenarios:
+    type: object
+    minProperties: 1
+    description: Named sweeps; each varies one point parameter and takes the rest from the defaults.
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [sweep, values]
+      properties:
+        description: {type: string, description: "What the sweep shows (used in the report)."}
+        sweep: {enum: [depth_m, lateral_m, height_m, sigma_px, corr_u, corr_v, baseline_m, focal_px, vergence_deg], description: "The swept point parameter."}
+        values:
+          description: "A list of values, or {start, stop, num, spacing: linear|log}."
+          oneOf:
+            - type: array
+              items: {type: number}
+              minItems: 1
+            - type: object
+              additionalProperties: false
+              required: [start, stop, num]
+              properties:
+                start: {type: number}
+                stop: {type: number}
+                num: {type: integer, minimum: 1}
+                spacing: {enum: [linear, log], default: linear}
+        set: {$ref: "#/definitions/point_params"}
+        geometry: {enum: [rectified, distorted, verged_dlt, verged_midpoint, verged_rectified], default: rectified, description: "Measurement model."}
+  testing:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: Fault injection for the test-suite; leave unset.
+    properties:
+      fail_shard: {type: integer, minimum: -1, default: -1, description: "Shard index whose job raises on purpose (-1 none)."}
