@@ -13,7 +13,7 @@ import numpy as np  # noqa: E402
 from .io import atomic_path  # noqa: E402
 
 __all__ = ["STYLE", "METHOD_COLOURS", "METHOD_LABELS", "MC_COLOUR", "use_style", "save_figure",
-           "method_colour", "method_label", "ellipse_points"]
+           "method_colour", "method_label", "ellipse_points", "load_tables", "method_series", "unstable_legend_handle", "sweep_figure", "kl_and_coverage_figure"]
 
 STYLE = Path(__file__).with_name("stereo_uq.mplstyle")
 MC_COLOUR = "0.25"
@@ -61,3 +61,93 @@ def ellipse_points(mean2, cov2, r2: float, n: int = 200) -> np.ndarray:
     t = np.linspace(0, 2 * np.pi, n)
     circle = np.stack([np.cos(t), np.sin(t)], axis=1)
     return np.asarray(mean2) + (circle * np.sqrt(r2 * np.clip(w, 0, None))) @ V.T
+
+
+def load_tables(paths, table: str):
+    """Concatenate several tables written by :func:`stereo_uq.io.write_table`."""
+    import pandas as pd
+
+    from .io import read_table
+
+    return pd.concat([read_table(p, table)[0] for p in paths], ignore_index=True)
+
+
+def method_series(ax, df, x: str, y: str, yerr: str | None = None, *, scale: float = 1.0,
+                  mark_unstable: bool = True, **kw):
+    """One errorbar series per (method, variant) of a metrics table, sorted by ``x``.
+
+    Points flagged ``moments_unstable`` (MC variance not converged) are drawn
+    with hollow markers; their values are not trustworthy ground truth.
+    """
+    for (method, variant), g in df.groupby(["method", "variant"], sort=False):
+        g = g.sort_values(x)
+        c = method_colour(method)
+        err = None if yerr is None else scale * g[yerr].to_numpy()
+        ax.errorbar(g[x], scale * g[y], yerr=err, color=c, marker="o", ms=3.5, label=method_label(method, variant), **kw)
+        if mark_unstable and "moments_unstable" in g and g["moments_unstable"].any():
+            u = g[g["moments_unstable"]]
+            ax.plot(u[x], scale * u[y], "o", ms=7, mfc="white", mec=c, mew=1.2, zorder=5)
+
+
+def unstable_legend_handle():
+    from matplotlib.lines import Line2D
+
+    return Line2D([], [], ls="none", marker="o", ms=7, mfc="white", mec="0.3", label="MC moments unstable")
+
+
+def sweep_figure(df, x: str, xlabel: str, panels, *, logx: bool = True, title: str | None = None,
+                 figsize=(7.0, 2.9)):
+    """A row of panels, each one metric of every method against the swept variable.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A metrics table (rows: point x method).
+    x : str
+        Column on the x axis.
+    panels : list of dict
+        Each with ``y`` (column), ``ylabel``; optional ``yerr`` (column),
+        ``yscale`` ("linear", "log", "symlog"), ``ref`` (horizontal reference
+        line value), ``ref_label``, ``scale`` (multiplier, e.g. 100 for %),
+        ``mark_unstable`` (hollow markers where MC moments are unstable; False
+        for sample-based metrics such as coverage).
+
+    Returns
+    -------
+    fig, axes
+    """
+    fig, axes = plt.subplots(1, len(panels), figsize=figsize)
+    axes = np.atleast_1d(axes)
+    for ax, p in zip(axes, panels):
+        method_series(ax, df, x, p["y"], p.get("yerr"), scale=p.get("scale", 1.0),
+                      mark_unstable=p.get("mark_unstable", True))
+        if "ref" in p:
+            ax.axhline(p["ref"], color="k", lw=0.8, ls="--", label=p.get("ref_label"))
+        if logx:
+            ax.set_xscale("log")
+        ys = p.get("yscale", "linear")
+        if ys == "symlog":
+            ax.set_yscale("symlog", linthresh=p.get("linthresh", 1e-3))
+        else:
+            ax.set_yscale(ys)
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(p["ylabel"])
+    handles, labels = axes[0].get_legend_handles_labels()
+    if "moments_unstable" in df and df["moments_unstable"].any():
+        handles.append(unstable_legend_handle())
+        labels.append("MC moments unstable")
+    axes[-1].legend(handles, labels, loc="best", fontsize=7)
+    if title:
+        fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    return fig, axes
+
+
+def kl_and_coverage_figure(df, x: str, xlabel: str, what: str):
+    """The two-panel 'KL divergence and coverage vs ``x``' figure used by the noise and baseline sweeps."""
+    z = df["z_true_m"].iloc[0]
+    return sweep_figure(df, x, xlabel, [
+        dict(y="kl_mc_method_nats", yerr="kl_mc_method_nats_se", ylabel="KL(MC || method) [nats]", yscale="log"),
+        dict(y="coverage", yerr="coverage_se", ylabel="coverage of the 95 % ellipsoid",
+             ref=float(df["coverage_level"].iloc[0]), mark_unstable=False),
+    ], title=f"Effect of {what} at Z = {z:.3g} m (error bars: MC standard error)")

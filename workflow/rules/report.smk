@@ -1,2 +1,2 @@
 def all_targets():
-    return data_targets()
+    return data_targets() + figure_targets() + table_targets()

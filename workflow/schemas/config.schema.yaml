@@ -141,6 +141,13 @@ properties:
                 spacing: {enum: [linear, log], default: linear}
         set: {$ref: "#/definitions/point_params"}
         geometry: {enum: [rectified, distorted, verged_dlt, verged_midpoint, verged_rectified], default: rectified, description: "Measurement model."}
+  report:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: Settings of the chapter figures and text.
+    properties:
+      illustration_depth_m: {type: number, exclusiveMinimum: 0, default: 100.0, description: "Depth of the one-dimensional illustrations (chapter Figs. 3.1-3.2 redone), metres."}
   testing:
     type: object
     additionalProperties: false

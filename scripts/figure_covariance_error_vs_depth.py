@@ -1,0 +1,22 @@
+"""Figure `covariance_error_vs_depth`: depth standard-deviation ratio and relative covariance error vs depth.
+
+Inputs: results/metrics/{depth sweeps}.parquet. Outputs: report/figures/covariance_error_vs_depth.pdf/.png.
+"""
+
+from stereo_uq import plotting
+
+
+def main(metrics_paths, pdf, png):
+    plotting.use_style()
+    df = plotting.load_tables(metrics_paths, "metrics")
+    fig, _ = plotting.sweep_figure(df, "z_true_m", "true depth Z [m]", [
+        dict(y="std_ratio_z", yerr="std_ratio_z_se", ylabel=r"$\sigma_Z$ method / $\sigma_Z$ MC", ref=1.0,
+             yscale="log"),
+        dict(y="cov_rel_frobenius", yerr="cov_rel_frobenius_se", ylabel=r"$\|\Sigma - \Sigma_{MC}\|_F / \|\Sigma_{MC}\|_F$",
+             yscale="log"),
+    ], title="Covariance accuracy (error bars: jackknife MC standard error; < 1: over-confident)")
+    plotting.save_figure(fig, pdf, png)
+
+
+if "snakemake" in globals():
+    main(list(snakemake.input.metrics), snakemake.output.pdf, snakemake.output.png)

@@ -1,0 +1,67 @@
+"""Figure `ellipses_topview`: MC samples (X-Z) with each method's and MC's 95 % ellipses at several depths.
+
+Inputs: the depth scene, its MC moments and propagated tables. The samples are
+the run's own first block of each point (same seeds). Outputs:
+report/figures/ellipses_topview.pdf/.png.
+"""
+
+import numpy as np
+import matplotlib.pyplot as plt
+from scipy import stats
+
+from stereo_uq import io, plotting
+from stereo_uq.montecarlo import draw_block
+from stereo_uq.pipeline import rig_groups, scene_inputs
+from stereo_uq.scenes import scenario_key
+
+N_SHOW = 4000
+
+
+def main(scene_path, moments_path, propagated_paths, pdf, png, seed, block_size, level):
+    plotting.use_style()
+    scene, _ = io.read_table(scene_path, "scene")
+    mcm, _ = io.read_table(moments_path, "montecarlo")
+    prop = plotting.load_tables(propagated_paths, "propagated")
+    pids, mu, cov = scene_inputs(scene)
+    # the points nearest to these d / sigma_d: near-linear, mild, strong and extreme non-linearity
+    dsd = scene["d_over_sigma_d"].to_numpy()
+    picks = np.unique([int(np.argmin(np.abs(np.log(dsd / t)))) for t in (100.0, 20.0, 8.0, 4.0)])
+    r2 = stats.chi2.ppf(level, 2)
+    fig, axes = plt.subplots(1, len(picks), figsize=(7.0, 2.9))
+    axes = np.atleast_1d(axes)
+    model = dict((int(i), m) for rows, m in rig_groups(scene) for i in rows)
+    name = scene["scenario"].iloc[0]
+    for ax, i in zip(axes, picks):
+        x = draw_block((seed, scenario_key(name)), pids[i], 0, block_size, mu[i], np.linalg.cholesky(cov[i])).T
+        y = model[int(i)].triangulate(x[:N_SHOW])
+        y = y[np.isfinite(y).all(1)]
+        ax.plot(y[:, 0], y[:, 2], ".", ms=1, color="0.6", alpha=0.5, rasterized=True)
+        row = mcm[mcm["point_id"] == pids[i]]
+        C = io.cov_from_columns(row, "cov")[0]
+        m = row[io.vec_columns("mean")].to_numpy()[0]
+        e = plotting.ellipse_points(m[[0, 2]], C[np.ix_([0, 2], [0, 2])], r2)
+        ax.plot(e[:, 0], e[:, 1], color=plotting.MC_COLOUR, ls=":", lw=1.4, label="MC moments")
+        for (meth, var), g in prop.groupby(["method", "variant"], sort=False):
+            g = g[g["point_id"] == pids[i]]
+            Cm, mm = io.cov_from_columns(g, "cov")[0], g[io.vec_columns("mean")].to_numpy()[0]
+            e = plotting.ellipse_points(mm[[0, 2]], Cm[np.ix_([0, 2], [0, 2])], r2)
+            ax.plot(e[:, 0], e[:, 1], color=plotting.method_colour(meth), label=plotting.method_label(meth, var))
+        ax.plot(scene["x_true_m"].iloc[i], scene["z_true_m"].iloc[i], "k+", ms=8, label="true point")
+        ax.set_title(f"Z = {scene['z_true_m'].iloc[i]:.3g} m, d/$\\sigma_d$ = {scene['d_over_sigma_d'].iloc[i]:.3g}", fontsize=8)
+        ax.set_xlabel("X [m]")
+        lo, hi = np.quantile(y[:, 2], [0.002, 0.998])  # limits from the samples, not the (possibly huge) MC ellipse
+        ax.set_ylim(lo - 0.15 * (hi - lo), hi + 0.15 * (hi - lo))
+        xlo, xhi = np.quantile(y[:, 0], [0.002, 0.998])
+        ax.set_xlim(xlo - 0.3 * (xhi - xlo), xhi + 0.3 * (xhi - xlo))
+    axes[0].set_ylabel("Z [m]")
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.suptitle(f"Triangulated MC samples and {100 * level:.0f} % ellipses (X-Z marginal)", fontsize=9)
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=7)
+    plotting.save_figure(fig, pdf, png)
+
+
+if "snakemake" in globals():
+    p = snakemake.params
+    main(snakemake.input.scene, snakemake.input.moments, list(snakemake.input.propagated), snakemake.output.pdf,
+         snakemake.output.png, p.seed, p.block_size, p.level)

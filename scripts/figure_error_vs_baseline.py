@@ -1,0 +1,17 @@
+"""Figure `error_vs_baseline`: KL divergence and coverage of each method vs the baseline.
+
+Inputs: results/metrics/{baseline_m sweeps}.parquet. Outputs: report/figures/error_vs_baseline.pdf/.png.
+"""
+
+from stereo_uq import plotting
+
+
+def main(metrics_paths, pdf, png):
+    plotting.use_style()
+    df = plotting.load_tables(metrics_paths, "metrics")
+    fig, _ = plotting.kl_and_coverage_figure(df, "baseline_m", "baseline b [m]", "the baseline")
+    plotting.save_figure(fig, pdf, png)
+
+
+if "snakemake" in globals():
+    main(list(snakemake.input.metrics), snakemake.output.pdf, snakemake.output.png)

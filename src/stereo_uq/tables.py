@@ -1,0 +1,144 @@
+"""Chapter tables: built from config and metrics, written as CSV and booktabs LaTeX.
+
+Every table file states the config hash and the source files that produced
+it (a ``#`` comment line in CSV, a ``%`` comment in LaTeX).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .io import atomic_path, config_hash
+from .plotting import method_label
+
+__all__ = ["setup_table", "accuracy_summary", "runtime_table", "write_table_files", "DEPTH_BANDS", "latex_escape"]
+
+#: d / sigma_d bands of the accuracy summary (upper bound inclusive).
+DEPTH_BANDS = ((50.0, np.inf), (20.0, 50.0), (8.0, 20.0), (5.0, 8.0), (0.0, 5.0))
+
+
+def latex_escape(s: str) -> str:
+    for a, b in (("\\", r"\textbackslash{}"), ("&", r"\&"), ("%", r"\%"), ("_", r"\_"), ("#", r"\#"), ("$", r"\$")):
+        s = s.replace(a, b)
+    return s
+
+
+def setup_table(config: dict) -> pd.DataFrame:
+    """Every assumed setting with its value, unit and reason (all are assumptions: the chapter's
+    experiment sections are not available)."""
+    r, n, d, m = config["rig"], config["noise"], config["defaults"], config["montecarlo"]
+    ut = config["methods"]["unscented"]
+    rows = [
+        ("rig", "focal length", r["focal_px"], "px", "KITTI-like rectified rig (Geiger et al. 2012, seq. 00)"),
+        ("rig", "baseline", r["baseline_m"], "m", "KITTI-like rectified rig"),
+        ("rig", "principal point cx", r["cx"], "px", "KITTI-like rectified rig"),
+        ("rig", "principal point cy", r["cy"], "px", "KITTI-like rectified rig"),
+        ("rig", "image size", f"{r['image_width_px']} x {r['image_height_px']}", "px", "KITTI image size; points must project inside"),
+        ("rig", "lens distortion (k1,k2,p1,p2,k3)", ", ".join(f"{v:g}" for v in r["distortion"]), "-", "rectified images are distortion-free"),
+        ("noise", "pixel noise std", n["sigma_px"], "px", "typical sub-pixel matcher error; image noise only (chapter footnote 1)"),
+        ("noise", "uL-uR correlation", n["corr_u"], "-", "independent matching errors"),
+        ("noise", "vL-vR correlation", n["corr_v"], "-", "independent matching errors"),
+        ("point", "default depth", d["depth_m"], "m", "mid-range of a driving scene"),
+        ("point", "default lateral X", d["lateral_m"], "m", "slightly off the optical axis"),
+        ("point", "default height Y", d["height_m"], "m", "slightly below the optical axis"),
+        ("Monte Carlo", "samples per point", m["samples"], "-", "MC standard error well below the effects measured"),
+        ("Monte Carlo", "block size", m["block_size"], "samples", "seeding unit; bounds memory"),
+        ("Monte Carlo", "shards per scenario", m["shards"], "-", "parallelism only; results do not depend on it"),
+        ("Monte Carlo", "jackknife groups", m["groups"], "-", "MC uncertainty of every metric"),
+        ("UT", "alpha", ut["alpha"], "-", "Julier (2002) scaled UT; alpha = 1 keeps W_m0 = lambda/(n+lambda) = 0"),
+        ("UT", "beta", ut["beta"], "-", "optimal for Gaussian priors"),
+        ("UT", "kappa", ut["kappa"], "-", "common default (n + kappa = 4)"),
+        ("metrics", "coverage level", config["metrics"]["coverage_level"], "-", "95 % ellipsoid"),
+        ("metrics", "coverage samples", config["metrics"]["coverage_samples"], "-", "first blocks of the MC run"),
+        ("metrics", "trust: min coverage", config["metrics"]["trust_coverage_min"], "-", "chosen threshold"),
+        ("metrics", "trust: max KL", config["metrics"]["trust_kl_max"], "nats", "chosen threshold"),
+    ]
+    for name, sc in config["scenarios"].items():
+        v = sc["values"]
+        desc = (f"{v['start']:g} to {v['stop']:g}, {v['num']} {v.get('spacing', 'linear')}" if isinstance(v, dict)
+                else ", ".join(f"{x:g}" for x in v))
+        extra = ", ".join(f"{k} = {x:g}" for k, x in sc.get("set", {}).items())
+        rows.append((f"scenario {name}", f"sweep of {sc['sweep']}", desc, "-", (extra + "; " if extra else "") + sc.get("geometry", "rectified")))
+    return pd.DataFrame(rows, columns=["group", "parameter", "value", "unit", "why (assumption)"]).astype({"value": str})
+
+
+def _band_label(lo, hi):
+    return f"d/σd > {lo:g}" if np.isinf(hi) else f"{lo:g} < d/σd ≤ {hi:g}"
+
+
+def accuracy_summary(metrics: pd.DataFrame) -> pd.DataFrame:
+    """Per method and d/sigma_d band (depth sweeps): mean of each metric over the band's points with its
+    MC standard error ``sqrt(sum se^2) / n`` (points have independent MC runs)."""
+    rows = []
+    for lo, hi in DEPTH_BANDS:
+        band = metrics[(metrics["d_over_sigma_d"] > lo) & (metrics["d_over_sigma_d"] <= hi)]
+        for (method, variant), g in band.groupby(["method", "variant"], sort=False):
+            k = len(g)
+
+            def ms(col, scale=1.0):
+                return scale * g[col].mean(), scale * np.sqrt((g[col + "_se"] ** 2).sum()) / k
+
+            e, e_se = ms("rel_mean_err_z", 100.0)
+            s, s_se = ms("std_ratio_z")
+            kl, kl_se = ms("kl_mc_method_nats")
+            c, c_se = ms("coverage")
+            rows.append({
+                "band": _band_label(lo, hi),
+                "depth_m": f"{g['z_true_m'].min():.3g}-{g['z_true_m'].max():.3g}",
+                "points": k, "method": method_label(method, variant),
+                "depth_err_pct": e, "depth_err_pct_se": e_se, "std_ratio_z": s, "std_ratio_z_se": s_se,
+                "kl_nats": kl, "kl_nats_se": kl_se, "coverage": c, "coverage_se": c_se,
+                "unstable_points": int(g["moments_unstable"].sum()),
+            })
+    return pd.DataFrame(rows)
+
+
+def runtime_table(propagated: pd.DataFrame, mc_bench: pd.DataFrame, machine: str) -> pd.DataFrame:
+    """Microseconds per point per method (median over the pipeline's propagate jobs) and MC samples
+    per second (from the Monte Carlo jobs' benchmark files)."""
+    rows = []
+    for method, g in propagated.groupby("method", sort=False):
+        rows.append({"what": method_label(method), "microseconds_per_point": 1e6 * g["seconds_per_point"].median(),
+                     "mc_samples_per_second": np.nan, "machine": machine})
+    rate = mc_bench["samples"].sum() / mc_bench["s"].sum()
+    rows.append({"what": "Monte Carlo (all shards)", "microseconds_per_point": 1e6 * mc_bench["s"].sum() / mc_bench["points"].sum(),
+                 "mc_samples_per_second": rate, "machine": machine})
+    return pd.DataFrame(rows)
+
+
+def _fmt_pm(v, se):
+    if not np.isfinite(v):
+        return "--"
+    return f"{v:.3g} ± {se:.2g}"
+
+
+def write_table_files(df: pd.DataFrame, csv_path, tex_path, caption: str, label: str, provenance: dict,
+                      pm: dict | None = None, sources=()):
+    """Write ``df`` as CSV (full precision) and booktabs LaTeX (via pandas Styler).
+
+    ``pm`` maps a display column name to ``(value_col, se_col)``: in LaTeX the
+    two are shown as "value ± se".
+    """
+    header = f"config_hash={config_hash(provenance)}; sources={','.join(str(s) for s in sources)}"
+    with atomic_path(csv_path) as tmp:
+        with open(tmp, "w") as fh:
+            fh.write(f"# {header}\n")
+            df.to_csv(fh, index=False)
+    show = df.copy()
+    for name, (v, se) in (pm or {}).items():
+        show[v] = [_fmt_pm(a, b) for a, b in zip(df[v], df[se])]
+        show = show.drop(columns=[se]).rename(columns={v: name})
+
+    def tex_text(x):  # escape LaTeX specials, then typeset the few Unicode symbols we use
+        return latex_escape(x).replace("σd", r"$\sigma_d$").replace("±", r"$\pm$").replace("≤", r"$\leq$")
+
+    show.columns = [tex_text(str(c)) for c in show.columns]
+    show = show.map(lambda x: tex_text(x) if isinstance(x, str) else x)
+    tex = show.style.hide(axis="index").format(precision=4).to_latex(
+        hrules=True, caption=latex_escape(caption), label=label, position="htbp", position_float="centering")
+    with atomic_path(tex_path) as tmp:
+        Path(tmp).write_text(f"% {header}\n% provenance: {json.dumps(provenance, sort_keys=True, default=str)[:2000]}\n{tex}")
