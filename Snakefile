@@ -22,7 +22,6 @@ include: "workflow/rules/montecarlo.smk"
 include: "workflow/rules/propagate.smk"
 include: "workflow/rules/metrics.smk"
 include: "workflow/rules/figures.smk"
-include: "workflow/rules/report.smk"
 
 
 rule all:

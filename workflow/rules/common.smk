@@ -21,19 +21,29 @@ wildcard_constraints:
     method="|".join(METHODS),
 
 
+def canonical(obj):
+    """Dicts with recursively sorted keys: Snakemake compares params by repr, so the key order
+    of a YAML file must not look like a change."""
+    if isinstance(obj, dict):
+        return {k: canonical(obj[k]) for k in sorted(obj)}
+    if isinstance(obj, list):
+        return [canonical(v) for v in obj]
+    return obj
+
+
 def scenario_config(wildcards):
     """Everything that determines a scene: the scenario and the shared rig/noise/defaults."""
-    return {
+    return canonical({
         "scenario": config["scenarios"][wildcards.scenario],
         "rig": config["rig"],
         "noise": config["noise"],
         "defaults": config["defaults"],
-    }
+    })
 
 
 def method_params(wildcards):
     m = wildcards.method
-    return dict(config["methods"].get(m, {})) if m in ("unscented", "gauss_hermite") else {}
+    return canonical(dict(config["methods"].get(m, {})) if m in ("unscented", "gauss_hermite") else {})
 
 
 def scenarios_with_sweep(*sweeps):
@@ -50,3 +60,51 @@ def propagated(wildcards):
 
 def data_targets():
     return expand("results/metrics/{scenario}.parquet", scenario=SCENARIOS)
+
+
+def metrics_of(*sweeps):
+    return expand("results/metrics/{scenario}.parquet", scenario=scenarios_with_sweep(*sweeps))
+
+
+DEPTH = scenarios_with_sweep("depth_m")
+ILLUSTRATION = dict(
+    focal_px=config["rig"]["focal_px"],
+    baseline_m=config["rig"]["baseline_m"],
+    sigma_px=config["noise"]["sigma_px"],
+    depth_m=config["report"]["illustration_depth_m"],
+)
+
+# name -> (inputs, params, category); a figure whose sweep is absent from the config is skipped
+FIGURES = {
+    "linearisation_1d": ({}, ILLUSTRATION, "1 Propagation in one dimension"),
+    "unscented_1d": ({}, canonical(dict(ILLUSTRATION, **config["methods"]["unscented"])), "1 Propagation in one dimension"),
+    "scene_layout": ({"scenes": expand("results/scenes/{scenario}.parquet", scenario=SCENARIOS)},
+                     {"image_width_px": config["rig"]["image_width_px"]}, "2 Scenes"),
+    "ellipses_topview": ({"scene": f"results/scenes/{DEPTH[0]}.parquet",
+                          "moments": f"results/montecarlo/{DEPTH[0]}.parquet",
+                          "propagated": expand("results/propagated/{s}/{m}.parquet", s=DEPTH[0], m=METHODS)}
+                         if DEPTH else None,
+                         {"seed": config["seed"], "block_size": config["montecarlo"]["block_size"],
+                          "level": config["metrics"]["coverage_level"]}, "3 Depth"),
+    "bias_vs_depth": ({"metrics": metrics_of("depth_m")}, {}, "3 Depth"),
+    "covariance_error_vs_depth": ({"metrics": metrics_of("depth_m")}, {}, "3 Depth"),
+    "divergence_vs_depth": ({"metrics": metrics_of("depth_m")}, {}, "3 Depth"),
+    "coverage_vs_depth": ({"metrics": metrics_of("depth_m")},
+                          {"trust_coverage_min": config["metrics"]["trust_coverage_min"]}, "3 Depth"),
+    "error_vs_noise": ({"metrics": metrics_of("sigma_px")}, {}, "4 Noise and rig"),
+    "error_vs_baseline": ({"metrics": metrics_of("baseline_m")}, {}, "4 Noise and rig"),
+}
+FIGURES = {k: v for k, v in FIGURES.items() if v[0] is not None and all(v[0].values())}
+
+
+def figure_targets():
+    return [f"report/figures/{n}.{ext}" for n in FIGURES for ext in ("pdf", "png")]
+
+
+def table_targets():
+    names = ["setup"] + (["accuracy_summary"] if DEPTH else [])
+    return [f"report/tables/{n}.{ext}" for n in names for ext in ("csv", "tex")]
+
+
+def all_targets():
+    return data_targets() + figure_targets() + table_targets()

@@ -22,3 +22,8 @@ rule metrics:
         coverage_level=config["metrics"]["coverage_level"],
     script:
         "../../scripts/metrics.py"
+
+
+rule data:
+    input:
+        data_targets(),

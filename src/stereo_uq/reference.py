@@ -1,0 +1,98 @@
+"""Semi-analytic reference moments of rectified triangulation by 1-D quadrature over disparity.
+
+For a rectified rig with Gaussian pixels ``x = (uL, vL, uR, vR) ~ N(mu, S)``
+the outputs are ``(X, Y, Z) = b / d * (uL - cx, v_bar - cy, f)`` with
+``d = uL - uR``. Conditioned on ``d``, ``w = (uL, v_bar)`` is Gaussian with a
+mean linear in ``d`` and a constant covariance, so every first and second
+moment of ``(X, Y, Z)`` restricted to ``d > d_min`` is a 1-D integral
+
+    E[g] = int_{d_min}^inf p(d) E[g | d] dd / P(d > d_min)
+
+of ``p(d)`` times ``d^-1`` or ``d^-2`` times a quadratic in ``d``, computed by
+adaptive Gauss-Kronrod quadrature (:func:`scipy.integrate.quad`).
+
+Where moments do not exist
+--------------------------
+Without truncation ``E[Z]`` is infinite for Gaussian disparity (``p(0) > 0``
+and ``int 1/d`` diverges at 0); with truncation at ``d_min`` they exist but
+depend on ``d_min`` through ``p(d_min) / d_min`` terms, which are negligible
+only while ``d / sigma_d`` is large (about 8 or more). Below about 5-8 the
+truncated variance is dominated by rare samples near ``d_min`` and no finite
+Monte Carlo run estimates it reliably; quantiles and inverse depth
+``1/Z = d / (f b)`` (exactly Gaussian) remain well defined.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import integrate, stats
+
+from .checks import broadcast_mean_cov
+from .stereo import RectifiedStereo
+
+__all__ = ["rectified_moments"]
+
+
+def _conditional(mu, S):
+    """Affine map of (uL, v_bar) given d, and its conditional covariance."""
+    A = np.array([[1.0, 0, -1.0, 0], [1.0, 0, 0, 0], [0, 0.5, 0, 0.5]])  # rows: d, uL, v_bar
+    m = A @ mu
+    C = A @ S @ A.T
+    var_d = C[0, 0]
+    gain = C[1:, 0] / var_d  # E[w | d] = m_w + gain (d - m_d)
+    cond = C[1:, 1:] - np.outer(C[1:, 0], C[0, 1:]) / var_d
+    return m[0], np.sqrt(var_d), m[1:], gain, cond
+
+
+def rectified_moments(stereo: RectifiedStereo, mean, cov, d_min: float = 1e-3, width: float = 40.0):
+    """Mean and covariance of rectified triangulation truncated to ``d > d_min``.
+
+    Parameters
+    ----------
+    stereo : RectifiedStereo
+    mean : array_like, shape (N, 4) or (4,)
+    cov : array_like, shape (N, 4, 4) or (4, 4)
+    d_min : float
+        Truncation of the disparity in pixels (> 0; the Monte Carlo rejects d <= 0).
+    width : float
+        Upper integration limit ``mu_d + width * sigma_d``.
+
+    Returns
+    -------
+    mean_y : ndarray, shape (N, 3)
+    cov_y : ndarray, shape (N, 3, 3)
+    p_kept : ndarray, shape (N,)
+        ``P(d > d_min)``.
+    """
+    if not d_min > 0:
+        raise ValueError(f"d_min must be > 0 (moments diverge at d = 0), got {d_min!r}")
+    mu, S = broadcast_mean_cov(mean, cov)
+    f, b, cx, cy = stereo.focal_px, stereo.baseline_m, stereo.cx, stereo.cy
+    N = mu.shape[0]
+    out_m, out_c, kept = np.empty((N, 3)), np.empty((N, 3, 3)), np.empty(N)
+    for i in range(N):  # a few quadratures per point; the reference is for tests and checks, not hot paths
+        md, sd, mw, gain, cond = _conditional(mu[i], S[i])
+        pdf = stats.norm(md, sd).pdf
+        lo, hi = max(d_min, md - width * sd), md + width * sd
+        pts = [p for p in (md - sd, md, md + sd) if lo < p < hi]
+
+        def E(g):
+            return integrate.quad(lambda d: pdf(d) * g(d), lo, hi, points=pts or None, epsabs=0, epsrel=1e-13, limit=500)[0]
+
+        P = stats.norm.sf(d_min, md, sd)
+        ew = lambda d: mw + gain * (d - md) - np.array([cx, cy])  # noqa: E731  E[(uL - cx, v_bar - cy) | d]
+        first = lambda d: b / d * np.array([*ew(d), f])  # noqa: E731
+        m = np.array([E(lambda d, k=k: first(d)[k]) for k in range(3)]) / P
+
+        def second(d, j, k):
+            e = np.array([*ew(d), f])
+            c = np.zeros((3, 3))
+            c[:2, :2] = cond
+            return (b / d) ** 2 * (c[j, k] + e[j] * e[k])
+
+        M2 = np.empty((3, 3))
+        for j in range(3):
+            for k in range(j, 3):
+                M2[j, k] = M2[k, j] = E(lambda d, j=j, k=k: second(d, j, k)) / P
+        out_m[i], out_c[i], kept[i] = m, M2 - np.outer(m, m), P
+    return out_m, out_c, kept

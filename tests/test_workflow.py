@@ -1,0 +1,136 @@
+"""End-to-end tests: the workflow on the CI config, run by snakemake itself in temporary copies."""
+
+import re
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from workflow_helpers import make_project, parquet_contents, snakemake
+
+pytestmark = pytest.mark.workflow
+
+FIGURES = ["linearisation_1d", "unscented_1d", "scene_layout", "ellipses_topview", "bias_vs_depth",
+           "covariance_error_vs_depth", "divergence_vs_depth", "coverage_vs_depth", "error_vs_noise",
+           "error_vs_baseline"]
+TABLES = ["setup", "accuracy_summary"]
+DATA = ["montecarlo/*.parquet", "propagated/*/*.parquet", "metrics/*.parquet", "scenes/*.parquet"]
+
+
+@pytest.fixture(scope="module")
+def ci_run(tmp_path_factory):
+    project = make_project(tmp_path_factory.mktemp("ci") / "project")
+    snakemake(project, "--cores", "2", "--configfile", "config/ci.yaml")
+    return project
+
+
+def _load_ci():
+    from workflow_helpers import ROOT
+
+    return yaml.safe_load((ROOT / "config" / "ci.yaml").read_text())
+
+
+def test_outputs_exist(ci_run):
+    for name in FIGURES:
+        for ext in ("pdf", "png"):
+            assert (ci_run / "report" / "figures" / f"{name}.{ext}").stat().st_size > 1000
+    for name in TABLES:
+        for ext in ("csv", "tex"):
+            assert (ci_run / "report" / "tables" / f"{name}.{ext}").exists()
+    for scenario in ("depth", "noise", "baseline", "lateral"):
+        for shard in (0, 1):
+            assert (ci_run / f"results/montecarlo/{scenario}/shard-{shard}.parquet").exists()
+        assert (ci_run / f"logs/montecarlo_shard/{scenario}/shard-0.log").read_text().count("samples") >= 2
+
+
+def test_outputs_are_sane(ci_run):
+    m = pd.read_parquet(ci_run / "results/metrics/depth.parquet")
+    stable = m[~m["moments_unstable"]]
+    far = stable[stable["z_true_m"] == stable["z_true_m"].max()].set_index("method")
+    # at the far end of the depth sweep, the UT mean depth is closer to MC than linearisation's
+    assert abs(far.loc["unscented", "mean_err_z_m"]) < abs(far.loc["linearised", "mean_err_z_m"])
+    # linearisation is biased low by about Sibley's Z sigma_d^2 / d^2
+    lin = stable[stable["method"] == "linearised"].sort_values("z_true_m")
+    sib = lin["z_true_m"] / lin["d_over_sigma_d"] ** 2
+    np.testing.assert_allclose(-lin["mean_err_z_m"], sib, rtol=0.5, atol=4 * lin["mean_err_z_m_se"].max())
+    # rejected fraction grows with depth and is positive at the far end
+    mc = pd.read_parquet(ci_run / "results/montecarlo/depth.parquet").sort_values("point_id")
+    rf = mc["rejected_fraction"].to_numpy()
+    assert np.all(np.diff(rf) >= 0) and rf[-1] > 0
+    assert mc["moments_unstable"].iloc[-1] and not mc["moments_unstable"].iloc[0]
+    # every number is finite; nothing silently NaN
+    num = m.select_dtypes("number")
+    assert np.isfinite(num.to_numpy()).all()
+    meta = __import__("pyarrow.parquet", fromlist=["x"]).read_schema(ci_run / "results/montecarlo/depth.parquet").metadata
+    prov = __import__("json").loads(meta[b"stereo_uq.provenance"])
+    assert prov["package_versions"]["numpy"] == np.__version__ and "config_hash" in prov
+
+
+def test_second_run_has_nothing_to_do(ci_run):
+    out = snakemake(ci_run, "-n", "--configfile", "config/ci.yaml").stdout
+    assert "Nothing to be done" in out
+
+
+def test_changing_one_scenario_reruns_only_its_jobs(ci_run, tmp_path):
+    cfg = _load_ci()
+    cfg["scenarios"]["lateral"]["values"] = [-10.0, 0.0, 10.0]
+    path = tmp_path / "changed.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    out = snakemake(ci_run, "-n", "--configfile", str(path)).stdout
+    scenarios = set(re.findall(r"scenario=(\w+)", out))
+    assert scenarios == {"lateral"}, scenarios
+    assert "rule montecarlo_shard" in out
+
+
+def test_ci_dag_contains_only_ci_scenarios(tmp_path):
+    project = make_project(tmp_path / "p")
+    out = snakemake(project, "-n", "--configfile", "config/ci.yaml").stdout
+    counts = dict(re.findall(r"^(\w+)\s+(\d+)$", out, re.M))
+    cfg = _load_ci()
+    n_scen = len(cfg["scenarios"])
+    assert int(counts["montecarlo_shard"]) == n_scen * cfg["montecarlo"]["shards"]
+    assert int(counts["scenes"]) == n_scen
+    assert int(counts["propagate"]) == n_scen * len(cfg["methods"]["enabled"])
+
+
+def test_deterministic_across_cores_and_shards(ci_run, tmp_path):
+    base = {k: v for p in DATA for k, v in parquet_contents(ci_run, p).items()}
+    cfg = _load_ci()
+    cfg["montecarlo"]["shards"] = 4
+    for cores, shards in (("1", 2), ("2", 4)):
+        project = make_project(tmp_path / f"c{cores}s{shards}")
+        cfg["montecarlo"]["shards"] = shards
+        (project / "config" / "run.yaml").write_text(yaml.safe_dump(cfg))
+        snakemake(project, "data", "--cores", cores, "--configfile", "config/run.yaml")
+        other = {k: v for p in DATA for k, v in parquet_contents(project, p).items()}
+        assert set(other) == set(base)
+        for k in base:
+            pd.testing.assert_frame_equal(other[k], base[k], check_exact=True, obj=k)
+
+
+@pytest.mark.parametrize("edit,needle", [
+    (lambda c: c.update(colour="blue"), "colour"),
+    (lambda c: c["noise"].update(sigma_px=-0.5), "sigma_px"),
+    (lambda c: c["rig"].update(baseline_m=0), "baseline_m"),
+    (lambda c: c["montecarlo"].update(samples="many"), "samples"),
+    (lambda c: c["scenarios"]["lateral"].update(values=[0.0, 80.0]), "scenarios.lateral"),
+    (lambda c: c["methods"].setdefault("unscented", {}).update(kappa=-4.5), "methods.unscented"),
+])
+def test_bad_config_fails_before_any_job(tmp_path, edit, needle):
+    project = make_project(tmp_path / "p")
+    cfg = _load_ci()
+    edit(cfg)
+    (project / "config" / "bad.yaml").write_text(yaml.safe_dump(cfg))
+    proc = snakemake(project, "--cores", "1", "--configfile", "config/bad.yaml", check=False)
+    assert proc.returncode != 0
+    assert needle in proc.stdout + proc.stderr
+    assert not (project / "results").exists()
+
+
+def test_lint_has_no_findings_but_software_deployment(tmp_path):
+    project = make_project(tmp_path / "p")
+    out = snakemake(project, "--lint", "--configfile", "config/ci.yaml", check=False)
+    findings = [l.strip() for l in (out.stdout + out.stderr).splitlines() if l.strip().startswith("* ")]
+    assert findings, "lint printed nothing to check"
+    assert all("conda environment or container" in f for f in findings), findings

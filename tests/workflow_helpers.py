@@ -1,0 +1,39 @@
+"""Run the workflow in a temporary copy of the project through the snakemake CLI."""
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[1]
+SNAKEMAKE = [sys.executable, "-m", "snakemake"]
+COPY = ["Snakefile", "workflow", "scripts", "config"]
+
+
+def make_project(dest: Path) -> Path:
+    dest.mkdir(parents=True, exist_ok=True)
+    for name in COPY:
+        src = ROOT / name
+        if src.is_dir():
+            shutil.copytree(src, dest / name, ignore=shutil.ignore_patterns("__pycache__"))
+        else:
+            shutil.copy2(src, dest / name)
+    return dest
+
+
+def snakemake(project: Path, *args, check=True, timeout=600):
+    proc = subprocess.run(SNAKEMAKE + list(args), cwd=project, capture_output=True, text=True, timeout=timeout)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"snakemake {' '.join(args)} failed ({proc.returncode}):\n{proc.stdout[-4000:]}\n{proc.stderr[-6000:]}")
+    return proc
+
+
+def parquet_contents(project: Path, pattern: str, drop=("seconds_per_point",)) -> dict:
+    """Data (not metadata) of every Parquet file matching ``pattern``, wall-clock columns dropped."""
+    out = {}
+    for p in sorted((project / "results").glob(pattern)):
+        df = pd.read_parquet(p)
+        out[str(p.relative_to(project))] = df.drop(columns=[c for c in drop if c in df.columns])
+    return out

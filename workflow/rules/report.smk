@@ -1,2 +1,0 @@
-def all_targets():
-    return data_targets() + figure_targets() + table_targets()
