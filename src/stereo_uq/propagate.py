@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .checks import broadcast_mean_cov
+from .checks import CHUNK, batched_cholesky, broadcast_mean_cov, checked_cholesky_cm, sandwich
 from .numdiff import central_jacobian
 
 __all__ = [
@@ -32,20 +32,17 @@ __all__ = [
 
 
 def _cholesky(cov: np.ndarray) -> np.ndarray:
-    try:
-        return np.linalg.cholesky(cov)
-    except np.linalg.LinAlgError:
-        raise ValueError("cov is not positive definite (Cholesky failed)") from None
+    return batched_cholesky(cov)
 
 
-def _evaluate(func, points: np.ndarray, what: str) -> np.ndarray:
+def _evaluate(func, points: np.ndarray, what: str, offset: int = 0) -> np.ndarray:
     """Evaluate ``func`` on ``(N, P, n)`` points -> ``(N, P, m)``, refusing non-finite values."""
     N, P, n = points.shape
     y = np.asarray(func(points.reshape(N * P, n)), dtype=float)
     y = y.reshape(N, P, -1)
     bad = ~np.isfinite(y).all(axis=(1, 2))
     if bad.any():
-        idx = np.flatnonzero(bad)
+        idx = offset + np.flatnonzero(bad)
         raise ValueError(
             f"func is not finite at the {what} of point(s) {idx[:10].tolist()}"
             f"{' ...' if idx.size > 10 else ''} (for stereo: disparity <= 0 there)"
@@ -99,13 +96,24 @@ def linearised(func, mean, cov, jacobian=None):
         ``J Sigma_x J^T`` (eq. 3.7).
     """
     mu, S = broadcast_mean_cov(mean, cov)
-    y = _evaluate(func, mu[:, None, :], "mean")[:, 0, :]
+    return _chunked(_linearised_kernel, mu, S, func, jacobian)
+
+
+def _chunked(kernel, mu, S, *args):
+    """Apply ``kernel(mu_chunk, S_chunk, offset, *args) -> (mean, cov)`` to cache-sized chunks of points."""
+    if mu.shape[0] <= CHUNK:
+        return kernel(mu, S, 0, *args)
+    parts = [kernel(mu[i:i + CHUNK], S[i:i + CHUNK], i, *args) for i in range(0, mu.shape[0], CHUNK)]
+    return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+
+
+def _linearised_kernel(mu, S, offset, func, jacobian):
+    y = _evaluate(func, mu[:, None, :], "mean", offset)[:, 0, :]
     J = jacobian(mu) if jacobian is not None else central_jacobian(func, mu)
     J = np.asarray(J, dtype=float)
     if J.shape != (mu.shape[0], y.shape[1], mu.shape[1]):
         raise ValueError(f"jacobian returned shape {J.shape}, expected {(mu.shape[0], y.shape[1], mu.shape[1])}")
-    C = J @ S @ np.swapaxes(J, 1, 2)
-    return y, 0.5 * (C + np.swapaxes(C, 1, 2))
+    return y, sandwich(J, S)
 
 
 def unscented_weights(n: int, alpha: float = 1.0, beta: float = 2.0, kappa: float = 0.0):
@@ -138,6 +146,22 @@ def unscented_weights(n: int, alpha: float = 1.0, beta: float = 2.0, kappa: floa
     return lam, wm, wc
 
 
+def _sigma_points_cm(mu: np.ndarray, S: np.ndarray, c: float, offset: int = 0) -> np.ndarray:
+    """Sigma points of validated inputs, coordinate-major ``(n, 2n+1, N)`` (see :func:`sigma_points`)."""
+    N, n = mu.shape
+    shared = S.strides[0] == 0  # one covariance broadcast to all points
+    Lc = checked_cholesky_cm(S[:1] if shared else S, offset=offset)  # (n, n, N or 1); validates S
+    muc = np.ascontiguousarray(mu.T)
+    X = np.empty((n, 2 * n + 1, N))
+    X[:, 0, :] = muc
+    r = np.sqrt(c)
+    for i in range(n):
+        col = r * Lc[:, i, :]  # column i of L for every point, (n, N or 1)
+        np.add(muc, col, out=X[:, 1 + i, :])
+        np.subtract(muc, col, out=X[:, 1 + n + i, :])
+    return X
+
+
 def sigma_points(mean, cov, alpha: float = 1.0, kappa: float = 0.0) -> np.ndarray:
     """Sigma points of eq. 3.8, shape ``(N, 2n+1, n)``.
 
@@ -148,9 +172,7 @@ def sigma_points(mean, cov, alpha: float = 1.0, kappa: float = 0.0) -> np.ndarra
     mu, S = broadcast_mean_cov(mean, cov)
     n = mu.shape[1]
     lam, _, _ = unscented_weights(n, alpha, 0.0, kappa)
-    L = _cholesky(S)
-    cols = np.sqrt(n + lam) * np.swapaxes(L, 1, 2)  # (N, n, n): row i is column i of L
-    return np.concatenate([mu[:, None, :], mu[:, None, :] + cols, mu[:, None, :] - cols], axis=1)
+    return np.moveaxis(_sigma_points_cm(mu, S, n + lam), 0, -1).swapaxes(0, 1)
 
 
 def unscented(func, mean, cov, alpha: float = 1.0, beta: float = 2.0, kappa: float = 0.0):
@@ -159,11 +181,16 @@ def unscented(func, mean, cov, alpha: float = 1.0, beta: float = 2.0, kappa: flo
     Parameters
     ----------
     func : callable, ``(..., n) -> (..., m)``
+        Called on the ``(2n+1) N`` sigma points of a chunk of ``N`` points as an
+        array of shape ``(2n+1, N, n)``.
     mean : array_like, shape (N, n) or (n,)
     cov : array_like, shape (N, n, n) or (n, n)
     alpha, beta, kappa : float
         Spread, prior-knowledge and secondary scaling parameters; ``alpha > 0``
         and ``n + lambda = alpha^2 (n + kappa) > 0``.
+
+    Points are processed in chunks of :data:`stereo_uq.checks.CHUNK`; ``func``
+    is called once per chunk.
 
     Returns
     -------
@@ -179,19 +206,36 @@ def unscented(func, mean, cov, alpha: float = 1.0, beta: float = 2.0, kappa: flo
     ``Sigma = sum_{i>=1} W_i D_i D_i^T + (beta - alpha^2) delta delta^T``
     (``D_i = Y_i - Y0``, ``delta = mu - Y0``, ``W_i = 1 / (2(n + lambda))``):
     the weight ``W_0`` (about -1e6 at alpha = 1e-3) never multiplies a large
-    number, so no catastrophic cancellation occurs.
+    number. Sigma points are stored coordinate-major so that every pass over
+    them is contiguous in memory.
     """
-    mu, S = broadcast_mean_cov(mean, cov)
-    n = mu.shape[1]
-    lam, wm, wc = unscented_weights(n, alpha, beta, kappa)
-    X = sigma_points(mu, S, alpha, kappa)
-    Y = _evaluate(func, X, "sigma points")
-    D = Y[:, 1:, :] - Y[:, :1, :]  # (N, 2n, m)
-    w = wm[1]
-    delta = w * D.sum(axis=1)
-    mean_y = Y[:, 0, :] + delta
-    cov_y = w * np.einsum("npi,npj->nij", D, D) + (beta - alpha**2) * delta[:, :, None] * delta[:, None, :]
-    return mean_y, 0.5 * (cov_y + np.swapaxes(cov_y, 1, 2))
+    mu, S = broadcast_mean_cov(mean, cov, check_values=False)  # values are checked chunk by chunk
+    lam, wm, _ = unscented_weights(mu.shape[1], alpha, beta, kappa)
+    return _chunked(_unscented_kernel, mu, S, func, mu.shape[1] + lam, wm[1], beta - alpha**2)
+
+
+def _unscented_kernel(mu, S, offset, func, c, w, wc0_extra):
+    N = mu.shape[0]
+    X = _sigma_points_cm(mu, S, c, offset)  # (n, P, N)
+    Y = np.asarray(func(np.moveaxis(X, 0, -1)), dtype=float)  # (P, N, m)
+    Yc = np.moveaxis(Y, -1, 0)  # (m, P, N); contiguous for coordinate-major outputs
+    bad = ~np.isfinite(Yc).all(axis=(0, 1))
+    if bad.any():
+        idx = offset + np.flatnonzero(bad)
+        raise ValueError(
+            f"func is not finite at the sigma points of point(s) {idx[:10].tolist()}"
+            f"{' ...' if idx.size > 10 else ''} (for stereo: disparity <= 0 there)"
+        )
+    m = Yc.shape[0]
+    D = Yc[:, 1:, :] - Yc[:, :1, :]  # (m, 2n, N)
+    delta = w * D.sum(axis=1)  # (m, N)
+    mean_y = (Yc[:, 0, :] + delta).T
+    cov_y = np.empty((N, m, m))
+    for j in range(m):
+        for k in range(j, m):
+            v = w * np.einsum("pn,pn->n", D[j], D[k]) + wc0_extra * delta[j] * delta[k]
+            cov_y[:, j, k] = cov_y[:, k, j] = v
+    return mean_y, cov_y
 
 
 def cubature(func, mean, cov):

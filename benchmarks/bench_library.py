@@ -1,0 +1,91 @@
+"""Library performance ratios, each against a baseline measured in the same process.
+
+1. Monte Carlo throughput vs numpy generating the same number of standard normals
+   (same PCG64 generator, in place, block by block: numpy's fastest rate). Target >= 0.8.
+2. Batch UT and batch linearisation vs a per-point filterpy loop
+   (MerweScaledSigmaPoints + unscented_transform) on 200k points. Target >= 300.
+3. Monte Carlo peak memory (tracemalloc) for 1e8 vs 1e6 samples. Target <= 1.2.
+
+Run: python benchmarks/bench_library.py [--quick]
+"""
+
+import argparse
+import sys
+import time
+import tracemalloc
+
+import numpy as np
+
+from _common import best_of, machine
+from stereo_uq import montecarlo as mc
+from stereo_uq.propagate import linearised, unscented
+from stereo_uq.scenes import pixel_covariance
+from stereo_uq.stereo import RectifiedStereo
+
+RIG = RectifiedStereo(718.856, 0.5372, 607.1928, 185.2157)
+
+
+def mc_throughput(n_samples, block_size=mc.DEFAULT_BLOCK_SIZE):
+    mu = RIG.project(np.array([[1.0, 0.5, 30.0]]))
+    cov = pixel_covariance(np.array([0.5]))
+    t_mc = best_of(lambda: mc.block_statistics(RIG.triangulate, mu, cov, n_samples, 1, block_size))
+    rng = np.random.default_rng(0)
+    buf = np.empty((4, block_size))
+    blocks = -(-n_samples // block_size)
+
+    def baseline():
+        for _ in range(blocks):
+            rng.standard_normal(out=buf)
+
+    t_np = best_of(baseline)
+    return t_np / t_mc, n_samples / t_mc
+
+
+def ut_vs_filterpy(n_points, loop_points=2000):
+    from filterpy.kalman import MerweScaledSigmaPoints, unscented_transform
+
+    rng = np.random.default_rng(1)
+    P = np.column_stack([rng.uniform(-5, 5, n_points), rng.uniform(-1, 1, n_points), rng.uniform(3, 60, n_points)])
+    mu = RIG.project(P)
+    cov = pixel_covariance(np.full(n_points, 0.5))
+    t_ut = best_of(lambda: unscented(RIG.triangulate, mu, cov), repeat=2) / n_points
+    t_lin = best_of(lambda: linearised(RIG.triangulate, mu, cov, jacobian=RIG.jacobian), repeat=2) / n_points
+    pts = MerweScaledSigmaPoints(4, alpha=1.0, beta=2.0, kappa=0.0)
+
+    def loop():
+        for i in range(loop_points):
+            s = pts.sigma_points(mu[i], cov[i])
+            unscented_transform(RIG.triangulate(s), pts.Wm, pts.Wc)
+
+    t_loop = best_of(loop, repeat=2) / loop_points
+    return t_loop / t_ut, t_loop / t_lin, t_ut, t_lin, t_loop
+
+
+def mc_peak_memory(n_samples):
+    mu = RIG.project(np.array([[1.0, 0.5, 30.0]]))
+    cov = pixel_covariance(np.array([0.5]))
+    tracemalloc.start()
+    mc.moments(RIG.triangulate, mu, cov, n_samples, 1)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    return peak
+
+
+def main(quick=False):
+    print(f"machine: {machine()}")
+    n = 2**22 if quick else 2**24
+    ratio, rate = mc_throughput(n)
+    print(f"MC throughput: {rate / 1e6:.1f} M samples/s; ratio vs numpy standard normals = {ratio:.2f} (target >= 0.8)")
+    r_ut, r_lin, t_ut, t_lin, t_loop = ut_vs_filterpy(20_000 if quick else 200_000, 500 if quick else 2000)
+    print(f"batch UT {1e6 * t_ut:.2f} us/point, batch linearised {1e6 * t_lin:.2f} us/point, "
+          f"filterpy loop {1e6 * t_loop:.1f} us/point")
+    print(f"UT speed-up vs filterpy loop = {r_ut:.0f}x; linearised speed-up = {r_lin:.0f}x (target >= 300)")
+    small, large = mc_peak_memory(10**6), mc_peak_memory(10**7 if quick else 10**8)
+    print(f"MC peak memory: {small / 2**20:.2f} MiB at 1e6 samples, {large / 2**20:.2f} MiB at "
+          f"{'1e7' if quick else '1e8'}; ratio = {large / small:.3f} (target <= 1.2)")
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="smaller sizes (about 20 s)")
+    main(ap.parse_args().quick)
