@@ -9,6 +9,8 @@ rig:
   cy: 185.2157
   image_width_px: 1241
   image_height_px: 376
+  distortion: [-0.3691481, 0.1968681, 0.001353473, 0.0005677587, -0.06770705]
+  vergence_deg: 2.0
 
 noise:
   sigma_px: 0.5
@@ -25,7 +27,11 @@ montecarlo:
   groups: 8
 
 methods:
-  enabled: [linearised, unscented]
+  enabled: [linearised, unscented, second_order, cubature, gauss_hermite]
+  ut_sweep:
+    alpha: [0.001, 0.1, 1.0]
+    beta: [2.0]
+    kappa: [0.0]
 
 metrics:
   coverage_samples: 50000
@@ -49,3 +55,9 @@ scenarios:
     description: Lateral position at 20 m (CI size).
     sweep: lateral_m
     values: [-15.0, 0.0, 15.0]
+  verged_dlt:
+    description: Toed-in pair, DLT (CI size).
+    sweep: depth_m
+    geometry: verged_dlt
+    values: [5.0, 40.0]
+    samples: 65536

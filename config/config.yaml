@@ -10,8 +10,9 @@ rig:                      # KITTI-like rectified pair (Geiger et al. 2012, seq. 
   cy: 185.2157
   image_width_px: 1241
   image_height_px: 376
-  distortion: [0.0, 0.0, 0.0, 0.0, 0.0]
-  vergence_deg: 0.0
+  # used only by the distorted and verged geometries (ASSUMPTION: KITTI raw camera 00 lens)
+  distortion: [-0.3691481, 0.1968681, 0.001353473, 0.0005677587, -0.06770705]
+  vergence_deg: 2.0       # used only by the verged geometries
 
 noise:                    # sub-pixel matcher, isotropic Gaussian
   sigma_px: 0.5
@@ -30,9 +31,13 @@ montecarlo:
   groups: 16
 
 methods:
-  enabled: [linearised, unscented]
+  enabled: [linearised, unscented, second_order, cubature, gauss_hermite]
   unscented: {alpha: 1.0, beta: 2.0, kappa: 0.0}
   gauss_hermite: {order: 5}
+  ut_sweep:
+    alpha: [0.001, 0.01, 0.1, 0.3, 0.5, 1.0, 1.5, 2.0]
+    beta: [0.0, 2.0]
+    kappa: [-1.0, 0.0, 2.0]
 
 metrics:
   coverage_level: 0.95
@@ -60,3 +65,38 @@ scenarios:
     description: Lateral position across the field of view at 20 m.
     sweep: lateral_m
     values: {start: -15.0, stop: 15.0, num: 11}
+  focal:
+    description: Focal length from 300 px to 2000 px at 30 m.
+    sweep: focal_px
+    values: {start: 300.0, stop: 2000.0, num: 8, spacing: log}
+    set: {depth_m: 30.0, lateral_m: 0.5}
+  correlation:
+    description: Correlated uL-uR noise (a matcher's shared error) at 60 m.
+    sweep: corr_u
+    values: [-0.5, 0.0, 0.3, 0.6, 0.9]
+    set: {depth_m: 60.0}
+  distorted:
+    description: Depth sweep with noise on distorted pixels, undistorted before triangulation.
+    sweep: depth_m
+    geometry: distorted
+    values: {start: 3.0, stop: 120.0, num: 8, spacing: log}
+    set: {lateral_m: 3.0}
+    samples: 1000000
+  verged_dlt:
+    description: Depth sweep on a 2 degree toed-in pair, linear DLT triangulation.
+    sweep: depth_m
+    geometry: verged_dlt
+    values: {start: 3.0, stop: 120.0, num: 8, spacing: log}
+    samples: 500000
+  verged_midpoint:
+    description: The same toed-in pair, midpoint triangulation.
+    sweep: depth_m
+    geometry: verged_midpoint
+    values: {start: 3.0, stop: 120.0, num: 8, spacing: log}
+    samples: 1000000
+  verged_rectified:
+    description: The same toed-in pair rectified first, then rectified triangulation.
+    sweep: depth_m
+    geometry: verged_rectified
+    values: {start: 3.0, stop: 120.0, num: 8, spacing: log}
+    samples: 1000000

@@ -187,3 +187,23 @@ def test_propagator_errors(stereo, batch):
     far = stereo.project(np.array([[0.0, 0.0, 900.0]]))
     with pytest.raises(ValueError, match="not finite at the sigma points of point"):
         unscented(stereo.triangulate, far, np.eye(4) * 4.0, alpha=1.0, kappa=10.0)
+
+
+def test_chunking_is_invisible(stereo, rng):
+    from stereo_uq.checks import CHUNK
+
+    N = CHUNK + 7
+    P = random_points(rng, N, 3, 80)
+    mu = stereo.project(P)
+    S = pixel_covariance(rng.uniform(0.2, 1.5, N), rng.uniform(-0.5, 0.5, N))
+    m, C = unscented(stereo.triangulate, mu, S)
+    m_tail, C_tail = unscented(stereo.triangulate, mu[-7:], S[-7:])
+    np.testing.assert_array_equal(m[-7:], m_tail)
+    np.testing.assert_array_equal(C[-7:], C_tail)
+    ml, Cl = linearised(stereo.triangulate, mu, S, jacobian=stereo.jacobian)
+    np.testing.assert_allclose(Cl[-7:], linearised(stereo.triangulate, mu[-7:], S[-7:], jacobian=stereo.jacobian)[1])
+    bad = S.copy()
+    bad[CHUNK + 3, 0, 0] = -1.0
+    for fn in (unscented, linearised):
+        with pytest.raises(ValueError, match=rf"cov\[{CHUNK + 3}\] is not positive definite"):
+            fn(stereo.triangulate, mu, bad)

@@ -13,8 +13,8 @@ pytestmark = pytest.mark.workflow
 
 FIGURES = ["linearisation_1d", "unscented_1d", "scene_layout", "ellipses_topview", "bias_vs_depth",
            "covariance_error_vs_depth", "divergence_vs_depth", "coverage_vs_depth", "error_vs_noise",
-           "error_vs_baseline"]
-TABLES = ["setup", "accuracy_summary"]
+           "error_vs_baseline", "regime_map", "ut_parameters"]
+TABLES = ["setup", "accuracy_summary", "runtime", "regime_map"]
 DATA = ["montecarlo/*.parquet", "propagated/*/*.parquet", "metrics/*.parquet", "scenes/*.parquet"]
 
 
@@ -38,7 +38,7 @@ def test_outputs_exist(ci_run):
     for name in TABLES:
         for ext in ("csv", "tex"):
             assert (ci_run / "report" / "tables" / f"{name}.{ext}").exists()
-    for scenario in ("depth", "noise", "baseline", "lateral"):
+    for scenario in ("depth", "noise", "baseline", "lateral", "verged_dlt"):
         for shard in (0, 1):
             assert (ci_run / f"results/montecarlo/{scenario}/shard-{shard}.parquet").exists()
         assert (ci_run / f"logs/montecarlo_shard/{scenario}/shard-0.log").read_text().count("samples") >= 2
@@ -59,9 +59,17 @@ def test_outputs_are_sane(ci_run):
     rf = mc["rejected_fraction"].to_numpy()
     assert np.all(np.diff(rf) >= 0) and rf[-1] > 0
     assert mc["moments_unstable"].iloc[-1] and not mc["moments_unstable"].iloc[0]
-    # every number is finite; nothing silently NaN
-    num = m.select_dtypes("number")
-    assert np.isfinite(num.to_numpy()).all()
+    # every number is finite where it is defined; undefined values are flagged, never silent
+    assert m["ref_available"].all()  # the depth sweep is rectified
+    defined = m[m["method_valid"]]
+    assert np.isfinite(defined.select_dtypes("number").to_numpy()).all()
+    undefined = m[~m["method_valid"]]
+    assert set(undefined["method"]) <= {"gauss_hermite", "second_order", "cubature", "unscented"}
+    prop = pd.read_parquet(ci_run / "results/propagated/depth/gauss_hermite.parquet")
+    assert (prop["valid"] == (prop["failure"] == "")).all()
+    # where d/sigma_d > 8 the semi-analytic reference and MC agree within their standard errors
+    agree = m[(m["d_over_sigma_d"] > 8) & (m["method"] == "linearised")]
+    assert np.all(np.abs(agree["mc_minus_ref_z_in_se"]) < 4.5), agree["mc_minus_ref_z_in_se"]
     meta = __import__("pyarrow.parquet", fromlist=["x"]).read_schema(ci_run / "results/montecarlo/depth.parquet").metadata
     prov = __import__("json").loads(meta[b"stereo_uq.provenance"])
     assert prov["package_versions"]["numpy"] == np.__version__ and "config_hash" in prov

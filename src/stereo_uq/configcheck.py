@@ -21,20 +21,18 @@ def check_config(config: dict) -> dict[str, object]:
     scenario is in front of both cameras and inside both images.
     """
     m = config["montecarlo"]
-    K = mc.block_sizes(m["samples"], m["block_size"]).size
-    if K < m["groups"]:
-        raise ValueError(
-            f"montecarlo.samples / montecarlo.block_size gives {K} block(s), fewer than montecarlo.groups = {m['groups']}"
-        )
-    if m["shards"] > K:
-        raise ValueError(f"montecarlo.shards = {m['shards']} exceeds the {K} blocks of samples / block_size")
+    for name, sc in config["scenarios"].items():
+        key = f"scenarios.{name}.samples" if "samples" in sc else "montecarlo.samples"
+        K = mc.block_sizes(sc.get("samples", m["samples"]), m["block_size"]).size
+        if K < m["groups"]:
+            raise ValueError(
+                f"{key} / montecarlo.block_size gives {K} block(s), fewer than montecarlo.groups = {m['groups']}"
+            )
+        if m["shards"] > K:
+            raise ValueError(f"montecarlo.shards = {m['shards']} exceeds the {K} blocks of {key} / montecarlo.block_size")
     ut = config["methods"]["unscented"]
     try:
         unscented_weights(4, ut["alpha"], ut["beta"], ut["kappa"])
     except ValueError as exc:
         raise ValueError(f"methods.unscented: {exc}") from None
-    if config["metrics"]["coverage_samples"] > m["samples"]:
-        raise ValueError(
-            f"metrics.coverage_samples = {config['metrics']['coverage_samples']} exceeds montecarlo.samples = {m['samples']}"
-        )
     return {name: build_scene(name, config) for name in config["scenarios"]}

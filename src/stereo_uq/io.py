@@ -41,7 +41,7 @@ __all__ = [
     "vec_columns",
 ]
 
-SCHEMA_VERSION = "1"
+SCHEMA_VERSION = "2"
 AXES = ("x", "y", "z")
 #: Upper-triangle pairs of a 3x3 covariance, in the stored column order.
 COV_PAIRS = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
@@ -104,7 +104,8 @@ SCHEMAS: dict[str, list[tuple[str, pa.DataType]]] = {
     "propagated": [("point_id", pa.int64()), ("method", pa.string()), ("variant", pa.string())]
     + _f(vec_columns("mean"))
     + _f(cov_columns("cov"))
-    + _f(["seconds_per_point"]),
+    + _f(["seconds_per_point"])
+    + [("valid", pa.bool_()), ("failure", pa.string())],
 }
 
 

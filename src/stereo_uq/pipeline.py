@@ -17,13 +17,17 @@ import pandas as pd
 from . import io
 from . import montecarlo as mc
 from .metrics import metrics_with_uncertainty
-from .propagate import PROPAGATORS
+from .propagate import PROPAGATORS, unscented
+from .reference import rectified_moments
 from .scenes import model_of, pixel_covariance, scenario_key
 
 __all__ = [
     "setup_logging", "shard_blocks", "scene_inputs", "rig_groups", "mc_shard", "mc_merge",
-    "mc_from_tables", "propagate_scene", "scene_metrics", "RIG_COLUMNS",
+    "mc_from_tables", "propagate_scene", "scene_metrics", "ut_parameter_study", "REFERENCE_D_MIN_PX", "RIG_COLUMNS",
 ]
+
+#: Disparity truncation of the semi-analytic reference moments (pixels); the MC rejects d <= 0.
+REFERENCE_D_MIN_PX = 1e-3
 
 log = logging.getLogger("stereo_uq")
 
@@ -156,29 +160,49 @@ def propagate_scene(scene: pd.DataFrame, method: str, params: dict, variant: str
     """Propagate every point of a scene with one method (table ``propagated``).
 
     ``seconds_per_point`` is the wall-clock time of the vectorised call for the
-    point's rig group divided by the group size (best of 3 repeats).
+    point's rig group divided by the group size (best of 3 repeats). Where the
+    method is undefined at a point (it raises ``ValueError``, e.g. a sigma point
+    or quadrature node with d <= 0) the row has ``valid = False``, the reason
+    in ``failure``, and NaN moments; the other points are unaffected.
     """
     if method not in PROPAGATORS:
         raise ValueError(f"unknown method {method!r}; known: {sorted(PROPAGATORS)}")
     fn, needs = PROPAGATORS[method]
     pids, mu, cov = scene_inputs(scene)
-    mean_y = np.empty((len(scene), 3))
-    cov_y = np.empty((len(scene), 3, 3))
+    mean_y = np.full((len(scene), 3), np.nan)
+    cov_y = np.full((len(scene), 3, 3), np.nan)
     secs = np.empty(len(scene))
+    failure = np.full(len(scene), "", dtype=object)
     for rows, model in rig_groups(scene):
         kw = {k: model.derivative(k) for k in needs}
         kw.update(params)
-        best = np.inf
-        for _ in range(3):
-            t0 = time.perf_counter()
-            m, C = fn(model.triangulate, mu[rows], cov[rows], **kw)
-            best = min(best, time.perf_counter() - t0)
-        mean_y[rows], cov_y[rows], secs[rows] = m, C, best / rows.size
+        call = lambda r: fn(model.triangulate, mu[r], cov[r], **kw)  # noqa: E731
+        try:
+            best = np.inf
+            for _ in range(3):
+                t0 = time.perf_counter()
+                m, C = call(rows)
+                best = min(best, time.perf_counter() - t0)
+            mean_y[rows], cov_y[rows], secs[rows] = m, C, best / rows.size
+        except ValueError:
+            # the method is undefined at some point (e.g. an evaluation point with d <= 0):
+            # isolate those points and record why, instead of failing the whole scenario
+            for r in rows:
+                t0 = time.perf_counter()
+                try:
+                    m, C = call(np.array([r]))
+                    mean_y[r], cov_y[r] = m[0], C[0]
+                except ValueError as exc:
+                    failure[r] = str(exc).replace("point(s) [0]", f"point {int(pids[r])}")
+                    log.warning("%s undefined at point %d: %s", method, pids[r], failure[r])
+                secs[r] = time.perf_counter() - t0
     out = pd.DataFrame({"point_id": pids, "method": method, "variant": variant})
     for a, c in enumerate(io.vec_columns("mean")):
         out[c] = mean_y[:, a]
     out = out.assign(**io.cov_to_columns(cov_y, "cov"))
     out["seconds_per_point"] = secs
+    out["valid"] = failure == ""
+    out["failure"] = failure.astype(str)
     return out
 
 
@@ -187,6 +211,8 @@ def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFr
                   coverage_samples: int, level: float) -> pd.DataFrame:
     """Every metric per point x method (and variant) with its MC uncertainty.
 
+    Rows where the method is undefined (``valid = False`` in its propagated
+    table) have ``method_valid = False`` and NaN metrics.
     Moment metrics carry jackknife standard errors (``*_se``); coverage is the
     fraction of the run's first ``coverage_samples`` samples (re-drawn with the
     same seeds) inside the method's ``level`` ellipsoid, with its binomial s.e.
@@ -199,10 +225,16 @@ def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFr
         raise ValueError(f"scenario {name}: Monte Carlo table does not match the scene's points")
     prop = pd.concat(propagated, ignore_index=True).sort_values(["method", "variant", "point_id"], kind="stable")
     keys = list(dict.fromkeys(zip(prop["method"], prop["variant"])))
-    gauss = {}
+    gauss, valid = {}, {}
     for method, variant in keys:
         p = prop[(prop["method"] == method) & (prop["variant"] == variant)]
-        gauss[(method, variant)] = (p[io.vec_columns("mean")].to_numpy(), io.cov_from_columns(p, "cov"))
+        valid[(method, variant)] = p["valid"].to_numpy()
+        gm, gc = np.array(p[io.vec_columns("mean")].to_numpy()), io.cov_from_columns(p, "cov")
+        # invalid rows get a placeholder Gaussian (the MC one) so that batched code runs;
+        # every metric of such a row is then replaced by NaN with method_valid = False
+        gm[~valid[(method, variant)]] = res.mean[~valid[(method, variant)]]
+        gc[~valid[(method, variant)]] = res.cov[~valid[(method, variant)]]
+        gauss[(method, variant)] = (gm, gc)
     # sample diagnostics, rig group by rig group
     N = len(scene)
     coverage = {k: np.empty(N) for k in keys}
@@ -219,8 +251,15 @@ def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFr
         n_cov[rows], quant[rows] = d["n"], d["depth_quantiles_m"]
         inv_mean[rows], inv_std[rows] = d["inv_depth_mean"], d["inv_depth_std"]
     frames = []
-    base = scene[["point_id", "sweep", "sweep_value", "x_true_m", "z_true_m", "d_over_sigma_d", "sigma_px",
-                  "baseline_m", "focal_px"]].reset_index(drop=True)
+    base = scene[["point_id", "sweep", "sweep_value", "geometry", "x_true_m", "z_true_m", "d_over_sigma_d",
+                  "sigma_px", "baseline_m", "focal_px"]].reset_index(drop=True)
+    # semi-analytic reference (rectified rigs only): where do MC and quadrature agree?
+    ref_mean, ref_std = np.full(N, np.nan), np.full(N, np.nan)
+    ref_ok = (scene["geometry"] == "rectified").to_numpy()
+    for rows, model in rig_groups(scene):
+        if model.geometry == "rectified":
+            rm, rc, _ = rectified_moments(model.rectified, mu[rows], cov[rows], d_min=REFERENCE_D_MIN_PX)
+            ref_mean[rows], ref_std[rows] = rm[:, 2], np.sqrt(rc[:, 2, 2])
     for k in keys:
         m, C = gauss[k]
         met = metrics_with_uncertainty(m, C, res)
@@ -231,17 +270,52 @@ def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFr
             df[col] = v
         df["coverage"] = coverage[k]
         df["coverage_se"] = np.sqrt(np.clip(coverage[k] * (1 - coverage[k]), 1e-300, None) / n_cov)
+        v = valid[k]
+        df["method_valid"] = v
+        for col in list(met) + ["coverage", "coverage_se"]:
+            df.loc[~v, col] = np.nan
         df["coverage_level"] = level
         df["coverage_samples"] = n_cov
         df["mc_mean_z_m"] = res.mean[:, 2]
         df["mc_mean_z_se_m"] = res.mean_se[:, 2]
         df["mc_std_z_m"] = np.sqrt(res.cov[:, 2, 2])
-        df["method_mean_z_m"] = m[:, 2]
-        df["method_std_z_m"] = np.sqrt(C[:, 2, 2])
+        df["method_mean_z_m"] = np.where(v, m[:, 2], np.nan)
+        df["method_std_z_m"] = np.where(v, np.sqrt(C[:, 2, 2]), np.nan)
         df["rejected_fraction"] = res.rejected_fraction
         df["moments_unstable"] = mc_df.sort_values("point_id")["moments_unstable"].to_numpy()
         df["depth_q025_m"], df["depth_median_m"], df["depth_q975_m"] = quant.T
+        df["ref_available"] = ref_ok
+        df["ref_mean_z_m"], df["ref_std_z_m"] = ref_mean, ref_std
+        df["mc_minus_ref_z_in_se"] = (res.mean[:, 2] - ref_mean) / res.mean_se[:, 2]
         df["inv_depth_mean_per_m"], df["inv_depth_std_per_m"] = inv_mean, inv_std
         frames.append(df)
     return pd.concat(frames, ignore_index=True)
 
+
+
+def ut_parameter_study(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFrame, alphas, betas,
+                       kappas) -> pd.DataFrame:
+    """The UT on every point for every (alpha, beta, kappa) of the grid, with moment metrics vs MC.
+
+    Combinations with ``n + lambda <= 0`` are skipped (and listed nowhere else:
+    the schema keeps kappa > -4 so none is). Rows: point x combination, with
+    every moment metric of :func:`~stereo_uq.metrics.metrics_with_uncertainty`.
+    """
+    res = mc_from_tables(mc_df, groups_df)
+    pids, mu, cov = scene_inputs(scene)
+    frames = []
+    for a in alphas:
+        for b in betas:
+            for k in kappas:
+                m = np.empty((len(scene), 3))
+                C = np.empty((len(scene), 3, 3))
+                for rows, model in rig_groups(scene):
+                    m[rows], C[rows] = unscented(model.triangulate, mu[rows], cov[rows], a, b, k)
+                met = metrics_with_uncertainty(m, C, res)
+                df = scene[["point_id", "z_true_m", "d_over_sigma_d"]].reset_index(drop=True).copy()
+                df["alpha"], df["beta"], df["kappa"] = float(a), float(b), float(k)
+                df["moments_unstable"] = mc_df.sort_values("point_id")["moments_unstable"].to_numpy()
+                for col, v in met.items():
+                    df[col] = v
+                frames.append(df)
+    return pd.concat(frames, ignore_index=True)

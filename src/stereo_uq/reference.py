@@ -77,7 +77,7 @@ def rectified_moments(stereo: RectifiedStereo, mean, cov, d_min: float = 1e-3, w
         pts = [p for p in (md - sd, md, md + sd) if lo < p < hi]
 
         def E(g):
-            return integrate.quad(lambda d: pdf(d) * g(d), lo, hi, points=pts or None, epsabs=0, epsrel=1e-13, limit=500)[0]
+            return integrate.quad(lambda d: pdf(d) * g(d), lo, hi, points=pts or None, epsabs=0, epsrel=1e-11, limit=500)[0]
 
         P = stats.norm.sf(d_min, md, sd)
         ew = lambda d: mw + gain * (d - md) - np.array([cx, cy])  # noqa: E731  E[(uL - cx, v_bar - cy) | d]

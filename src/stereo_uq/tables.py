@@ -15,7 +15,22 @@ import pandas as pd
 from .io import atomic_path, config_hash
 from .plotting import method_label
 
-__all__ = ["setup_table", "accuracy_summary", "runtime_table", "write_table_files", "DEPTH_BANDS", "latex_escape"]
+__all__ = ["setup_table", "accuracy_summary", "runtime_table", "write_table_files", "DEPTH_BANDS", "latex_escape",
+           "machine_description"]
+
+
+def machine_description() -> str:
+    """CPU model, core count and Python version of this machine."""
+    import os
+    import platform
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as fh:
+            cpu = next((l.split(":", 1)[1].strip() for l in fh if l.startswith("model name")), cpu)
+    except OSError:
+        pass
+    return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}"
 
 #: d / sigma_d bands of the accuracy summary (upper bound inclusive).
 DEPTH_BANDS = ((50.0, np.inf), (20.0, 50.0), (8.0, 20.0), (5.0, 8.0), (0.0, 5.0))
@@ -105,7 +120,8 @@ def runtime_table(propagated: pd.DataFrame, mc_bench: pd.DataFrame, machine: str
         rows.append({"what": method_label(method), "microseconds_per_point": 1e6 * g["seconds_per_point"].median(),
                      "mc_samples_per_second": np.nan, "machine": machine})
     rate = mc_bench["samples"].sum() / mc_bench["s"].sum()
-    rows.append({"what": "Monte Carlo (all shards)", "microseconds_per_point": 1e6 * mc_bench["s"].sum() / mc_bench["points"].sum(),
+    rows.append({"what": "Monte Carlo, all shards (per point of its run)",
+                 "microseconds_per_point": 1e6 * mc_bench["s"].sum() / mc_bench["points"].sum(),
                  "mc_samples_per_second": rate, "machine": machine})
     return pd.DataFrame(rows)
 

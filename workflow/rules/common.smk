@@ -46,6 +46,15 @@ def method_params(wildcards):
     return canonical(dict(config["methods"].get(m, {})) if m in ("unscented", "gauss_hermite") else {})
 
 
+def scenario_samples(wildcards):
+    return config["scenarios"][wildcards.scenario].get("samples", config["montecarlo"]["samples"])
+
+
+def coverage_samples(wildcards):
+    """Coverage and quantiles use the run's first blocks: at most the scenario's samples."""
+    return min(config["metrics"]["coverage_samples"], scenario_samples(wildcards))
+
+
 def scenarios_with_sweep(*sweeps):
     return [s for s in SCENARIOS if config["scenarios"][s]["sweep"] in sweeps]
 
@@ -67,6 +76,17 @@ def metrics_of(*sweeps):
 
 
 DEPTH = scenarios_with_sweep("depth_m")
+RECTIFIED_DEPTH = [s for s in DEPTH if config["scenarios"][s].get("geometry", "rectified") == "rectified"]
+
+
+def regime_inputs():
+    """Thresholds come from the rectified depth sweeps (dense and monotone in d / sigma_d)."""
+    return expand("results/metrics/{scenario}.parquet", scenario=RECTIFIED_DEPTH)
+
+
+def rectified_metrics():
+    return expand("results/metrics/{scenario}.parquet",
+                  scenario=[s for s in SCENARIOS if config["scenarios"][s].get("geometry", "rectified") == "rectified"])
 ILLUSTRATION = dict(
     focal_px=config["rig"]["focal_px"],
     baseline_m=config["rig"]["baseline_m"],
@@ -86,13 +106,19 @@ FIGURES = {
                          if DEPTH else None,
                          {"seed": config["seed"], "block_size": config["montecarlo"]["block_size"],
                           "level": config["metrics"]["coverage_level"]}, "3 Depth"),
-    "bias_vs_depth": ({"metrics": metrics_of("depth_m")}, {}, "3 Depth"),
+    "bias_vs_depth": ({"metrics": expand("results/metrics/{scenario}.parquet", scenario=RECTIFIED_DEPTH)}, {}, "3 Depth"),
     "covariance_error_vs_depth": ({"metrics": metrics_of("depth_m")}, {}, "3 Depth"),
     "divergence_vs_depth": ({"metrics": metrics_of("depth_m")}, {}, "3 Depth"),
     "coverage_vs_depth": ({"metrics": metrics_of("depth_m")},
                           {"trust_coverage_min": config["metrics"]["trust_coverage_min"]}, "3 Depth"),
     "error_vs_noise": ({"metrics": metrics_of("sigma_px")}, {}, "4 Noise and rig"),
     "error_vs_baseline": ({"metrics": metrics_of("baseline_m")}, {}, "4 Noise and rig"),
+    "regime_map": ({"metrics": rectified_metrics(), "thresholds": "results/regime/thresholds.parquet"}
+                   if RECTIFIED_DEPTH else None,
+                   {"coverage_min": config["metrics"]["trust_coverage_min"], "kl_max": config["metrics"]["trust_kl_max"]},
+                   "5 Regime map"),
+    "ut_parameters": ({"study": expand("results/ut_parameters/{scenario}.parquet", scenario=RECTIFIED_DEPTH)},
+                      {}, "6 UT parameters"),
 }
 FIGURES = {k: v for k, v in FIGURES.items() if v[0] is not None and all(v[0].values())}
 
@@ -102,7 +128,7 @@ def figure_targets():
 
 
 def table_targets():
-    names = ["setup"] + (["accuracy_summary"] if DEPTH else [])
+    names = ["setup", "runtime"] + (["accuracy_summary", "regime_map"] if RECTIFIED_DEPTH else [])
     return [f"report/tables/{n}.{ext}" for n in names for ext in ("csv", "tex")]
 
 

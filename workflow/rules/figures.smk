@@ -52,7 +52,7 @@ rule table_setup:
 
 rule table_accuracy_summary:
     input:
-        metrics=metrics_of("depth_m"),
+        metrics=regime_inputs(),
     output:
         csv="report/tables/accuracy_summary.csv",
         tex="report/tables/accuracy_summary.tex",
@@ -68,6 +68,46 @@ rule table_accuracy_summary:
         provenance=canonical({"metrics": config["metrics"], "montecarlo": config["montecarlo"], "seed": config["seed"]}),
     script:
         "../../scripts/table_accuracy_summary.py"
+
+
+rule table_regime_map:
+    input:
+        thresholds="results/regime/thresholds.parquet",
+    output:
+        csv="report/tables/regime_map.csv",
+        tex="report/tables/regime_map.tex",
+    log:
+        "logs/tables/regime_map.log",
+    benchmark:
+        "results/benchmarks/tables/regime_map.tsv"
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+    script:
+        "../../scripts/table_regime_map.py"
+
+
+rule table_runtime:
+    input:
+        propagated=expand("results/propagated/{scenario}/{method}.parquet", scenario=SCENARIOS, method=METHODS),
+        scenes=expand("results/scenes/{scenario}.parquet", scenario=SCENARIOS),
+        bench=expand("results/benchmarks/montecarlo_shard/{scenario}/shard-{shard}.tsv", scenario=SCENARIOS, shard=SHARDS),
+    output:
+        csv="report/tables/runtime.csv",
+        tex="report/tables/runtime.tex",
+    log:
+        "logs/tables/runtime.log",
+    benchmark:
+        "results/benchmarks/tables/runtime.tsv"
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+    params:
+        samples={s: config["scenarios"][s].get("samples", config["montecarlo"]["samples"]) for s in SCENARIOS},
+    script:
+        "../../scripts/table_runtime.py"
 
 
 rule figures:

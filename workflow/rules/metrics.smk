@@ -16,9 +16,9 @@ rule metrics:
         runtime=20,
     params:
         seed=config["seed"],
-        samples=config["montecarlo"]["samples"],
+        samples=scenario_samples,
         block_size=config["montecarlo"]["block_size"],
-        coverage_samples=config["metrics"]["coverage_samples"],
+        coverage_samples=coverage_samples,
         coverage_level=config["metrics"]["coverage_level"],
     script:
         "../../scripts/metrics.py"
@@ -27,3 +27,49 @@ rule metrics:
 rule data:
     input:
         data_targets(),
+
+
+rule ut_parameters:
+    input:
+        scene="results/scenes/{scenario}.parquet",
+        moments="results/montecarlo/{scenario}.parquet",
+        groups="results/montecarlo/{scenario}/groups.parquet",
+    output:
+        study="results/ut_parameters/{scenario}.parquet",
+    log:
+        "logs/ut_parameters/{scenario}.log",
+    benchmark:
+        "results/benchmarks/ut_parameters/{scenario}.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    params:
+        alpha=config["methods"]["ut_sweep"]["alpha"],
+        beta=config["methods"]["ut_sweep"]["beta"],
+        kappa=config["methods"]["ut_sweep"]["kappa"],
+    script:
+        "../../scripts/ut_parameters.py"
+
+
+rule regime:
+    input:
+        metrics=regime_inputs(),
+    output:
+        thresholds="results/regime/thresholds.parquet",
+    log:
+        "logs/regime.log",
+    benchmark:
+        "results/benchmarks/regime.tsv"
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+    params:
+        coverage_min=config["metrics"]["trust_coverage_min"],
+        kl_max=config["metrics"]["trust_kl_max"],
+        focal_px=config["rig"]["focal_px"],
+        baseline_m=config["rig"]["baseline_m"],
+        sigma_px=config["noise"]["sigma_px"],
+    script:
+        "../../scripts/regime.py"

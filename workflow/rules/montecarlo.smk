@@ -13,7 +13,7 @@ rule montecarlo_shard:
         runtime=60,
     params:
         seed=config["seed"],
-        samples=config["montecarlo"]["samples"],
+        samples=scenario_samples,
         block_size=config["montecarlo"]["block_size"],
         shards=config["montecarlo"]["shards"],
         fail_shard=config["testing"]["fail_shard"],
@@ -36,7 +36,7 @@ rule montecarlo_merge:
         mem_mb=1000,
         runtime=10,
     params:
-        samples=config["montecarlo"]["samples"],
+        samples=scenario_samples,
         block_size=config["montecarlo"]["block_size"],
         groups=config["montecarlo"]["groups"],
         unstable_rel_se=config["metrics"]["unstable_rel_se"],

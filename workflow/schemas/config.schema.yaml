@@ -96,6 +96,15 @@ properties:
           alpha: {type: number, exclusiveMinimum: 0, maximum: 10, default: 1.0, description: "Spread of the sigma points."}
           beta: {type: number, default: 2.0, description: "Prior knowledge of the distribution (2 is optimal for Gaussians)."}
           kappa: {type: number, default: 0.0, description: "Secondary scaling; n + lambda = alpha^2 (n + kappa) must be > 0."}
+      ut_sweep:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: The UT parameter study (figure ut_parameters) on every depth sweep.
+        properties:
+          alpha: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 1, default: [0.001, 0.01, 0.1, 0.3, 0.5, 1.0, 1.5, 2.0], description: "Values of alpha."}
+          beta: {type: array, items: {type: number}, minItems: 1, default: [0.0, 2.0], description: "Values of beta."}
+          kappa: {type: array, items: {type: number, exclusiveMinimum: -4}, minItems: 1, default: [-1.0, 0.0, 2.0], description: "Values of kappa (> -4 so that n + lambda > 0)."}
       gauss_hermite:
         type: object
         additionalProperties: false
@@ -141,6 +150,7 @@ properties:
                 spacing: {enum: [linear, log], default: linear}
         set: {$ref: "#/definitions/point_params"}
         geometry: {enum: [rectified, distorted, verged_dlt, verged_midpoint, verged_rectified], default: rectified, description: "Measurement model."}
+        samples: {type: integer, minimum: 1000, description: "Monte Carlo samples per point for this scenario (default montecarlo.samples); for slow geometries."}
   report:
     type: object
     additionalProperties: false

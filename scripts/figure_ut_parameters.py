@@ -1,0 +1,48 @@
+"""Figure `ut_parameters`: the UT's error over alpha, beta and kappa on the depth sweep.
+
+Left: KL(MC || UT) averaged over the depth points with 5 < d/sigma_d <= 20 (the non-linear but
+MC-stable range); right: the sigma_Z ratio there. Error bars: MC standard error of the average.
+Inputs: results/ut_parameters/{depth sweeps}.parquet. Outputs: report/figures/ut_parameters.pdf/.png.
+"""
+
+import numpy as np
+import matplotlib.pyplot as plt
+
+from stereo_uq import plotting
+
+
+def main(study_paths, pdf, png):
+    plotting.use_style()
+    df = plotting.load_tables(study_paths, "ut_parameters")
+    band = df[(df["d_over_sigma_d"] > 5) & (df["d_over_sigma_d"] <= 20) & ~df["moments_unstable"]]
+    if band.empty:  # small configs: fall back to every stable point
+        band = df[~df["moments_unstable"]]
+    fig, axes = plt.subplots(1, 2, figsize=(7.0, 2.9))
+    styles = ["-", "--", ":", "-."]
+    colours = plt.get_cmap("viridis")(np.linspace(0, 0.85, df["kappa"].nunique()))
+    for bi, (beta, gb) in enumerate(band.groupby("beta")):
+        for ki, (kappa, g) in enumerate(gb.groupby("kappa")):
+            agg = g.groupby("alpha").agg(kl=("kl_mc_method_nats", "mean"), std=("std_ratio_z", "mean"),
+                                          kl_se=("kl_mc_method_nats_se", lambda s: np.sqrt((s**2).sum()) / len(s)),
+                                          std_se=("std_ratio_z_se", lambda s: np.sqrt((s**2).sum()) / len(s)))
+            kw = dict(color=colours[ki], ls=styles[bi % 4], marker="o", ms=3,
+                      label=fr"$\beta$={beta:g}, $\kappa$={kappa:g}")
+            axes[0].errorbar(agg.index, agg["kl"], yerr=agg["kl_se"], **kw)
+            axes[1].errorbar(agg.index, agg["std"], yerr=agg["std_se"], **kw)
+    axes[0].set_yscale("log")
+    axes[0].set_ylabel("mean KL(MC || UT) [nats]")
+    axes[1].axhline(1.0, color="k", lw=0.8)
+    axes[1].set_ylabel(r"mean $\sigma_Z$ UT / $\sigma_Z$ MC")
+    for ax in axes:
+        ax.set_xscale("log")
+        ax.set_xlabel(r"UT spread $\alpha$")
+    axes[1].legend(fontsize=6, ncol=2)
+    lo, hi = band["d_over_sigma_d"].min(), band["d_over_sigma_d"].max()
+    fig.suptitle(f"UT parameters on {band['point_id'].nunique()} depth points with d/$\\sigma_d$ in "
+                 f"[{lo:.3g}, {hi:.3g}]", fontsize=9)
+    fig.tight_layout()
+    plotting.save_figure(fig, pdf, png)
+
+
+if "snakemake" in globals():
+    main(list(snakemake.input.study), snakemake.output.pdf, snakemake.output.png)

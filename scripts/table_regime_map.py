@@ -1,0 +1,25 @@
+"""Table `regime_map`: per method and criterion, the d/sigma_d below which the method is not trusted,
+its MC interval, and the corresponding depths on the configured rig.
+
+Input: results/regime/thresholds.parquet. Outputs: report/tables/regime_map.csv/.tex.
+"""
+
+from stereo_uq import io
+from stereo_uq.plotting import method_label
+from stereo_uq.tables import write_table_files
+
+
+def main(thresholds_path, csv_path, tex_path):
+    thr, prov = io.read_table(thresholds_path, "regime")
+    df = thr.assign(method=[method_label(m, v) for m, v in zip(thr["method"], thr["variant"])]).drop(columns=["variant"])
+    df = df[["method", "criterion", "limit", "threshold", "threshold_low", "threshold_high", "depth_m",
+             "depth_low_m", "depth_high_m", "status"]]
+    write_table_files(df, csv_path, tex_path,
+                      "Trust thresholds: below d/sigma_d = threshold (interval: MC +- 1 s.e.) the method's coverage "
+                      "or KL(MC || method) fails its limit; depths for the configured rig and noise "
+                      "(depth_low/high: from the interval ends).",
+                      "tab:stereo-uq-regime", prov, sources=[thresholds_path])
+
+
+if "snakemake" in globals():
+    main(snakemake.input.thresholds, snakemake.output.csv, snakemake.output.tex)

@@ -1,0 +1,24 @@
+"""Rule `ut_parameters`: the UT over a grid of (alpha, beta, kappa) on one depth sweep, against MC.
+
+Inputs: the scene, MC moments and groups. Output: results/ut_parameters/{scenario}.parquet
+(table `ut_parameters`: point x combination, moment metrics with jackknife s.e.).
+"""
+
+from stereo_uq import io
+from stereo_uq.pipeline import setup_logging, ut_parameter_study
+
+
+def main(scene_path, moments_path, groups_path, out_path, alpha, beta, kappa, log_path=None):
+    log = setup_logging(log_path)
+    scene, _ = io.read_table(scene_path, "scene")
+    moments, _ = io.read_table(moments_path, "montecarlo")
+    groups, _ = io.read_table(groups_path, "mc_groups")
+    df = ut_parameter_study(scene, moments, groups, alpha, beta, kappa)
+    io.write_table(df, out_path, "ut_parameters", io.provenance({"alpha": alpha, "beta": beta, "kappa": kappa}))
+    log.info("%d UT parameter combinations on %d points", len(alpha) * len(beta) * len(kappa), len(scene))
+
+
+if "snakemake" in globals():
+    p = snakemake.params
+    main(snakemake.input.scene, snakemake.input.moments, snakemake.input.groups, snakemake.output.study,
+         p.alpha, p.beta, p.kappa, snakemake.log[0])
