@@ -1,0 +1,5 @@
+import sys
+
+from .advise import main
+
+sys.exit(main())
