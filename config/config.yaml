@@ -81,22 +81,22 @@ scenarios:
     geometry: distorted
     values: {start: 3.0, stop: 120.0, num: 8, spacing: log}
     set: {lateral_m: 3.0}
-    samples: 1000000
+    samples: 1048576
   verged_dlt:
     description: Depth sweep on a 2 degree toed-in pair, linear DLT triangulation.
     sweep: depth_m
     geometry: verged_dlt
     values: {start: 3.0, stop: 120.0, num: 8, spacing: log}
-    samples: 500000
+    samples: 1048576
   verged_midpoint:
     description: The same toed-in pair, midpoint triangulation.
     sweep: depth_m
     geometry: verged_midpoint
     values: {start: 3.0, stop: 120.0, num: 8, spacing: log}
-    samples: 1000000
+    samples: 1048576
   verged_rectified:
     description: The same toed-in pair rectified first, then rectified triangulation.
     sweep: depth_m
     geometry: verged_rectified
     values: {start: 3.0, stop: 120.0, num: 8, spacing: log}
-    samples: 1000000
+    samples: 1048576

@@ -10,7 +10,7 @@ def main(config, csv_path, tex_path):
     df = setup_table(config)
     write_table_files(df, csv_path, tex_path,
                       "Experimental setup. Every value is an assumption: the chapter's own settings are not available.",
-                      "tab:stereo-uq-setup", config, sources=["config"])
+                      "tab:stereo-uq-setup", config, sources=["config"], column_format="p{2.1cm}p{3.3cm}p{2.6cm}lp{5.2cm}")
 
 
 if "snakemake" in globals():

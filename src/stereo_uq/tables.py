@@ -36,10 +36,14 @@ def machine_description() -> str:
 DEPTH_BANDS = ((50.0, np.inf), (20.0, 50.0), (8.0, 20.0), (5.0, 8.0), (0.0, 5.0))
 
 
+_LATEX = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "_": r"\_", "#": r"\#", "$": r"\$", "{": r"\{",
+          "}": r"\}", "^": r"\^{}", "~": r"\textasciitilde{}", "σ": r"$\sigma$", "±": r"$\pm$", "≤": r"$\leq$",
+          "≥": r"$\geq$"}
+
+
 def latex_escape(s: str) -> str:
-    for a, b in (("\\", r"\textbackslash{}"), ("&", r"\&"), ("%", r"\%"), ("_", r"\_"), ("#", r"\#"), ("$", r"\$")):
-        s = s.replace(a, b)
-    return s
+    """Escape LaTeX specials and typeset the few non-ASCII symbols used in labels ("σd" -> sigma_d)."""
+    return "".join(_LATEX.get(ch, ch) for ch in s.replace("σd", "\0")).replace("\0", r"$\sigma_d$")
 
 
 def setup_table(config: dict) -> pd.DataFrame:
@@ -133,7 +137,7 @@ def _fmt_pm(v, se):
 
 
 def write_table_files(df: pd.DataFrame, csv_path, tex_path, caption: str, label: str, provenance: dict,
-                      pm: dict | None = None, sources=()):
+                      pm: dict | None = None, sources=(), column_format: str | None = None):
     """Write ``df`` as CSV (full precision) and booktabs LaTeX (via pandas Styler).
 
     ``pm`` maps a display column name to ``(value_col, se_col)``: in LaTeX the
@@ -149,12 +153,11 @@ def write_table_files(df: pd.DataFrame, csv_path, tex_path, caption: str, label:
         show[v] = [_fmt_pm(a, b) for a, b in zip(df[v], df[se])]
         show = show.drop(columns=[se]).rename(columns={v: name})
 
-    def tex_text(x):  # escape LaTeX specials, then typeset the few Unicode symbols we use
-        return latex_escape(x).replace("σd", r"$\sigma_d$").replace("±", r"$\pm$").replace("≤", r"$\leq$")
-
-    show.columns = [tex_text(str(c)) for c in show.columns]
-    show = show.map(lambda x: tex_text(x) if isinstance(x, str) else x)
+    show.columns = [latex_escape(str(c)) for c in show.columns]
+    show = show.map(lambda x: latex_escape(x) if isinstance(x, str) else x)
     tex = show.style.hide(axis="index").format(precision=4).to_latex(
-        hrules=True, caption=latex_escape(caption), label=label, position="htbp", position_float="centering")
+        hrules=True, caption=latex_escape(caption), label=label, position="htbp", position_float="centering",
+        column_format=column_format)
+    tex = tex.replace("\\begin{tabular}", "\\small\n\\begin{tabular}", 1)
     with atomic_path(tex_path) as tmp:
         Path(tmp).write_text(f"% {header}\n% provenance: {json.dumps(provenance, sort_keys=True, default=str)[:2000]}\n{tex}")

@@ -132,5 +132,9 @@ def table_targets():
     return [f"report/tables/{n}.{ext}" for n in names for ext in ("csv", "tex")]
 
 
+def chapter_targets():
+    return ["report/chapter3_results.tex"] if RECTIFIED_DEPTH else []
+
+
 def all_targets():
-    return data_targets() + figure_targets() + table_targets()
+    return data_targets() + figure_targets() + table_targets() + chapter_targets()

@@ -114,3 +114,38 @@ rule figures:
     input:
         figure_targets(),
         table_targets(),
+        chapter_targets(),
+
+
+rule chapter_results:
+    input:
+        thresholds="results/regime/thresholds.parquet",
+        metrics=regime_inputs(),
+        mc=expand("results/montecarlo/{scenario}.parquet", scenario=RECTIFIED_DEPTH),
+        figures=figure_targets(),
+        tables=table_targets(),
+    output:
+        tex="report/chapter3_results.tex",
+    log:
+        "logs/chapter_results.log",
+    benchmark:
+        "results/benchmarks/chapter_results.tsv"
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+    params:
+        figures=list(FIGURES),
+        captions={n: open(workflow.source_path(f"../report/{n}.rst")).read() for n in FIGURES},
+        tables=[t.split("/")[-1][:-4] for t in table_targets() if t.endswith(".tex")],
+        settings=canonical(dict(
+            focal_px=config["rig"]["focal_px"],
+            baseline_m=config["rig"]["baseline_m"],
+            sigma_px=config["noise"]["sigma_px"],
+            samples=config["montecarlo"]["samples"],
+            coverage_level=config["metrics"]["coverage_level"],
+            coverage_min=config["metrics"]["trust_coverage_min"],
+            kl_max=config["metrics"]["trust_kl_max"],
+        )),
+    script:
+        "../../scripts/chapter_results.py"
