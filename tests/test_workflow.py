@@ -142,3 +142,50 @@ def test_lint_has_no_findings_but_software_deployment(tmp_path):
     findings = [l.strip() for l in (out.stdout + out.stderr).splitlines() if l.strip().startswith("* ")]
     assert findings, "lint printed nothing to check"
     assert all("conda environment or container" in f for f in findings), findings
+
+
+def test_chapter_fragment_and_report(ci_run, tmp_path):
+    tex = (ci_run / "report" / "chapter3_results.tex").read_text()
+    for name in FIGURES:
+        assert f"figures/{name}.pdf" in tex
+    for name in TABLES:
+        assert f"tables/{name}.tex" in tex
+    assert "\\providecommand{\\SUQLinCoverageDepthM}{" in tex and "\\providecommand{\\SUQSibleyRatio}{" in tex
+    assert all(ord(ch) < 128 for ch in tex), "non-ASCII characters in the LaTeX fragment"
+    out = snakemake(ci_run, "--report", "report/report.html", "--configfile", "config/ci.yaml")
+    html = (ci_run / "report" / "report.html").read_text(errors="replace")
+    assert "Regime map" in html and "regime_map.png" in html, out.stdout[-2000:]
+
+
+def test_fragment_compiles_with_pdflatex(ci_run):
+    import os
+    import shutil
+    import subprocess
+
+    if shutil.which("pdflatex") is None:
+        if os.environ.get("CI"):
+            pytest.fail("pdflatex is not installed on CI (.ci/run installs texlive-latex-base)")
+        pytest.skip("pdflatex not installed (.ci/run installs it)")
+    report = ci_run / "report"
+    (report / "wrapper.tex").write_text(
+        "\\documentclass{article}\n\\usepackage[margin=2cm]{geometry}\n\\usepackage{graphicx}\n"
+        "\\usepackage{booktabs}\n\\begin{document}\n\\input{chapter3_results}\n\\end{document}\n")
+    proc = subprocess.run(["pdflatex", "-interaction=nonstopmode", "-halt-on-error", "wrapper.tex"], cwd=report,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout[-3000:]
+    assert (report / "wrapper.pdf").stat().st_size > 50_000
+    assert "Undefined control sequence" not in proc.stdout
+
+
+def test_figures_target_redraws_without_monte_carlo(ci_run):
+    fig = ci_run / "report" / "figures" / "coverage_vs_depth.png"
+    fig.unlink()
+    out = snakemake(ci_run, "figures", "--cores", "2", "--configfile", "config/ci.yaml").stdout
+    assert fig.exists()
+    assert "montecarlo_shard" not in out and "rule propagate" not in out and "rule metrics" not in out
+    # editing one plotting script reruns only its figure (and the fragment that lists the figures)
+    script = ci_run / "scripts" / "figure_bias_vs_depth.py"
+    script.write_text(script.read_text() + "\n# edited\n")
+    dry = snakemake(ci_run, "-n", "--configfile", "config/ci.yaml").stdout
+    rules = set(re.findall(r"^rule (\w+):", dry, re.M)) | set(re.findall(r"^localrule (\w+):", dry, re.M))
+    assert rules <= {"figure_bias_vs_depth", "chapter_results", "all"} and "figure_bias_vs_depth" in rules, rules

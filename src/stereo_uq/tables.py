@@ -38,7 +38,7 @@ DEPTH_BANDS = ((50.0, np.inf), (20.0, 50.0), (8.0, 20.0), (5.0, 8.0), (0.0, 5.0)
 
 _LATEX = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "_": r"\_", "#": r"\#", "$": r"\$", "{": r"\{",
           "}": r"\}", "^": r"\^{}", "~": r"\textasciitilde{}", "σ": r"$\sigma$", "±": r"$\pm$", "≤": r"$\leq$",
-          "≥": r"$\geq$"}
+          "≥": r"$\geq$", "<": r"$<$", ">": r"$>$", "|": r"\textbar{}"}
 
 
 def latex_escape(s: str) -> str:
@@ -155,9 +155,13 @@ def write_table_files(df: pd.DataFrame, csv_path, tex_path, caption: str, label:
 
     show.columns = [latex_escape(str(c)) for c in show.columns]
     show = show.map(lambda x: latex_escape(x) if isinstance(x, str) else x)
-    tex = show.style.hide(axis="index").format(precision=4).to_latex(
+    tex = show.style.hide(axis="index").format(precision=4, na_rep="--").to_latex(
         hrules=True, caption=latex_escape(caption), label=label, position="htbp", position_float="centering",
         column_format=column_format)
-    tex = tex.replace("\\begin{tabular}", "\\small\n\\begin{tabular}", 1)
+    if show.shape[1] > 6:  # wide tables are scaled to the text width
+        tex = tex.replace("\\begin{tabular}", "\\resizebox{\\linewidth}{!}{%\n\\begin{tabular}", 1)
+        tex = tex.replace("\\end{tabular}", "\\end{tabular}}", 1)
+    else:
+        tex = tex.replace("\\begin{tabular}", "\\small\n\\begin{tabular}", 1)
     with atomic_path(tex_path) as tmp:
         Path(tmp).write_text(f"% {header}\n% provenance: {json.dumps(provenance, sort_keys=True, default=str)[:2000]}\n{tex}")
