@@ -24,6 +24,27 @@ include: "workflow/rules/metrics.smk"
 include: "workflow/rules/figures.smk"
 
 
+# Cheap rules run where snakemake runs, also under a cluster executor; Monte Carlo shards
+# and metrics are the cluster's work.
+localrules:
+    all,
+    data,
+    figures,
+    scenes,
+    propagate,
+    montecarlo_merge,
+    ut_parameters,
+    regime,
+    table_setup,
+    table_accuracy_summary,
+    table_regime_map,
+    table_runtime,
+    chapter_results,
+
+
+workflow.localrules(*(f"figure_{name}" for name in FIGURES))
+
+
 rule all:
     input:
         all_targets(),

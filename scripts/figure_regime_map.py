@@ -28,7 +28,7 @@ def main(metrics_paths, thresholds_path, pdf, png, coverage_min, kl_max):
                 ax.errorbar(gs["d_over_sigma_d"], gs[col], yerr=gs[se], ls="none", marker=MARKERS.get(sweep, "x"),
                             ms=3, color=c, alpha=0.8)
             t = thr[(thr["method"] == method) & (thr["variant"] == variant) & (thr["criterion"] == crit)].iloc[0]
-            if t["status"] == "crossed":
+            if t["status"].startswith(("crossed", "limited")):
                 ax.axvspan(t["threshold_low"], t["threshold_high"], color=c, alpha=0.15, lw=0)
                 ax.axvline(t["threshold"], color=c, lw=1.0, ls="--")
             ax.plot([], [], color=c, marker="o", ms=3, label=plotting.method_label(method, variant))

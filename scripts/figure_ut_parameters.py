@@ -14,6 +14,9 @@ from stereo_uq import plotting
 def main(study_paths, pdf, png):
     plotting.use_style()
     df = plotting.load_tables(study_paths, "ut_parameters")
+    # points where every combination is defined, so each average is over the same points
+    defined = df.groupby("point_id")["method_valid"].transform("all")
+    df = df[defined]
     band = df[(df["d_over_sigma_d"] > 5) & (df["d_over_sigma_d"] <= 20) & ~df["moments_unstable"]]
     if band.empty:  # small configs: fall back to every stable point
         band = df[~df["moments_unstable"]]

@@ -9,11 +9,12 @@ from stereo_uq import io
 from stereo_uq.pipeline import mc_shard, setup_logging
 
 
-def main(scene_path, out_path, shard, seed, samples, block_size, shards, fail_shard=-1, log_path=None):
+def main(scene_path, out_path, shard, seed, samples, block_size, shards, fail=False, log_path=None):
     log = setup_logging(log_path)
     scene, _ = io.read_table(scene_path, "scene")
-    if shard == fail_shard:
-        raise RuntimeError(f"testing.fail_shard = {fail_shard}: shard {shard} fails on purpose")
+    if fail:
+        log.error("testing.fail_shard = %d: shard %d fails on purpose", shard, shard)
+        raise RuntimeError(f"testing.fail_shard = {shard}: shard {shard} fails on purpose")
     log.info("scenario %s shard %d/%d: %d points x %d samples (block %d)", scene["scenario"].iloc[0],
              shard, shards, len(scene), samples, block_size)
     df = mc_shard(scene, seed, samples, block_size, shards, shard)
@@ -25,4 +26,4 @@ def main(scene_path, out_path, shard, seed, samples, block_size, shards, fail_sh
 if "snakemake" in globals():
     p = snakemake.params
     main(snakemake.input.scene, snakemake.output.shard, int(snakemake.wildcards.shard), p.seed, p.samples,
-         p.block_size, p.shards, p.fail_shard, snakemake.log[0])
+         p.block_size, p.shards, p.fail, snakemake.log[0])

@@ -11,7 +11,7 @@ def test_advise_thresholds_are_consistent_with_a_boundary_check():
     # the UT is trusted at least as far as linearisation
     assert df.loc["unscented", "max_depth_m"] >= df.loc["linearised", "max_depth_m"]
     lin = df.loc["linearised"]
-    assert lin["status"] == "crossed" and 20 < lin["max_depth_m"] < 300
+    assert lin["status"] in ("crossed", "limited by unstable MC moments") and 20 < lin["max_depth_m"] < 300
     # an independent MC run at the boundary sits near the limit of the binding criterion
     if lin["binding_criterion"] == "coverage":
         assert abs(lin["check_coverage"] - 0.9) < 0.03

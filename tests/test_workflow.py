@@ -18,13 +18,6 @@ TABLES = ["setup", "accuracy_summary", "runtime", "regime_map"]
 DATA = ["montecarlo/*.parquet", "propagated/*/*.parquet", "metrics/*.parquet", "scenes/*.parquet"]
 
 
-@pytest.fixture(scope="module")
-def ci_run(tmp_path_factory):
-    project = make_project(tmp_path_factory.mktemp("ci") / "project")
-    snakemake(project, "--cores", "2", "--configfile", "config/ci.yaml")
-    return project
-
-
 def _load_ci():
     from workflow_helpers import ROOT
 

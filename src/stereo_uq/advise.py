@@ -130,7 +130,9 @@ def main(argv=None) -> int:
         elif r.status == "not trusted anywhere in the range":
             text = f"not trusted even at {r.max_depth_m:.1f} m (d/sigma_d = {r.d_over_sigma_d_min:.2g})"
         else:
+            why = ("MC moments unstable beyond: an upper bound" if r.status.startswith("limited")
+                   else f"limited by {r.binding_criterion}")
             text = (f"trusted up to {r.max_depth_m:.1f} m [{r.max_depth_low_m:.1f}, {r.max_depth_high_m:.1f}] "
-                    f"(d/sigma_d >= {r.d_over_sigma_d_min:.2g}, limited by {r.binding_criterion})")
+                    f"(d/sigma_d >= {r.d_over_sigma_d_min:.2g}, {why})")
         print(f"  {r.method:14s} {text}; boundary check: coverage {r.check_coverage:.3f}, KL {r.check_kl_nats:.3g} nats")
     return 0

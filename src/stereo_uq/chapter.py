@@ -49,7 +49,7 @@ def key_numbers(thresholds: pd.DataFrame, depth_metrics: pd.DataFrame, depth_mc:
     for r in thresholds.itertuples():
         base = f"SUQ{METHOD_MACRO.get(r.method, r.method.title())}{'Coverage' if r.criterion == 'coverage' else 'KL'}"
         out[base + "Dsd"] = _fmt(r.threshold)
-        if r.status == "crossed":
+        if r.status.startswith(("crossed", "limited")):
             out[base + "DepthM"] = _fmt(r.depth_m)
             out[base + "DepthRangeM"] = f"{_fmt(r.depth_high_m)}--{_fmt(r.depth_low_m)}"
         elif r.status == "trusted over the whole range":

@@ -41,6 +41,10 @@ def setup_logging(path=None, level=logging.INFO) -> logging.Logger:
     if path:
         handlers.append(logging.FileHandler(path, mode="w"))
     logging.basicConfig(level=level, format="%(asctime)s %(levelname)s %(message)s", handlers=handlers, force=True)
+    import os
+    import platform
+
+    log.info("host %s, SLURM job %s", platform.node(), os.environ.get("SLURM_JOB_ID", "none"))
     return log
 
 
@@ -156,6 +160,34 @@ def mc_from_tables(mc_df: pd.DataFrame, groups_df: pd.DataFrame) -> mc.MonteCarl
         n_used=mc_df["n_used"].to_numpy(), n_rejected=mc_df["n_rejected"].to_numpy(), groups=groups)
 
 
+def _propagate_points(fn, model, mu, cov, rows, kw, pids, mean_y, cov_y, secs, failure, label):
+    """Propagate ``rows`` with ``fn`` into the output arrays; isolate points where it is undefined.
+
+    The vectorised call is timed (best of 3) for ``secs``. If it raises
+    ``ValueError`` (e.g. an evaluation point with d <= 0), every point is
+    retried alone and the failing ones get their reason in ``failure`` and NaN
+    moments; the other points are unaffected.
+    """
+    call = lambda r: fn(model.triangulate, mu[r], cov[r], **kw)  # noqa: E731
+    try:
+        best = np.inf
+        for _ in range(3):
+            t0 = time.perf_counter()
+            m, C = call(rows)
+            best = min(best, time.perf_counter() - t0)
+        mean_y[rows], cov_y[rows], secs[rows] = m, C, best / rows.size
+    except ValueError:
+        for r in rows:
+            t0 = time.perf_counter()
+            try:
+                m, C = call(np.array([r]))
+                mean_y[r], cov_y[r] = m[0], C[0]
+            except ValueError as exc:
+                failure[r] = str(exc).replace("point(s) [0]", f"point {int(pids[r])}")
+                log.warning("%s undefined at point %d: %s", label, pids[r], failure[r])
+            secs[r] = time.perf_counter() - t0
+
+
 def propagate_scene(scene: pd.DataFrame, method: str, params: dict, variant: str = "default") -> pd.DataFrame:
     """Propagate every point of a scene with one method (table ``propagated``).
 
@@ -176,26 +208,7 @@ def propagate_scene(scene: pd.DataFrame, method: str, params: dict, variant: str
     for rows, model in rig_groups(scene):
         kw = {k: model.derivative(k) for k in needs}
         kw.update(params)
-        call = lambda r: fn(model.triangulate, mu[r], cov[r], **kw)  # noqa: E731
-        try:
-            best = np.inf
-            for _ in range(3):
-                t0 = time.perf_counter()
-                m, C = call(rows)
-                best = min(best, time.perf_counter() - t0)
-            mean_y[rows], cov_y[rows], secs[rows] = m, C, best / rows.size
-        except ValueError:
-            # the method is undefined at some point (e.g. an evaluation point with d <= 0):
-            # isolate those points and record why, instead of failing the whole scenario
-            for r in rows:
-                t0 = time.perf_counter()
-                try:
-                    m, C = call(np.array([r]))
-                    mean_y[r], cov_y[r] = m[0], C[0]
-                except ValueError as exc:
-                    failure[r] = str(exc).replace("point(s) [0]", f"point {int(pids[r])}")
-                    log.warning("%s undefined at point %d: %s", method, pids[r], failure[r])
-                secs[r] = time.perf_counter() - t0
+        _propagate_points(fn, model, mu, cov, rows, kw, pids, mean_y, cov_y, secs, failure, method)
     out = pd.DataFrame({"point_id": pids, "method": method, "variant": variant})
     for a, c in enumerate(io.vec_columns("mean")):
         out[c] = mean_y[:, a]
@@ -297,9 +310,11 @@ def ut_parameter_study(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.D
                        kappas) -> pd.DataFrame:
     """The UT on every point for every (alpha, beta, kappa) of the grid, with moment metrics vs MC.
 
-    Combinations with ``n + lambda <= 0`` are skipped (and listed nowhere else:
-    the schema keeps kappa > -4 so none is). Rows: point x combination, with
-    every moment metric of :func:`~stereo_uq.metrics.metrics_with_uncertainty`.
+    The schema keeps kappa > -4, so ``n + lambda > 0`` for every combination.
+    Rows: point x combination, with every moment metric of
+    :func:`~stereo_uq.metrics.metrics_with_uncertainty`; where the UT is
+    undefined (a sigma point with d <= 0, e.g. large alpha far away) the row has
+    ``method_valid = False`` and NaN metrics.
     """
     res = mc_from_tables(mc_df, groups_df)
     pids, mu, cov = scene_inputs(scene)
@@ -307,14 +322,22 @@ def ut_parameter_study(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.D
     for a in alphas:
         for b in betas:
             for k in kappas:
-                m = np.empty((len(scene), 3))
-                C = np.empty((len(scene), 3, 3))
+                N = len(scene)
+                m, C = np.full((N, 3), np.nan), np.full((N, 3, 3), np.nan)
+                secs, failure = np.empty(N), np.full(N, "", dtype=object)
                 for rows, model in rig_groups(scene):
-                    m[rows], C[rows] = unscented(model.triangulate, mu[rows], cov[rows], a, b, k)
+                    _propagate_points(unscented, model, mu, cov, rows, dict(alpha=a, beta=b, kappa=k), pids,
+                                      m, C, secs, failure, f"UT(alpha={a:g}, beta={b:g}, kappa={k:g})")
+                ok = failure == ""
+                # undefined points: placeholder MC moments for the batched metrics, then NaN
+                m[~ok], C[~ok] = res.mean[~ok], res.cov[~ok]
                 met = metrics_with_uncertainty(m, C, res)
+                for col in met:
+                    met[col] = np.where(ok, met[col], np.nan)
                 df = scene[["point_id", "z_true_m", "d_over_sigma_d"]].reset_index(drop=True).copy()
                 df["alpha"], df["beta"], df["kappa"] = float(a), float(b), float(k)
                 df["moments_unstable"] = mc_df.sort_values("point_id")["moments_unstable"].to_numpy()
+                df["method_valid"] = ok
                 for col, v in met.items():
                     df[col] = v
                 frames.append(df)

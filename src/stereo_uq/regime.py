@@ -57,8 +57,11 @@ def trust_thresholds(metrics: pd.DataFrame, coverage_min: float, kl_max: float) 
     ``metrics`` is one sweep (rows: point x method) with ``d_over_sigma_d`` and
     the metric columns of :data:`CRITERIA`. Returns one row per method and
     criterion with ``threshold``, ``threshold_low``, ``threshold_high``,
-    ``limit`` and ``status`` ("crossed", "trusted over the whole range" or
-    "not trusted anywhere in the range").
+    ``limit`` and ``status``: "crossed" (the metric fails its limit), "limited by
+    unstable MC moments" (KL: the next point's MC moments are not converged,
+    so the threshold is an upper bound on the trustworthy d/sigma_d that MC can
+    certify), "crossed (method undefined beyond)", "trusted over the whole range"
+    or "not trusted anywhere in the range".
     """
     rows = []
     limits = {"coverage": coverage_min, "kl": kl_max}
@@ -80,8 +83,14 @@ def trust_thresholds(metrics: pd.DataFrame, coverage_min: float, kl_max: float) 
             pes = y - s if bad == "below" else y + s
             a, b = crossing(x, opt, lim, bad), crossing(x, pes, lim, bad)
             viol = (y < lim) if bad == "below" else (y > lim)
-            status = ("trusted over the whole range" if not viol.any()
-                      else "not trusted anywhere in the range" if viol[np.argmax(x)] else "crossed")
+            if not viol.any():
+                status = "trusted over the whole range"
+            elif viol[np.argmax(x)]:
+                status = "not trusted anywhere in the range"
+            else:  # why the first violation (from the near-linear end) happens
+                first = np.argsort(x)[::-1][np.argmax(viol[np.argsort(x)[::-1]])]
+                status = ("crossed (method undefined beyond)" if not valid[first]
+                          else "limited by unstable MC moments" if crit == "kl" and unstable[first] else "crossed")
             rows.append({"method": method, "variant": variant, "criterion": crit, "limit": lim,
                          "threshold": t, "threshold_low": min(a, b), "threshold_high": max(a, b),
                          "status": status, "range_min": float(x.min()), "range_max": float(x.max())})

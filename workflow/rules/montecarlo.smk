@@ -16,7 +16,9 @@ rule montecarlo_shard:
         samples=scenario_samples,
         block_size=config["montecarlo"]["block_size"],
         shards=config["montecarlo"]["shards"],
-        fail_shard=config["testing"]["fail_shard"],
+        # fault injection for tests: True only for the chosen shard, so that clearing it
+        # changes the params of that shard alone
+        fail=lambda w: int(w.shard) == config["testing"]["fail_shard"],
     script:
         "../../scripts/montecarlo_shard.py"
 

@@ -1,0 +1,101 @@
+"""Faults: a killed workflow resumes to identical results; a failing shard fails alone; corrupt
+Parquet is detected and named."""
+
+import os
+import signal
+import subprocess
+import time
+
+import pandas as pd
+import pytest
+import yaml
+
+from stereo_uq import io
+from workflow_helpers import SNAKEMAKE, make_project, parquet_contents, snakemake
+
+pytestmark = pytest.mark.workflow
+DATA = ["montecarlo/*.parquet", "propagated/*/*.parquet", "metrics/*.parquet"]
+
+
+def _config(project, **mc):
+    cfg = yaml.safe_load((project / "config" / "ci.yaml").read_text())
+    cfg["scenarios"] = {"depth": cfg["scenarios"]["depth"], "noise": cfg["scenarios"]["noise"]}
+    cfg["methods"]["enabled"] = ["linearised", "unscented"]
+    cfg["montecarlo"].update(mc)
+    return cfg
+
+
+def _write(project, cfg, name):
+    (project / "config" / name).write_text(yaml.safe_dump(cfg))
+    return f"config/{name}"
+
+
+def test_sigkill_then_unlock_and_rerun_equals_uninterrupted(tmp_path):
+    ref = make_project(tmp_path / "ref")
+    cfg = _config(ref, samples=1_000_000, shards=4, block_size=16384)
+    snakemake(ref, "data", "--cores", "2", "--configfile", _write(ref, cfg, "k.yaml"))
+    want = {k: v for p in DATA for k, v in parquet_contents(ref, p).items()}
+
+    run = make_project(tmp_path / "run")
+    cf = _write(run, cfg, "k.yaml")
+    proc = subprocess.Popen(SNAKEMAKE + ["data", "--cores", "2", "--configfile", cf], cwd=run,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    shards = run / "results" / "montecarlo" / "depth"
+    deadline = time.time() + 120
+    while time.time() < deadline and not list(shards.glob("shard-*.parquet")):
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)  # the workflow and its running jobs, mid Monte Carlo
+    proc.wait()
+    done = list((run / "results").rglob("*.parquet"))
+    assert len(done) < len(list((ref / "results").rglob("*.parquet"))), "the kill came too late"
+    for p in done:  # every Parquet file that exists is complete and readable
+        table = {"montecarlo": "montecarlo"}.get(p.parent.name, None)
+        pd.read_parquet(p)
+    snakemake(run, "--unlock", "--configfile", cf)
+    snakemake(run, "data", "--cores", "2", "--rerun-incomplete", "--configfile", cf)
+    got = {k: v for p in DATA for k, v in parquet_contents(run, p).items()}
+    assert set(got) == set(want)
+    for k in want:
+        pd.testing.assert_frame_equal(got[k], want[k], check_exact=True, obj=k)
+
+
+def test_failing_shard_fails_alone_and_rerun_recomputes_only_it(tmp_path):
+    project = make_project(tmp_path / "p")
+    cfg = _config(project)
+    cfg["testing"] = {"fail_shard": 1}
+    proc = snakemake(project, "data", "--cores", "2", "--keep-going", "--configfile", _write(project, cfg, "f.yaml"),
+                     check=False)
+    assert proc.returncode != 0
+    log = (project / "logs/montecarlo_shard/depth/shard-1.log").read_text()
+    assert "fails on purpose" in log
+    for scenario in ("depth", "noise"):
+        assert (project / f"results/montecarlo/{scenario}/shard-0.parquet").exists()
+        assert not (project / f"results/montecarlo/{scenario}/shard-1.parquet").exists()
+    before = {p: p.stat().st_mtime_ns for p in (project / "results").rglob("shard-0.parquet")}
+    cfg["testing"] = {"fail_shard": -1}
+    fixed = _write(project, cfg, "fixed.yaml")
+    dry = snakemake(project, "data", "-n", "--configfile", fixed).stdout
+    assert "shard=0" not in dry and "shard=1" in dry
+    snakemake(project, "data", "--cores", "2", "--configfile", fixed)
+    assert before == {p: p.stat().st_mtime_ns for p in before}
+
+
+def test_corrupt_shard_is_detected_and_named(tmp_path):
+    project = make_project(tmp_path / "p")
+    cfg = _config(project)
+    cf = _write(project, cfg, "c.yaml")
+    snakemake(project, "data", "--cores", "2", "--configfile", cf)
+    shard = project / "results/montecarlo/depth/shard-0.parquet"
+    data = shard.read_bytes()
+    shard.write_bytes(data[: len(data) // 3])  # truncated by a crash of some other tool
+    merged = project / "results/montecarlo/depth.parquet"
+    good = merged.read_bytes()
+    proc = snakemake(project, "data", "--cores", "1", "--configfile", cf, check=False)
+    assert proc.returncode != 0
+    log = (project / "logs/montecarlo_merge/depth.log").read_text() + proc.stderr
+    assert "shard-0.parquet: not a readable Parquet file" in log
+    # the earlier merged result is not replaced by anything partial (Snakemake removes a failed
+    # job's outputs; whatever exists must be a complete table)
+    if merged.exists():
+        io.read_table(merged, "montecarlo")
+    assert good  # the run before the corruption had produced it

@@ -1,0 +1,46 @@
+"""The CI config through Snakemake's SLURM executor on a single-node cluster started here,
+compared with a local run (identical Parquet contents apart from wall-clock columns)."""
+
+import os
+import shutil
+import subprocess
+
+import pandas as pd
+import pytest
+
+from workflow_helpers import ROOT, make_project, parquet_contents, snakemake
+
+pytestmark = pytest.mark.workflow
+DATA = ["scenes/*.parquet", "montecarlo/*.parquet", "propagated/*/*.parquet", "metrics/*.parquet"]
+CLUSTER = ROOT / "tests" / "slurm" / "cluster.sh"
+
+
+@pytest.fixture(scope="module")
+def slurm():
+    if os.geteuid() != 0 or shutil.which("apt-get") is None:
+        if os.environ.get("CI"):
+            pytest.fail("the SLURM test needs root and apt-get on CI")
+        pytest.skip("needs root and apt-get to install and start slurm-wlm and munge")
+    up = subprocess.run(["bash", str(CLUSTER), "up"], capture_output=True, text=True, timeout=900)
+    assert up.returncode == 0, up.stdout + up.stderr
+    yield
+    subprocess.run(["bash", str(CLUSTER), "down"], capture_output=True, text=True, timeout=120)
+
+
+def test_slurm_run_equals_local_run(slurm, ci_run, tmp_path):
+    local = ci_run
+    cluster = make_project(tmp_path / "cluster")
+    out = snakemake(cluster, "data", "--workflow-profile", "workflow/profiles/slurm", "--configfile", "config/ci.yaml",
+                    "--slurm-status-command", "squeue", "--slurm-init-seconds-before-status-checks", "2",
+                    timeout=900)
+    # the Monte Carlo shards really ran as SLURM jobs; local rules did not
+    import re
+
+    for log in (cluster / "logs" / "montecarlo_shard").rglob("*.log"):
+        assert re.search(r"SLURM job \d+", log.read_text()), log
+    assert "SLURM job none" in (cluster / "logs" / "scenes" / "depth.log").read_text()
+    a = {k: v for p in DATA for k, v in parquet_contents(local, p).items()}
+    b = {k: v for p in DATA for k, v in parquet_contents(cluster, p).items()}
+    assert set(a) == set(b) and a
+    for k in a:
+        pd.testing.assert_frame_equal(a[k], b[k], check_exact=True, obj=k)
