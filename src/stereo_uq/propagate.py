@@ -35,18 +35,22 @@ def _cholesky(cov: np.ndarray) -> np.ndarray:
     return batched_cholesky(cov)
 
 
-def _evaluate(func, points: np.ndarray, what: str, offset: int = 0) -> np.ndarray:
-    """Evaluate ``func`` on ``(N, P, n)`` points -> ``(N, P, m)``, refusing non-finite values."""
-    N, P, n = points.shape
-    y = np.asarray(func(points.reshape(N * P, n)), dtype=float)
-    y = y.reshape(N, P, -1)
-    bad = ~np.isfinite(y).all(axis=(1, 2))
+def _refuse_non_finite(bad: np.ndarray, what: str, offset: int = 0) -> None:
+    """Raise ``ValueError`` naming the points (``offset`` + index) where ``bad`` is True."""
     if bad.any():
         idx = offset + np.flatnonzero(bad)
         raise ValueError(
             f"func is not finite at the {what} of point(s) {idx[:10].tolist()}"
             f"{' ...' if idx.size > 10 else ''} (for stereo: disparity <= 0 there)"
         )
+
+
+def _evaluate(func, points: np.ndarray, what: str, offset: int = 0) -> np.ndarray:
+    """Evaluate ``func`` on ``(N, P, n)`` points -> ``(N, P, m)``, refusing non-finite values."""
+    N, P, n = points.shape
+    y = np.asarray(func(points.reshape(N * P, n)), dtype=float)
+    y = y.reshape(N, P, -1)
+    _refuse_non_finite(~np.isfinite(y).all(axis=(1, 2)), what, offset)
     return y
 
 
@@ -219,13 +223,7 @@ def _unscented_kernel(mu, S, offset, func, c, w, wc0_extra):
     X = _sigma_points_cm(mu, S, c, offset)  # (n, P, N)
     Y = np.asarray(func(np.moveaxis(X, 0, -1)), dtype=float)  # (P, N, m)
     Yc = np.moveaxis(Y, -1, 0)  # (m, P, N); contiguous for coordinate-major outputs
-    bad = ~np.isfinite(Yc).all(axis=(0, 1))
-    if bad.any():
-        idx = offset + np.flatnonzero(bad)
-        raise ValueError(
-            f"func is not finite at the sigma points of point(s) {idx[:10].tolist()}"
-            f"{' ...' if idx.size > 10 else ''} (for stereo: disparity <= 0 there)"
-        )
+    _refuse_non_finite(~np.isfinite(Yc).all(axis=(0, 1)), "sigma points", offset)
     m = Yc.shape[0]
     D = Yc[:, 1:, :] - Yc[:, :1, :]  # (m, 2n, N)
     delta = w * D.sum(axis=1)  # (m, N)
