@@ -2,6 +2,7 @@
 Parquet is detected and named."""
 
 import os
+import shutil
 import signal
 import subprocess
 import time
@@ -30,26 +31,21 @@ def _write(project, cfg, name):
     return f"config/{name}"
 
 
-def test_sigkill_then_unlock_and_rerun_equals_uninterrupted(tmp_path):
-    ref = make_project(tmp_path / "ref")
-    cfg = _config(ref, samples=1_000_000, shards=4, block_size=16384)
-    snakemake(ref, "data", "--cores", "2", "--configfile", _write(ref, cfg, "k.yaml"))
-    want = {k: v for p in DATA for k, v in parquet_contents(ref, p).items()}
-
+def test_sigkill_then_unlock_and_rerun_equals_uninterrupted(ci_run, tmp_path):
+    want = {k: v for p in DATA for k, v in parquet_contents(ci_run, p).items()}
     run = make_project(tmp_path / "run")
-    cf = _write(run, cfg, "k.yaml")
+    cf = "config/ci.yaml"
     proc = subprocess.Popen(SNAKEMAKE + ["data", "--cores", "2", "--configfile", cf], cwd=run,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-    shards = run / "results" / "montecarlo" / "depth"
+    shards = run / "results" / "montecarlo"
     deadline = time.time() + 120
-    while time.time() < deadline and not list(shards.glob("shard-*.parquet")):
-        time.sleep(0.05)
+    while time.time() < deadline and not list(shards.rglob("shard-*.parquet")):
+        time.sleep(0.02)
     os.killpg(proc.pid, signal.SIGKILL)  # the workflow and its running jobs, mid Monte Carlo
     proc.wait()
-    done = list((run / "results").rglob("*.parquet"))
-    assert len(done) < len(list((ref / "results").rglob("*.parquet"))), "the kill came too late"
-    for p in done:  # every Parquet file that exists is complete and readable
-        table = {"montecarlo": "montecarlo"}.get(p.parent.name, None)
+    n_shards = len(list(shards.rglob("shard-*.parquet")))
+    assert 0 < n_shards < len(list((ci_run / "results" / "montecarlo").rglob("shard-*.parquet"))), "kill came too late"
+    for p in (run / "results").rglob("*.parquet"):  # every Parquet file that exists is complete and readable
         pd.read_parquet(p)
     snakemake(run, "--unlock", "--configfile", cf)
     snakemake(run, "data", "--cores", "2", "--rerun-incomplete", "--configfile", cf)
@@ -80,22 +76,19 @@ def test_failing_shard_fails_alone_and_rerun_recomputes_only_it(tmp_path):
     assert before == {p: p.stat().st_mtime_ns for p in before}
 
 
-def test_corrupt_shard_is_detected_and_named(tmp_path):
-    project = make_project(tmp_path / "p")
-    cfg = _config(project)
-    cf = _write(project, cfg, "c.yaml")
-    snakemake(project, "data", "--cores", "2", "--configfile", cf)
+def test_corrupt_shard_is_detected_and_named(ci_run, tmp_path):
+    project = tmp_path / "p"
+    shutil.copytree(ci_run, project, symlinks=True)  # a finished run (mtimes preserved)
     shard = project / "results/montecarlo/depth/shard-0.parquet"
     data = shard.read_bytes()
-    shard.write_bytes(data[: len(data) // 3])  # truncated by a crash of some other tool
-    merged = project / "results/montecarlo/depth.parquet"
-    good = merged.read_bytes()
-    proc = snakemake(project, "data", "--cores", "1", "--configfile", cf, check=False)
+    shard.write_bytes(data[: len(data) // 3])  # truncated, e.g. by a crash of some other tool
+    proc = snakemake(project, "data", "--cores", "1", "--configfile", "config/ci.yaml", check=False)
     assert proc.returncode != 0
     log = (project / "logs/montecarlo_merge/depth.log").read_text() + proc.stderr
     assert "shard-0.parquet: not a readable Parquet file" in log
-    # the earlier merged result is not replaced by anything partial (Snakemake removes a failed
-    # job's outputs; whatever exists must be a complete table)
-    if merged.exists():
+    merged = project / "results/montecarlo/depth.parquet"
+    if merged.exists():  # whatever exists is a complete table, never a partial merge
         io.read_table(merged, "montecarlo")
-    assert good  # the run before the corruption had produced it
+    # the other scenarios were not touched
+    assert (project / "results/montecarlo/noise.parquet").stat().st_mtime_ns == \
+        (ci_run / "results/montecarlo/noise.parquet").stat().st_mtime_ns

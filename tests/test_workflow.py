@@ -96,18 +96,19 @@ def test_ci_dag_contains_only_ci_scenarios(tmp_path):
 
 
 def test_deterministic_across_cores_and_shards(ci_run, tmp_path):
+    """--cores 1 with 4 shards gives the Parquet contents of --cores 2 with 2 shards (one run covers
+    both factors; the library test covers 1 to 4 shards block by block)."""
     base = {k: v for p in DATA for k, v in parquet_contents(ci_run, p).items()}
     cfg = _load_ci()
     cfg["montecarlo"]["shards"] = 4
-    for cores, shards in (("1", 2), ("2", 4)):
-        project = make_project(tmp_path / f"c{cores}s{shards}")
-        cfg["montecarlo"]["shards"] = shards
-        (project / "config" / "run.yaml").write_text(yaml.safe_dump(cfg))
-        snakemake(project, "data", "--cores", cores, "--configfile", "config/run.yaml")
-        other = {k: v for p in DATA for k, v in parquet_contents(project, p).items()}
-        assert set(other) == set(base)
-        for k in base:
-            pd.testing.assert_frame_equal(other[k], base[k], check_exact=True, obj=k)
+    project = make_project(tmp_path / "c1s4")
+    (project / "config" / "run.yaml").write_text(yaml.safe_dump(cfg))
+    snakemake(project, "data", "--cores", "1", "--configfile", "config/run.yaml")
+    assert len(list((project / "results/montecarlo/depth").glob("shard-*.parquet"))) == 4
+    other = {k: v for p in DATA for k, v in parquet_contents(project, p).items()}
+    assert set(other) == set(base)
+    for k in base:
+        pd.testing.assert_frame_equal(other[k], base[k], check_exact=True, obj=k)
 
 
 @pytest.mark.parametrize("edit,needle", [

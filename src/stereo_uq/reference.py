@@ -25,7 +25,6 @@ Monte Carlo run estimates it reliably; quantiles and inverse depth
 from __future__ import annotations
 
 import numpy as np
-from scipy import integrate, stats
 
 from .checks import broadcast_mean_cov
 from .stereo import RectifiedStereo
@@ -64,6 +63,8 @@ def rectified_moments(stereo: RectifiedStereo, mean, cov, d_min: float = 1e-3, w
     p_kept : ndarray, shape (N,)
         ``P(d > d_min)``.
     """
+    from scipy import integrate, stats  # lazily: keeps pipeline start-up fast
+
     if not d_min > 0:
         raise ValueError(f"d_min must be > 0 (moments diverge at d = 0), got {d_min!r}")
     mu, S = broadcast_mean_cov(mean, cov)

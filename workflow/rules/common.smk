@@ -127,9 +127,12 @@ def figure_targets():
     return [f"report/figures/{n}.{ext}" for n in FIGURES for ext in ("pdf", "png")]
 
 
+def table_names():
+    return ["setup", "runtime"] + (["accuracy_summary", "regime_map"] if RECTIFIED_DEPTH else [])
+
+
 def table_targets():
-    names = ["setup", "runtime"] + (["accuracy_summary", "regime_map"] if RECTIFIED_DEPTH else [])
-    return [f"report/tables/{n}.{ext}" for n in names for ext in ("csv", "tex")]
+    return [f"report/tables/{n}.{ext}" for n in table_names() for ext in ("csv", "tex")]
 
 
 def chapter_targets():

@@ -137,7 +137,7 @@ rule chapter_results:
     params:
         figures=list(FIGURES),
         captions={n: open(workflow.source_path(f"../report/{n}.rst")).read() for n in FIGURES},
-        tables=[t.split("/")[-1][:-4] for t in table_targets() if t.endswith(".tex")],
+        tables=table_names(),
         settings=canonical(dict(
             focal_px=config["rig"]["focal_px"],
             baseline_m=config["rig"]["baseline_m"],
