@@ -28,7 +28,6 @@ RIG = RectifiedStereo(718.856, 0.5372, 607.1928, 185.2157)
 def mc_throughput(n_samples, block_size=mc.DEFAULT_BLOCK_SIZE):
     mu = RIG.project(np.array([[1.0, 0.5, 30.0]]))
     cov = pixel_covariance(np.array([0.5]))
-    t_mc = best_of(lambda: mc.block_statistics(RIG.triangulate, mu, cov, n_samples, 1, block_size))
     rng = np.random.default_rng(0)
     buf = np.empty((4, block_size))
     blocks = -(-n_samples // block_size)
@@ -37,7 +36,16 @@ def mc_throughput(n_samples, block_size=mc.DEFAULT_BLOCK_SIZE):
         for _ in range(blocks):
             rng.standard_normal(out=buf)
 
-    t_np = best_of(baseline)
+    # interleaved, best of 5 each: this machine's speed drifts by ~10 % between repeats
+    t_mc, t_np = np.inf, np.inf
+    baseline()
+    for _ in range(5):
+        t = time.perf_counter()
+        mc.block_statistics(RIG.triangulate, mu, cov, n_samples, 1, block_size)
+        t_mc = min(t_mc, time.perf_counter() - t)
+        t = time.perf_counter()
+        baseline()
+        t_np = min(t_np, time.perf_counter() - t)
     return t_np / t_mc, n_samples / t_mc
 
 
