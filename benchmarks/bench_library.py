@@ -79,8 +79,14 @@ def mc_peak_memory(n_samples):
     return peak
 
 
-def main(quick=False):
+def main(quick=False, tuned=False):
     print(f"machine: {machine()}")
+    if tuned:
+        from stereo_uq import tune_allocator
+
+        print(f"allocator tuned (stereo_uq.tune_allocator, as in every pipeline job): {tune_allocator()}")
+    else:
+        print("default glibc allocator (pass --tuned for the setting every pipeline job uses)")
     n = 2**22 if quick else 2**24
     ratio, rate = mc_throughput(n)
     print(f"MC throughput: {rate / 1e6:.1f} M samples/s; ratio vs numpy standard normals = {ratio:.2f} (target >= 0.8)")
@@ -96,4 +102,6 @@ def main(quick=False):
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="smaller sizes (about 20 s)")
-    main(ap.parse_args().quick)
+    ap.add_argument("--tuned", action="store_true", help="call stereo_uq.tune_allocator() first, as pipeline jobs do")
+    a = ap.parse_args()
+    main(a.quick, a.tuned)

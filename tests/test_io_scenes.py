@@ -95,3 +95,15 @@ def test_latex_escape_handles_specials_and_symbols():
     assert latex_escape("a_b 5% {x} #1 $") == r"a\_b 5\% \{x\} \#1 \$"
     assert latex_escape("d/σd > 5, σZ ± 1 ≤ 2 |x|") == r"d/$\sigma_d$ $>$ 5, $\sigma$Z $\pm$ 1 $\leq$ 2 \textbar{}x\textbar{}"
     assert latex_escape("\\") == r"\textbackslash{}"
+
+
+def test_tune_allocator_changes_no_result(stereo):
+    from stereo_uq import montecarlo as mc
+    from stereo_uq import tune_allocator
+
+    mu = stereo.project(np.array([[1.0, 0.0, 30.0]]))
+    cov = pixel_covariance(np.array([0.5]))
+    before = mc.moments(stereo.triangulate, mu, cov, 20_000, seed=3, block_size=4096)
+    assert tune_allocator() in (True, False)
+    after = mc.moments(stereo.triangulate, mu, cov, 20_000, seed=3, block_size=4096)
+    assert np.array_equal(before.cov, after.cov)

@@ -12,6 +12,7 @@ from . import camera, io, metrics, models, montecarlo, numdiff, propagate, scene
 from .camera import PinholeCamera
 from .checks import check_covariance
 from .montecarlo import MonteCarloMoments, moments
+from .perf import tune_allocator
 from .propagate import PROPAGATORS, cubature, gauss_hermite, linearised, second_order, unscented
 from .stereo import RectifiedStereo
 from .twoview import TwoViewRig, rectify
@@ -21,6 +22,6 @@ __version__ = "0.1.0"
 __all__ = [
     "camera", "io", "metrics", "models", "montecarlo", "numdiff", "propagate", "scenes", "stereo", "twoview",
     "PinholeCamera", "RectifiedStereo", "TwoViewRig", "rectify", "check_covariance",
-    "MonteCarloMoments", "moments", "PROPAGATORS",
+    "MonteCarloMoments", "moments", "PROPAGATORS", "tune_allocator",
     "linearised", "unscented", "second_order", "cubature", "gauss_hermite",
 ]

@@ -115,6 +115,9 @@ def main(argv=None) -> int:
     a.add_argument("--coverage-min", type=float, default=0.9, help="trusted while coverage >= this")
     a.add_argument("--kl-max", type=float, default=0.05, help="... and KL(MC || method) <= this (nats)")
     args = ap.parse_args(argv)
+    from .perf import tune_allocator
+
+    tune_allocator()
     try:
         df = advise(args.focal_px, args.baseline_m, args.sigma_px, args.corr_u, args.methods, args.samples,
                     args.coverage_min, args.kl_max)

@@ -36,7 +36,8 @@ _STAT_COLS = io.vec_columns("mean") + [f"m2_{io.AXES[i]}{io.AXES[j]}_m2" for i, 
 
 
 def setup_logging(path=None, level=logging.INFO) -> logging.Logger:
-    """Log to ``path`` (the rule's log file) and stderr, with timestamps."""
+    """Log to ``path`` (the rule's log file) and stderr, with timestamps; tune the allocator
+    (:func:`stereo_uq.perf.tune_allocator`) for the job."""
     handlers = [logging.StreamHandler()]
     if path:
         handlers.append(logging.FileHandler(path, mode="w"))
@@ -44,7 +45,10 @@ def setup_logging(path=None, level=logging.INFO) -> logging.Logger:
     import os
     import platform
 
-    log.info("host %s, SLURM job %s", platform.node(), os.environ.get("SLURM_JOB_ID", "none"))
+    from .perf import tune_allocator
+
+    log.info("host %s, SLURM job %s, allocator tuned: %s", platform.node(), os.environ.get("SLURM_JOB_ID", "none"),
+             tune_allocator())
     return log
 
 

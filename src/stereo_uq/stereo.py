@@ -155,9 +155,19 @@ class RectifiedStereo:
         -------
         ndarray, shape (..., 3, 4)
         """
-        a, g, grad_a, grad_g = self._parts(pixels)
+        a, g, _, _ = self._parts(pixels)
         b = self.baseline_m
-        return b * (grad_a * g[..., None, None] + a[..., :, None] * grad_g[..., None, :])
+        bg = b * g
+        bg2 = bg * g
+        J = np.zeros((3, 4) + g.shape)  # coordinate-major: J[i, j] is contiguous over points
+        J[0, 0] = bg - a[..., 0] * bg2  # d(b a_x g)/duL = b g + b a_x dg/duL
+        J[0, 2] = a[..., 0] * bg2
+        J[1, 0] = -a[..., 1] * bg2
+        J[1, 2] = -J[1, 0]
+        J[1, 1] = J[1, 3] = 0.5 * bg
+        J[2, 2] = self.focal_px * bg2
+        J[2, 0] = -J[2, 2]
+        return np.moveaxis(J, (0, 1), (-2, -1))
 
     def hessian(self, pixels) -> np.ndarray:
         """Analytic Hessians of (X, Y, Z) with respect to the pixels.
