@@ -57,7 +57,9 @@ def setup_table(config: dict) -> pd.DataFrame:
         ("rig", "principal point cx", r["cx"], "px", "KITTI-like rectified rig"),
         ("rig", "principal point cy", r["cy"], "px", "KITTI-like rectified rig"),
         ("rig", "image size", f"{r['image_width_px']} x {r['image_height_px']}", "px", "KITTI image size; points must project inside"),
-        ("rig", "lens distortion (k1,k2,p1,p2,k3)", ", ".join(f"{v:g}" for v in r["distortion"]), "-", "rectified images are distortion-free"),
+        ("rig", "lens distortion (k1,k2,p1,p2,k3)", ", ".join(f"{v:g}" for v in r["distortion"]), "-",
+         "used only by the distorted and verged geometries (KITTI raw camera 00 lens); rectified images are distortion-free"),
+        ("rig", "vergence (total toe-in)", r["vergence_deg"], "deg", "used only by the verged geometries"),
         ("noise", "pixel noise std", n["sigma_px"], "px", "typical sub-pixel matcher error; image noise only (chapter footnote 1)"),
         ("noise", "uL-uR correlation", n["corr_u"], "-", "independent matching errors"),
         ("noise", "vL-vR correlation", n["corr_v"], "-", "independent matching errors"),
@@ -81,6 +83,8 @@ def setup_table(config: dict) -> pd.DataFrame:
         desc = (f"{v['start']:g} to {v['stop']:g}, {v['num']} {v.get('spacing', 'linear')}" if isinstance(v, dict)
                 else ", ".join(f"{x:g}" for x in v))
         extra = ", ".join(f"{k} = {x:g}" for k, x in sc.get("set", {}).items())
+        if "samples" in sc:
+            extra = (extra + ", " if extra else "") + f"{sc['samples']} MC samples per point"
         rows.append((f"scenario {name}", f"sweep of {sc['sweep']}", desc, "-", (extra + "; " if extra else "") + sc.get("geometry", "rectified")))
     return pd.DataFrame(rows, columns=["group", "parameter", "value", "unit", "why (assumption)"]).astype({"value": str})
 
