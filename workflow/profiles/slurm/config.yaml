@@ -5,8 +5,9 @@
 #
 # Cheap rules run on the submit host (localrules in the Snakefile); each Monte Carlo
 # shard and each metrics job is one cluster job. Resources below were sized from the
-# rules' benchmark files (max_rss, s) on the full chapter config with headroom
-# (benchmarks/README.md). Add your site's settings, for example:
+# rules' benchmark files on the full chapter config (1e7 samples/point, 2026-12-13):
+# montecarlo_shard max_rss 160 MB, at most 10.6 s; metrics max_rss 253 MB, at most 42 s;
+# with headroom for sweeps ten times larger. Add your site's settings, for example:
 #   default-resources: {slurm_partition: "short", slurm_account: "myproject"}
 # Without slurmdbd (no accounting) add `slurm-status-command: squeue`.
 executor: slurm
@@ -23,8 +24,8 @@ set-threads:
   metrics: 1
 set-resources:
   montecarlo_shard:
-    mem_mb: 800
-    runtime: 30
+    mem_mb: 500
+    runtime: 20
   metrics:
-    mem_mb: 1500
-    runtime: 30
+    mem_mb: 1000
+    runtime: 20
