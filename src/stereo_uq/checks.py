@@ -90,9 +90,13 @@ _SMALL_N = 8
 CHUNK = 16384
 
 
-def _check_values(c3, name, rtol, offset):
-    if not np.isfinite(c3).all():
+def _require_finite(c3, name, offset):
+    if not np.isfinite(c3).all():  # one whole-stack reduction; per-matrix work only to name the failure
         raise ValueError(f"{name}[{offset + int(np.argmin(np.isfinite(c3).all(axis=(1, 2))))}] has non-finite entries")
+
+
+def _check_values(c3, name, rtol, offset):
+    _require_finite(c3, name, offset)
     asym = np.abs(c3 - np.swapaxes(c3, 1, 2))
     d = np.sqrt(np.abs(np.diagonal(c3, axis1=1, axis2=2)))
     bad = ~(asym <= rtol * d[:, :, None] * d[:, None, :]).all(axis=(1, 2))
@@ -104,8 +108,7 @@ def _check_values(c3, name, rtol, offset):
 def checked_cholesky_cm(c3: np.ndarray, name: str = "cov", rtol: float = 1e-10, offset: int = 0) -> np.ndarray:
     """Validate ``(M, n, n)`` covariances (finite, symmetric, positive definite) and return their
     lower Cholesky factors coordinate-major, ``(n, n, M)``; messages name ``name[offset + k]``."""
-    if not np.isfinite(c3).all():
-        raise ValueError(f"{name}[{offset + int(np.argmin(np.isfinite(c3).all(axis=(1, 2))))}] has non-finite entries")
+    _require_finite(c3, name, offset)
     n = c3.shape[-1]
     cm = np.ascontiguousarray(np.moveaxis(c3, 0, -1))  # (n, n, M): every entry a contiguous array
     for i in range(n):

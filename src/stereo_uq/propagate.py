@@ -54,29 +54,12 @@ def _evaluate(func, points: np.ndarray, what: str, offset: int = 0) -> np.ndarra
     return y
 
 
-def _weighted_moments(y: np.ndarray, w: np.ndarray, wc0_extra: float = 0.0, ref: int | None = None):
-    """Mean and covariance of weighted points, cancellation-safe.
-
-    With ``D_i = Y_i - Y_ref`` and weights summing to one, eqs. 3.13-3.14 are
-    rewritten exactly as ``mu = Y_ref + sum_i w_i D_i`` and
-    ``Sigma = sum_i w_i D_i D_i^T - delta delta^T + wc0_extra * (Y_0 - mu)(Y_0 - mu)^T``
-    with ``delta = mu - Y_ref``. Choosing ``ref = 0`` (the central sigma point)
-    makes ``D_0 = 0`` so a huge negative ``w_0`` (alpha = 1e-3) multiplies
-    nothing and no large terms cancel.
-    """
-    if ref is None:
-        base = np.einsum("p,npm->nm", w, y)
-        D = y - base[:, None, :]
-        delta = np.zeros_like(base)
-    else:
-        base = y[:, ref, :]
-        D = y - base[:, None, :]
-        delta = np.einsum("p,npm->nm", w, D)
-    mean = base + delta
-    cov = np.einsum("p,npi,npj->nij", w, D, D) - delta[:, :, None] * delta[:, None, :]
-    if wc0_extra:
-        d0 = y[:, 0, :] - mean
-        cov = cov + wc0_extra * d0[:, :, None] * d0[:, None, :]
+def _weighted_moments(y: np.ndarray, w: np.ndarray):
+    """Mean ``(N, m)`` and covariance ``(N, m, m)`` of points ``y (N, P, m)`` with positive weights
+    ``w (P,)`` summing to one (cubature, Gauss-Hermite): deviations are taken about the mean."""
+    mean = np.einsum("p,npm->nm", w, y)
+    D = y - mean[:, None, :]
+    cov = np.einsum("p,npi,npj->nij", w, D, D)
     return mean, 0.5 * (cov + np.swapaxes(cov, 1, 2))
 
 
