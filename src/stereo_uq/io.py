@@ -11,6 +11,7 @@ are renamed into place, so a killed job never leaves a readable partial file.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
@@ -109,26 +110,25 @@ SCHEMAS: dict[str, list[tuple[str, pa.DataType]]] = {
 }
 
 
+@contextlib.contextmanager
 def atomic_path(path: str | os.PathLike):
-    """Context manager yielding a temporary path beside ``path``; renamed onto it on success."""
-    import contextlib
+    """Context manager yielding a temporary path beside ``path``; renamed onto it on success.
 
-    @contextlib.contextmanager
-    def _cm():
-        dest = Path(path)
-        dest.parent.mkdir(parents=True, exist_ok=True)
-        for stale in dest.parent.glob(f".{dest.name}.*.tmp"):  # left by a killed writer
-            stale.unlink(missing_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
-        os.close(fd)
-        try:
-            yield Path(tmp)
-            os.replace(tmp, dest)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-
-    return _cm()
+    A writer killed midway leaves only a hidden ``.NAME.*.tmp`` file, never a partial
+    ``path``; such leftovers are removed by the next write of the same file.
+    """
+    dest = Path(path)
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    for stale in dest.parent.glob(f".{dest.name}.*.tmp"):
+        stale.unlink(missing_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, dest)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 def package_versions() -> dict[str, str]:
