@@ -268,6 +268,7 @@ def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFr
         n_cov[rows], quant[rows] = d["n"], d["depth_quantiles_m"]
         inv_mean[rows], inv_std[rows] = d["inv_depth_mean"], d["inv_depth_std"]
     frames = []
+    unstable = mc_df.sort_values("point_id")["moments_unstable"].to_numpy()
     base = scene[["point_id", "sweep", "sweep_value", "geometry", "x_true_m", "z_true_m", "d_over_sigma_d",
                   "sigma_px", "baseline_m", "focal_px"]].reset_index(drop=True)
     # semi-analytic reference (rectified rigs only): where do MC and quadrature agree?
@@ -299,7 +300,7 @@ def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFr
         df["method_mean_z_m"] = np.where(v, m[:, 2], np.nan)
         df["method_std_z_m"] = np.where(v, np.sqrt(C[:, 2, 2]), np.nan)
         df["rejected_fraction"] = res.rejected_fraction
-        df["moments_unstable"] = mc_df.sort_values("point_id")["moments_unstable"].to_numpy()
+        df["moments_unstable"] = unstable
         df["depth_q025_m"], df["depth_median_m"], df["depth_q975_m"] = quant.T
         df["ref_available"] = ref_ok
         df["ref_mean_z_m"], df["ref_std_z_m"] = ref_mean, ref_std
@@ -322,6 +323,7 @@ def ut_parameter_study(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.D
     """
     res = mc_from_tables(mc_df, groups_df)
     pids, mu, cov = scene_inputs(scene)
+    unstable = mc_df.sort_values("point_id")["moments_unstable"].to_numpy()
     frames = []
     for a in alphas:
         for b in betas:
@@ -340,7 +342,7 @@ def ut_parameter_study(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.D
                     met[col] = np.where(ok, met[col], np.nan)
                 df = scene[["point_id", "z_true_m", "d_over_sigma_d"]].reset_index(drop=True).copy()
                 df["alpha"], df["beta"], df["kappa"] = float(a), float(b), float(k)
-                df["moments_unstable"] = mc_df.sort_values("point_id")["moments_unstable"].to_numpy()
+                df["moments_unstable"] = unstable
                 df["method_valid"] = ok
                 for col, v in met.items():
                     df[col] = v
