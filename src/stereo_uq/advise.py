@@ -55,7 +55,7 @@ def _score(stereo, depths, sigma_px, corr_u, methods, samples, seed, level):
             "kl_mc_method_nats": np.where(valid[name], met["kl_mc_method_nats"], np.nan),
             "kl_mc_method_nats_se": met["kl_mc_method_nats_se"], "coverage": np.where(valid[name], c, np.nan),
             "coverage_se": np.sqrt(c * (1 - c) / n), "method_valid": valid[name],
-            "moments_unstable": res.cov_se[:, 2, 2] / res.cov[:, 2, 2] > 0.1,
+            "moments_unstable": res.depth_variance_unstable(),
         }))
     return pd.concat(rows, ignore_index=True)
 

@@ -51,10 +51,13 @@ __all__ = [
     "AdaptiveResult",
     "DEFAULT_BLOCK_SIZE",
     "DEFAULT_GROUPS",
+    "DEFAULT_UNSTABLE_REL_SE",
 ]
 
 DEFAULT_BLOCK_SIZE = 65536
 DEFAULT_GROUPS = 16
+#: Default of :meth:`MonteCarloMoments.depth_variance_unstable` (config key metrics.unstable_rel_se).
+DEFAULT_UNSTABLE_REL_SE = 0.1
 
 
 def _seed_tuple(seed) -> tuple[int, ...]:
@@ -301,6 +304,16 @@ class MonteCarloMoments:
     @property
     def rejected_fraction(self) -> np.ndarray:
         return self.n_rejected / (self.n_used + self.n_rejected)
+
+    @property
+    def var_z_rel_se(self) -> np.ndarray:
+        """Jackknife relative standard error of the depth (last output) variance, ``(N,)``."""
+        return self.cov_se[:, -1, -1] / self.cov[:, -1, -1]
+
+    def depth_variance_unstable(self, rel_se: float = DEFAULT_UNSTABLE_REL_SE) -> np.ndarray:
+        """``(N,)`` True where :attr:`var_z_rel_se` exceeds ``rel_se``: heavy tails near d = 0 make
+        the (truncated) depth variance dominated by rare samples, so moment metrics are unreliable."""
+        return self.var_z_rel_se > rel_se
 
 
 def _cov_from(n, M):

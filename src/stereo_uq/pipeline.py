@@ -149,8 +149,8 @@ def mc_merge(shards: list[pd.DataFrame], samples: int, block_size: int, groups: 
     for a, c in enumerate(io.vec_columns("mean_se")):
         out[c] = res.mean_se[:, a]
     out = out.assign(**io.cov_to_columns(res.cov_se, "cov_se"))
-    out["var_z_rel_se"] = res.cov_se[:, 2, 2] / res.cov[:, 2, 2]
-    out["moments_unstable"] = out["var_z_rel_se"] > unstable_rel_se
+    out["var_z_rel_se"] = res.var_z_rel_se
+    out["moments_unstable"] = res.depth_variance_unstable(unstable_rel_se)
     return out, _stats_frame(pids, "group", res.groups.blocks, res.groups)
 
 
