@@ -17,6 +17,7 @@ import pandas as pd
 
 from . import montecarlo as mc
 from .metrics import metrics_with_uncertainty
+from .pipeline import propagate_points
 from .propagate import PROPAGATORS
 from .regime import trust_thresholds
 from .scenes import pixel_covariance
@@ -31,18 +32,17 @@ def _score(stereo, depths, sigma_px, corr_u, methods, samples, seed, level):
     cov = pixel_covariance(np.full(len(depths), sigma_px), corr_u)
     block = 8192
     res = mc.moments(stereo.triangulate, mu, cov, samples, seed, block, n_groups=8)
+    N = len(depths)
     gauss, valid = {}, {}
     for name in methods:
         fn, needs = PROPAGATORS[name]
-        kw = {k: getattr(stereo, k) for k in needs}
-        m, C = np.array(res.mean), np.array(res.cov)
-        ok = np.zeros(len(depths), bool)
-        for i in range(len(depths)):  # per point: a method may be undefined at far points
-            try:
-                m[i], C[i] = (a[0] for a in fn(stereo.triangulate, mu[i:i + 1], cov[i:i + 1], **kw))
-                ok[i] = True
-            except ValueError:
-                pass
+        m, C = np.full((N, 3), np.nan), np.full((N, 3, 3), np.nan)
+        failure = np.full(N, "", dtype=object)
+        # a method may be undefined at far points: those are isolated and marked, the rest kept
+        propagate_points(fn, stereo, mu, cov, np.arange(N), {k: getattr(stereo, k) for k in needs}, np.arange(N),
+                         m, C, np.empty(N), failure, name)
+        ok = failure == ""
+        m[~ok], C[~ok] = res.mean[~ok], res.cov[~ok]  # placeholders for the batched metrics; masked below
         gauss[name], valid[name] = (m, C), ok
     diag = mc.sample_diagnostics(stereo.triangulate, mu, cov, samples, seed, block, samples, gauss, level=level)
     rows = []

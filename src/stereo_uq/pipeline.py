@@ -23,7 +23,7 @@ from .scenes import model_of, pixel_covariance, scenario_key
 
 __all__ = [
     "setup_logging", "shard_blocks", "scene_inputs", "rig_groups", "mc_shard", "mc_merge",
-    "mc_from_tables", "propagate_scene", "scene_metrics", "ut_parameter_study", "REFERENCE_D_MIN_PX", "RIG_COLUMNS",
+    "mc_from_tables", "propagate_points", "propagate_scene", "scene_metrics", "ut_parameter_study", "REFERENCE_D_MIN_PX", "RIG_COLUMNS",
 ]
 
 #: Disparity truncation of the semi-analytic reference moments (pixels); the MC rejects d <= 0.
@@ -164,7 +164,7 @@ def mc_from_tables(mc_df: pd.DataFrame, groups_df: pd.DataFrame) -> mc.MonteCarl
         n_used=mc_df["n_used"].to_numpy(), n_rejected=mc_df["n_rejected"].to_numpy(), groups=groups)
 
 
-def _propagate_points(fn, model, mu, cov, rows, kw, pids, mean_y, cov_y, secs, failure, label):
+def propagate_points(fn, model, mu, cov, rows, kw, pids, mean_y, cov_y, secs, failure, label):
     """Propagate ``rows`` with ``fn`` into the output arrays; isolate points where it is undefined.
 
     The vectorised call is timed (best of 3) for ``secs``. If it raises
@@ -212,7 +212,7 @@ def propagate_scene(scene: pd.DataFrame, method: str, params: dict, variant: str
     for rows, model in rig_groups(scene):
         kw = {k: model.derivative(k) for k in needs}
         kw.update(params)
-        _propagate_points(fn, model, mu, cov, rows, kw, pids, mean_y, cov_y, secs, failure, method)
+        propagate_points(fn, model, mu, cov, rows, kw, pids, mean_y, cov_y, secs, failure, method)
     out = pd.DataFrame({"point_id": pids, "method": method, "variant": variant})
     for a, c in enumerate(io.vec_columns("mean")):
         out[c] = mean_y[:, a]
@@ -332,7 +332,7 @@ def ut_parameter_study(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.D
                 m, C = np.full((N, 3), np.nan), np.full((N, 3, 3), np.nan)
                 secs, failure = np.empty(N), np.full(N, "", dtype=object)
                 for rows, model in rig_groups(scene):
-                    _propagate_points(unscented, model, mu, cov, rows, dict(alpha=a, beta=b, kappa=k), pids,
+                    propagate_points(unscented, model, mu, cov, rows, dict(alpha=a, beta=b, kappa=k), pids,
                                       m, C, secs, failure, f"UT(alpha={a:g}, beta={b:g}, kappa={k:g})")
                 ok = failure == ""
                 # undefined points: placeholder MC moments for the batched metrics, then NaN
