@@ -9,7 +9,6 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
-    "as_points",
     "batched_cholesky",
     "sandwich",
     "check_covariance",
@@ -37,16 +36,6 @@ def check_finite(name: str, array) -> np.ndarray:
     if not np.all(np.isfinite(a)):
         idx = tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])
         raise ValueError(f"{name} has a non-finite entry at index {idx}: {a[idx]!r}")
-    return a
-
-
-def as_points(name: str, array, dim: int) -> np.ndarray:
-    """Return ``array`` as a float64 array of shape ``(N, dim)`` (a single ``(dim,)`` becomes ``(1, dim)``)."""
-    a = np.asarray(array, dtype=float)
-    if a.ndim == 1:
-        a = a[None, :]
-    if a.ndim != 2 or a.shape[1] != dim:
-        raise ValueError(f"{name} must have shape (N, {dim}) or ({dim},), got {a.shape}")
     return a
 
 

@@ -30,7 +30,6 @@ __all__ = [
     "expected_nees",
     "gaussian_metrics",
     "metrics_with_uncertainty",
-    "coverage_from_nees",
     "chi2_threshold",
     "METRIC_COLUMNS",
 ]
@@ -128,11 +127,6 @@ def chi2_threshold(level: float, dof: int) -> float:
     if not 0 < level < 1:
         raise ValueError(f"coverage level must be in (0, 1), got {level!r}")
     return float(stats.chi2.ppf(level, dof))
-
-
-def coverage_from_nees(nees: np.ndarray, level: float, dof: int) -> np.ndarray:
-    """Fraction of NEES values ``(..., S)`` inside the ``level`` ellipsoid, shape ``(...)``."""
-    return np.mean(nees <= chi2_threshold(level, dof), axis=-1)
 
 
 #: Columns produced by :func:`gaussian_metrics`, with units.

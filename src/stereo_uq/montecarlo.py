@@ -417,7 +417,9 @@ def sample_diagnostics(func, mean, cov, n_samples: int, seed, block_size: int, m
         ``depth_quantiles_m``: (N, len(quantiles)) of the last output (depth);
         ``inv_depth_mean``, ``inv_depth_std``: (N,) of ``1 / y[-1]`` (1/m).
     """
-    from scipy import linalg, stats
+    from scipy import linalg
+
+    from .metrics import chi2_threshold  # lazily: metrics imports this module
 
     mu, S = broadcast_mean_cov(mean, cov)
     N, n = mu.shape
@@ -432,6 +434,7 @@ def sample_diagnostics(func, mean, cov, n_samples: int, seed, block_size: int, m
            "inv_depth_mean": np.zeros(N), "inv_depth_std": np.zeros(N)}
     chol = {k: np.linalg.cholesky(np.asarray(v[1], dtype=float)) for k, v in gaussians.items()}
     buf = np.empty(n * int(sizes[:K].max()))
+    thr = None
     for i in range(N):
         depths, inside = [], {k: 0 for k in gaussians}
         for k in range(K):
@@ -440,8 +443,8 @@ def sample_diagnostics(func, mean, cov, n_samples: int, seed, block_size: int, m
             yT = yT[:, np.isfinite(yT).all(axis=0)]
             out["n_drawn"][i] += int(sizes[k])
             out["n"][i] += yT.shape[1]
-            m = yT.shape[0]
-            thr = stats.chi2.ppf(level, m)
+            if thr is None:
+                thr = chi2_threshold(level, yT.shape[0])
             for name, (gm, _) in gaussians.items():
                 w = linalg.solve_triangular(chol[name][i], yT - np.asarray(gm)[i][:, None], lower=True)
                 inside[name] += int(np.count_nonzero(np.einsum("ij,ij->j", w, w) <= thr))
