@@ -10,7 +10,10 @@ import numpy as np
 
 __all__ = [
     "batched_cholesky",
-    "sandwich",
+    "sandwich_factor",
+    "sandwich_factor_cm",
+    "checked_cholesky_cm",
+    "coordinate_major",
     "check_covariance",
     "check_finite",
     "check_positive",
@@ -94,12 +97,46 @@ def _check_values(c3, name, rtol, offset):
         raise ValueError(f"{name}[{offset + k}] is not symmetric (max |C - C^T| = {asym[k].max():.3g})")
 
 
-def checked_cholesky_cm(c3: np.ndarray, name: str = "cov", rtol: float = 1e-10, offset: int = 0) -> np.ndarray:
-    """Validate ``(M, n, n)`` covariances (finite, symmetric, positive definite) and return their
-    lower Cholesky factors coordinate-major, ``(n, n, M)``; messages name ``name[offset + k]``."""
-    _require_finite(c3, name, offset)
-    n = c3.shape[-1]
-    cm = np.ascontiguousarray(np.moveaxis(c3, 0, -1))  # (n, n, M): every entry a contiguous array
+#: Matrices per block of :func:`coordinate_major`'s transposing copy (a block's rows stay in L1).
+_TRANSPOSE_BLOCK = 1024
+
+
+def coordinate_major(c3: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Contiguous coordinate-major copy ``(n, n, M)`` of ``(M, n, n)`` matrices.
+
+    A plain copy when ``c3`` is already stored coordinate-major (a view like
+    ``np.moveaxis(cm, -1, 0)``, as :func:`stereo_uq.scenes.pixel_covariance`
+    returns, or a slice of one); otherwise a block-by-block transposing copy,
+    faster than numpy's single strided copy (same result). ``out``: a
+    contiguous ``(n, n, M)`` array to copy into.
+    """
+    M, n, _ = c3.shape
+    if out is None:
+        out = np.empty((n, n, M))
+    elif out.shape != (n, n, M) or not out.flags.c_contiguous:
+        raise ValueError(f"out must be a contiguous array of shape {(n, n, M)}, got {out.shape}")
+    cm = np.moveaxis(c3, 0, -1)
+    if cm.strides[-1] == cm.itemsize or M <= 1:  # every entry already contiguous over matrices
+        np.copyto(out, cm)
+        return out
+    flat, out2 = c3.reshape(M, n * n), out.reshape(n * n, M)
+    for s in range(0, M, _TRANSPOSE_BLOCK):
+        out2[:, s:s + _TRANSPOSE_BLOCK] = flat[s:s + _TRANSPOSE_BLOCK].T
+    return out
+
+
+def _exactly_symmetric(cm: np.ndarray) -> bool:
+    n, _, M = cm.shape
+    same = np.empty(M, dtype=bool)
+    for i in range(n):
+        for j in range(i + 1, n):
+            if not np.equal(cm[i, j], cm[j, i], out=same).all():
+                return False
+    return True
+
+
+def _check_symmetric_cm(cm, name, rtol, offset):
+    n = cm.shape[0]
     for i in range(n):
         for j in range(i + 1, n):
             bad = ~(np.abs(cm[i, j] - cm[j, i]) <= rtol * np.sqrt(np.abs(cm[i, i] * cm[j, j])))
@@ -107,6 +144,27 @@ def checked_cholesky_cm(c3: np.ndarray, name: str = "cov", rtol: float = 1e-10, 
                 k = int(np.argmax(bad))
                 raise ValueError(f"{name}[{offset + k}] is not symmetric (|C[{i},{j}] - C[{j},{i}]| = "
                                  f"{abs(cm[i, j, k] - cm[j, i, k]):.3g})")
+
+
+def checked_cholesky_cm(c3: np.ndarray, name: str = "cov", rtol: float = 1e-10, offset: int = 0,
+                        out: np.ndarray | None = None) -> np.ndarray:
+    """Validate ``(M, n, n)`` covariances (finite, symmetric, positive definite) and return their
+    lower Cholesky factors coordinate-major, ``(n, n, M)`` (in ``out`` if given); messages name
+    ``name[offset + k]``.
+
+    Symmetry means ``|C_ij - C_ji| <= rtol sqrt(|C_ii C_jj|)``. The common case (exactly
+    symmetric, positive definite) costs one coordinate-major copy (:func:`coordinate_major`),
+    one equality test per pair of off-diagonal entries and the factorisation, done in that
+    copy; any failure is diagnosed afterwards, in the order non-finite, not symmetric, not
+    positive definite.
+    """
+    cm = coordinate_major(c3, out)
+    if _exactly_symmetric(cm) and _cholesky_in_place(cm):
+        return cm
+    # NaN or inf anywhere fails a pivot (lower triangle) or the equality test (upper triangle)
+    _require_finite(c3, name, offset)
+    cm = coordinate_major(c3)
+    _check_symmetric_cm(cm, name, rtol, offset)
     return _cholesky_cm(cm, c3, name, offset)
 
 
@@ -121,13 +179,43 @@ def cholesky_coordinate_major(S3: np.ndarray, name: str = "cov", offset: int = 0
 
     Element-wise Cholesky-Banachiewicz over all M matrices at once (each entry
     is one contiguous length-M array), much faster than a per-matrix LAPACK
-    call for small n. Raises ``ValueError`` naming the first matrix with a
-    non-positive pivot (not strictly positive definite).
+    call for small n. Only the lower triangle is read. Raises ``ValueError``
+    naming the first matrix with a non-finite entry or a non-positive pivot
+    (not strictly positive definite).
     """
-    return _cholesky_cm(np.ascontiguousarray(np.moveaxis(S3, 0, -1)), S3, name, offset)
+    cm = coordinate_major(S3)
+    if _cholesky_in_place(cm):
+        return cm
+    _require_finite(S3, name, offset)
+    return _cholesky_cm(coordinate_major(S3), S3, name, offset)
+
+
+def _cholesky_in_place(Sc: np.ndarray) -> bool:
+    """Fast path of the element-wise Cholesky: overwrite coordinate-major ``Sc (n, n, M)`` with its
+    lower factor (upper triangle set to 0) and return True, or return False as soon as some pivot
+    is not finite and > 0 (``Sc`` is then partly overwritten). A NaN or inf in the lower triangle
+    always reaches a pivot."""
+    n, _, M = Sc.shape
+    tmp = np.empty(M)
+    for i in range(n):
+        for j in range(i + 1):
+            acc = Sc[i, j]  # L[i, j] replaces S[i, j], which is read only here
+            for k in range(j):
+                np.multiply(Sc[i, k], Sc[j, k], out=tmp)
+                acc -= tmp
+            if i == j:
+                if not (acc.min(initial=np.inf) > 0 and acc.max(initial=-np.inf) < np.inf):
+                    return False
+                np.sqrt(acc, out=acc)
+            else:
+                acc /= Sc[j, j]
+        Sc[i, i + 1:] = 0.0
+    return True
 
 
 def _cholesky_cm(Sc: np.ndarray, S3: np.ndarray, name: str, offset: int) -> np.ndarray:
+    """Element-wise Cholesky that raises ``ValueError`` naming the first matrix whose pivot fails
+    (the diagnosing path; see :func:`_cholesky_in_place` for the fast one)."""
     n = Sc.shape[0]
     L = np.zeros_like(Sc)
     for i in range(n):
@@ -136,7 +224,7 @@ def _cholesky_cm(Sc: np.ndarray, S3: np.ndarray, name: str, offset: int) -> np.n
             for k in range(j):
                 acc -= L[i, k] * L[j, k]
             if i == j:
-                bad = ~(acc > 0)
+                bad = ~((acc > 0) & (acc < np.inf))
                 if bad.any():
                     raise _not_pd_error(name, S3, bad, offset)
                 L[i, i] = np.sqrt(acc)
@@ -164,25 +252,35 @@ def batched_cholesky(S, name: str = "cov", offset: int = 0) -> np.ndarray:
         raise _not_pd_error(name, S3, ~ok, offset) from None
 
 
-def sandwich(J: np.ndarray, S: np.ndarray) -> np.ndarray:
-    """``J S J^T`` for stacks ``J (N, m, n)`` and ``S (N, n, n)`` (or a shared ``(n, n)``), symmetric ``(N, m, m)``.
+def sandwich_factor_cm(J: np.ndarray, L: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """``J S J^T = (J L)(J L)^T``, coordinate-major ``(m, m, N)``, for Jacobians ``J (N, m, n)`` and
+    lower Cholesky factors of ``S`` stored coordinate-major, ``L (n, n, N)`` or ``(n, n, 1)`` for a
+    shared covariance (as returned by :func:`checked_cholesky_cm`).
 
-    Element-wise over the stack for small n (faster than stacked matmul of tiny matrices).
+    Element-wise over points: ``(J L)_ik = sum_{a >= k} J_ia L_ak`` uses the triangle of ``L``
+    (30 products per point for m = 3, n = 4 instead of the 48 of ``J S``), then one dot product
+    per entry of the upper triangle, mirrored (into ``out`` if given, best contiguous).
     """
     J = np.asarray(J, dtype=float)
     N, m, n = J.shape
-    if n > _SMALL_N or m > _SMALL_N:
-        C = J @ S @ np.swapaxes(J, -1, -2)
-        return 0.5 * (C + np.swapaxes(C, -1, -2))
-    Jc = np.ascontiguousarray(np.moveaxis(J, 0, -1))  # (m, n, N)
-    shared = S.ndim == 2 or (S.ndim == 3 and S.strides[0] == 0)
-    Sc = S.reshape(-1, n, n)[0] if shared else np.ascontiguousarray(np.moveaxis(S, 0, -1))
-    T = [[sum(Jc[i, a] * Sc[a, b] for a in range(n)) for b in range(n)] for i in range(m)]
-    C = np.empty((N, m, m))
+    if L.shape[:2] != (n, n) or L.shape[2] not in (1, N):
+        raise ValueError(f"L must have shape ({n}, {n}, {N}) or ({n}, {n}, 1), got {L.shape}")
+    Jc = np.moveaxis(J, 0, -1)  # (m, n, N); contiguous when J was built coordinate-major
+    JL = np.empty((m, n, N))
+    for k in range(n):
+        np.einsum("ian,an->in", Jc[:, k:], np.broadcast_to(L[k:, k], (n - k, N)), out=JL[:, k])
+    C = np.empty((m, m, N)) if out is None else out
     for i in range(m):
         for j in range(i, m):
-            C[:, i, j] = C[:, j, i] = sum(T[i][b] * Jc[j, b] for b in range(n))
+            np.einsum("kn,kn->n", JL[i], JL[j], out=C[i, j])
+            if j > i:
+                C[j, i] = C[i, j]
     return C
+
+
+def sandwich_factor(J: np.ndarray, L: np.ndarray) -> np.ndarray:
+    """:func:`sandwich_factor_cm` as a symmetric ``(N, m, m)`` array (stored coordinate-major)."""
+    return np.moveaxis(sandwich_factor_cm(J, L), -1, 0)
 
 
 def broadcast_mean_cov(mean, cov, check_values: bool = True) -> tuple[np.ndarray, np.ndarray]:
