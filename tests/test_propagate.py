@@ -207,3 +207,45 @@ def test_chunking_is_invisible(stereo, rng):
     for fn in (unscented, linearised):
         with pytest.raises(ValueError, match=rf"cov\[{CHUNK + 3}\] is not positive definite"):
             fn(stereo.triangulate, mu, bad)
+
+
+def test_ut_of_functions_that_return_views_or_more_outputs(rng, batch):
+    """func may return a view of its input (the sigma points' memory is reused for deviations only
+    when it does not) or more outputs than inputs (m > n)."""
+    mu, S = batch
+    m, C = unscented(lambda x: x, mu, S, 0.5, 2.0, 0.0)
+    np.testing.assert_allclose(m, mu, rtol=1e-13)
+    np.testing.assert_allclose(C, S, rtol=1e-10, atol=1e-13)
+
+    def wide(x):
+        return np.concatenate([np.sin(x / 50.0), (x[..., :2] / 100.0) ** 2], axis=-1)  # (..., 6)
+
+    m, C = unscented(wide, mu, S, 0.7, 2.0, 1.0)
+    assert m.shape == (25, 6) and C.shape == (25, 6, 6)
+    for i in range(25):
+        m_ref, C_ref = _direct_ut(wide, mu[i], S[i], 0.7, 2.0, 1.0)
+        np.testing.assert_allclose(m[i], m_ref, rtol=1e-10, atol=1e-14)
+        np.testing.assert_allclose(C[i], C_ref, rtol=1e-7, atol=1e-10 * np.abs(C_ref).max())
+
+
+def test_non_finite_moments_are_an_error():
+    """Finite function values whose deviations overflow, or an infinite Jacobian: an error, not inf/NaN."""
+    mu, S = np.array([[-5.0], [0.9]]), np.array([[1.0]])
+    with pytest.raises(ValueError, match=r"unscented moments are not finite \(overflow\) at point\(s\) \[1\]"):
+        unscented(lambda x: np.where(x > 0, 1.7e308 * np.tanh(x), x), mu, S)
+    with pytest.raises(ValueError, match=r"linearised moments are not finite \(a non-finite Jacobian.*point\(s\) \[1\]"):
+        linearised(np.sin, mu, S, jacobian=lambda x: np.where(x > 0.5, np.inf, np.cos(x))[..., None])
+
+
+def test_layout_of_inputs_and_results_does_not_change_results(stereo, batch):
+    """pixel_covariance stores covariances coordinate-major and the propagators return results stored
+    that way; a C-ordered copy of the input gives bit-identical results, whose shapes are as documented."""
+    mu, S = batch
+    assert not S.flags.c_contiguous and np.moveaxis(S, 0, -1).flags.c_contiguous
+    for fn, kw in ((unscented, {}), (linearised, {"jacobian": stereo.jacobian})):
+        m1, C1 = fn(stereo.triangulate, mu, S, **kw)
+        m2, C2 = fn(stereo.triangulate, np.ascontiguousarray(mu), np.ascontiguousarray(S), **kw)
+        assert m1.shape == (25, 3) and C1.shape == (25, 3, 3)
+        np.testing.assert_array_equal(m1, m2)
+        np.testing.assert_array_equal(C1, C2)
+        np.testing.assert_array_equal(C1, np.swapaxes(C1, 1, 2))

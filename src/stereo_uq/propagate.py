@@ -7,6 +7,13 @@ Every propagator has the signature ``method(func, mean, cov, ...)`` and returns
 an evaluation point (a stereo sigma point with disparity <= 0) raises
 ``ValueError``: no propagator returns NaN silently.
 
+Memory layout: like the rig's outputs and :func:`stereo_uq.scenes.pixel_covariance`,
+the batched propagators (:func:`linearised`, :func:`unscented`) return arrays of the
+documented shapes stored coordinate-major (``cov_y[:, i, j]`` contiguous over points),
+the layout their element-wise kernels compute in; ``np.ascontiguousarray`` gives a
+C-ordered copy. Inputs may be in either layout (same results, bit for bit); a
+coordinate-major covariance saves one transposing copy.
+
 Equations refer to chapter 3 of the thesis (``shared/seed``): linearisation
 eqs. 3.4-3.7, the scaled unscented transform eqs. 3.8-3.14 (Julier & Uhlmann
 2004; Wan & van der Merwe 2000).
@@ -16,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .checks import CHUNK, batched_cholesky, broadcast_mean_cov, checked_cholesky_cm, sandwich
+from .checks import CHUNK, batched_cholesky, broadcast_mean_cov, checked_cholesky_cm, sandwich_factor_cm
 from .numdiff import central_jacobian
 
 __all__ = [
@@ -82,25 +89,66 @@ def linearised(func, mean, cov, jacobian=None):
     cov_y : ndarray, shape (N, m, m)
         ``J Sigma_x J^T`` (eq. 3.7).
     """
-    mu, S = broadcast_mean_cov(mean, cov)
+    mu, S = broadcast_mean_cov(mean, cov, check_values=False)  # values are checked chunk by chunk
     return _chunked(_linearised_kernel, mu, S, func, jacobian)
 
 
+class _Outputs:
+    """State of one chunked propagation: its results ``mean (N, m)`` and ``cov (N, m, m)``, stored
+    coordinate-major (allocated once the first chunk knows ``m``; :meth:`chunk` gives a chunk's
+    contiguous slices ``(m, size)`` and ``(m, m, size)`` for kernels to write), and the scratch
+    arrays its chunks share (:meth:`scratch`)."""
+
+    def __init__(self, N: int):
+        self.N = N
+        self.mean_cm = self.cov_cm = None
+        self._scratch = {}
+
+    def chunk(self, start: int, size: int, m: int):
+        if self.mean_cm is None:
+            self.mean_cm, self.cov_cm = np.empty((m, self.N)), np.empty((m, m, self.N))
+        return self.mean_cm[:, start:start + size], self.cov_cm[:, :, start:start + size]
+
+    def result(self):
+        return self.mean_cm.T, np.moveaxis(self.cov_cm, -1, 0)
+
+    def scratch(self, name: str, shape: tuple) -> np.ndarray:
+        """An uninitialised work array, the same one for every chunk of this shape: freeing and
+        re-allocating multi-MiB arrays per chunk costs page faults under glibc's default policy."""
+        buf = self._scratch.get(name)
+        if buf is None or buf.shape != shape:
+            buf = self._scratch[name] = np.empty(shape)
+        return buf
+
+
 def _chunked(kernel, mu, S, *args):
-    """Apply ``kernel(mu_chunk, S_chunk, offset, *args) -> (mean, cov)`` to cache-sized chunks of points."""
-    if mu.shape[0] <= CHUNK:
-        return kernel(mu, S, 0, *args)
-    parts = [kernel(mu[i:i + CHUNK], S[i:i + CHUNK], i, *args) for i in range(0, mu.shape[0], CHUNK)]
-    return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+    """Apply ``kernel(mu_chunk, S_chunk, offset, outputs, *args)`` to cache-sized chunks of points;
+    returns ``(N, m)`` and ``(N, m, m)`` arrays (see :class:`_Outputs`)."""
+    out = _Outputs(mu.shape[0])
+    for i in range(0, max(mu.shape[0], 1), CHUNK):
+        kernel(mu[i:i + CHUNK], S[i:i + CHUNK], i, out, *args)
+    return out.result()
 
 
-def _linearised_kernel(mu, S, offset, func, jacobian):
+def _linearised_kernel(mu, S, offset, out, func, jacobian):
     y = _evaluate(func, mu[:, None, :], "mean", offset)[:, 0, :]
     J = jacobian(mu) if jacobian is not None else central_jacobian(func, mu)
     J = np.asarray(J, dtype=float)
     if J.shape != (mu.shape[0], y.shape[1], mu.shape[1]):
         raise ValueError(f"jacobian returned shape {J.shape}, expected {(mu.shape[0], y.shape[1], mu.shape[1])}")
-    return y, sandwich(J, S)
+    mean_v, cov_v = out.chunk(offset, mu.shape[0], y.shape[1])
+    sandwich_factor_cm(J, _checked_factor(S, offset, out), out=cov_v)
+    mean_v[...] = y.T
+    if not np.isfinite(cov_v).all():  # y is finite (checked); a non-finite or huge Jacobian
+        _refuse_overflow(mean_v, cov_v, "linearised", offset, "a non-finite Jacobian or an overflow")
+
+
+def _checked_factor(S: np.ndarray, offset: int, work: _Outputs | None = None) -> np.ndarray:
+    """Validated lower Cholesky factors of a chunk's covariances, coordinate-major ``(n, n, N)``,
+    or ``(n, n, 1)`` when one covariance is broadcast to all points (in ``work``'s scratch)."""
+    S = S[:1] if S.strides[0] == 0 else S
+    buf = None if work is None else work.scratch("L", (S.shape[1], S.shape[2], S.shape[0]))
+    return checked_cholesky_cm(S, offset=offset, out=buf)
 
 
 def unscented_weights(n: int, alpha: float = 1.0, beta: float = 2.0, kappa: float = 0.0):
@@ -133,19 +181,19 @@ def unscented_weights(n: int, alpha: float = 1.0, beta: float = 2.0, kappa: floa
     return lam, wm, wc
 
 
-def _sigma_points_cm(mu: np.ndarray, S: np.ndarray, c: float, offset: int = 0) -> np.ndarray:
-    """Sigma points of validated inputs, coordinate-major ``(n, 2n+1, N)`` (see :func:`sigma_points`)."""
+def _sigma_points_cm(mu: np.ndarray, S: np.ndarray, c: float, offset: int = 0,
+                     work: _Outputs | None = None) -> np.ndarray:
+    """Sigma points of validated inputs, coordinate-major ``(n, 2n+1, N)`` (see :func:`sigma_points`),
+    in ``work``'s scratch if given."""
     N, n = mu.shape
-    shared = S.strides[0] == 0  # one covariance broadcast to all points
-    Lc = checked_cholesky_cm(S[:1] if shared else S, offset=offset)  # (n, n, N or 1); validates S
-    muc = np.ascontiguousarray(mu.T)
-    X = np.empty((n, 2 * n + 1, N))
-    X[:, 0, :] = muc
-    r = np.sqrt(c)
-    for i in range(n):
-        col = r * Lc[:, i, :]  # column i of L for every point, (n, N or 1)
-        np.add(muc, col, out=X[:, 1 + i, :])
-        np.subtract(muc, col, out=X[:, 1 + n + i, :])
+    L = _checked_factor(S, offset, work)  # (n, n, N or 1); validates S; our own array
+    L *= np.sqrt(c)
+    X = np.empty((n, 2 * n + 1, N)) if work is None else work.scratch("X", (n, 2 * n + 1, N))
+    X[:, 0] = mu.T
+    muc = X[:, :1]  # (n, 1, N)
+    # X[k, 1 + i] = mu_k + sqrt(c) L[k, i]: the whole block of n sigma points in one call each
+    np.add(muc, L, out=X[:, 1:n + 1])
+    np.subtract(muc, L, out=X[:, n + 1:])
     return X
 
 
@@ -201,22 +249,50 @@ def unscented(func, mean, cov, alpha: float = 1.0, beta: float = 2.0, kappa: flo
     return _chunked(_unscented_kernel, mu, S, func, mu.shape[1] + lam, wm[1], beta - alpha**2)
 
 
-def _unscented_kernel(mu, S, offset, func, c, w, wc0_extra):
+def _unscented_kernel(mu, S, offset, out, func, c, w, wc0_extra):
     N = mu.shape[0]
-    X = _sigma_points_cm(mu, S, c, offset)  # (n, P, N)
+    X = _sigma_points_cm(mu, S, c, offset, out)  # (n, P, N)
     Y = np.asarray(func(np.moveaxis(X, 0, -1)), dtype=float)  # (P, N, m)
     Yc = np.moveaxis(Y, -1, 0)  # (m, P, N); contiguous for coordinate-major outputs
-    _refuse_non_finite(~np.isfinite(Yc).all(axis=(0, 1)), "sigma points", offset)
-    m = Yc.shape[0]
-    D = Yc[:, 1:, :] - Yc[:, :1, :]  # (m, 2n, N)
-    delta = w * D.sum(axis=1)  # (m, N)
-    mean_y = (Yc[:, 0, :] + delta).T
-    cov_y = np.empty((N, m, m))
+    m, P = Yc.shape[:2]
+    # E = [D_1 .. D_2n, r delta] with D_i = Y_i - Y_0, (m, 2n+1, N), written into the sigma points'
+    # memory (no longer needed, and in cache) unless func returned a view of it
+    reuse = m <= X.shape[0] and not np.may_share_memory(Y, X)
+    E = X[:m] if reuse else np.empty((m, P, N))
+    D = np.subtract(Yc[:, 1:, :], Yc[:, :1, :], out=E[:, :P - 1])
+    delta = D.sum(axis=1)
+    delta *= w  # (m, N)
+    mean_v, cov_v = out.chunk(offset, N, m)
+    mean_y = np.add(Yc[:, 0, :], delta, out=mean_v)
+    # cov = w (sum_i D_i D_i^T + (wc0_extra / w) delta delta^T): with a non-negative factor the
+    # delta term is one more row of E, r = sqrt(wc0_extra / w), and each entry is one dot product
+    ratio = wc0_extra / w
+    if ratio >= 0:
+        np.multiply(delta, np.sqrt(ratio), out=E[:, P - 1])
+        rows, e = E, None
+    else:
+        rows, e = D, ratio * delta
     for j in range(m):
         for k in range(j, m):
-            v = w * np.einsum("pn,pn->n", D[j], D[k]) + wc0_extra * delta[j] * delta[k]
-            cov_y[:, j, k] = cov_y[:, k, j] = v
-    return mean_y, cov_y
+            G = np.einsum("pn,pn->n", rows[j], rows[k], out=cov_v[j, k])
+            if e is not None:
+                G += e[j] * delta[k]
+            G *= w
+            if k > j:
+                cov_v[k, j] = G
+    # a NaN or inf in any Y_i reaches the mean; finite values can still overflow in D or D D^T
+    if not (np.isfinite(mean_y).all() and np.isfinite(cov_v).all()):
+        _refuse_non_finite(~np.isfinite(Yc).all(axis=(0, 1)), "sigma points", offset)
+        _refuse_overflow(mean_y, cov_v, "unscented", offset, "overflow")
+
+
+def _refuse_overflow(mean_cm, cov_cm, method, offset, cause):
+    """Raise ``ValueError`` naming the points whose coordinate-major moments are not finite."""
+    bad = ~(np.isfinite(mean_cm).all(axis=0) & np.isfinite(cov_cm).all(axis=(0, 1)))
+    if bad.any():
+        idx = offset + np.flatnonzero(bad)
+        raise ValueError(f"the {method} moments are not finite ({cause}) at point(s) {idx[:10].tolist()}"
+                         f"{' ...' if idx.size > 10 else ''}")
 
 
 def cubature(func, mean, cov):
