@@ -104,22 +104,23 @@ class RectifiedStereo:
         if p.shape[-1] != 4:
             raise ValueError(f"pixels must have shape (..., 4), got {p.shape}")
         uL, vL, uR, vR = (p[..., j] for j in range(4))
-        d = uL - uR
-        if d.min(initial=np.inf) > 0:
-            s = np.divide(self.baseline_m, d)
+        s = np.asarray(uL - uR)  # disparity (a new array, also for one point), then in place s = b / d
+        if s.min(initial=np.inf) > 0:
+            np.divide(self.baseline_m, s, out=s)
         else:
-            s = np.full(d.shape, np.nan)
+            d, s = s, np.full(s.shape, np.nan)
             np.divide(self.baseline_m, d, out=s, where=d > 0)
         # coordinate-major storage: out[..., j] is contiguous, which keeps
         # Monte Carlo reductions over samples contiguous (see montecarlo.py)
-        out = np.empty((3,) + d.shape)
+        out = np.empty((3,) + s.shape)
         np.subtract(uL, self.cx, out=out[0, ...])
         out[0, ...] *= s
-        np.add(vL, vR, out=out[1, ...])
-        out[1, ...] *= 0.5
-        out[1, ...] -= self.cy
-        out[1, ...] *= s
         np.multiply(s, self.focal_px, out=out[2, ...])
+        # Y = (vL + vR - 2 cy) (s / 2): bit-identical to ((vL + vR) / 2 - cy) s (powers of two are exact)
+        np.add(vL, vR, out=out[1, ...])
+        out[1, ...] -= 2.0 * self.cy
+        s *= 0.5
+        out[1, ...] *= s
         return np.moveaxis(out, 0, -1)
 
     __call__ = triangulate
@@ -155,18 +156,30 @@ class RectifiedStereo:
         -------
         ndarray, shape (..., 3, 4)
         """
-        a, g, _, _ = self._parts(pixels)
-        b = self.baseline_m
-        bg = b * g
-        bg2 = bg * g
-        J = np.zeros((3, 4) + g.shape)  # coordinate-major: J[i, j] is contiguous over points
-        J[0, 0] = bg - a[..., 0] * bg2  # d(b a_x g)/duL = b g + b a_x dg/duL
-        J[0, 2] = a[..., 0] * bg2
-        J[1, 0] = -a[..., 1] * bg2
-        J[1, 2] = -J[1, 0]
-        J[1, 1] = J[1, 3] = 0.5 * bg
-        J[2, 2] = self.focal_px * bg2
-        J[2, 0] = -J[2, 2]
+        p = np.asarray(pixels, dtype=float)
+        if p.shape[-1] != 4:
+            raise ValueError(f"pixels must have shape (..., 4), got {p.shape}")
+        uL, vL, uR, vR = (p[..., j] for j in range(4))
+        d = np.asarray(uL - uR)
+        if not d.min(initial=np.inf) > 0:
+            raise ValueError("derivatives need disparity uL - uR > 0 at every point")
+        # each output is b a(x) / d with a = (uL - cx, (vL + vR) / 2 - cy, f), so
+        # dy/dx = b grad(a) / d - b a grad(d) / d^2 and grad(d) = (1, 0, -1, 0)
+        J = np.zeros((3, 4) + d.shape)  # coordinate-major: J[i, j] is contiguous over points
+        bg = np.divide(self.baseline_m, d, out=J[1, 1])  # b / d
+        bg2 = np.divide(bg, d, out=d)  # b / d^2
+        np.subtract(uL, self.cx, out=J[0, 2])
+        J[0, 2] *= bg2  # b a_x / d^2
+        np.subtract(bg, J[0, 2], out=J[0, 0])
+        np.add(vL, vR, out=J[1, 2])
+        J[1, 2] -= 2.0 * self.cy
+        J[1, 2] *= 0.5
+        J[1, 2] *= bg2  # b a_y / d^2
+        np.negative(J[1, 2], out=J[1, 0])
+        bg *= 0.5
+        J[1, 3] = bg
+        np.multiply(bg2, self.focal_px, out=J[2, 2])
+        np.negative(J[2, 2], out=J[2, 0])
         return np.moveaxis(J, (0, 1), (-2, -1))
 
     def hessian(self, pixels) -> np.ndarray:
