@@ -119,6 +119,9 @@ def test_shapes_and_errors(stereo):
         mc.moments(stereo.triangulate, mu, np.eye(4), 1000, seed=0, block_size=2048)
     with pytest.raises(ValueError, match="seed"):
         mc.moments(stereo.triangulate, mu, np.eye(4), 1000, seed=-1, block_size=100)
+    # finite values whose block sum overflows: an error, not an infinite mean
+    with pytest.raises(ValueError, match="overflows in block 0 of point 0"), np.errstate(over="ignore"):
+        mc.moments(lambda x: np.full(x.shape[:-1] + (1,), 1e306), mu, np.eye(4), 1000, seed=0, block_size=500)
 
 
 def test_adaptive_stops_within_tolerance_and_is_reproducible(stereo):

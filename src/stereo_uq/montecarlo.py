@@ -212,6 +212,9 @@ def block_statistics(func, mean, cov, n_samples: int, seed, block_size: int = DE
             if not np.isfinite(sums).all():  # a finite sum means every sample is finite
                 yT = np.ascontiguousarray(yT[:, np.isfinite(yT).all(axis=0)])
                 sums = yT.sum(axis=1)
+                if not np.isfinite(sums).all():
+                    raise ValueError(f"the sum of finite func values overflows in block {k} of point "
+                                     f"{point_ids[i]}: rescale func's output")
             c = yT.shape[1]
             count[i, j] = c
             rejected[i, j] = size - c
