@@ -56,6 +56,20 @@ def test_jacobian_and_hessian_match_central_differences(stereo, rng):
     np.testing.assert_allclose(H, np.swapaxes(H, -1, -2))
 
 
+def test_jacobian_is_exact_where_terms_cancel(stereo, rng):
+    """dX/duL = b / d - b (uL - cx) / d^2 cancels when uR ~ cx; against exact rational arithmetic."""
+    from fractions import Fraction as F
+
+    x = np.column_stack([stereo.cx + rng.uniform(1, 30, 200), rng.uniform(0, 300, 200),
+                         stereo.cx + rng.normal(0, 1e-6, 200), rng.uniform(0, 300, 200)])
+    J = stereo.jacobian(x)
+    b, cx = F(stereo.baseline_m), F(stereo.cx)
+    for i in range(200):
+        uL, _, uR, _ = (F(float(v)) for v in x[i])
+        exact = b * (cx - uR) / (uL - uR) ** 2
+        assert abs(F(float(J[i, 0, 0])) - exact) <= 1e-15 * abs(exact)
+
+
 def test_invalid_rig():
     with pytest.raises(ValueError, match="baseline_m"):
         RectifiedStereo(700.0, 0.0, 0.0, 0.0)

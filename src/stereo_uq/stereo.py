@@ -170,7 +170,8 @@ class RectifiedStereo:
         bg2 = np.divide(bg, d, out=d)  # b / d^2
         np.subtract(uL, self.cx, out=J[0, 2])
         J[0, 2] *= bg2  # b a_x / d^2
-        np.subtract(bg, J[0, 2], out=J[0, 0])
+        np.subtract(self.cx, uR, out=J[0, 0])
+        J[0, 0] *= bg2  # b / d - b a_x / d^2 = b (cx - uR) / d^2, without the cancellation
         np.add(vL, vR, out=J[1, 2])
         J[1, 2] -= 2.0 * self.cy
         J[1, 2] *= 0.5
