@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # A single-node SLURM cluster on this machine for the SLURM executor test.
 #   cluster.sh up    install slurm-wlm + munge if needed, write slurm.conf, start munged, slurmctld, slurmd
-#   cluster.sh down  stop the daemons this script started (PIDs in $STATE)
+#   cluster.sh down  stop the daemons this script started (PIDs in $STATE), restore /etc/slurm/slurm.conf
 # Needs root (CI and the developer machines run as root). No systemd: daemons are started by hand.
 set -euo pipefail
 STATE=${SLURM_TEST_STATE:-/tmp/stereo-uq-slurm}
@@ -34,6 +34,11 @@ up() {
   node=$(slurmd -C | head -1 | sed 's/ UpTime=.*//')
   mem=$(echo "$node" | sed -n 's/.*RealMemory=\([0-9]*\).*/\1/p')
   node=$(echo "$node" | sed "s/RealMemory=[0-9]*/RealMemory=$((mem * 9 / 10))/")
+  # keep a slurm.conf that is not ours, to put back on down
+  if [ -f /etc/slurm/slurm.conf ] && [ ! -f "$STATE/slurm.conf.ours" ]; then
+    cp /etc/slurm/slurm.conf "$STATE/slurm.conf.orig"
+  fi
+  touch "$STATE/slurm.conf.ours"
   cat > /etc/slurm/slurm.conf <<CONF
 ClusterName=stereouq
 SlurmctldHost=$host
@@ -77,10 +82,22 @@ down() {
   scancel --user="$(id -un)" 2>/dev/null || true
   for d in slurmd slurmctld munged; do
     if [ -f "$STATE/$d.pid" ]; then
-      kill "$(cat "$STATE/$d.pid")" 2>/dev/null || true
+      mapfile -t pids < "$STATE/$d.pid"  # one per line: a daemon may have forked
+      kill "${pids[@]}" 2>/dev/null || true
+      for _ in $(seq 20); do kill -0 "${pids[@]}" 2>/dev/null || break; sleep 0.5; done
       rm -f "$STATE/$d.pid"
     fi
   done
+  # without a controller, a leftover slurm.conf makes every SLURM client call (the Snakemake
+  # SLURM plugin runs scontrol at import) wait ~10 s for it: put back what was there before
+  if [ -f "$STATE/slurm.conf.ours" ]; then
+    if [ -f "$STATE/slurm.conf.orig" ]; then
+      mv "$STATE/slurm.conf.orig" /etc/slurm/slurm.conf
+    else
+      rm -f /etc/slurm/slurm.conf
+    fi
+    rm -f "$STATE/slurm.conf.ours"
+  fi
 }
 
 case "$cmd" in
