@@ -3,10 +3,12 @@
 1. Monte Carlo throughput vs numpy generating the same number of standard normals
    (same PCG64 generator, in place, block by block: numpy's fastest rate). Target >= 0.8.
 2. Batch UT and batch linearisation vs a per-point filterpy loop
-   (MerweScaledSigmaPoints + unscented_transform) on 200k points. Target >= 300.
+   (MerweScaledSigmaPoints + unscented_transform) on 200k points, in interleaved rounds
+   (best of 7 each). Target >= 300. Printed for covariances as the pipeline builds them
+   (``pixel_covariance``, stored coordinate-major) and as a C-ordered (N, 4, 4) array.
 3. Monte Carlo peak memory (tracemalloc) for 1e8 vs 1e6 samples. Target <= 1.2.
 
-Run: python benchmarks/bench_library.py [--quick]
+Run: python benchmarks/bench_library.py [--tuned] [--quick]
 """
 
 import argparse
@@ -49,24 +51,44 @@ def mc_throughput(n_samples, block_size=mc.DEFAULT_BLOCK_SIZE):
     return t_np / t_mc, n_samples / t_mc
 
 
-def ut_vs_filterpy(n_points, loop_points=2000):
+def ut_vs_filterpy(n_points, loop_points=1000, rounds=7):
+    """Per-point times of batch UT / linearised and of the filterpy loop on the same inputs.
+
+    Covariances as the pipeline builds them (``pixel_covariance``: stored coordinate-major) and,
+    for comparison, the same values as a C-ordered ``(N, 4, 4)`` array (one transposing copy more).
+    """
     from filterpy.kalman import MerweScaledSigmaPoints, unscented_transform
 
     rng = np.random.default_rng(1)
     P = np.column_stack([rng.uniform(-5, 5, n_points), rng.uniform(-1, 1, n_points), rng.uniform(3, 60, n_points)])
     mu = RIG.project(P)
     cov = pixel_covariance(np.full(n_points, 0.5))
-    t_ut = best_of(lambda: unscented(RIG.triangulate, mu, cov), repeat=2) / n_points
-    t_lin = best_of(lambda: linearised(RIG.triangulate, mu, cov, jacobian=RIG.jacobian), repeat=2) / n_points
+    cov_c = np.ascontiguousarray(cov)
     pts = MerweScaledSigmaPoints(4, alpha=1.0, beta=2.0, kappa=0.0)
 
     def loop():
         for i in range(loop_points):
-            s = pts.sigma_points(mu[i], cov[i])
+            s = pts.sigma_points(mu[i], cov_c[i])
             unscented_transform(RIG.triangulate(s), pts.Wm, pts.Wc)
 
-    t_loop = best_of(loop, repeat=2) / loop_points
-    return t_loop / t_ut, t_loop / t_lin, t_ut, t_lin, t_loop
+    runs = {
+        "UT": (lambda: unscented(RIG.triangulate, mu, cov), n_points),
+        "linearised": (lambda: linearised(RIG.triangulate, mu, cov, jacobian=RIG.jacobian), n_points),
+        "UT, C-ordered cov": (lambda: unscented(RIG.triangulate, mu, cov_c), n_points),
+        "linearised, C-ordered cov": (lambda: linearised(RIG.triangulate, mu, cov_c, jacobian=RIG.jacobian), n_points),
+        "loop": (loop, loop_points),
+    }
+    # interleaved rounds, best of each: this machine's speed drifts by tens of % within a minute
+    best = {k: np.inf for k in runs}
+    for fn, _ in runs.values():
+        fn()
+    for _ in range(rounds):
+        for k, (fn, count) in runs.items():
+            t = time.perf_counter()
+            fn()
+            best[k] = min(best[k], (time.perf_counter() - t) / count)
+    t_loop = best.pop("loop")
+    return best, t_loop
 
 
 def mc_peak_memory(n_samples):
@@ -90,10 +112,10 @@ def main(quick=False, tuned=False):
     n = 2**22 if quick else 2**24
     ratio, rate = mc_throughput(n)
     print(f"MC throughput: {rate / 1e6:.1f} M samples/s; ratio vs numpy standard normals = {ratio:.2f} (target >= 0.8)")
-    r_ut, r_lin, t_ut, t_lin, t_loop = ut_vs_filterpy(20_000 if quick else 200_000, 500 if quick else 2000)
-    print(f"batch UT {1e6 * t_ut:.2f} us/point, batch linearised {1e6 * t_lin:.2f} us/point, "
-          f"filterpy loop {1e6 * t_loop:.1f} us/point")
-    print(f"UT speed-up vs filterpy loop = {r_ut:.0f}x; linearised speed-up = {r_lin:.0f}x (target >= 300)")
+    t, t_loop = ut_vs_filterpy(20_000 if quick else 200_000, 300 if quick else 1000, 3 if quick else 7)
+    print(f"filterpy loop (MerweScaledSigmaPoints + unscented_transform): {1e6 * t_loop:.1f} us/point")
+    for name, tb in t.items():
+        print(f"batch {name}: {1e9 * tb:.0f} ns/point; speed-up vs filterpy loop = {t_loop / tb:.0f}x (target >= 300)")
     small, large = mc_peak_memory(10**6), mc_peak_memory(10**7 if quick else 10**8)
     print(f"MC peak memory: {small / 2**20:.2f} MiB at 1e6 samples, {large / 2**20:.2f} MiB at "
           f"{'1e7' if quick else '1e8'}; ratio = {large / small:.3f} (target <= 1.2)")
