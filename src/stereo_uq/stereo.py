@@ -126,13 +126,19 @@ class RectifiedStereo:
     __call__ = triangulate
 
     # ----------------------------------------------------------- derivatives
-    def _parts(self, pixels):
+    @staticmethod
+    def _differentiable(pixels):
+        """``(pixels as float (..., 4), disparity (...))``; ``ValueError`` unless every d > 0."""
         p = np.asarray(pixels, dtype=float)
         if p.shape[-1] != 4:
             raise ValueError(f"pixels must have shape (..., 4), got {p.shape}")
-        d = p[..., 0] - p[..., 2]
-        if np.any(~(d > 0)):
+        d = np.asarray(p[..., 0] - p[..., 2])
+        if not d.min(initial=np.inf) > 0:
             raise ValueError("derivatives need disparity uL - uR > 0 at every point")
+        return p, d
+
+    def _parts(self, pixels):
+        p, d = self._differentiable(pixels)
         g = 1.0 / d
         # each output is b * a(x) * g(x) with a linear in x (Z: a = f, constant)
         a = np.stack(
@@ -156,13 +162,8 @@ class RectifiedStereo:
         -------
         ndarray, shape (..., 3, 4)
         """
-        p = np.asarray(pixels, dtype=float)
-        if p.shape[-1] != 4:
-            raise ValueError(f"pixels must have shape (..., 4), got {p.shape}")
+        p, d = self._differentiable(pixels)
         uL, vL, uR, vR = (p[..., j] for j in range(4))
-        d = np.asarray(uL - uR)
-        if not d.min(initial=np.inf) > 0:
-            raise ValueError("derivatives need disparity uL - uR > 0 at every point")
         # each output is b a(x) / d with a = (uL - cx, (vL + vR) / 2 - cy, f), so
         # dy/dx = b grad(a) / d - b a grad(d) / d^2 and grad(d) = (1, 0, -1, 0)
         J = np.zeros((3, 4) + d.shape)  # coordinate-major: J[i, j] is contiguous over points
