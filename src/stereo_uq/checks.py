@@ -155,17 +155,20 @@ def checked_cholesky_cm(c3: np.ndarray, name: str = "cov", rtol: float = 1e-10, 
     Symmetry means ``|C_ij - C_ji| <= rtol sqrt(|C_ii C_jj|)``. The common case (exactly
     symmetric, positive definite) costs one coordinate-major copy (:func:`coordinate_major`),
     one equality test per pair of off-diagonal entries and the factorisation, done in that
-    copy; any failure is diagnosed afterwards, in the order non-finite, not symmetric, not
-    positive definite.
+    copy; any failure is diagnosed afterwards, in the order non-finite, not symmetric (beyond
+    rtol), not positive definite.
     """
     cm = coordinate_major(c3, out)
-    if _exactly_symmetric(cm) and _cholesky_in_place(cm):
+    symmetric = _exactly_symmetric(cm)
+    if symmetric and (bad := _cholesky_in_place(cm)) is None:
         return cm
     # NaN or inf anywhere fails a pivot (lower triangle) or the equality test (upper triangle)
     _require_finite(c3, name, offset)
-    cm = coordinate_major(c3)
-    _check_symmetric_cm(cm, name, rtol, offset)
-    return _cholesky_cm(cm, c3, name, offset)
+    if not symmetric:  # cm is still the unfactorised copy
+        _check_symmetric_cm(cm, name, rtol, offset)
+        if (bad := _cholesky_in_place(cm)) is None:
+            return cm
+    raise _not_pd_error(name, c3, bad, offset)
 
 
 def _not_pd_error(name: str, S3: np.ndarray, bad: np.ndarray, offset: int = 0) -> ValueError:
@@ -184,17 +187,18 @@ def cholesky_coordinate_major(S3: np.ndarray, name: str = "cov", offset: int = 0
     (not strictly positive definite).
     """
     cm = coordinate_major(S3)
-    if _cholesky_in_place(cm):
+    bad = _cholesky_in_place(cm)
+    if bad is None:
         return cm
     _require_finite(S3, name, offset)
-    return _cholesky_cm(coordinate_major(S3), S3, name, offset)
+    raise _not_pd_error(name, S3, bad, offset)
 
 
-def _cholesky_in_place(Sc: np.ndarray) -> bool:
-    """Fast path of the element-wise Cholesky: overwrite coordinate-major ``Sc (n, n, M)`` with its
-    lower factor (upper triangle set to 0) and return True, or return False as soon as some pivot
-    is not finite and > 0 (``Sc`` is then partly overwritten). A NaN or inf in the lower triangle
-    always reaches a pivot."""
+def _cholesky_in_place(Sc: np.ndarray) -> np.ndarray | None:
+    """Element-wise Cholesky: overwrite coordinate-major ``Sc (n, n, M)`` with its lower factor
+    (upper triangle set to 0) and return None; or, at the first pivot that is not finite and > 0
+    in some matrix, stop and return that pivot's mask of failing matrices (``Sc`` is then partly
+    overwritten). A NaN or inf in the lower triangle always reaches a pivot."""
     n, _, M = Sc.shape
     tmp = np.empty(M)
     for i in range(n):
@@ -205,32 +209,12 @@ def _cholesky_in_place(Sc: np.ndarray) -> bool:
                 acc -= tmp
             if i == j:
                 if not (acc.min(initial=np.inf) > 0 and acc.max(initial=-np.inf) < np.inf):
-                    return False
+                    return ~((acc > 0) & (acc < np.inf))
                 np.sqrt(acc, out=acc)
             else:
                 acc /= Sc[j, j]
         Sc[i, i + 1:] = 0.0
-    return True
-
-
-def _cholesky_cm(Sc: np.ndarray, S3: np.ndarray, name: str, offset: int) -> np.ndarray:
-    """Element-wise Cholesky that raises ``ValueError`` naming the first matrix whose pivot fails
-    (the diagnosing path; see :func:`_cholesky_in_place` for the fast one)."""
-    n = Sc.shape[0]
-    L = np.zeros_like(Sc)
-    for i in range(n):
-        for j in range(i + 1):
-            acc = Sc[i, j].copy()
-            for k in range(j):
-                acc -= L[i, k] * L[j, k]
-            if i == j:
-                bad = ~((acc > 0) & (acc < np.inf))
-                if bad.any():
-                    raise _not_pd_error(name, S3, bad, offset)
-                L[i, i] = np.sqrt(acc)
-            else:
-                L[i, j] = acc / L[j, j]
-    return L
+    return None
 
 
 def batched_cholesky(S, name: str = "cov", offset: int = 0) -> np.ndarray:
