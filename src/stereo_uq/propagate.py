@@ -38,10 +38,6 @@ __all__ = [
 ]
 
 
-def _cholesky(cov: np.ndarray) -> np.ndarray:
-    return batched_cholesky(cov)
-
-
 def _refuse_non_finite(bad: np.ndarray, what: str, offset: int = 0) -> None:
     """Raise ``ValueError`` naming the points (``offset`` + index) where ``bad`` is True."""
     if bad.any():
@@ -308,7 +304,7 @@ def cubature(func, mean, cov):
     """
     mu, S = broadcast_mean_cov(mean, cov)
     n = mu.shape[1]
-    L = _cholesky(S)
+    L = batched_cholesky(S)
     cols = np.sqrt(n) * np.swapaxes(L, 1, 2)
     X = np.concatenate([mu[:, None, :] + cols, mu[:, None, :] - cols], axis=1)
     Y = _evaluate(func, X, "cubature points")
@@ -338,7 +334,7 @@ def gauss_hermite(func, mean, cov, order: int = 5):
     weights = weights / np.sqrt(2 * np.pi)
     grid = np.stack(np.meshgrid(*([nodes] * n), indexing="ij"), axis=-1).reshape(-1, n)
     w = np.prod(np.stack(np.meshgrid(*([weights] * n), indexing="ij"), axis=-1).reshape(-1, n), axis=1)
-    L = _cholesky(S)
+    L = batched_cholesky(S)
     X = mu[:, None, :] + grid[None, :, :] @ np.swapaxes(L, 1, 2)
     Y = _evaluate(func, X, "Gauss-Hermite nodes")
     return _weighted_moments(Y, w / w.sum())
