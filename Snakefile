@@ -39,6 +39,7 @@ localrules:
     table_accuracy_summary,
     table_regime_map,
     table_runtime,
+    table_estimand_sensitivity,
     chapter_results,
 
 

@@ -20,6 +20,11 @@ defaults:
   lateral_m: 1.0
   height_m: 0.5
 
+estimand:
+  d_min_px: 0.25
+  sensitivity_d_min_px: [0.0625, 0.25, 1.0]
+  sensitivity_samples: 131072
+
 montecarlo:
   samples: 100000
   block_size: 8192
@@ -27,7 +32,7 @@ montecarlo:
   groups: 8
 
 methods:
-  enabled: [linearised, unscented, second_order, cubature, gauss_hermite]
+  enabled: [linearised, unscented, second_order, cubature, gauss_hermite, inverse_depth]
   ut_sweep:
     alpha: [0.001, 0.1, 1.0]
     beta: [2.0]

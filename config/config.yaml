@@ -24,6 +24,11 @@ defaults:                 # the point every sweep perturbs
   lateral_m: 1.0
   height_m: 0.5
 
+estimand:                 # ASSUMPTION: a matcher's valid disparity range d > d_min (see setup.csv)
+  d_min_px: 0.25
+  sensitivity_d_min_px: [0.0625, 0.125, 0.25, 0.5, 1.0]
+  sensitivity_samples: 1048576
+
 montecarlo:
   samples: 10000000
   block_size: 65536
@@ -31,7 +36,7 @@ montecarlo:
   groups: 16
 
 methods:
-  enabled: [linearised, unscented, second_order, cubature, gauss_hermite]
+  enabled: [linearised, unscented, second_order, cubature, gauss_hermite, inverse_depth]
   unscented: {alpha: 1.0, beta: 2.0, kappa: 0.0}
   gauss_hermite: {order: 5}
   ut_sweep:
@@ -44,6 +49,7 @@ metrics:
   coverage_samples: 1000000
   unstable_rel_se: 0.1
   trust_coverage_min: 0.9
+  trust_hellinger_max: 0.1
   trust_kl_max: 0.05
 
 scenarios:

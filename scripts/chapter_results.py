@@ -6,22 +6,35 @@ and table (so that the fragment is written after them). Output: report/chapter3_
 
 from pathlib import Path
 
-from stereo_uq import io, plotting
+from stereo_uq import io
 from stereo_uq.chapter import key_numbers, results_fragment, rst_to_text
 from stereo_uq.io import atomic_path
 
 
 def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, tables, settings):
     thr, _ = io.read_table(thresholds_path, "regime")
-    metrics = plotting.load_tables(metrics_paths, "metrics")
-    mc = plotting.load_tables(mc_paths, "montecarlo")
+    metrics = io.load_tables(metrics_paths, "metrics")
+    mc = io.load_tables(mc_paths, "montecarlo")
     macros = key_numbers(thr, metrics, mc, settings)
     summary = (
         "With the assumed rig ($f = \\SUQFocalPx$~px, $b = \\SUQBaselineM$~m) and pixel noise "
-        "($\\sigma = \\SUQSigmaPx$~px), \\SUQSamples{} Monte Carlo samples per point show that the "
-        "linearised 95~\\% ellipsoid covers fewer than \\SUQTrustCoverageMin{} of the samples beyond "
-        "\\SUQLinCoverageDepthM~m ($d/\\sigma_d < \\SUQLinCoverageDsd$), the unscented one beyond "
-        "\\SUQUTCoverageDepthM~m. The Monte Carlo depth bias is \\SUQSibleyRatio{} $\\pm$ \\SUQSibleyRatioSE{} "
+        "($\\sigma = \\SUQSigmaPx$~px), \\SUQSamples{} Monte Carlo samples per point are the ground truth. "
+        "No moment of $Z$ exists for Gaussian disparity, so every reported moment is of the declared estimand: "
+        "the point conditioned on the matcher's valid range $d > \\SUQDMinPx$~px ($Z < \\SUQZMaxM$~m), which "
+        "removes at most a fraction \\SUQMaxRejectedFraction{} of the samples of any swept point. "
+        "A method is trusted while its \\SUQCoverageLevel~\\% ellipsoid covers at least \\SUQTrustCoverageMin{} "
+        "of the samples and the Hellinger distance between the exact distribution of the point and its Gaussian "
+        "is at most \\SUQTrustHellingerMax{}; both exist at every point. "
+        "Linearisation is trusted \\SUQLinVerdictPhrase{}, the unscented transform \\SUQUTVerdictPhrase{}. "
+        "Coverage alone fails for linearisation below $d/\\sigma_d = \\SUQLinCoverageDsd$ "
+        "(\\SUQLinCoverageDepthM~m). "
+        "Even the Gaussian of the exact Monte Carlo moments is \\SUQFloorHellingerFar{} from the truth at "
+        "$d/\\sigma_d = \\SUQFarDsd$ (\\SUQFarDepthM~m): beyond the boundary no Cartesian Gaussian describes the "
+        "point, whichever propagator computes it. "
+        + ("The inverse-depth Gaussian, linearised in $(X/Z, Y/Z, 1/Z)$ where rectified triangulation is linear, "
+           "is trusted \\SUQInverseDepthVerdictPhrase{}: the breakdown is a property of the Cartesian "
+           "representation, not of linearisation. " if "SUQInverseDepthVerdictPhrase" in macros else "")
+        + "The Monte Carlo depth bias is \\SUQSibleyRatio{} $\\pm$ \\SUQSibleyRatioSE{} "
         "times Sibley's $Z\\sigma_d^2/d^2$ where $d/\\sigma_d > 10$."
     )
     text = results_fragment(macros, [(n, rst_to_text(captions[n])) for n in figures], tables, summary)

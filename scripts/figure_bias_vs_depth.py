@@ -6,12 +6,13 @@ Inputs: results/metrics/{depth sweeps}.parquet. Outputs: report/figures/bias_vs_
 import numpy as np
 import matplotlib.pyplot as plt
 
-from stereo_uq import plotting
+from stereo_uq import io, plotting
 
 
 def main(metrics_paths, pdf, png):
     plotting.use_style()
-    df = plotting.load_tables(metrics_paths, "metrics")
+    df = io.load_tables(metrics_paths, "metrics")
+    df = df[df["representation"] == "cartesian"]  # the Cartesian moments of an inverse-depth Gaussian do not exist
     fig, axes = plt.subplots(1, 2, figsize=(7.0, 2.9))
     mc = df.drop_duplicates(["scenario", "point_id"]).sort_values("z_true_m")
     z = mc["z_true_m"]

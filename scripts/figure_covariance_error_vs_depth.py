@@ -3,14 +3,15 @@
 Inputs: results/metrics/{rectified depth sweeps}.parquet. Outputs: report/figures/covariance_error_vs_depth.pdf/.png.
 """
 
-from stereo_uq import plotting
+from stereo_uq import io, plotting
 
 FLOOR = 0.5  # sigma ratios below this (only where MC moments are unstable) are drawn on the axis edge
 
 
 def main(metrics_paths, pdf, png):
     plotting.use_style()
-    df = plotting.load_tables(metrics_paths, "metrics")
+    df = io.load_tables(metrics_paths, "metrics")
+    df = df[df["representation"] == "cartesian"]  # covariances in metres only
     fig, axes = plotting.sweep_figure(df, "z_true_m", "true depth Z [m]", [
         dict(y="std_ratio_z", yerr="std_ratio_z_se", ylabel=r"$\sigma_Z$ method / $\sigma_Z$ MC", ref=1.0),
         dict(y="cov_rel_frobenius", yerr="cov_rel_frobenius_se", ylabel=r"$\|\Sigma - \Sigma_{MC}\|_F / \|\Sigma_{MC}\|_F$",

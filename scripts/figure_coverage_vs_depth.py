@@ -3,12 +3,12 @@
 Inputs: results/metrics/{depth sweeps}.parquet. Outputs: report/figures/coverage_vs_depth.pdf/.png.
 """
 
-from stereo_uq import plotting
+from stereo_uq import io, plotting
 
 
 def main(metrics_paths, pdf, png, trust_coverage_min):
     plotting.use_style()
-    df = plotting.load_tables(metrics_paths, "metrics")
+    df = io.load_tables(metrics_paths, "metrics")
     level = float(df["coverage_level"].iloc[0])
     fig, axes = plotting.sweep_figure(df, "z_true_m", "true depth Z [m]", [
         dict(y="coverage", yerr="coverage_se", ylabel=f"coverage of the {100 * level:.0f} % ellipsoid", ref=level,

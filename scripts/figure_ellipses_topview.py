@@ -21,7 +21,7 @@ def main(scene_path, moments_path, propagated_paths, pdf, png, seed, block_size,
     plotting.use_style()
     scene, _ = io.read_table(scene_path, "scene")
     mcm, _ = io.read_table(moments_path, "montecarlo")
-    prop = plotting.load_tables(propagated_paths, "propagated")
+    prop = io.load_tables(propagated_paths, "propagated")
     pids, mu, cov = scene_inputs(scene)
     # the points nearest to these d / sigma_d: near-linear, mild, strong and extreme non-linearity
     dsd = scene["d_over_sigma_d"].to_numpy()
@@ -42,10 +42,16 @@ def main(scene_path, moments_path, propagated_paths, pdf, png, seed, block_size,
         e = plotting.ellipse_points(m[[0, 2]], C[np.ix_([0, 2], [0, 2])], r2)
         ax.plot(e[:, 0], e[:, 1], color=plotting.MC_COLOUR, ls=":", lw=1.4, label="MC moments")
         for (meth, var), g in prop.groupby(["method", "variant"], sort=False):
-            g = g[g["point_id"] == pids[i]]
+            g = g[(g["point_id"] == pids[i]) & g["valid"]]
+            if g.empty:
+                continue
             Cm, mm = io.cov_from_columns(g, "cov")[0], g[io.vec_columns("mean")].to_numpy()[0]
-            e = plotting.ellipse_points(mm[[0, 2]], Cm[np.ix_([0, 2], [0, 2])], r2)
-            ax.plot(e[:, 0], e[:, 1], color=plotting.method_colour(meth), label=plotting.method_label(meth, var))
+            e = plotting.ellipse_points(mm[[0, 2]], Cm[np.ix_([0, 2], [0, 2])], r2, n=400)
+            if g["representation"].iloc[0] == "inverse_depth":  # (X/Z, 1/Z) region mapped to (X, Z)
+                e = e[e[:, 1] > 0]
+                e = np.column_stack([e[:, 0] / e[:, 1], 1 / e[:, 1]])
+            ax.plot(e[:, 0], e[:, 1], color=plotting.method_colour(meth), ls=plotting.method_linestyle(meth),
+                    label=plotting.method_label(meth, var))
         ax.plot(scene["x_true_m"].iloc[i], scene["z_true_m"].iloc[i], "k+", ms=8, label="true point")
         ax.set_title(f"Z = {scene['z_true_m'].iloc[i]:.3g} m, d/$\\sigma_d$ = {scene['d_over_sigma_d'].iloc[i]:.3g}", fontsize=8)
         ax.set_xlabel("X [m]")

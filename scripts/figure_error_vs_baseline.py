@@ -3,12 +3,12 @@
 Inputs: results/metrics/{baseline_m sweeps}.parquet. Outputs: report/figures/error_vs_baseline.pdf/.png.
 """
 
-from stereo_uq import plotting
+from stereo_uq import io, plotting
 
 
 def main(metrics_paths, pdf, png):
     plotting.use_style()
-    df = plotting.load_tables(metrics_paths, "metrics")
+    df = io.load_tables(metrics_paths, "metrics")
     fig, _ = plotting.kl_and_coverage_figure(df, "baseline_m", "baseline b [m]", "the baseline")
     plotting.save_figure(fig, pdf, png)
 

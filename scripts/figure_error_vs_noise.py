@@ -3,12 +3,12 @@
 Inputs: results/metrics/{sigma_px sweeps}.parquet. Outputs: report/figures/error_vs_noise.pdf/.png.
 """
 
-from stereo_uq import plotting
+from stereo_uq import io, plotting
 
 
 def main(metrics_paths, pdf, png):
     plotting.use_style()
-    df = plotting.load_tables(metrics_paths, "metrics")
+    df = io.load_tables(metrics_paths, "metrics")
     fig, _ = plotting.kl_and_coverage_figure(df, "sigma_px", r"pixel noise $\sigma$ [px]", "pixel noise")
     plotting.save_figure(fig, pdf, png)
 

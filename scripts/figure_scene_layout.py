@@ -6,12 +6,12 @@ Inputs: results/scenes/*.parquet. Outputs: report/figures/scene_layout.pdf/.png.
 import numpy as np
 import matplotlib.pyplot as plt
 
-from stereo_uq import plotting
+from stereo_uq import io, plotting
 
 
 def main(scene_paths, pdf, png, image_width_px):
     plotting.use_style()
-    scenes = plotting.load_tables(scene_paths, "scene")
+    scenes = io.load_tables(scene_paths, "scene")
     fig, ax = plt.subplots(figsize=(6.5, 3.6))
     markers = "osD^vP*X"
     for k, (name, g) in enumerate(scenes.groupby("scenario", sort=False)):

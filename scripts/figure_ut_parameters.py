@@ -8,12 +8,12 @@ Inputs: results/ut_parameters/{depth sweeps}.parquet. Outputs: report/figures/ut
 import numpy as np
 import matplotlib.pyplot as plt
 
-from stereo_uq import plotting
+from stereo_uq import io, plotting
 
 
 def main(study_paths, pdf, png):
     plotting.use_style()
-    df = plotting.load_tables(study_paths, "ut_parameters")
+    df = io.load_tables(study_paths, "ut_parameters")
     # points where every combination is defined, so each average is over the same points
     defined = df.groupby("point_id")["method_valid"].transform("all")
     df = df[defined]

@@ -9,15 +9,16 @@ from stereo_uq.pipeline import scene_metrics, setup_logging
 
 
 def main(scene_path, moments_path, groups_path, propagated_paths, out_path, seed, samples, block_size,
-         coverage_samples, coverage_level, log_path=None):
+         coverage_samples, coverage_level, d_min_px, log_path=None):
     log = setup_logging(log_path)
     scene, _ = io.read_table(scene_path, "scene")
     moments, _ = io.read_table(moments_path, "montecarlo")
     groups, _ = io.read_table(groups_path, "mc_groups")
     prop = [io.read_table(p, "propagated")[0] for p in propagated_paths]
-    df = scene_metrics(scene, moments, groups, prop, seed, samples, block_size, coverage_samples, coverage_level)
+    df = scene_metrics(scene, moments, groups, prop, seed, samples, block_size, coverage_samples, coverage_level,
+                       d_min_px)
     params = dict(seed=seed, samples=samples, block_size=block_size, coverage_samples=coverage_samples,
-                  coverage_level=coverage_level)
+                  coverage_level=coverage_level, d_min_px=d_min_px)
     io.write_table(df, out_path, "metrics", io.provenance(params))
     for (method, variant), g in df.groupby(["method", "variant"]):
         log.info("%s/%s: median KL(MC||method) %.3g nats, min coverage %.3f", method, variant,
@@ -28,4 +29,4 @@ if "snakemake" in globals():
     p = snakemake.params
     main(snakemake.input.scene, snakemake.input.moments, snakemake.input.groups, list(snakemake.input.propagated),
          snakemake.output.metrics, p.seed, p.samples, p.block_size, p.coverage_samples, p.coverage_level,
-         snakemake.log[0])
+         p.d_min_px, snakemake.log[0])

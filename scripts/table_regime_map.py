@@ -5,19 +5,20 @@ Input: results/regime/thresholds.parquet. Outputs: report/tables/regime_map.csv/
 """
 
 from stereo_uq import io
-from stereo_uq.plotting import method_label
+from stereo_uq.labels import method_label
 from stereo_uq.tables import write_table_files
 
 
 def main(thresholds_path, csv_path, tex_path):
     thr, prov = io.read_table(thresholds_path, "regime")
     df = thr.assign(method=[method_label(m, v) for m, v in zip(thr["method"], thr["variant"])]).drop(columns=["variant"])
-    df = df[["method", "criterion", "limit", "threshold", "threshold_low", "threshold_high", "depth_m",
+    df = df[["method", "criterion", "role", "limit", "threshold", "threshold_low", "threshold_high", "depth_m",
              "depth_low_m", "depth_high_m", "status"]]
     write_table_files(df, csv_path, tex_path,
-                      "Trust thresholds: below d/sigma_d = threshold (interval: MC +- 1 s.e.) the method's coverage "
-                      "or KL(MC || method) fails its limit; depths for the configured rig and noise "
-                      "(depth_low/high: from the interval ends).",
+                      "Trust thresholds: below d/sigma_d = threshold the criterion fails its limit (interval: the "
+                      "metric moved by +-2 MC standard errors). Trust criteria: coverage and the Hellinger distance "
+                      "to the exact distribution; KL(MC || method) on the declared estimand is reported. The verdict "
+                      "row is the binding trust criterion. Depths for the configured rig and noise.",
                       "tab:stereo-uq-regime", prov, sources=[thresholds_path])
 
 

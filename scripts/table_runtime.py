@@ -7,12 +7,12 @@ Outputs: report/tables/runtime.csv/.tex.
 
 import pandas as pd
 
-from stereo_uq import io, plotting
+from stereo_uq import io
 from stereo_uq.tables import machine_description, runtime_table, write_table_files
 
 
 def main(propagated_paths, scene_paths, bench_paths, samples, csv_path, tex_path):
-    prop = plotting.load_tables(propagated_paths, "propagated")
+    prop = io.load_tables(propagated_paths, "propagated")
     scenes = {s["scenario"].iloc[0]: len(s) for s in (io.read_table(p, "scene")[0] for p in scene_paths)}
     rows = []
     for path in bench_paths:  # results/benchmarks/montecarlo_shard/{scenario}/shard-{k}.tsv

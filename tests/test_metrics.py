@@ -4,6 +4,7 @@ from scipy import stats
 
 from stereo_uq import metrics as M
 from stereo_uq import montecarlo as mc
+from stereo_uq.diagnostics import sample_diagnostics
 from stereo_uq.propagate import linearised, unscented
 from stereo_uq.scenes import pixel_covariance
 
@@ -55,7 +56,8 @@ def test_coverage_of_exact_gaussian_is_nominal(stereo):
     S = pixel_covariance(np.array([0.8]))
     m, C = linearised(f, mu, S)
     n = 200_000
-    diag = mc.sample_diagnostics(f, mu, S, n, 4, 2**14, n, {"lin": (m, C), "half": (m, 0.25 * C)}, level=0.95)
+    diag = sample_diagnostics(f, mu, S, n, 4, 2**14, n, {"lin": (m, C, "cartesian"), "half": (m, 0.25 * C, "cartesian")},
+                              level=0.95)
     se = np.sqrt(0.95 * 0.05 / diag["n"][0])
     assert abs(diag["coverage"]["lin"][0] - 0.95) < 4.5 * se
     # a covariance that is 2x too small in std covers chi2_3(chi2_3^-1(0.95) / 4)
@@ -87,7 +89,7 @@ def test_linearisation_is_overconfident_and_biased_far_away(stereo):
 
 
 def test_bad_covariance_raises():
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="positive definite"):
         M.kl_divergence(np.zeros((1, 3)), -np.eye(3)[None], np.zeros((1, 3)), np.eye(3)[None])
     with pytest.raises(ValueError, match="level"):
         M.chi2_threshold(1.5, 3)

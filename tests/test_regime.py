@@ -2,7 +2,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from stereo_uq.regime import crossing, trust_thresholds
+from stereo_uq.regime import CRITERIA, INTERVAL_Z, crossing, regime_table, trust_thresholds
+
+LIMITS = {"coverage": 0.9, "hellinger": 0.1, "kl": 0.01}
 
 
 def test_crossing_interpolates_in_log_x():
@@ -13,31 +15,54 @@ def test_crossing_interpolates_in_log_x():
     assert t == pytest.approx(10 ** (1 - 0.03 / 0.43))
     assert crossing(x, np.array([0.96, 0.95, 0.94]), 0.9, "below") == 1.0  # never crossed
     assert crossing(x, np.array([0.5, 0.4, 0.3]), 0.9, "below") == 100.0  # crossed at once
-    # KL: interpolation in log y
+    # divergences: interpolation in log y
     t = crossing(x, np.array([1e-4, 1e-2, 1.0]), 0.1, "above")
     assert t == pytest.approx(10 ** 0.5)
 
 
-def test_thresholds_and_intervals():
+def _sweep(x, **over):
+    df = pd.DataFrame({"method": "m", "variant": "default", "d_over_sigma_d": x, "geometry": "rectified",
+                       "coverage": 0.95 - 0.3 * np.exp(-x / 5), "coverage_se": np.full(x.size, 0.005),
+                       "hellinger_exact": 0.5 / x, "hellinger_exact_se": 0.01 / x,
+                       "kl_mc_method_nats": 1 / x**2, "kl_mc_method_nats_se": 1e-4 / x, "method_valid": True})
+    return df.assign(**over)
+
+
+def test_thresholds_intervals_and_verdict():
     x = np.geomspace(100, 2, 12)
-    cov = 0.95 - 0.3 * np.exp(-x / 5)  # decreasing coverage towards small d/sigma_d
-    df = pd.DataFrame({"method": "m", "variant": "default", "d_over_sigma_d": x, "coverage": cov,
-                       "coverage_se": np.full(12, 0.005), "kl_mc_method_nats": 1 / x**2,
-                       "kl_mc_method_nats_se": 1e-4 / x})
-    out = trust_thresholds(df, coverage_min=0.9, kl_max=0.01).set_index("criterion")
+    out = trust_thresholds(_sweep(x), LIMITS).set_index("criterion")
     true_cov = -5 * np.log(0.05 / 0.3)  # where 0.95 - 0.3 exp(-x/5) = 0.9
     assert out.loc["coverage", "threshold"] == pytest.approx(true_cov, rel=0.05)
     assert out.loc["coverage", "threshold_low"] < out.loc["coverage", "threshold"] < out.loc["coverage", "threshold_high"]
-    assert out.loc["kl", "threshold"] == pytest.approx(10.0, rel=1e-6)  # 1/x^2 = 0.01 exactly, log-log linear
+    assert out.loc["hellinger", "threshold"] == pytest.approx(5.0, rel=1e-6)  # 0.5 / x = 0.1, log-log linear
+    # the interval is the crossing of the metric -+ z s.e.: (0.5 -+ z 0.01) / x = 0.1
+    assert out.loc["hellinger", "threshold_low"] == pytest.approx((0.5 - INTERVAL_Z * 0.01) / 0.1, rel=1e-6)
+    assert out.loc["hellinger", "threshold_high"] == pytest.approx((0.5 + INTERVAL_Z * 0.01) / 0.1, rel=1e-6)
+    assert out.loc["kl", "threshold"] == pytest.approx(10.0, rel=1e-6) and out.loc["kl", "role"] == "reported"
+    # the verdict is the first trust criterion to fail (hellinger at 5 vs coverage at ~9): coverage binds
+    v = out.loc["verdict"]
+    assert v["role"] == "binding: coverage" and v["threshold"] == out.loc["coverage", "threshold"]
+    assert v["threshold_low"] == max(out.loc["coverage", "threshold_low"], out.loc["hellinger", "threshold_low"])
     assert (out["status"] == "crossed").all()
+    assert set(out.index) == set(CRITERIA) | {"verdict"}
 
 
-def test_invalid_and_unstable_points_are_violations():
+def test_undefined_points_fail_and_missing_metrics_raise():
     x = np.array([50.0, 20.0, 8.0, 4.0])
-    df = pd.DataFrame({"method": "m", "variant": "default", "d_over_sigma_d": x,
-                       "coverage": [0.95, 0.95, 0.95, np.nan], "coverage_se": [0.001, 0.001, 0.001, np.nan],
-                       "kl_mc_method_nats": [1e-4, 1e-4, 1e-3, np.nan], "kl_mc_method_nats_se": [1e-5] * 3 + [np.nan],
-                       "method_valid": [True, True, True, False], "moments_unstable": [False, False, True, False]})
-    out = trust_thresholds(df, 0.9, 0.05).set_index("criterion")
+    df = _sweep(x, coverage=[0.95, 0.95, 0.95, np.nan], method_valid=[True, True, True, False])
+    out = trust_thresholds(df, LIMITS).set_index("criterion")
     assert 4.0 < out.loc["coverage", "threshold"] < 8.0  # the invalid point at 4 fails
-    assert 8.0 <= out.loc["kl", "threshold"] <= 20.0  # the unstable point at 8 fails for KL
+    assert out.loc["coverage", "status"] == "crossed (method undefined beyond)"
+    bad = _sweep(x, hellinger_exact=[0.01, np.nan, 0.02, 0.03])
+    with pytest.raises(ValueError, match="hellinger_exact is not finite at d/sigma_d = 20"):
+        trust_thresholds(bad, LIMITS)
+    with pytest.raises(ValueError, match="limits lack"):
+        trust_thresholds(df, {"coverage": 0.9})
+
+
+def test_regime_table_depths():
+    x = np.geomspace(100, 2, 12)
+    out = regime_table(_sweep(x), LIMITS, focal_px=700.0, baseline_m=0.5, sigma_px=0.5, corr_u=0.5)
+    # sigma_d = 0.5 sqrt(2 (1 - 0.5)) = 0.5: Z = f b / (t sigma_d)
+    np.testing.assert_allclose(out["depth_m"], 700 * 0.5 / (out["threshold"] * 0.5))
+    assert (out["depth_low_m"] >= out["depth_high_m"]).all()

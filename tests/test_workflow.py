@@ -14,7 +14,7 @@ pytestmark = pytest.mark.workflow
 FIGURES = ["linearisation_1d", "unscented_1d", "scene_layout", "ellipses_topview", "bias_vs_depth",
            "covariance_error_vs_depth", "divergence_vs_depth", "coverage_vs_depth", "error_vs_noise",
            "error_vs_baseline", "regime_map", "ut_parameters"]
-TABLES = ["setup", "accuracy_summary", "runtime", "regime_map"]
+TABLES = ["setup", "accuracy_summary", "runtime", "regime_map", "estimand_sensitivity"]
 DATA = ["montecarlo/*.parquet", "propagated/*/*.parquet", "metrics/*.parquet", "scenes/*.parquet"]
 
 
@@ -37,35 +37,88 @@ def test_outputs_exist(ci_run):
         assert (ci_run / f"logs/montecarlo_shard/{scenario}/shard-0.log").read_text().count("samples") >= 2
 
 
+def _metrics(project, geometry=None):
+    m = pd.concat([pd.read_parquet(p) for p in sorted((project / "results/metrics").glob("*.parquet"))],
+                  ignore_index=True)
+    return m if geometry is None else m[m["geometry"] == geometry]
+
+
 def test_outputs_are_sane(ci_run):
     m = pd.read_parquet(ci_run / "results/metrics/depth.parquet")
-    stable = m[~m["moments_unstable"]]
-    far = stable[stable["z_true_m"] == stable["z_true_m"].max()].set_index("method")
+    far = m[m["z_true_m"] == m["z_true_m"].max()].set_index("method")
     # at the far end of the depth sweep, the UT mean depth is closer to MC than linearisation's
     assert abs(far.loc["unscented", "mean_err_z_m"]) < abs(far.loc["linearised", "mean_err_z_m"])
     # linearisation is biased low by about Sibley's Z sigma_d^2 / d^2
-    lin = stable[stable["method"] == "linearised"].sort_values("z_true_m")
+    lin = m[(m["method"] == "linearised") & (m["d_over_sigma_d"] > 5)].sort_values("z_true_m")
     sib = lin["z_true_m"] / lin["d_over_sigma_d"] ** 2
     np.testing.assert_allclose(-lin["mean_err_z_m"], sib, rtol=0.5, atol=4 * lin["mean_err_z_m_se"].max())
-    # rejected fraction grows with depth and is positive at the far end
+    # the estimand removes samples only where d_min is within reach, and counts them
     mc = pd.read_parquet(ci_run / "results/montecarlo/depth.parquet").sort_values("point_id")
     rf = mc["rejected_fraction"].to_numpy()
-    assert np.all(np.diff(rf) >= 0) and rf[-1] > 0
-    assert mc["moments_unstable"].iloc[-1] and not mc["moments_unstable"].iloc[0]
+    assert np.all(np.diff(rf) >= 0) and 0 < rf[-1] < 0.01 and rf[0] == 0
+    # on the declared estimand the depth variance converges at every point, the deepest included
+    assert not mc["moments_unstable"].any(), mc["var_z_rel_se"]
     # every number is finite where it is defined; undefined values are flagged, never silent
-    assert m["ref_available"].all()  # the depth sweep is rectified
-    defined = m[m["method_valid"]]
+    assert m["ref_available"].all() and m["hellinger_available"].all()  # the depth sweep is rectified
+    defined = m[m["method_valid"] & (m["representation"] == "cartesian")]
     assert np.isfinite(defined.select_dtypes("number").to_numpy()).all()
     undefined = m[~m["method_valid"]]
     assert set(undefined["method"]) <= {"gauss_hermite", "second_order", "cubature", "unscented"}
     prop = pd.read_parquet(ci_run / "results/propagated/depth/gauss_hermite.parquet")
     assert (prop["valid"] == (prop["failure"] == "")).all()
-    # where d/sigma_d > 8 the semi-analytic reference and MC agree within their standard errors
-    agree = m[(m["d_over_sigma_d"] > 8) & (m["method"] == "linearised")]
-    assert np.all(np.abs(agree["mc_minus_ref_z_in_se"]) < 4.5), agree["mc_minus_ref_z_in_se"]
     meta = __import__("pyarrow.parquet", fromlist=["x"]).read_schema(ci_run / "results/montecarlo/depth.parquet").metadata
     prov = __import__("json").loads(meta[b"stereo_uq.provenance"])
     assert prov["package_versions"]["numpy"] == np.__version__ and "config_hash" in prov
+
+
+def test_monte_carlo_agrees_with_the_reference_at_every_rectified_point(ci_run):
+    """Mean and std of Z: MC and the quadrature reference of the same estimand, within 4 MC standard errors."""
+    m = _metrics(ci_run, "rectified").drop_duplicates(["scenario", "point_id"])
+    assert len(m) >= 15 and m["ref_available"].all()
+    assert np.all(np.abs(m["mc_mean_z_m"] - m["ref_mean_z_m"]) < 4 * m["mc_mean_z_se_m"]), m["mc_minus_ref_z_in_se"]
+    assert np.all(np.abs(m["mc_std_z_m"] - m["ref_std_z_m"]) < 4 * m["mc_std_z_se_m"]), m["mc_minus_ref_std_z_in_se"]
+    deepest = m[m["z_true_m"] == m["z_true_m"].max()]
+    assert (deepest["d_over_sigma_d"] < 4).all()  # the check includes the far, strongly non-linear end
+    # the counted rejection is the closed-form mass below d_min
+    np.testing.assert_allclose(m["rejected_fraction"], m["ref_rejected_fraction"],
+                               atol=4 * np.sqrt(m["ref_rejected_fraction"].max() / 1e5) + 1e-12)
+
+
+def test_inverse_depth_gaussian_covers_nominally_everywhere(ci_run):
+    m = _metrics(ci_run)
+    inv = m[m["method"] == "inverse_depth"]
+    assert set(inv["geometry"]) >= {"rectified", "verged_dlt"} and inv["method_valid"].all()
+    rect = inv[inv["geometry"] == "rectified"]
+    se = np.sqrt(0.95 * 0.05 / rect["coverage_samples"])
+    assert np.all(np.abs(rect["coverage"] - 0.95) < 3 * se), rect[["z_true_m", "coverage"]]
+    assert (rect["hellinger_exact"] < 0.05).all()  # exact but for the estimand's truncation
+    # Cartesian-unit metrics do not apply to it: NaN, with the representation saying why
+    assert (inv["representation"] == "inverse_depth").all() and inv["mean_err_z_m"].isna().all()
+
+
+def test_regime_rows_are_crossed_with_intervals_or_trusted(ci_run):
+    thr = pd.read_csv(ci_run / "report/tables/regime_map.csv", comment="#")
+    for col in ("method", "criterion", "threshold", "threshold_low", "threshold_high", "status"):
+        assert col in thr.columns
+    assert set(thr["status"]) <= {"crossed", "crossed (method undefined beyond)", "trusted over the whole range"}
+    assert not thr["status"].str.contains("unstable").any()
+    assert (thr["threshold_low"] <= thr["threshold"]).all() and (thr["threshold"] <= thr["threshold_high"]).all()
+    assert {"coverage", "hellinger", "kl", "verdict"} == set(thr["criterion"])
+
+
+def test_thresholds_of_two_seeds_agree_within_their_intervals(ci_run, tmp_path):
+    cfg = _load_ci()
+    cfg["seed"] = cfg["seed"] + 1
+    project = make_project(tmp_path / "seed2")
+    (project / "config" / "run.yaml").write_text(yaml.safe_dump(cfg))
+    snakemake(project, "results/regime/thresholds.parquet", "--cores", "2", "--configfile", "config/run.yaml")
+    a = pd.read_parquet(ci_run / "results/regime/thresholds.parquet").set_index(["method", "criterion"])
+    b = pd.read_parquet(project / "results/regime/thresholds.parquet").set_index(["method", "criterion"])
+    assert not a["threshold"].equals(b["threshold"])  # really another draw
+    half = lambda t: (t["threshold_high"] - t["threshold_low"]) / 2  # noqa: E731
+    gap = (a["threshold"] - b["threshold"]).abs()
+    tol = half(a) + half(b) + 1e-9 * a["threshold"]
+    assert (gap <= tol).all(), pd.DataFrame({"a": a["threshold"], "b": b["threshold"], "tol": tol})[gap > tol]
 
 
 def test_second_run_has_nothing_to_do(ci_run):

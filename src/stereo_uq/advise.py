@@ -1,10 +1,20 @@
 """``python -m stereo_uq advise``: the depth range in which each propagator is trustworthy for a user's rig.
 
-For the given rectified rig and pixel noise, a quick Monte Carlo sweep over
-d / sigma_d (a point on the optical axis at each depth) scores every method by
-coverage of its ellipsoid and KL(MC || method); the trust thresholds of
-:mod:`stereo_uq.regime` turn into a maximum depth ``Z* = f b / (t sigma_d)``,
-and a second, independent MC run (another seed) at ``Z*`` checks the boundary.
+For the given rectified rig and pixel noise, a quick sweep over d / sigma_d (a
+point on the optical axis at each depth) runs the pipeline's own stages in
+memory (:mod:`stereo_uq.pipeline`: scene, Monte Carlo on the declared estimand
+``d > d_min``, propagation, metrics), so the verdict uses exactly the chapter's
+criteria (:mod:`stereo_uq.regime`):
+
+- trusted while the method's ellipsoid covers at least ``coverage_min`` of the
+  samples **and** the Hellinger distance between the exact distribution and its
+  Gaussian is at most ``hellinger_max`` (both exist at every point);
+- ``KL(MC || method)`` on the estimand is reported, not used for the verdict.
+
+The binding threshold ``t`` becomes a maximum depth ``Z* = f b / (t sigma_d)``;
+a second, independent Monte Carlo run (another seed) at ``Z*`` checks the
+boundary: the binding criterion must sit at its limit and the other criterion
+within its limit, each within 3 combined standard errors.
 """
 
 from __future__ import annotations
@@ -15,127 +25,196 @@ import sys
 import numpy as np
 import pandas as pd
 
-from . import montecarlo as mc
-from .metrics import metrics_with_uncertainty
-from .pipeline import propagate_points
-from .propagate import PROPAGATORS
-from .regime import trust_thresholds
-from .scenes import pixel_covariance
-from .stereo import RectifiedStereo
+from .estimand import DEFAULT_D_MIN_PX, check_d_min, depth_at_ratio, sigma_disparity_px
+from .regime import CRITERIA, TRUST_CRITERIA, trust_thresholds
 
-__all__ = ["advise", "main"]
+__all__ = ["advise", "sweep", "estimand_sensitivity", "main", "CRITERIA_HELP"]
+
+CRITERIA_HELP = (
+    "A method is trusted at a depth while (1) its 95 %% ellipsoid covers at least --coverage-min of the Monte Carlo "
+    "samples and (2) the Hellinger distance between the exact distribution of the triangulated point and the "
+    "method's Gaussian is at most --hellinger-max. Both exist at every depth. KL(MC || method) on the declared "
+    "estimand (the point conditioned on disparity d > --d-min-px, the matcher's valid range) is reported, not used "
+    "for the verdict. inverse_depth is linearised propagation into (X/Z, Y/Z, 1/Z), exact for a rectified rig."
+)
+_BLOCK = 8192
+_GROUPS = 8
 
 
-def _score(stereo, depths, sigma_px, corr_u, methods, samples, seed, level):
-    P = np.column_stack([np.zeros_like(depths), np.zeros_like(depths), depths])
-    mu = stereo.project(P)
-    cov = pixel_covariance(np.full(len(depths), sigma_px), corr_u)
-    block = 8192
-    res = mc.moments(stereo.triangulate, mu, cov, samples, seed, block, n_groups=8)
-    N = len(depths)
-    gauss, valid = {}, {}
-    for name in methods:
-        fn, needs = PROPAGATORS[name]
-        m, C = np.full((N, 3), np.nan), np.full((N, 3, 3), np.nan)
-        failure = np.full(N, "", dtype=object)
-        # a method may be undefined at far points: those are isolated and marked, the rest kept
-        propagate_points(fn, stereo, mu, cov, np.arange(N), {k: getattr(stereo, k) for k in needs}, np.arange(N),
-                         m, C, np.empty(N), failure, name)
-        ok = failure == ""
-        m[~ok], C[~ok] = res.mean[~ok], res.cov[~ok]  # placeholders for the batched metrics; masked below
-        gauss[name], valid[name] = (m, C), ok
-    diag = mc.sample_diagnostics(stereo.triangulate, mu, cov, samples, seed, block, samples, gauss, level=level)
+def sweep(focal_px: float, baseline_m: float, sigma_px: float, ratios, corr_u: float = 0.0, methods=None,
+          samples: int = 200_000, seed: int = 1, level: float = 0.95, d_min_px: float = DEFAULT_D_MIN_PX,
+          unstable_rel_se: float = 0.1) -> pd.DataFrame:
+    """The metrics table (:func:`stereo_uq.pipeline.scene_metrics`) of on-axis points at the given d / sigma_d."""
+    from .pipeline import METHODS, mc_merge, mc_shard, propagate_scene, scene_metrics
+    from .scenes import build_scene
+
+    methods = list(methods or METHODS)
+    sd = sigma_disparity_px(sigma_px, corr_u)
+    depths = depth_at_ratio(focal_px, baseline_m, np.asarray(ratios, dtype=float), sd)
+    half = float(np.ceil(focal_px * baseline_m / depths.min())) + 10.0  # keeps both images wide enough
+    config = {
+        "rig": {"focal_px": focal_px, "baseline_m": baseline_m, "cx": half, "cy": 50.0,
+                "image_width_px": int(2 * half), "image_height_px": 100},
+        "noise": {"sigma_px": sigma_px, "corr_u": corr_u, "corr_v": 0.0},
+        "defaults": {"depth_m": float(depths[0]), "lateral_m": 0.0, "height_m": 0.0},
+        "scenarios": {"advise": {"sweep": "depth_m", "values": [float(z) for z in depths]}},
+    }
+    scene = build_scene("advise", config)
+    shard = mc_shard(scene, seed, samples, _BLOCK, 1, 0, d_min_px)
+    mc_df, groups_df = mc_merge([shard], samples, _BLOCK, _GROUPS, unstable_rel_se)
+    prop = [propagate_scene(scene, m, {}) for m in methods]
+    return scene_metrics(scene, mc_df, groups_df, prop, seed, samples, _BLOCK, samples, level, d_min_px)
+
+
+def estimand_sensitivity(d_min_values, samples: int, seed: int, limits: dict, methods, level: float,
+                         focal_px: float, baseline_m: float, sigma_px: float, corr_u: float = 0.0,
+                         n_ratios: int = 24, ratio_range=(60.0, 3.0)) -> pd.DataFrame:
+    """Trust thresholds (every criterion and the verdict) of the same on-axis sweep for each ``d_min``.
+
+    One table: the rows of :func:`stereo_uq.regime.regime_table` with a ``d_min_px`` column and
+    ``removed_fraction_max``, the largest fraction of samples the conditioning removed on the sweep.
+    The sweep's seed is the same for every ``d_min`` (common random numbers), so the differences
+    between rows are those of the estimand, not of the draws.
+    """
+    from .regime import regime_table
+
     rows = []
-    for name in methods:
-        met = metrics_with_uncertainty(*gauss[name], res)
-        n = diag["n"]
-        c = diag["coverage"][name]
-        rows.append(pd.DataFrame({
-            "method": name, "variant": "default", "depth_m": depths, "d_over_sigma_d": stereo.disparity(mu) / stereo.sigma_disparity(cov),
-            "kl_mc_method_nats": np.where(valid[name], met["kl_mc_method_nats"], np.nan),
-            "kl_mc_method_nats_se": met["kl_mc_method_nats_se"], "coverage": np.where(valid[name], c, np.nan),
-            "coverage_se": np.sqrt(c * (1 - c) / n), "method_valid": valid[name],
-            "moments_unstable": res.depth_variance_unstable(),
-        }))
+    for d_min in d_min_values:
+        m = sweep(focal_px, baseline_m, sigma_px, np.geomspace(*ratio_range, n_ratios), corr_u, methods, samples,
+                  seed, level, check_d_min(d_min, "estimand.sensitivity_d_min_px"))
+        t = regime_table(m, limits, focal_px, baseline_m, sigma_px, corr_u)
+        t.insert(0, "d_min_px", float(d_min))
+        t["removed_fraction_max"] = float(m["rejected_fraction"].max())
+        rows.append(t)
     return pd.concat(rows, ignore_index=True)
 
 
+def _check(row: pd.Series, limits: dict, binding: str | None, status: str) -> tuple[bool, str]:
+    """Does an independent point at the boundary agree with the verdict? ``(ok, what was compared)``."""
+    notes, ok = [], True
+    for crit in TRUST_CRITERIA:
+        col, se, bad, _ = CRITERIA[crit]
+        v, s, lim = float(row[col]), float(row[se]), limits[crit]
+        tol = 3 * np.sqrt(2) * s  # the sweep's point and the check have the same sample size
+        if crit == binding and status == "crossed":
+            good = abs(v - lim) <= tol
+            notes.append(f"{crit} {v:.3g} at its limit {lim:g} (+- {tol:.2g})")
+        elif status == "not trusted anywhere in the range":
+            good = (v < lim + tol) if bad == "below" else (v > lim - tol)
+            notes.append(f"{crit} {v:.3g} fails its limit {lim:g} (+- {tol:.2g})")
+        else:
+            good = (v >= lim - tol) if bad == "below" else (v <= lim + tol)
+            notes.append(f"{crit} {v:.3g} within its limit {lim:g} (+- {tol:.2g})")
+        ok &= bool(good) and bool(row["method_valid"])
+    return ok, "; ".join(notes)
+
+
 def advise(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float = 0.0, methods=None,
-           samples: int = 200_000, coverage_min: float = 0.9, kl_max: float = 0.05, level: float = 0.95,
-           seed: int = 1) -> pd.DataFrame:
-    """Per method: the largest trusted depth (metres) with its MC interval, and a boundary check.
+           samples: int = 200_000, coverage_min: float = 0.9, hellinger_max: float = 0.1, kl_max: float = 0.05,
+           level: float = 0.95, seed: int = 1, d_min_px: float = DEFAULT_D_MIN_PX, n_ratios: int = 32,
+           ratio_range=(60.0, 3.0)) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Per method: the largest trusted depth (metres) with its interval, and an independent boundary check.
+
+    Returns
+    -------
+    verdict : pandas.DataFrame
+        One row per method: ``max_depth_m`` with ``max_depth_low_m``/``max_depth_high_m``,
+        ``d_over_sigma_d_min``, ``binding_criterion``, ``status``, the check's metrics
+        (``check_coverage``, ``check_hellinger``, ``check_kl_nats``) and ``check_consistent``.
+    thresholds : pandas.DataFrame
+        :func:`stereo_uq.regime.trust_thresholds` of the sweep (every criterion).
 
     Raises
     ------
     ValueError
-        For impossible inputs (non-positive focal length, baseline or noise; |corr_u| >= 1;
+        For impossible inputs (non-positive focal length, baseline, noise or d_min; |corr_u| >= 1;
         unknown method; too few samples).
     """
+    from .pipeline import METHODS
+
     for flag, v in (("--focal-px", focal_px), ("--baseline-m", baseline_m), ("--sigma-px", sigma_px)):
         if not (np.isfinite(v) and v > 0):
             raise ValueError(f"{flag} must be a finite number > 0, got {v!r}")
-    stereo = RectifiedStereo(focal_px, baseline_m, 0.0, 0.0)
     if not -1 < corr_u < 1:
         raise ValueError(f"--corr-u must lie in (-1, 1), got {corr_u!r}")
-    methods = list(methods or PROPAGATORS)
-    unknown = [m for m in methods if m not in PROPAGATORS]
+    d_min_px = check_d_min(d_min_px, "--d-min-px")
+    methods = list(methods or METHODS)
+    unknown = [m for m in methods if m not in METHODS]
     if unknown:
-        raise ValueError(f"unknown method(s) {unknown}; known: {sorted(PROPAGATORS)}")
-    if samples < 8 * 8192:
-        raise ValueError(f"--samples must be at least {8 * 8192} (8 jackknife groups of 8192), got {samples}")
-    sd = sigma_px * np.sqrt(2 * (1 - corr_u))
+        raise ValueError(f"unknown method(s) {unknown}; known: {sorted(METHODS)}")
+    if samples < _GROUPS * _BLOCK:
+        raise ValueError(f"--samples must be at least {_GROUPS * _BLOCK} ({_GROUPS} jackknife groups of {_BLOCK}), "
+                         f"got {samples}")
+    limits = {"coverage": coverage_min, "hellinger": hellinger_max, "kl": kl_max}
+    sd = sigma_disparity_px(sigma_px, corr_u)
     fb = focal_px * baseline_m
-    ratios = np.geomspace(60.0, 3.0, 14)
-    sweep = _score(stereo, fb / (ratios * sd), sigma_px, corr_u, methods, samples, seed, level)
-    thr = trust_thresholds(sweep, coverage_min, kl_max)
+    ratios = np.geomspace(*ratio_range, n_ratios)
+    metrics = sweep(focal_px, baseline_m, sigma_px, ratios, corr_u, methods, samples, seed, level, d_min_px)
+    thr = trust_thresholds(metrics, limits)
+    verdict = thr[thr["criterion"] == "verdict"].set_index("method")
+    # the independent check: one point per method at its boundary, every method at every point, another seed
+    t_star = verdict.loc[methods, "threshold"].to_numpy()
+    check = sweep(focal_px, baseline_m, sigma_px, t_star, corr_u, methods, samples, seed + 1, level, d_min_px)
     out = []
-    for name in methods:
-        t = thr[thr["method"] == name].set_index("criterion")
-        binding = t["threshold"].idxmax()  # the criterion that fails first
-        tt = t.loc[binding]
-        z = fb / (tt["threshold"] * sd)
-        check = _score(stereo, np.array([z]), sigma_px, corr_u, [name], samples, seed + 1, level).iloc[0]
-        out.append({"method": name, "max_depth_m": z, "max_depth_low_m": fb / (tt["threshold_high"] * sd),
-                    "max_depth_high_m": fb / (tt["threshold_low"] * sd), "d_over_sigma_d_min": tt["threshold"],
-                    "binding_criterion": binding, "status": tt["status"],
-                    "check_coverage": check["coverage"], "check_kl_nats": check["kl_mc_method_nats"]})
-    return pd.DataFrame(out)
+    for j, name in enumerate(methods):
+        v = verdict.loc[name]
+        binding = v["role"].split(": ", 1)[1]
+        row = check[check["method"] == name].iloc[j]
+        ok, note = _check(row, limits, binding, v["status"])
+        out.append({"method": name, "max_depth_m": fb / (v["threshold"] * sd),
+                    "max_depth_low_m": fb / (v["threshold_high"] * sd), "max_depth_high_m": fb / (v["threshold_low"] * sd),
+                    "d_over_sigma_d_min": v["threshold"], "binding_criterion": binding, "status": v["status"],
+                    "check_coverage": row["coverage"], "check_hellinger": row["hellinger_exact"],
+                    "check_kl_nats": row["kl_mc_method_nats"], "check_consistent": ok, "check_note": note})
+    return pd.DataFrame(out), thr
 
 
 def main(argv=None) -> int:
+    from .pipeline import METHODS
+
     ap = argparse.ArgumentParser(prog="python -m stereo_uq", description="stereo-uq command line")
     sub = ap.add_subparsers(dest="command", required=True)
-    a = sub.add_parser("advise", help="depth range in which each propagator is trustworthy for a rectified rig")
+    a = sub.add_parser("advise", help="depth range in which each propagator is trustworthy for a rectified rig",
+                       description="The depth range in which each propagator is trustworthy for a rectified rig. "
+                       + CRITERIA_HELP)
     a.add_argument("--focal-px", type=float, required=True, help="focal length, pixels")
     a.add_argument("--baseline-m", type=float, required=True, help="baseline, metres")
     a.add_argument("--sigma-px", type=float, required=True, help="pixel noise standard deviation, pixels")
     a.add_argument("--corr-u", type=float, default=0.0, help="correlation of uL and uR noise (default 0)")
-    a.add_argument("--methods", nargs="+", default=None, help=f"subset of {sorted(PROPAGATORS)}")
+    a.add_argument("--methods", nargs="+", default=None, help=f"subset of {sorted(METHODS)}")
     a.add_argument("--samples", type=int, default=200_000, help="MC samples per point of the quick sweep")
-    a.add_argument("--coverage-min", type=float, default=0.9, help="trusted while coverage >= this")
-    a.add_argument("--kl-max", type=float, default=0.05, help="... and KL(MC || method) <= this (nats)")
+    a.add_argument("--coverage-min", type=float, default=0.9, help="trusted while coverage >= this (default 0.9)")
+    a.add_argument("--hellinger-max", type=float, default=0.1,
+                   help="... and Hellinger(exact, method) <= this (default 0.1)")
+    a.add_argument("--kl-max", type=float, default=0.05, help="limit of the reported KL(MC || method), nats")
+    a.add_argument("--d-min-px", type=float, default=DEFAULT_D_MIN_PX,
+                   help=f"the estimand: disparities <= this are outside the matcher's range (default {DEFAULT_D_MIN_PX})")
     args = ap.parse_args(argv)
+    import logging
+
     from .perf import tune_allocator
 
     tune_allocator()
+    # where a method is undefined on the sweep its row says so; per-point warnings are for pipeline logs
+    logging.getLogger("stereo_uq").setLevel(logging.ERROR)
     try:
-        df = advise(args.focal_px, args.baseline_m, args.sigma_px, args.corr_u, args.methods, args.samples,
-                    args.coverage_min, args.kl_max)
+        df, _ = advise(args.focal_px, args.baseline_m, args.sigma_px, args.corr_u, args.methods, args.samples,
+                       args.coverage_min, args.hellinger_max, args.kl_max, d_min_px=args.d_min_px)
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    sd = args.sigma_px * np.sqrt(2 * (1 - args.corr_u))
+    sd = sigma_disparity_px(args.sigma_px, args.corr_u)
     print(f"rig f = {args.focal_px:g} px, b = {args.baseline_m:g} m, sigma = {args.sigma_px:g} px "
-          f"(sigma_d = {sd:.3g} px); trusted while coverage >= {args.coverage_min} and KL <= {args.kl_max} nats")
+          f"(sigma_d = {sd:.3g} px); estimand d > {args.d_min_px:g} px (Z < {args.focal_px * args.baseline_m / args.d_min_px:.4g} m)")
+    print(f"trusted while coverage >= {args.coverage_min} and Hellinger <= {args.hellinger_max}")
     for r in df.itertuples():
         if r.status == "trusted over the whole range":
             text = f"trusted over the whole range tested (to {r.max_depth_m:.1f} m, d/sigma_d = {r.d_over_sigma_d_min:.2g})"
         elif r.status == "not trusted anywhere in the range":
             text = f"not trusted even at {r.max_depth_m:.1f} m (d/sigma_d = {r.d_over_sigma_d_min:.2g})"
         else:
-            why = ("MC moments unstable beyond: an upper bound" if r.status.startswith("limited")
-                   else f"limited by {r.binding_criterion}")
             text = (f"trusted up to {r.max_depth_m:.1f} m [{r.max_depth_low_m:.1f}, {r.max_depth_high_m:.1f}] "
-                    f"(d/sigma_d >= {r.d_over_sigma_d_min:.2g}, {why})")
-        print(f"  {r.method:14s} {text}; boundary check: coverage {r.check_coverage:.3f}, KL {r.check_kl_nats:.3g} nats")
+                    f"(d/sigma_d >= {r.d_over_sigma_d_min:.2g}, limited by {r.binding_criterion})")
+        agree = "agrees" if r.check_consistent else "DISAGREES"
+        print(f"  {r.method:14s} {text}; boundary check {agree}: {r.check_note}; KL {r.check_kl_nats:.3g} nats")
     return 0

@@ -18,7 +18,8 @@ from .tables import latex_escape
 __all__ = ["key_numbers", "results_fragment", "rst_to_text", "METHOD_MACRO"]
 
 METHOD_MACRO = {"linearised": "Lin", "unscented": "UT", "second_order": "SecondOrder", "cubature": "Cubature",
-                "gauss_hermite": "GaussHermite"}
+                "gauss_hermite": "GaussHermite", "inverse_depth": "InverseDepth"}
+CRITERION_MACRO = {"coverage": "Coverage", "hellinger": "Hellinger", "kl": "KL", "verdict": "Verdict"}
 
 
 def rst_to_text(rst: str) -> str:
@@ -43,23 +44,34 @@ def key_numbers(thresholds: pd.DataFrame, depth_metrics: pd.DataFrame, depth_mc:
         "SUQSigmaPx": _fmt(settings["sigma_px"]), "SUQSamples": f"{settings['samples']:,}".replace(",", "\\,"),
         "SUQCoverageLevel": _fmt(100 * settings["coverage_level"]),
         "SUQTrustCoverageMin": _fmt(settings["coverage_min"]), "SUQTrustKLMax": _fmt(settings["kl_max"]),
+        "SUQTrustHellingerMax": _fmt(settings["hellinger_max"]), "SUQDMinPx": _fmt(settings["d_min_px"]),
+        "SUQZMaxM": _fmt(settings["focal_px"] * settings["baseline_m"] / settings["d_min_px"]),
         "SUQMaxRejectedFraction": _fmt(depth_mc["rejected_fraction"].max()),
         "SUQUnstablePoints": str(int(depth_mc["moments_unstable"].sum())),
     }
     for r in thresholds.itertuples():
-        base = f"SUQ{METHOD_MACRO.get(r.method, r.method.title())}{'Coverage' if r.criterion == 'coverage' else 'KL'}"
+        base = f"SUQ{METHOD_MACRO.get(r.method, r.method.title())}{CRITERION_MACRO[r.criterion]}"
         out[base + "Dsd"] = _fmt(r.threshold)
-        if r.status.startswith(("crossed", "limited")):
+        if r.status.startswith("crossed"):
             out[base + "DepthM"] = _fmt(r.depth_m)
             out[base + "DepthRangeM"] = f"{_fmt(r.depth_high_m)}--{_fmt(r.depth_low_m)}"
+            out[base + "Phrase"] = f"up to {_fmt(r.depth_m)}~m ($d/\\sigma_d \\geq {_fmt(r.threshold)}$)"
         elif r.status == "trusted over the whole range":
             out[base + "DepthM"] = f"beyond {_fmt(r.depth_m)}"
             out[base + "DepthRangeM"] = f"beyond {_fmt(r.depth_m)}"
+            out[base + "Phrase"] = (f"over the whole swept range, to {_fmt(r.depth_m)}~m "
+                                    f"($d/\\sigma_d = {_fmt(r.threshold)}$)")
         else:
             out[base + "DepthM"] = f"below {_fmt(r.depth_m)}"
             out[base + "DepthRangeM"] = f"below {_fmt(r.depth_m)}"
+            out[base + "Phrase"] = f"nowhere in the swept range (not even at {_fmt(r.depth_m)}~m)"
     # Sibley et al. (2005): MC depth bias over Z sigma_d^2 / d^2 where the expansion holds (d/sigma_d > 10)
     lin = depth_metrics[(depth_metrics["method"] == depth_metrics["method"].iloc[0]) & (depth_metrics["d_over_sigma_d"] > 10)]
+    floor = depth_metrics.drop_duplicates(["scenario", "point_id"])
+    far = floor[floor["d_over_sigma_d"] == floor["d_over_sigma_d"].min()].iloc[0]
+    out["SUQFloorHellingerFar"] = _fmt(far["hellinger_exact_mc_gaussian"])
+    out["SUQFarDsd"] = _fmt(far["d_over_sigma_d"])
+    out["SUQFarDepthM"] = _fmt(far["z_true_m"])
     if len(lin):
         pred = lin["z_true_m"] / lin["d_over_sigma_d"] ** 2
         ratio = (lin["mc_mean_z_m"] - lin["z_true_m"]) / pred

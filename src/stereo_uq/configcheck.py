@@ -30,6 +30,12 @@ def check_config(config: dict) -> dict[str, object]:
             )
         if m["shards"] > K:
             raise ValueError(f"montecarlo.shards = {m['shards']} exceeds the {K} blocks of {key} / montecarlo.block_size")
+        k_diag = -(-min(config["metrics"]["coverage_samples"], sc.get("samples", m["samples"])) // m["block_size"])
+        if k_diag < 2:
+            raise ValueError(
+                f"metrics.coverage_samples = {config['metrics']['coverage_samples']} gives {k_diag} block(s) of "
+                f"montecarlo.block_size = {m['block_size']} for scenario {name}; the inverse-depth moments need at least 2"
+            )
     ut = config["methods"]["unscented"]
     try:
         unscented_weights(4, ut["alpha"], ut["beta"], ut["kappa"])

@@ -40,9 +40,10 @@ __all__ = [
     "cov_to_columns",
     "cov_from_columns",
     "vec_columns",
+    "load_tables",
 ]
 
-SCHEMA_VERSION = "2"
+SCHEMA_VERSION = "3"
 AXES = ("x", "y", "z")
 #: Upper-triangle pairs of a 3x3 covariance, in the stored column order.
 COV_PAIRS = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
@@ -100,9 +101,11 @@ SCHEMAS: dict[str, list[tuple[str, pa.DataType]]] = {
     + _f(cov_columns("cov"))
     + _f(vec_columns("mean_se"))
     + _f(cov_columns("cov_se"))
+    + _f(vec_columns("std_se"))
     + _f(["var_z_rel_se"])
     + [("moments_unstable", pa.bool_())],
-    "propagated": [("point_id", pa.int64()), ("method", pa.string()), ("variant", pa.string())]
+    "propagated": [("point_id", pa.int64()), ("method", pa.string()), ("variant", pa.string()),
+                   ("representation", pa.string())]
     + _f(vec_columns("mean"))
     + _f(cov_columns("cov"))
     + _f(["seconds_per_point"])
@@ -228,3 +231,8 @@ def read_table(path, table: str) -> tuple[pd.DataFrame, dict]:
                 )
     prov = json.loads(meta.get(b"stereo_uq.provenance", b"{}").decode() or "{}")
     return at.to_pandas(), prov
+
+
+def load_tables(paths, table: str) -> pd.DataFrame:
+    """Read (and check) several files of one table with :func:`read_table` and concatenate them."""
+    return pd.concat([read_table(p, table)[0] for p in paths], ignore_index=True)

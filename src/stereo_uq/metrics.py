@@ -8,8 +8,9 @@ Gaussian ``N(mu_p, S_p)``; "MC" is the Monte Carlo moment estimate
 References
 ----------
 - Förstner & Moonen (1999), "A metric for covariance matrices".
-- Kullback-Leibler divergence of Gaussians: e.g. Bishop (2006), eq. (B.?)/
-  Duchi, "Derivations for linear algebra and optimization".
+- Kullback-Leibler divergence of Gaussians: Duchi, "Derivations for linear
+  algebra and optimization" (2007), sec. 9; Bishop (2006), "Pattern Recognition
+  and Machine Learning", sec. 1.6.1 (definition).
 - Hellinger and 2-Wasserstein distances of Gaussians: Pardo (2006);
   Givens & Shortt (1984), "A class of Wasserstein metrics".
 - NEES: Bar-Shalom, Li & Kirubarajan (2001), sec. 5.4.
@@ -32,6 +33,7 @@ __all__ = [
     "metrics_with_uncertainty",
     "chi2_threshold",
     "METRIC_COLUMNS",
+    "CARTESIAN_ONLY",
 ]
 
 
@@ -145,6 +147,12 @@ METRIC_COLUMNS = {
     "nees_expected": "1",
     "std_ratio_z": "1",
 }
+
+
+#: Metrics (and their ``_se``) in Cartesian units or of the depth Z: undefined for an inverse-depth Gaussian,
+#: whose Cartesian moments do not exist (its density at rho = 1/Z = 0 is positive).
+CARTESIAN_ONLY = [c + s for c in ("mean_err_x_m", "mean_err_y_m", "mean_err_z_m", "mean_err_norm_m", "rel_mean_err_z",
+                                  "wasserstein2_m", "std_ratio_z") for s in ("", "_se")] + ["mean_err_z_in_se"]
 
 
 def gaussian_metrics(mu_p, S_p, mu_c, S_c) -> dict[str, np.ndarray]:

@@ -23,11 +23,13 @@ not implemented; they are tested against the analytic rectified ones.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import partial
 from typing import Callable
 
 import numpy as np
 
 from .camera import PinholeCamera, distort, undistort
+from .estimand import check_d_min, to_inverse_depth
 from .numdiff import central_jacobian
 from .stereo import RectifiedStereo
 from .twoview import TwoViewRig, rectify
@@ -65,6 +67,13 @@ class Model:
     hessian : callable, ``(..., 4) -> (..., 3, 4, 4)``
     rectified : RectifiedStereo
         The rectified pair the model reduces to (for d / sigma_d).
+    rectify_pixels : callable, ``(..., 4) -> (..., 4)``
+        Measured pixels to the rectified pair's ideal pixels.
+    inverse_depth : callable, ``(..., 4) -> (..., 3)``
+        Pixels to ``(X/Z, Y/Z, 1/Z)``: linear for ``rectified``
+        (:meth:`~stereo_uq.stereo.RectifiedStereo.inverse_depth`), through
+        ``triangulate`` otherwise.
+    inverse_depth_jacobian : callable, ``(..., 4) -> (..., 3, 4)``
     """
 
     geometry: str
@@ -74,9 +83,27 @@ class Model:
     hessian: Callable
     rectified: RectifiedStereo
     rectify_pixels: Callable
+    inverse_depth: Callable
+    inverse_depth_jacobian: Callable
 
     def derivative(self, name: str) -> Callable:
         return {"jacobian": self.jacobian, "hessian": self.hessian}[name]
+
+    def conditioned(self, d_min_px: float) -> Callable:
+        """``triangulate`` on the declared estimand: NaN rows where the rectified disparity is ``<= d_min_px``
+        (:mod:`stereo_uq.estimand`). The Monte Carlo rejects those rows and counts them."""
+        d_min = check_d_min(d_min_px, "d_min_px")
+        if self.geometry == "rectified":
+            return partial(self.rectified.triangulate, min_disparity_px=d_min)
+        tri, rect = self.triangulate, self.rectify_pixels
+
+        def conditioned_triangulate(pixels):
+            y = np.array(tri(pixels), dtype=float)
+            r = rect(pixels)
+            y[~(r[..., 0] - r[..., 2] > d_min)] = np.nan
+            return y
+
+        return conditioned_triangulate
 
 
 class _Distorted:
@@ -104,6 +131,12 @@ class _Distorted:
         return self.stereo.triangulate(self._ideal(pixels))
 
 
+def _inverse_depth_of(triangulate: Callable) -> tuple[Callable, Callable]:
+    """Inverse depth through a triangulation (not exactly linear in the pixels) and its central-difference Jacobian."""
+    inv = lambda p: to_inverse_depth(triangulate(p))  # noqa: E731
+    return inv, lambda p: central_jacobian(inv, p)
+
+
 def build_model(geometry: str, focal_px: float, baseline_m: float, cx: float, cy: float,
                 dist=(0.0, 0.0, 0.0, 0.0, 0.0), vergence_deg: float = 0.0) -> Model:
     """Build the measurement model of one rig.
@@ -122,11 +155,13 @@ def build_model(geometry: str, focal_px: float, baseline_m: float, cx: float, cy
     stereo = RectifiedStereo(focal_px, baseline_m, cx, cy)
     ident = lambda p: np.asarray(p, dtype=float)  # noqa: E731
     if geometry == "rectified":
-        return Model(geometry, stereo.project, stereo.triangulate, stereo.jacobian, stereo.hessian, stereo, ident)
+        return Model(geometry, stereo.project, stereo.triangulate, stereo.jacobian, stereo.hessian, stereo, ident,
+                     stereo.inverse_depth, stereo.inverse_depth_jacobian)
     if geometry == "distorted":
         m = _Distorted(stereo, dist)
         jac = lambda p: central_jacobian(m.triangulate, p)  # noqa: E731
-        return Model(geometry, m.project, m.triangulate, jac, lambda p: numerical_hessian(jac, p), stereo, m._ideal)
+        return Model(geometry, m.project, m.triangulate, jac, lambda p: numerical_hessian(jac, p), stereo, m._ideal,
+                     *_inverse_depth_of(m.triangulate))
     if geometry in ("verged_dlt", "verged_midpoint", "verged_rectified"):
         cam = PinholeCamera(focal_px, focal_px, cx, cy, dist=tuple(dist))
         rig = TwoViewRig.verged(cam, baseline_m, vergence_deg)
@@ -137,5 +172,6 @@ def build_model(geometry: str, focal_px: float, baseline_m: float, cx: float, cy
             "verged_rectified": rect.triangulate,
         }[geometry]
         jac = lambda p: central_jacobian(tri, p)  # noqa: E731
-        return Model(geometry, rig.project, tri, jac, lambda p: numerical_hessian(jac, p), rect.stereo, rect.rectify_pixels)
+        return Model(geometry, rig.project, tri, jac, lambda p: numerical_hessian(jac, p), rect.stereo, rect.rectify_pixels,
+                     *_inverse_depth_of(tri))
     raise ValueError(f"geometry must be one of {GEOMETRIES}, got {geometry!r}")

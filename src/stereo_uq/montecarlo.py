@@ -46,7 +46,6 @@ __all__ = [
     "leave_one_out",
     "jackknife_se",
     "moments",
-    "sample_diagnostics",
     "adaptive_moments",
     "AdaptiveResult",
     "DEFAULT_BLOCK_SIZE",
@@ -290,10 +289,14 @@ class MonteCarloMoments:
     cov_se : (N, m, m)
         Jackknife standard errors of ``cov`` over the block groups.
     n_used, n_rejected : (N,) int64
+        Accepted samples, and samples rejected (non-finite output: for stereo,
+        outside the declared estimand ``d > d_min``).
     groups : BlockStats or None
         Per-group statistics for jackknife estimates of derived quantities
         (None for a multi-point :func:`adaptive_moments` result, whose points
         have different numbers of blocks).
+    std_se : (N, m)
+        Jackknife standard errors of the standard deviations ``sqrt(diag(cov))``.
     """
 
     mean: np.ndarray
@@ -303,6 +306,7 @@ class MonteCarloMoments:
     n_used: np.ndarray
     n_rejected: np.ndarray
     groups: BlockStats
+    std_se: np.ndarray
 
     @property
     def rejected_fraction(self) -> np.ndarray:
@@ -373,6 +377,7 @@ def finalise(stats: BlockStats, n_groups: int = DEFAULT_GROUPS) -> MonteCarloMom
         n_used=n,
         n_rejected=r,
         groups=groups,
+        std_se=jackknife_se(np.sqrt(np.diagonal(cov_loo, axis1=2, axis2=3))),
     )
 
 
@@ -399,69 +404,6 @@ def moments(func, mean, cov, n_samples: int, seed, block_size: int = DEFAULT_BLO
     """
     stats = block_statistics(func, mean, cov, n_samples, seed, block_size, point_ids=point_ids, progress=progress)
     return finalise(stats, n_groups)
-
-
-def sample_diagnostics(func, mean, cov, n_samples: int, seed, block_size: int, max_samples: int,
-                       gaussians: dict, level: float = 0.95, quantiles=(0.025, 0.5, 0.975),
-                       point_ids=None) -> dict:
-    """Statistics that need the samples themselves, from the first blocks of the run.
-
-    The first ``ceil(max_samples / block_size)`` blocks of each point are
-    re-drawn with the run's seeds, so these are exactly samples of the Monte
-    Carlo run. For each Gaussian ``name -> (mu (N, m), S (N, m, m))`` the
-    fraction of accepted samples inside its ``level`` ellipsoid
-    ``(y - mu)^T S^-1 (y - mu) <= chi2.ppf(level, m)`` is returned.
-
-    Returns
-    -------
-    dict with
-        ``n`` (N,) accepted samples used; ``n_drawn`` (N,);
-        ``coverage``: name -> (N,) fraction;
-        ``depth_quantiles_m``: (N, len(quantiles)) of the last output (depth);
-        ``inv_depth_mean``, ``inv_depth_std``: (N,) of ``1 / y[-1]`` (1/m).
-    """
-    from scipy import linalg
-
-    from .metrics import chi2_threshold  # lazily: metrics imports this module
-
-    mu, S = broadcast_mean_cov(mean, cov)
-    N, n = mu.shape
-    sizes = block_sizes(n_samples, block_size)
-    K = min(sizes.size, -(-int(max_samples) // int(block_size)))
-    point_ids = np.arange(N) if point_ids is None else np.asarray(point_ids, dtype=np.int64)
-    L = np.linalg.cholesky(S)
-    seed = _seed_tuple(seed)
-    out = {"n": np.zeros(N, np.int64), "n_drawn": np.zeros(N, np.int64),
-           "coverage": {k: np.zeros(N) for k in gaussians},
-           "depth_quantiles_m": np.zeros((N, len(quantiles))),
-           "inv_depth_mean": np.zeros(N), "inv_depth_std": np.zeros(N)}
-    chol = {k: np.linalg.cholesky(np.asarray(v[1], dtype=float)) for k, v in gaussians.items()}
-    buf = np.empty(n * int(sizes[:K].max()))
-    thr = None
-    for i in range(N):
-        depths, inside = [], {k: 0 for k in gaussians}
-        for k in range(K):
-            xT = draw_block(seed, point_ids[i], k, int(sizes[k]), mu[i], L[i], out=buf)
-            yT = np.asarray(func(xT.T)).T
-            yT = yT[:, np.isfinite(yT).all(axis=0)]
-            out["n_drawn"][i] += int(sizes[k])
-            out["n"][i] += yT.shape[1]
-            if thr is None:
-                thr = chi2_threshold(level, yT.shape[0])
-            for name, (gm, _) in gaussians.items():
-                w = linalg.solve_triangular(chol[name][i], yT - np.asarray(gm)[i][:, None], lower=True)
-                inside[name] += int(np.count_nonzero(np.einsum("ij,ij->j", w, w) <= thr))
-            depths.append(yT[-1].copy())
-        z = np.concatenate(depths)
-        if z.size < 2:
-            raise ValueError(f"point {int(point_ids[i])}: fewer than 2 accepted samples for diagnostics")
-        for name in gaussians:
-            out["coverage"][name][i] = inside[name] / z.size
-        out["depth_quantiles_m"][i] = np.quantile(z, quantiles)
-        inv = 1.0 / z
-        out["inv_depth_mean"][i] = inv.mean()
-        out["inv_depth_std"][i] = inv.std(ddof=1)
-    return out
 
 
 @dataclass
@@ -535,5 +477,5 @@ def adaptive_moments(func, mean, cov, seed, block_size: int, rel_tol: float, max
     stack = lambda name: np.concatenate([getattr(r, name) for r in res])  # noqa: E731
     groups = res[0].groups if N == 1 else None
     moments_ = MonteCarloMoments(stack("mean"), stack("cov"), stack("mean_se"), stack("cov_se"),
-                                 stack("n_used"), stack("n_rejected"), groups)
+                                 stack("n_used"), stack("n_rejected"), groups, stack("std_se"))
     return AdaptiveResult(moments_, used, conv)

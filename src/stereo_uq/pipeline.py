@@ -16,18 +16,22 @@ import pandas as pd
 
 from . import io
 from . import montecarlo as mc
-from .metrics import metrics_with_uncertainty
-from .propagate import PROPAGATORS, unscented
+from .diagnostics import coverage_se, sample_diagnostics
+from .estimand import check_d_min
+from .metrics import CARTESIAN_ONLY, metrics_with_uncertainty
+from .propagate import PROPAGATORS, linearised, unscented
 from .reference import rectified_moments
 from .scenes import model_of, pixel_covariance, scenario_key
 
 __all__ = [
     "setup_logging", "shard_blocks", "scene_inputs", "rig_groups", "mc_shard", "mc_merge",
-    "mc_from_tables", "propagate_points", "propagate_scene", "scene_metrics", "ut_parameter_study", "REFERENCE_D_MIN_PX", "RIG_COLUMNS",
+    "mc_from_tables", "method_call", "propagate_points", "propagate_scene", "scene_metrics", "ut_parameter_study",
+    "METHODS", "RIG_COLUMNS",
 ]
 
-#: Disparity truncation of the semi-analytic reference moments (pixels); the MC rejects d <= 0.
-REFERENCE_D_MIN_PX = 1e-3
+#: Methods of the pipeline: the propagators of :data:`~stereo_uq.propagate.PROPAGATORS` on Cartesian
+#: triangulation, and ``inverse_depth`` (linearised propagation into ``(X/Z, Y/Z, 1/Z)``).
+METHODS = tuple(PROPAGATORS) + ("inverse_depth",)
 
 log = logging.getLogger("stereo_uq")
 
@@ -105,8 +109,11 @@ def _stats_from_frame(df: pd.DataFrame, index_name: str) -> tuple[np.ndarray, mc
                                df["rejected"].to_numpy().reshape(N, K), mean, m2)
 
 
-def mc_shard(scene: pd.DataFrame, seed: int, samples: int, block_size: int, shards: int, shard: int) -> pd.DataFrame:
-    """Per point, the mergeable statistics of the blocks of one shard (table ``mc_shard``)."""
+def mc_shard(scene: pd.DataFrame, seed: int, samples: int, block_size: int, shards: int, shard: int,
+             d_min_px: float) -> pd.DataFrame:
+    """Per point, the mergeable statistics of the blocks of one shard (table ``mc_shard``), on the declared
+    estimand ``d > d_min_px`` (samples outside it are rejected and counted)."""
+    d_min_px = check_d_min(d_min_px)
     name = scene["scenario"].iloc[0]
     blocks = shard_blocks(samples, block_size, shards, shard)
     pids, mu, cov = scene_inputs(scene)
@@ -120,7 +127,7 @@ def mc_shard(scene: pd.DataFrame, seed: int, samples: int, block_size: int, shar
                  name, shard, done[0] + points_done, len(scene), samples_done, total, time.perf_counter() - t0)
 
     for rows, model in rig_groups(scene):
-        st = mc.block_statistics(model.triangulate, mu[rows], cov[rows], samples, (seed, scenario_key(name)),
+        st = mc.block_statistics(model.conditioned(d_min_px), mu[rows], cov[rows], samples, (seed, scenario_key(name)),
                                  block_size, blocks=blocks, point_ids=pids[rows], progress=progress)
         done[0] += rows.size
         parts.append(_stats_frame(pids[rows], "block", blocks, st))
@@ -149,6 +156,8 @@ def mc_merge(shards: list[pd.DataFrame], samples: int, block_size: int, groups: 
     for a, c in enumerate(io.vec_columns("mean_se")):
         out[c] = res.mean_se[:, a]
     out = out.assign(**io.cov_to_columns(res.cov_se, "cov_se"))
+    for a, c in enumerate(io.vec_columns("std_se")):
+        out[c] = res.std_se[:, a]
     out["var_z_rel_se"] = res.var_z_rel_se
     out["moments_unstable"] = res.depth_variance_unstable(unstable_rel_se)
     return out, _stats_frame(pids, "group", res.groups.blocks, res.groups)
@@ -161,59 +170,88 @@ def mc_from_tables(mc_df: pd.DataFrame, groups_df: pd.DataFrame) -> mc.MonteCarl
     return mc.MonteCarloMoments(
         mean=mc_df[io.vec_columns("mean")].to_numpy(), cov=io.cov_from_columns(mc_df, "cov"),
         mean_se=mc_df[io.vec_columns("mean_se")].to_numpy(), cov_se=io.cov_from_columns(mc_df, "cov_se"),
-        n_used=mc_df["n_used"].to_numpy(), n_rejected=mc_df["n_rejected"].to_numpy(), groups=groups)
+        n_used=mc_df["n_used"].to_numpy(), n_rejected=mc_df["n_rejected"].to_numpy(), groups=groups,
+        std_se=mc_df[io.vec_columns("std_se")].to_numpy())
 
 
-def propagate_points(fn, model, mu, cov, rows, kw, pids, mean_y, cov_y, secs, failure, label):
-    """Propagate ``rows`` with ``fn`` into the output arrays; isolate points where it is undefined.
+def method_call(model, method: str, params: dict | None = None):
+    """``(propagator, func, keyword arguments, representation)`` of a pipeline method on one rig model."""
+    if method == "inverse_depth":
+        return linearised, model.inverse_depth, {"jacobian": model.inverse_depth_jacobian}, "inverse_depth"
+    if method not in PROPAGATORS:
+        raise ValueError(f"unknown method {method!r}; known: {sorted(METHODS)}")
+    fn, needs = PROPAGATORS[method]
+    kw = {k: model.derivative(k) for k in needs}
+    kw.update(params or {})
+    return fn, model.triangulate, kw, "cartesian"
 
-    The vectorised call is timed (best of 3) for ``secs``. If it raises
-    ``ValueError`` (e.g. an evaluation point with d <= 0), every point is
-    retried alone and the failing ones get their reason in ``failure`` and NaN
-    moments; the other points are unaffected.
+
+def propagate_points(fn, func, mu, cov, kw, pids, label: str):
+    """Propagate every point with ``fn(func, mu, cov, **kw)``; isolate the points where it is undefined.
+
+    Returns
+    -------
+    mean : (N, m), cov : (N, m, m)
+        NaN rows where the method is undefined.
+    seconds_per_point : (N,)
+        Best of 3 timings of the vectorised call on the valid points, divided by their number.
+    failure : (N,) object
+        ``""`` or the reason (the ``ValueError`` of a one-point call, e.g. a sigma point with d <= 0).
     """
-    call = lambda r: fn(model.triangulate, mu[r], cov[r], **kw)  # noqa: E731
+    N = len(mu)
+    failure = np.full(N, "", dtype=object)
+    call = lambda r: fn(func, mu[r], cov[r], **kw)  # noqa: E731
+    ok = np.arange(N)
     try:
-        best = np.inf
-        for _ in range(3):
-            t0 = time.perf_counter()
-            m, C = call(rows)
-            best = min(best, time.perf_counter() - t0)
-        mean_y[rows], cov_y[rows], secs[rows] = m, C, best / rows.size
+        call(ok)
     except ValueError:
-        for r in rows:
-            t0 = time.perf_counter()
+        for r in range(N):
             try:
-                m, C = call(np.array([r]))
-                mean_y[r], cov_y[r] = m[0], C[0]
+                call(np.array([r]))
             except ValueError as exc:
                 failure[r] = str(exc).replace("point(s) [0]", f"point {int(pids[r])}")
                 log.warning("%s undefined at point %d: %s", label, pids[r], failure[r])
-            secs[r] = time.perf_counter() - t0
+        ok = np.flatnonzero(failure == "")
+    mean_y, cov_y = None, None
+    secs = np.full(N, np.nan)
+    if ok.size:
+        best = np.inf
+        for _ in range(3):
+            t0 = time.perf_counter()
+            m, C = call(ok)
+            best = min(best, time.perf_counter() - t0)
+        mean_y = np.full((N,) + m.shape[1:], np.nan)
+        cov_y = np.full((N,) + C.shape[1:], np.nan)
+        mean_y[ok], cov_y[ok], secs[ok] = m, C, best / ok.size
+    else:
+        mean_y, cov_y = np.full((N, 3), np.nan), np.full((N, 3, 3), np.nan)
+    return mean_y, cov_y, secs, failure
 
 
 def propagate_scene(scene: pd.DataFrame, method: str, params: dict, variant: str = "default") -> pd.DataFrame:
     """Propagate every point of a scene with one method (table ``propagated``).
 
-    ``seconds_per_point`` is the wall-clock time of the vectorised call for the
-    point's rig group divided by the group size (best of 3 repeats). Where the
-    method is undefined at a point (it raises ``ValueError``, e.g. a sigma point
-    or quadrature node with d <= 0) the row has ``valid = False``, the reason
-    in ``failure``, and NaN moments; the other points are unaffected.
+    ``seconds_per_point`` is the wall-clock time of the vectorised call on the valid
+    points of the point's rig group divided by their number (best of 3 repeats).
+    Where the method is undefined at a point (it raises ``ValueError``, e.g. a sigma
+    point or quadrature node with d <= 0) the row has ``valid = False``, the reason
+    in ``failure``, and NaN moments and time; the other points are unaffected.
+    ``representation`` says what the mean and covariance columns hold:
+    ``cartesian`` (X, Y, Z in metres) or ``inverse_depth`` (X/Z, Y/Z and 1/Z in
+    1, 1 and 1/m, despite the columns' metre units).
     """
-    if method not in PROPAGATORS:
-        raise ValueError(f"unknown method {method!r}; known: {sorted(PROPAGATORS)}")
-    fn, needs = PROPAGATORS[method]
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r}; known: {sorted(METHODS)}")
     pids, mu, cov = scene_inputs(scene)
-    mean_y = np.full((len(scene), 3), np.nan)
-    cov_y = np.full((len(scene), 3, 3), np.nan)
-    secs = np.empty(len(scene))
-    failure = np.full(len(scene), "", dtype=object)
+    N = len(scene)
+    mean_y, cov_y = np.full((N, 3), np.nan), np.full((N, 3, 3), np.nan)
+    secs, failure = np.full(N, np.nan), np.full(N, "", dtype=object)
+    rep = "cartesian"
     for rows, model in rig_groups(scene):
-        kw = {k: model.derivative(k) for k in needs}
-        kw.update(params)
-        propagate_points(fn, model, mu, cov, rows, kw, pids, mean_y, cov_y, secs, failure, method)
-    out = pd.DataFrame({"point_id": pids, "method": method, "variant": variant})
+        fn, func, kw, rep = method_call(model, method, params)
+        mean_y[rows], cov_y[rows], secs[rows], failure[rows] = propagate_points(fn, func, mu[rows], cov[rows], kw,
+                                                                                 pids[rows], method)
+    out = pd.DataFrame({"point_id": pids, "method": method, "variant": variant, "representation": rep})
     for a, c in enumerate(io.vec_columns("mean")):
         out[c] = mean_y[:, a]
     out = out.assign(**io.cov_to_columns(cov_y, "cov"))
@@ -223,18 +261,33 @@ def propagate_scene(scene: pd.DataFrame, method: str, params: dict, variant: str
     return out
 
 
+def _diagnostics_moments(stats: mc.BlockStats, groups: int) -> mc.MonteCarloMoments:
+    """Moments (with jackknife groups) of the diagnostics' per-block statistics (inverse depth)."""
+    return mc.finalise(stats, min(groups, stats.blocks.size))
+
+
 def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFrame,
                   propagated: list[pd.DataFrame], seed: int, samples: int, block_size: int,
-                  coverage_samples: int, level: float) -> pd.DataFrame:
-    """Every metric per point x method (and variant) with its MC uncertainty.
+                  coverage_samples: int, level: float, d_min_px: float) -> pd.DataFrame:
+    """Every metric per point x method (and variant) with its MC uncertainty, on the declared estimand.
 
     Rows where the method is undefined (``valid = False`` in its propagated
     table) have ``method_valid = False`` and NaN metrics.
     Moment metrics carry jackknife standard errors (``*_se``); coverage is the
     fraction of the run's first ``coverage_samples`` samples (re-drawn with the
-    same seeds) inside the method's ``level`` ellipsoid, with its binomial s.e.
-    Depth quantiles and inverse-depth moments come from the same samples.
+    same seeds, conditioned on ``d > d_min_px``) inside the method's ``level``
+    ellipsoid, with its binomial s.e. For rectified rigs ``hellinger_exact`` is the
+    Hellinger distance between the exact distribution (:mod:`stereo_uq.density`)
+    and the method's Gaussian, estimated from the same samples; elsewhere it is
+    NaN with ``hellinger_available = False``. ``hellinger_exact_mc_gaussian`` is
+    the same distance for the Gaussian of the MC moments: the floor no Cartesian
+    Gaussian can go below.
+    Rows with ``representation = "inverse_depth"`` compare the method's Gaussian
+    in ``(X/Z, Y/Z, 1/Z)`` with the MC samples mapped there (moments from the
+    diagnostics' samples); metrics in Cartesian units (:data:`~stereo_uq.metrics.CARTESIAN_ONLY`)
+    do not apply to them and are NaN.
     """
+    d_min_px = check_d_min(d_min_px)
     name = scene["scenario"].iloc[0]
     res = mc_from_tables(mc_df, groups_df)
     pids, mu, cov = scene_inputs(scene)
@@ -242,73 +295,107 @@ def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFr
         raise ValueError(f"scenario {name}: Monte Carlo table does not match the scene's points")
     prop = pd.concat(propagated, ignore_index=True).sort_values(["method", "variant", "point_id"], kind="stable")
     keys = list(dict.fromkeys(zip(prop["method"], prop["variant"])))
-    gauss, valid = {}, {}
-    for method, variant in keys:
-        p = prop[(prop["method"] == method) & (prop["variant"] == variant)]
-        valid[(method, variant)] = p["valid"].to_numpy()
-        gm, gc = np.array(p[io.vec_columns("mean")].to_numpy()), io.cov_from_columns(p, "cov")
-        # invalid rows get a placeholder Gaussian (the MC one) so that batched code runs;
-        # every metric of such a row is then replaced by NaN with method_valid = False
-        gm[~valid[(method, variant)]] = res.mean[~valid[(method, variant)]]
-        gc[~valid[(method, variant)]] = res.cov[~valid[(method, variant)]]
-        gauss[(method, variant)] = (gm, gc)
-    # sample diagnostics, rig group by rig group
     N = len(scene)
-    coverage = {k: np.empty(N) for k in keys}
-    n_cov = np.empty(N, np.int64)
-    quant = np.empty((N, 3))
-    inv_mean, inv_std = np.empty(N), np.empty(N)
+    gauss, valid, rep = {}, {}, {}
+    for k in keys:
+        p = prop[(prop["method"] == k[0]) & (prop["variant"] == k[1])]
+        valid[k], rep[k] = p["valid"].to_numpy(), p["representation"].iloc[0]
+        gauss[k] = (p[io.vec_columns("mean")].to_numpy(dtype=float), io.cov_from_columns(p, "cov"))
+    # sample diagnostics (coverage, exact Hellinger, inverse-depth moments), rig group by rig group;
+    # an undefined method gets a placeholder Gaussian (its row's metrics become NaN below)
+    mc_key = ("__mc__", "")
+    coverage = {k: np.full(N, np.nan) for k in keys}
+    hell = {k: np.full(N, np.nan) for k in keys + [mc_key]}
+    hell_se = {k: np.full(N, np.nan) for k in keys + [mc_key]}
+    n_cov, quant = np.empty(N, np.int64), np.empty((N, 3))
+    id_stats = [None] * N
+    ref_mean, ref_std, ref_rej = np.full(N, np.nan), np.full(N, np.nan), np.full(N, np.nan)
+    rectified = (scene["geometry"] == "rectified").to_numpy()
     for rows, model in rig_groups(scene):
-        d = mc.sample_diagnostics(model.triangulate, mu[rows], cov[rows], samples, (seed, scenario_key(name)),
-                                  block_size, coverage_samples,
-                                  {k: (g[0][rows], g[1][rows]) for k, g in gauss.items()}, level=level,
-                                  point_ids=pids[rows])
+        g_rows = {}
+        for k in keys:
+            gm, gc = gauss[k][0][rows].copy(), gauss[k][1][rows].copy()
+            bad = ~valid[k][rows]
+            gm[bad], gc[bad] = (0.0, np.eye(3)) if rep[k] == "inverse_depth" else (res.mean[rows][bad], res.cov[rows][bad])
+            g_rows[k] = (gm, gc, rep[k])
+        g_rows[mc_key] = (res.mean[rows], res.cov[rows], "cartesian")
+        exact = model.rectified if model.geometry == "rectified" else None
+        d = sample_diagnostics(model.conditioned(d_min_px), mu[rows], cov[rows], samples, (seed, scenario_key(name)),
+                               block_size, coverage_samples, g_rows, level=level, point_ids=pids[rows],
+                               exact=exact, d_min_px=d_min_px)
         for k in keys:
             coverage[k][rows] = d["coverage"][k]
+        if exact is not None:
+            for k in keys + [mc_key]:
+                hell[k][rows], hell_se[k][rows] = d["hellinger"][k], d["hellinger_se"][k]
+            rm, rc, kept = rectified_moments(exact, mu[rows], cov[rows], d_min=d_min_px)
+            ref_mean[rows], ref_std[rows], ref_rej[rows] = rm[:, 2], np.sqrt(rc[:, 2, 2]), 1 - kept
         n_cov[rows], quant[rows] = d["n"], d["depth_quantiles_m"]
-        inv_mean[rows], inv_std[rows] = d["inv_depth_mean"], d["inv_depth_std"]
-    frames = []
+        id_res = _diagnostics_moments(d["inverse_depth"], res.groups.blocks.size)
+        for j, r in enumerate(rows):
+            id_stats[r] = (id_res, j)
+    res_id = _stack_moments([s_[0] for s_ in id_stats], [s_[1] for s_ in id_stats])
     unstable = mc_df.sort_values("point_id")["moments_unstable"].to_numpy()
     base = scene[["point_id", "sweep", "sweep_value", "geometry", "x_true_m", "z_true_m", "d_over_sigma_d",
                   "sigma_px", "baseline_m", "focal_px"]].reset_index(drop=True)
-    # semi-analytic reference (rectified rigs only): where do MC and quadrature agree?
-    ref_mean, ref_std = np.full(N, np.nan), np.full(N, np.nan)
-    ref_ok = (scene["geometry"] == "rectified").to_numpy()
-    for rows, model in rig_groups(scene):
-        if model.geometry == "rectified":
-            rm, rc, _ = rectified_moments(model.rectified, mu[rows], cov[rows], d_min=REFERENCE_D_MIN_PX)
-            ref_mean[rows], ref_std[rows] = rm[:, 2], np.sqrt(rc[:, 2, 2])
+    frames = []
     for k in keys:
+        v = valid[k]
         m, C = gauss[k]
-        met = metrics_with_uncertainty(m, C, res)
+        truth = res_id if rep[k] == "inverse_depth" else res
+        m, C = np.where(v[:, None], m, truth.mean), np.where(v[:, None, None], C, truth.cov)  # placeholders
+        met = metrics_with_uncertainty(m, C, truth)
+        if rep[k] == "inverse_depth":
+            for col in CARTESIAN_ONLY:
+                met[col] = np.full(N, np.nan)
         df = base.copy()
         df.insert(0, "scenario", name)
         df["method"], df["variant"] = k
-        for col, v in met.items():
-            df[col] = v
-        df["coverage"] = coverage[k]
-        df["coverage_se"] = np.sqrt(np.clip(coverage[k] * (1 - coverage[k]), 1e-300, None) / n_cov)
-        v = valid[k]
+        df["representation"] = rep[k]
+        for col, val in met.items():
+            df[col] = np.where(v, val, np.nan)
+        df["coverage"] = np.where(v, coverage[k], np.nan)
+        df["coverage_se"] = np.where(v, coverage_se(coverage[k], n_cov), np.nan)
+        df["hellinger_exact"] = np.where(v, hell[k], np.nan)
+        df["hellinger_exact_se"] = np.where(v, hell_se[k], np.nan)
+        df["hellinger_available"] = rectified
+        df["hellinger_exact_mc_gaussian"] = hell[mc_key]
+        df["hellinger_exact_mc_gaussian_se"] = hell_se[mc_key]
         df["method_valid"] = v
-        for col in list(met) + ["coverage", "coverage_se"]:
-            df.loc[~v, col] = np.nan
         df["coverage_level"] = level
         df["coverage_samples"] = n_cov
+        df["estimand_d_min_px"] = d_min_px
         df["mc_mean_z_m"] = res.mean[:, 2]
         df["mc_mean_z_se_m"] = res.mean_se[:, 2]
         df["mc_std_z_m"] = np.sqrt(res.cov[:, 2, 2])
-        df["method_mean_z_m"] = np.where(v, m[:, 2], np.nan)
-        df["method_std_z_m"] = np.where(v, np.sqrt(C[:, 2, 2]), np.nan)
+        df["mc_std_z_se_m"] = res.std_se[:, 2]
+        cart = v & (rep[k] == "cartesian")
+        df["method_mean_z_m"] = np.where(cart, m[:, 2], np.nan)
+        df["method_std_z_m"] = np.where(cart, np.sqrt(C[:, 2, 2]), np.nan)
         df["rejected_fraction"] = res.rejected_fraction
         df["moments_unstable"] = unstable
         df["depth_q025_m"], df["depth_median_m"], df["depth_q975_m"] = quant.T
-        df["ref_available"] = ref_ok
-        df["ref_mean_z_m"], df["ref_std_z_m"] = ref_mean, ref_std
+        df["ref_available"] = rectified
+        df["ref_mean_z_m"], df["ref_std_z_m"], df["ref_rejected_fraction"] = ref_mean, ref_std, ref_rej
         df["mc_minus_ref_z_in_se"] = (res.mean[:, 2] - ref_mean) / res.mean_se[:, 2]
-        df["inv_depth_mean_per_m"], df["inv_depth_std_per_m"] = inv_mean, inv_std
+        df["mc_minus_ref_std_z_in_se"] = (df["mc_std_z_m"] - ref_std) / res.std_se[:, 2]
+        df["inv_depth_mean_per_m"] = res_id.mean[:, 2]
+        df["inv_depth_std_per_m"] = np.sqrt(res_id.cov[:, 2, 2])
         frames.append(df)
     return pd.concat(frames, ignore_index=True)
 
+
+def _stack_moments(parts: list, index: list) -> mc.MonteCarloMoments:
+    """One :class:`~stereo_uq.montecarlo.MonteCarloMoments` from rows ``index[i]`` of ``parts[i]`` (rig groups
+    may have different numbers of diagnostics blocks, so their jackknife groups are kept per point)."""
+    pick = lambda name: np.stack([getattr(p, name)[j] for p, j in zip(parts, index)])  # noqa: E731
+    G = {p.groups.blocks.size for p in parts}
+    if len(G) != 1:
+        raise ValueError("rig groups of one scene have different numbers of diagnostics blocks")
+    groups = mc.BlockStats(parts[0].groups.blocks, *(np.stack([getattr(p.groups, a)[j] for p, j in zip(parts, index)])
+                                                       for a in ("count", "rejected", "mean", "m2")))
+    return mc.MonteCarloMoments(pick("mean"), pick("cov"), pick("mean_se"), pick("cov_se"), pick("n_used"),
+                                pick("n_rejected"), groups, pick("std_se"))
 
 
 def ut_parameter_study(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFrame, alphas, betas,
@@ -324,27 +411,26 @@ def ut_parameter_study(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.D
     res = mc_from_tables(mc_df, groups_df)
     pids, mu, cov = scene_inputs(scene)
     unstable = mc_df.sort_values("point_id")["moments_unstable"].to_numpy()
+    N = len(scene)
     frames = []
     for a in alphas:
         for b in betas:
             for k in kappas:
-                N = len(scene)
                 m, C = np.full((N, 3), np.nan), np.full((N, 3, 3), np.nan)
-                secs, failure = np.empty(N), np.full(N, "", dtype=object)
+                failure = np.full(N, "", dtype=object)
                 for rows, model in rig_groups(scene):
-                    propagate_points(unscented, model, mu, cov, rows, dict(alpha=a, beta=b, kappa=k), pids,
-                                      m, C, secs, failure, f"UT(alpha={a:g}, beta={b:g}, kappa={k:g})")
+                    m[rows], C[rows], _, failure[rows] = propagate_points(
+                        unscented, model.triangulate, mu[rows], cov[rows], dict(alpha=a, beta=b, kappa=k), pids[rows],
+                        f"UT(alpha={a:g}, beta={b:g}, kappa={k:g})")
                 ok = failure == ""
                 # undefined points: placeholder MC moments for the batched metrics, then NaN
                 m[~ok], C[~ok] = res.mean[~ok], res.cov[~ok]
                 met = metrics_with_uncertainty(m, C, res)
-                for col in met:
-                    met[col] = np.where(ok, met[col], np.nan)
                 df = scene[["point_id", "z_true_m", "d_over_sigma_d"]].reset_index(drop=True).copy()
                 df["alpha"], df["beta"], df["kappa"] = float(a), float(b), float(k)
                 df["moments_unstable"] = unstable
                 df["method_valid"] = ok
                 for col, v in met.items():
-                    df[col] = v
+                    df[col] = np.where(ok, v, np.nan)
                 frames.append(df)
     return pd.concat(frames, ignore_index=True)

@@ -11,9 +11,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .io import atomic_path  # noqa: E402
+from .labels import METHOD_LABELS, method_label  # noqa: E402,F401
 
 __all__ = ["STYLE", "METHOD_COLOURS", "METHOD_LABELS", "MC_COLOUR", "use_style", "save_figure",
-           "method_colour", "method_label", "ellipse_points", "load_tables", "method_series", "unstable_legend_handle", "sweep_figure", "kl_and_coverage_figure"]
+           "method_colour", "method_label", "method_linestyle", "method_marker", "METHOD_LINESTYLES", "METHOD_MARKERS", "ellipse_points", "method_series", "unstable_legend_handle", "sweep_figure", "kl_and_coverage_figure"]
 
 STYLE = Path(__file__).with_name("stereo_uq.mplstyle")
 MC_COLOUR = "0.25"
@@ -23,14 +24,23 @@ METHOD_COLOURS = {
     "second_order": "#7570b3",
     "cubature": "#e7298a",
     "gauss_hermite": "#66a61e",
+    "inverse_depth": "#a6761d",
 }
-METHOD_LABELS = {
-    "linearised": "Linearisation (EKF)",
-    "unscented": "Unscented (UKF)",
-    "second_order": "Second-order Taylor",
-    "cubature": "Cubature (CKF)",
-    "gauss_hermite": "Gauss-Hermite",
-}
+
+
+#: Line styles and markers so that methods differ in greyscale too, not only in colour.
+METHOD_LINESTYLES = {"linearised": "-", "unscented": "--", "second_order": "-.", "cubature": ":",
+                     "gauss_hermite": (0, (5, 1, 1, 1)), "inverse_depth": (0, (1, 1))}
+METHOD_MARKERS = {"linearised": "o", "unscented": "s", "second_order": "^", "cubature": "D", "gauss_hermite": "v",
+                  "inverse_depth": "P"}
+
+
+def method_linestyle(method: str):
+    return METHOD_LINESTYLES.get(method, "-")
+
+
+def method_marker(method: str) -> str:
+    return METHOD_MARKERS.get(method, "o")
 
 
 def use_style():
@@ -39,11 +49,6 @@ def use_style():
 
 def method_colour(method: str) -> str:
     return METHOD_COLOURS.get(method, "0.5")
-
-
-def method_label(method: str, variant: str = "default") -> str:
-    base = METHOD_LABELS.get(method, method)
-    return base if variant in ("default", "", None) else f"{base} [{variant}]"
 
 
 def save_figure(fig, pdf_path, png_path=None):
@@ -63,15 +68,6 @@ def ellipse_points(mean2, cov2, r2: float, n: int = 200) -> np.ndarray:
     return np.asarray(mean2) + (circle * np.sqrt(r2 * np.clip(w, 0, None))) @ V.T
 
 
-def load_tables(paths, table: str):
-    """Concatenate several tables written by :func:`stereo_uq.io.write_table`."""
-    import pandas as pd
-
-    from .io import read_table
-
-    return pd.concat([read_table(p, table)[0] for p in paths], ignore_index=True)
-
-
 def method_series(ax, df, x: str, y: str, yerr: str | None = None, *, scale: float = 1.0,
                   mark_unstable: bool = True, **kw):
     """One errorbar series per (method, variant) of a metrics table, sorted by ``x``.
@@ -81,9 +77,12 @@ def method_series(ax, df, x: str, y: str, yerr: str | None = None, *, scale: flo
     """
     for (method, variant), g in df.groupby(["method", "variant"], sort=False):
         g = g.sort_values(x)
+        if not g[y].notna().any():  # the metric does not apply to this method (e.g. Cartesian units)
+            continue
         c = method_colour(method)
         err = None if yerr is None else scale * g[yerr].to_numpy()
-        ax.errorbar(g[x], scale * g[y], yerr=err, color=c, marker="o", ms=3.5, label=method_label(method, variant), **kw)
+        ax.errorbar(g[x], scale * g[y], yerr=err, color=c, marker=method_marker(method), ms=3.5,
+                    ls=method_linestyle(method), label=method_label(method, variant), **kw)
         if mark_unstable and "moments_unstable" in g and g["moments_unstable"].any():
             u = g[g["moments_unstable"]]
             ax.plot(u[x], scale * u[y], "o", ms=7, mfc="white", mec=c, mew=1.2, zorder=5)
@@ -110,7 +109,9 @@ def sweep_figure(df, x: str, xlabel: str, panels, *, logx: bool = True, title: s
         ``yscale`` ("linear", "log", "symlog"), ``ref`` (horizontal reference
         line value), ``ref_label``, ``scale`` (multiplier, e.g. 100 for %),
         ``mark_unstable`` (hollow markers where MC moments are unstable; False
-        for sample-based metrics such as coverage).
+        for sample-based metrics such as coverage), ``representation`` (draw only
+        the rows of that representation, e.g. "cartesian" for a metric in
+        Cartesian coordinates).
 
     Returns
     -------
@@ -119,7 +120,8 @@ def sweep_figure(df, x: str, xlabel: str, panels, *, logx: bool = True, title: s
     fig, axes = plt.subplots(1, len(panels), figsize=figsize)
     axes = np.atleast_1d(axes)
     for ax, p in zip(axes, panels):
-        method_series(ax, df, x, p["y"], p.get("yerr"), scale=p.get("scale", 1.0),
+        rows = df if "representation" not in p else df[df["representation"] == p["representation"]]
+        method_series(ax, rows, x, p["y"], p.get("yerr"), scale=p.get("scale", 1.0),
                       mark_unstable=p.get("mark_unstable", True))
         if "ref" in p:
             ax.axhline(p["ref"], color="k", lw=0.8, ls="--", label=p.get("ref_label"))
@@ -144,10 +146,13 @@ def sweep_figure(df, x: str, xlabel: str, panels, *, logx: bool = True, title: s
 
 
 def kl_and_coverage_figure(df, x: str, xlabel: str, what: str):
-    """The two-panel 'KL divergence and coverage vs ``x``' figure used by the noise and baseline sweeps."""
+    """The two-panel 'trust criteria vs ``x``' figure used by the noise and baseline sweeps: the Hellinger
+    distance to the exact distribution and the coverage of the ellipsoid."""
     z = df["z_true_m"].iloc[0]
+    level = float(df["coverage_level"].iloc[0])
     return sweep_figure(df, x, xlabel, [
-        dict(y="kl_mc_method_nats", yerr="kl_mc_method_nats_se", ylabel="KL(MC || method) [nats]", yscale="log"),
-        dict(y="coverage", yerr="coverage_se", ylabel="coverage of the 95 % ellipsoid",
-             ref=float(df["coverage_level"].iloc[0]), mark_unstable=False),
+        dict(y="hellinger_exact", yerr="hellinger_exact_se", ylabel="Hellinger distance to exact", yscale="log",
+             mark_unstable=False),
+        dict(y="coverage", yerr="coverage_se", ylabel=f"coverage of the {100 * level:.0f} % ellipsoid",
+             ref=level, mark_unstable=False),
     ], title=f"Effect of {what} at Z = {z:.3g} m (error bars: MC standard error)")

@@ -14,12 +14,10 @@ adaptive Gauss-Kronrod quadrature (:func:`scipy.integrate.quad`).
 Where moments do not exist
 --------------------------
 Without truncation ``E[Z]`` is infinite for Gaussian disparity (``p(0) > 0``
-and ``int 1/d`` diverges at 0); with truncation at ``d_min`` they exist but
-depend on ``d_min`` through ``p(d_min) / d_min`` terms, which are negligible
-only while ``d / sigma_d`` is large (about 8 or more). Below about 5-8 the
-truncated variance is dominated by rare samples near ``d_min`` and no finite
-Monte Carlo run estimates it reliably; quantiles and inverse depth
-``1/Z = d / (f b)`` (exactly Gaussian) remain well defined.
+and ``int 1/d`` diverges at 0). The moments computed here are those of the
+declared estimand ``d > d_min`` (:mod:`stereo_uq.estimand`), the same
+conditioning the Monte Carlo applies; they depend on ``d_min`` through
+``p(d_min) / d_min`` terms, negligible only while ``d / sigma_d`` is large.
 """
 
 from __future__ import annotations
@@ -27,6 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from .checks import broadcast_mean_cov
+from .estimand import DEFAULT_D_MIN_PX, check_d_min
 from .stereo import RectifiedStereo
 
 __all__ = ["rectified_moments"]
@@ -43,7 +42,7 @@ def _conditional(mu, S):
     return m[0], np.sqrt(var_d), m[1:], gain, cond
 
 
-def rectified_moments(stereo: RectifiedStereo, mean, cov, d_min: float = 1e-3, width: float = 40.0):
+def rectified_moments(stereo: RectifiedStereo, mean, cov, d_min: float = DEFAULT_D_MIN_PX, width: float = 40.0):
     """Mean and covariance of rectified triangulation truncated to ``d > d_min``.
 
     Parameters
@@ -52,7 +51,7 @@ def rectified_moments(stereo: RectifiedStereo, mean, cov, d_min: float = 1e-3, w
     mean : array_like, shape (N, 4) or (4,)
     cov : array_like, shape (N, 4, 4) or (4, 4)
     d_min : float
-        Truncation of the disparity in pixels (> 0; the Monte Carlo rejects d <= 0).
+        The estimand's disparity bound in pixels (> 0; the Monte Carlo rejects ``d <= d_min``).
     width : float
         Upper integration limit ``mu_d + width * sigma_d``.
 
@@ -65,8 +64,7 @@ def rectified_moments(stereo: RectifiedStereo, mean, cov, d_min: float = 1e-3, w
     """
     from scipy import integrate, stats  # lazily: keeps pipeline start-up fast
 
-    if not d_min > 0:
-        raise ValueError(f"d_min must be > 0 (moments diverge at d = 0), got {d_min!r}")
+    d_min = check_d_min(d_min, "d_min")
     mu, S = broadcast_mean_cov(mean, cov)
     f, b, cx, cy = stereo.focal_px, stereo.baseline_m, stereo.cx, stereo.cy
     N = mu.shape[0]

@@ -2,14 +2,32 @@
 
 ``d / sigma_d`` (disparity over its standard deviation) governs the
 non-linearity of stereo triangulation: every sweep (depth, baseline, focal
-length, pixel noise) moves a point along this one axis. A method is
-*trusted* at a point while its ellipsoid covers at least ``coverage_min`` of the
-MC samples and its ``KL(MC || method)`` stays below ``kl_max``.
+length, pixel noise) moves a point along this one axis.
 
+Criteria (:data:`CRITERIA`)
+---------------------------
+A method is *trusted* at a point while both **trust criteria** hold; both exist
+at every point, whatever the tails of the depth distribution:
+
+- ``coverage``: its ``level`` ellipsoid covers at least ``coverage_min`` of the
+  Monte Carlo samples (a probability: no moment needed);
+- ``hellinger``: the Hellinger distance between the exact distribution of the
+  point (:mod:`stereo_uq.density`, on the declared estimand) and its Gaussian is
+  at most ``hellinger_max`` (estimated with bounded variance).
+
+``kl``, the moment KL divergence ``KL(MC || method)`` on the declared estimand,
+is *reported* with its own threshold but does not decide trust: near the
+boundary it depends on the estimand's ``d_min`` through the depth variance.
+
+Thresholds
+----------
 The threshold of a criterion is where the metric, interpolated linearly in
-``log(d / sigma_d)`` between the points of a sweep sorted by ``d / sigma_d``,
-first crosses its limit coming from the near-linear end. Its MC uncertainty
-interval is given by the crossings of the metric +- one standard error.
+``log(d / sigma_d)`` between the points of a sweep, first crosses its limit
+coming from the near-linear end. Its interval is given by the crossings of
+the metric moved by ``+- z`` standard errors (``z = 2``, about 95 %): the two
+thresholds of independent runs agree within their combined intervals.
+The row ``verdict`` combines the trust criteria: the largest of their
+thresholds (the first to fail), with the largest lower and upper ends.
 """
 
 from __future__ import annotations
@@ -17,13 +35,19 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-__all__ = ["crossing", "trust_thresholds", "CRITERIA"]
+__all__ = ["crossing", "trust_thresholds", "regime_table", "CRITERIA", "TRUST_CRITERIA", "INTERVAL_Z", "STATUSES"]
 
-#: criterion -> (metric column, s.e. column, "above" if the limit is an upper bound)
+#: criterion -> (metric column, s.e. column, "below"/"above": which side of the limit is a violation, role)
 CRITERIA = {
-    "coverage": ("coverage", "coverage_se", "below"),
-    "kl": ("kl_mc_method_nats", "kl_mc_method_nats_se", "above"),
+    "coverage": ("coverage", "coverage_se", "below", "trust"),
+    "hellinger": ("hellinger_exact", "hellinger_exact_se", "above", "trust"),
+    "kl": ("kl_mc_method_nats", "kl_mc_method_nats_se", "above", "reported"),
 }
+TRUST_CRITERIA = tuple(k for k, v in CRITERIA.items() if v[3] == "trust")
+#: Half-width of the threshold interval in standard errors of the metric.
+INTERVAL_Z = 2.0
+STATUSES = ("crossed", "crossed (method undefined beyond)", "trusted over the whole range",
+            "not trusted anywhere in the range")
 
 
 def crossing(x, y, limit: float, bad: str) -> float:
@@ -51,47 +75,84 @@ def crossing(x, y, limit: float, bad: str) -> float:
     return float(np.exp(lx[0] + np.clip(t, 0, 1) * (lx[1] - lx[0])))
 
 
-def trust_thresholds(metrics: pd.DataFrame, coverage_min: float, kl_max: float) -> pd.DataFrame:
-    """Threshold d / sigma_d per method and criterion, with its MC interval.
+def _status(x, y, valid, lim, bad) -> str:
+    viol = (y < lim) if bad == "below" else (y > lim)
+    if not viol.any():
+        return "trusted over the whole range"
+    order = np.argsort(x)[::-1]
+    if viol[order[0]]:
+        return "not trusted anywhere in the range"
+    first = order[np.argmax(viol[order])]
+    return "crossed (method undefined beyond)" if not valid[first] else "crossed"
 
-    ``metrics`` is one sweep (rows: point x method) with ``d_over_sigma_d`` and
-    the metric columns of :data:`CRITERIA`. Returns one row per method and
-    criterion with ``threshold``, ``threshold_low``, ``threshold_high``,
-    ``limit`` and ``status``: "crossed" (the metric fails its limit), "limited by
-    unstable MC moments" (KL: the next point's MC moments are not converged,
-    so the threshold is an upper bound on the trustworthy d/sigma_d that MC can
-    certify), "crossed (method undefined beyond)", "trusted over the whole range"
-    or "not trusted anywhere in the range".
+
+def trust_thresholds(metrics: pd.DataFrame, limits: dict, z: float = INTERVAL_Z) -> pd.DataFrame:
+    """Threshold d / sigma_d per method and criterion, with its interval, and the combined verdict.
+
+    Parameters
+    ----------
+    metrics : pandas.DataFrame
+        One sweep (rows: point x method) with ``method``, ``variant``,
+        ``d_over_sigma_d``, ``method_valid`` and the columns of :data:`CRITERIA`.
+    limits : dict
+        ``criterion -> limit`` for every key of :data:`CRITERIA`.
+    z : float
+        Interval half-width in standard errors.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per method x criterion (and ``verdict``) with ``role``, ``limit``,
+        ``threshold``, ``threshold_low``, ``threshold_high``, ``status`` (one of
+        :data:`STATUSES`), ``range_min``, ``range_max``.
+
+    Raises
+    ------
+    ValueError
+        If a metric is missing (NaN) at a point where the method is defined: an
+        undefined criterion must never pass as trusted silently.
     """
+    missing = [k for k in CRITERIA if k not in limits]
+    if missing:
+        raise ValueError(f"limits lack criteria {missing}")
     rows = []
-    limits = {"coverage": coverage_min, "kl": kl_max}
     for (method, variant), g in metrics.groupby(["method", "variant"], sort=False):
         x = g["d_over_sigma_d"].to_numpy()
         valid = g["method_valid"].to_numpy() if "method_valid" in g else np.ones(len(g), bool)
-        unstable = g["moments_unstable"].to_numpy() if "moments_unstable" in g else np.zeros(len(g), bool)
-        for crit, (col, se, bad) in CRITERIA.items():
-            y, s, lim = g[col].to_numpy(), g[se].to_numpy(), limits[crit]
-            # KL compares moments: where the MC moments are unstable it is not defined, and no
-            # Gaussian describes the point faithfully, so that point counts as a violation
-            ok = valid & ~unstable if crit == "kl" else valid
+        crit_rows = {}
+        for crit, (col, se, bad, role) in CRITERIA.items():
+            y, s, lim = g[col].to_numpy(dtype=float), g[se].to_numpy(dtype=float), float(limits[crit])
+            if np.any(valid & ~(np.isfinite(y) & np.isfinite(s))):
+                i = int(np.argmax(valid & ~(np.isfinite(y) & np.isfinite(s))))
+                raise ValueError(f"{method}/{variant}: {col} is not finite at d/sigma_d = {x[i]:.3g} "
+                                 "where the method is defined")
             # where the method is undefined it is not trusted: give it a value that fails the limit
-            y = np.where(ok, y, 0.0 if bad == "below" else np.inf)
-            s = np.where(ok, s, 0.0)
-            t = crossing(x, y, lim, bad)
-            # the "optimistic" curve is the metric moved towards trust by one s.e.
-            opt = y + s if bad == "below" else np.maximum(y - s, 0)
-            pes = y - s if bad == "below" else y + s
+            y = np.where(valid, y, 0.0 if bad == "below" else np.inf)
+            s = np.where(valid, s, 0.0)
+            opt = y + z * s if bad == "below" else np.maximum(y - z * s, 0)  # moved towards trust
+            pes = y - z * s if bad == "below" else y + z * s
             a, b = crossing(x, opt, lim, bad), crossing(x, pes, lim, bad)
-            viol = (y < lim) if bad == "below" else (y > lim)
-            if not viol.any():
-                status = "trusted over the whole range"
-            elif viol[np.argmax(x)]:
-                status = "not trusted anywhere in the range"
-            else:  # why the first violation (from the near-linear end) happens
-                first = np.argsort(x)[::-1][np.argmax(viol[np.argsort(x)[::-1]])]
-                status = ("crossed (method undefined beyond)" if not valid[first]
-                          else "limited by unstable MC moments" if crit == "kl" and unstable[first] else "crossed")
-            rows.append({"method": method, "variant": variant, "criterion": crit, "limit": lim,
-                         "threshold": t, "threshold_low": min(a, b), "threshold_high": max(a, b),
-                         "status": status, "range_min": float(x.min()), "range_max": float(x.max())})
+            crit_rows[crit] = {"method": method, "variant": variant, "criterion": crit, "role": role, "limit": lim,
+                               "threshold": crossing(x, y, lim, bad), "threshold_low": min(a, b),
+                               "threshold_high": max(a, b), "status": _status(x, y, valid, lim, bad),
+                               "range_min": float(x.min()), "range_max": float(x.max())}
+        rows += crit_rows.values()
+        trust = [crit_rows[c] for c in TRUST_CRITERIA]
+        binding = max(trust, key=lambda r: r["threshold"])
+        rows.append(dict(binding, criterion="verdict", role=f"binding: {binding['criterion']}", limit=np.nan,
+                         threshold_low=max(r["threshold_low"] for r in trust),
+                         threshold_high=max(r["threshold_high"] for r in trust)))
     return pd.DataFrame(rows)
+
+
+def regime_table(metrics: pd.DataFrame, limits: dict, focal_px: float, baseline_m: float, sigma_px: float,
+                 corr_u: float = 0.0) -> pd.DataFrame:
+    """:func:`trust_thresholds` of the rectified rows of ``metrics``, with the depths (``depth_m``,
+    ``depth_low_m``, ``depth_high_m``) the thresholds correspond to on the given rig and noise."""
+    from .estimand import depth_at_ratio, sigma_disparity_px
+
+    df = trust_thresholds(metrics[metrics["geometry"] == "rectified"], limits)
+    sd = sigma_disparity_px(sigma_px, corr_u)
+    for c in ("threshold", "threshold_low", "threshold_high"):
+        df[c.replace("threshold", "depth") + "_m"] = depth_at_ratio(focal_px, baseline_m, df[c].to_numpy(), sd)
+    return df

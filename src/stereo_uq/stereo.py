@@ -86,30 +86,35 @@ class RectifiedStereo:
         p = np.asarray(pixels, dtype=float)
         return p[..., 0] - p[..., 2]
 
-    def triangulate(self, pixels) -> np.ndarray:
+    def triangulate(self, pixels, min_disparity_px: float = 0.0) -> np.ndarray:
         """Triangulate pixel measurements.
 
         Parameters
         ----------
         pixels : array_like, shape (..., 4)
             ``(uL, vL, uR, vR)`` in pixels.
+        min_disparity_px : float
+            Rows with ``d <= min_disparity_px`` are NaN (default 0: no point in
+            front of both cameras). The Monte Carlo passes the declared
+            estimand's ``d_min`` here (:mod:`stereo_uq.estimand`).
 
         Returns
         -------
         ndarray, shape (..., 3)
-            ``(X, Y, Z)`` in metres, left-camera frame. Rows with ``d <= 0``
-            (no point in front of both cameras) are NaN.
+            ``(X, Y, Z)`` in metres, left-camera frame; NaN rows where
+            ``d <= min_disparity_px``.
         """
         p = np.asarray(pixels, dtype=float)
         if p.shape[-1] != 4:
             raise ValueError(f"pixels must have shape (..., 4), got {p.shape}")
         uL, vL, uR, vR = (p[..., j] for j in range(4))
+        d_min = max(float(min_disparity_px), 0.0)
         s = np.asarray(uL - uR)  # disparity (a new array, also for one point), then in place s = b / d
-        if s.min(initial=np.inf) > 0:
+        if s.min(initial=np.inf) > d_min:
             np.divide(self.baseline_m, s, out=s)
         else:
             d, s = s, np.full(s.shape, np.nan)
-            np.divide(self.baseline_m, d, out=s, where=d > 0)
+            np.divide(self.baseline_m, d, out=s, where=d > d_min)
         # coordinate-major storage: out[..., j] is contiguous, which keeps
         # Monte Carlo reductions over samples contiguous (see montecarlo.py)
         out = np.empty((3,) + s.shape)
@@ -124,6 +129,39 @@ class RectifiedStereo:
         return np.moveaxis(out, 0, -1)
 
     __call__ = triangulate
+
+    def inverse_depth(self, pixels) -> np.ndarray:
+        """Inverse-depth coordinates ``(alpha, beta, rho) = (X/Z, Y/Z, 1/Z)`` of pixel measurements.
+
+        For a rectified pair they are *linear* in the pixels,
+        ``alpha = (uL - cx) / f``, ``beta = (v_bar - cy) / f``, ``rho = d / (f b)``
+        (Civera et al. 2008 use the same parametrisation for monocular SLAM), so a
+        Gaussian in the pixels gives an exactly Gaussian ``(alpha, beta, rho)``;
+        defined for every disparity, also ``d <= 0`` (a point at or beyond infinity).
+
+        Parameters
+        ----------
+        pixels : array_like, shape (..., 4)
+
+        Returns
+        -------
+        ndarray, shape (..., 3)
+            ``alpha``, ``beta`` (dimensionless) and ``rho`` (1/m).
+        """
+        p = np.asarray(pixels, dtype=float)
+        if p.shape[-1] != 4:
+            raise ValueError(f"pixels must have shape (..., 4), got {p.shape}")
+        return p @ self.inverse_depth_matrix().T - np.array([self.cx, self.cy, 0.0]) / self.focal_px
+
+    def inverse_depth_matrix(self) -> np.ndarray:
+        """The constant ``(3, 4)`` Jacobian of :meth:`inverse_depth`."""
+        f, b = self.focal_px, self.baseline_m
+        return np.array([[1 / f, 0, 0, 0], [0, 0.5 / f, 0, 0.5 / f], [1 / (f * b), 0, -1 / (f * b), 0]])
+
+    def inverse_depth_jacobian(self, pixels) -> np.ndarray:
+        """Jacobian of :meth:`inverse_depth`, shape ``(..., 3, 4)`` (the same at every point)."""
+        p = np.asarray(pixels, dtype=float)
+        return np.broadcast_to(self.inverse_depth_matrix(), p.shape[:-1] + (3, 4)).copy()
 
     # ----------------------------------------------------------- derivatives
     @staticmethod
@@ -207,7 +245,8 @@ class RectifiedStereo:
         cross = grad_a[:, :, None] * grad_g[..., None, None, :]  # (..., 3, 4, 4)
         return b * (a[..., :, None, None] * hg[..., None, :, :] + cross + np.swapaxes(cross, -1, -2))
 
-    def sigma_disparity(self, cov_pixels) -> np.ndarray:
+    @staticmethod
+    def sigma_disparity(cov_pixels) -> np.ndarray:
         """Standard deviation of ``d = uL - uR`` for pixel covariances ``(..., 4, 4)``."""
         c = np.asarray(cov_pixels, dtype=float)
         return np.sqrt(c[..., 0, 0] + c[..., 2, 2] - 2 * c[..., 0, 2])

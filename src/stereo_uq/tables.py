@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 
 from .io import atomic_path, config_hash
-from .plotting import method_label
+from .labels import method_label
 
 __all__ = ["setup_table", "accuracy_summary", "runtime_table", "write_table_files", "DEPTH_BANDS", "latex_escape",
            "machine_description"]
@@ -66,6 +66,14 @@ def setup_table(config: dict) -> pd.DataFrame:
         ("point", "default depth", d["depth_m"], "m", "mid-range of a driving scene"),
         ("point", "default lateral X", d["lateral_m"], "m", "slightly off the optical axis"),
         ("point", "default height Y", d["height_m"], "m", "slightly below the optical axis"),
+        ("estimand", "smallest valid disparity d_min", config["estimand"]["d_min_px"], "px",
+         "no moment of Z exists for Gaussian disparity (its density at d = 0 is positive), so every moment is of the "
+         "point conditioned on d > d_min, a matcher's valid range; a quarter pixel keeps Z below "
+         f"f b / d_min = {r['focal_px'] * r['baseline_m'] / config['estimand']['d_min_px']:.4g} m (about ten times "
+         "the deepest point swept), removes a small counted fraction of samples (rejected_fraction per point) and "
+         "bounds every moment so that the Monte Carlo standard errors are honest at the trust boundary"),
+        ("estimand", "d_min values of the sensitivity table", ", ".join(f"{v:g}" for v in config["estimand"]["sensitivity_d_min_px"]),
+         "px", "how far the thresholds move with the estimand"),
         ("Monte Carlo", "samples per point", m["samples"], "-", "MC standard error well below the effects measured"),
         ("Monte Carlo", "block size", m["block_size"], "samples", "seeding unit; bounds memory"),
         ("Monte Carlo", "shards per scenario", m["shards"], "-", "parallelism only; results do not depend on it"),
@@ -76,7 +84,11 @@ def setup_table(config: dict) -> pd.DataFrame:
         ("metrics", "coverage level", config["metrics"]["coverage_level"], "-", "95 % ellipsoid"),
         ("metrics", "coverage samples", config["metrics"]["coverage_samples"], "-", "first blocks of the MC run"),
         ("metrics", "trust: min coverage", config["metrics"]["trust_coverage_min"], "-", "chosen threshold"),
-        ("metrics", "trust: max KL", config["metrics"]["trust_kl_max"], "nats", "chosen threshold"),
+        ("metrics", "trust: max Hellinger distance to the exact distribution", config["metrics"]["trust_hellinger_max"],
+         "-", "a moment-free divergence that exists at every point; for nearly Gaussian pairs H^2 is about KL / 4, "
+         "so 0.1 matches the KL limit below"),
+        ("metrics", "reported: max KL(MC || method)", config["metrics"]["trust_kl_max"], "nats",
+         "moment criterion on the declared estimand; reported, not used for trust"),
     ]
     for name, sc in config["scenarios"].items():
         v = sc["values"]
@@ -108,13 +120,15 @@ def accuracy_summary(metrics: pd.DataFrame) -> pd.DataFrame:
             e, e_se = ms("rel_mean_err_z", 100.0)
             s, s_se = ms("std_ratio_z")
             kl, kl_se = ms("kl_mc_method_nats")
+            h, h_se = ms("hellinger_exact")
             c, c_se = ms("coverage")
             rows.append({
                 "band": _band_label(lo, hi),
                 "depth_m": f"{g['z_true_m'].min():.3g}-{g['z_true_m'].max():.3g}",
                 "points": k, "method": method_label(method, variant),
                 "depth_err_pct": e, "depth_err_pct_se": e_se, "std_ratio_z": s, "std_ratio_z_se": s_se,
-                "kl_nats": kl, "kl_nats_se": kl_se, "coverage": c, "coverage_se": c_se,
+                "kl_nats": kl, "kl_nats_se": kl_se, "hellinger": h, "hellinger_se": h_se,
+                "coverage": c, "coverage_se": c_se,
                 "unstable_points": int(g["moments_unstable"].sum()),
             })
     return pd.DataFrame(rows)

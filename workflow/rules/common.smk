@@ -46,6 +46,22 @@ def method_params(wildcards):
     return canonical(dict(config["methods"].get(m, {})) if m in ("unscented", "gauss_hermite") else {})
 
 
+def trust_limits():
+    """criterion -> limit of stereo_uq.regime.CRITERIA, from config."""
+    m = config["metrics"]
+    return {"coverage": m["trust_coverage_min"], "hellinger": m["trust_hellinger_max"], "kl": m["trust_kl_max"]}
+
+
+def default_rig():
+    """The configured rig and noise, for converting d / sigma_d thresholds into depths."""
+    return {
+        "focal_px": config["rig"]["focal_px"],
+        "baseline_m": config["rig"]["baseline_m"],
+        "sigma_px": config["noise"]["sigma_px"],
+        "corr_u": config["noise"]["corr_u"],
+    }
+
+
 def scenario_samples(wildcards):
     return config["scenarios"][wildcards.scenario].get("samples", config["montecarlo"]["samples"])
 
@@ -108,14 +124,16 @@ FIGURES = {
                           "level": config["metrics"]["coverage_level"]}, "3 Depth"),
     "bias_vs_depth": ({"metrics": regime_inputs()}, {}, "3 Depth"),
     "covariance_error_vs_depth": ({"metrics": regime_inputs()}, {}, "3 Depth"),
-    "divergence_vs_depth": ({"metrics": regime_inputs()}, {}, "3 Depth"),
+    "divergence_vs_depth": ({"metrics": regime_inputs()},
+                            {"hellinger_max": config["metrics"]["trust_hellinger_max"]}, "3 Depth"),
     "coverage_vs_depth": ({"metrics": regime_inputs()},
                           {"trust_coverage_min": config["metrics"]["trust_coverage_min"]}, "3 Depth"),
     "error_vs_noise": ({"metrics": metrics_of("sigma_px")}, {}, "4 Noise and rig"),
     "error_vs_baseline": ({"metrics": metrics_of("baseline_m")}, {}, "4 Noise and rig"),
     "regime_map": ({"metrics": rectified_metrics(), "thresholds": "results/regime/thresholds.parquet"}
                    if RECTIFIED_DEPTH else None,
-                   {"coverage_min": config["metrics"]["trust_coverage_min"], "kl_max": config["metrics"]["trust_kl_max"]},
+                   {"coverage_min": config["metrics"]["trust_coverage_min"],
+                    "hellinger_max": config["metrics"]["trust_hellinger_max"]},
                    "5 Regime map"),
     "ut_parameters": ({"study": expand("results/ut_parameters/{scenario}.parquet", scenario=RECTIFIED_DEPTH)},
                       {}, "6 UT parameters"),
@@ -128,7 +146,7 @@ def figure_targets():
 
 
 def table_names():
-    return ["setup", "runtime"] + (["accuracy_summary", "regime_map"] if RECTIFIED_DEPTH else [])
+    return ["setup", "runtime", "estimand_sensitivity"] + (["accuracy_summary", "regime_map"] if RECTIFIED_DEPTH else [])
 
 
 def table_targets():

@@ -88,6 +88,24 @@ rule table_regime_map:
         "../../scripts/table_regime_map.py"
 
 
+rule table_estimand_sensitivity:
+    input:
+        sensitivity="results/regime/estimand_sensitivity.parquet",
+    output:
+        csv="report/tables/estimand_sensitivity.csv",
+        tex="report/tables/estimand_sensitivity.tex",
+    log:
+        "logs/tables/estimand_sensitivity.log",
+    benchmark:
+        "results/benchmarks/tables/estimand_sensitivity.tsv"
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+    script:
+        "../../scripts/table_estimand_sensitivity.py"
+
+
 rule table_runtime:
     input:
         propagated=expand("results/propagated/{scenario}/{method}.parquet", scenario=SCENARIOS, method=METHODS),
@@ -146,6 +164,8 @@ rule chapter_results:
             coverage_level=config["metrics"]["coverage_level"],
             coverage_min=config["metrics"]["trust_coverage_min"],
             kl_max=config["metrics"]["trust_kl_max"],
+            hellinger_max=config["metrics"]["trust_hellinger_max"],
+            d_min_px=config["estimand"]["d_min_px"],
         )),
     script:
         "../../scripts/chapter_results.py"

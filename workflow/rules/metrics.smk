@@ -20,6 +20,7 @@ rule metrics:
         block_size=config["montecarlo"]["block_size"],
         coverage_samples=coverage_samples,
         coverage_level=config["metrics"]["coverage_level"],
+        d_min_px=config["estimand"]["d_min_px"],
     script:
         "../../scripts/metrics.py"
 
@@ -66,10 +67,30 @@ rule regime:
         mem_mb=500,
         runtime=5,
     params:
-        coverage_min=config["metrics"]["trust_coverage_min"],
-        kl_max=config["metrics"]["trust_kl_max"],
-        focal_px=config["rig"]["focal_px"],
-        baseline_m=config["rig"]["baseline_m"],
-        sigma_px=config["noise"]["sigma_px"],
+        limits=trust_limits(),
+        rig=canonical(default_rig()),
     script:
         "../../scripts/regime.py"
+
+
+rule estimand_sensitivity:
+    output:
+        sensitivity="results/regime/estimand_sensitivity.parquet",
+    log:
+        "logs/estimand_sensitivity.log",
+    benchmark:
+        "results/benchmarks/estimand_sensitivity.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=20,
+    params:
+        d_min_px=config["estimand"]["sensitivity_d_min_px"],
+        samples=config["estimand"]["sensitivity_samples"],
+        seed=config["seed"],
+        limits=trust_limits(),
+        rig=canonical(default_rig()),
+        methods=METHODS,
+        level=config["metrics"]["coverage_level"],
+    script:
+        "../../scripts/estimand_sensitivity.py"

@@ -16,6 +16,7 @@ rule montecarlo_shard:
         samples=scenario_samples,
         block_size=config["montecarlo"]["block_size"],
         shards=config["montecarlo"]["shards"],
+        d_min_px=config["estimand"]["d_min_px"],
         # fault injection for tests: True only for the chosen shard, so that clearing it
         # changes the params of that shard alone
         fail=lambda w: int(w.shard) == config["testing"]["fail_shard"],

@@ -64,6 +64,23 @@ properties:
       depth_m: {type: number, exclusiveMinimum: 0, default: 20.0, description: "Depth Z, metres."}
       lateral_m: {type: number, default: 1.0, description: "Lateral X, metres."}
       height_m: {type: number, default: 0.5, description: "Vertical Y (down positive), metres."}
+  estimand:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: >
+      The declared estimand (ASSUMPTION). No moment of Z exists for Gaussian disparity (its density at d = 0
+      is positive), so every reported moment is of the point conditioned on the matcher's valid range
+      d > d_min_px, in the Monte Carlo, the quadrature reference, the exact density, the metrics and advise.
+    properties:
+      d_min_px: {type: number, exclusiveMinimum: 0, default: 0.25, description: "Smallest valid disparity, pixels: samples with d <= d_min_px are rejected and counted (points beyond Z_max = f b / d_min_px are dropped)."}
+      sensitivity_d_min_px:
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        minItems: 1
+        default: [0.0625, 0.25, 1.0]
+        description: "Values of d_min_px for the table of how the trust thresholds move with the estimand (a quick sweep on the configured rig)."
+      sensitivity_samples: {type: integer, minimum: 65536, default: 262144, description: "Monte Carlo samples per point of that quick sweep."}
   montecarlo:
     type: object
     additionalProperties: false
@@ -82,11 +99,11 @@ properties:
     properties:
       enabled:
         type: array
-        items: {enum: [linearised, unscented, second_order, cubature, gauss_hermite]}
+        items: {enum: [linearised, unscented, second_order, cubature, gauss_hermite, inverse_depth]}
         minItems: 1
         uniqueItems: true
-        default: [linearised, unscented]
-        description: Which propagators run.
+        default: [linearised, unscented, inverse_depth]
+        description: "Which propagators run; inverse_depth is linearised propagation into (X/Z, Y/Z, 1/Z), exact for a rectified rig."
       unscented:
         type: object
         additionalProperties: false
@@ -122,7 +139,8 @@ properties:
       coverage_samples: {type: integer, minimum: 1000, default: 1000000, description: "MC samples (the run's first blocks) used for coverage and quantiles."}
       unstable_rel_se: {type: number, exclusiveMinimum: 0, default: 0.1, description: "Flag a point when the jackknife relative s.e. of its depth variance exceeds this."}
       trust_coverage_min: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.9, description: "A method is trusted while its ellipsoid covers at least this fraction of samples."}
-      trust_kl_max: {type: number, exclusiveMinimum: 0, default: 0.05, description: "... and its KL(MC || method) stays below this (nats)."}
+      trust_hellinger_max: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.1, description: "... and the Hellinger distance between the exact distribution and its Gaussian stays at most this (rectified rigs)."}
+      trust_kl_max: {type: number, exclusiveMinimum: 0, default: 0.05, description: "Limit of the reported (not trust-deciding) moment criterion KL(MC || method) on the declared estimand, nats."}
   scenarios:
     type: object
     minProperties: 1

@@ -1,0 +1,127 @@
+"""Statistics that need the Monte Carlo samples themselves: coverage, the exact Hellinger distance,
+depth quantiles and inverse-depth moments.
+
+The first ``ceil(max_samples / block_size)`` blocks of each point are re-drawn
+with the run's seeds (:func:`stereo_uq.montecarlo.draw_block`), so these are
+exactly samples of the Monte Carlo run, on the same declared estimand (the
+caller passes the conditioned ``func``; :meth:`stereo_uq.models.Model.conditioned`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import montecarlo as mc
+from .checks import broadcast_mean_cov
+from .density import REPRESENTATIONS, gaussian_log_density, hellinger_from_sums, hellinger_terms, log_density
+from .estimand import to_inverse_depth
+from .metrics import chi2_threshold
+
+__all__ = ["sample_diagnostics", "coverage_se"]
+
+
+def coverage_se(coverage, n) -> np.ndarray:
+    """Binomial standard error ``sqrt(c (1 - c) / n)`` of a coverage fraction from ``n`` samples.
+
+    ``c (1 - c)`` is floored at ``1 / n`` so that a coverage of exactly 0 or 1 (no sample outside)
+    still gets the standard error of one sample's worth, not 0.
+    """
+    c, n = np.asarray(coverage, dtype=float), np.asarray(n, dtype=float)
+    return np.sqrt(np.maximum(c * (1 - c), 1.0 / n) / n)
+
+
+def sample_diagnostics(func, mean, cov, n_samples: int, seed, block_size: int, max_samples: int,
+                       gaussians: dict, level: float = 0.95, quantiles=(0.025, 0.5, 0.975),
+                       point_ids=None, exact=None, d_min_px: float | None = None) -> dict:
+    """Coverage, exact Hellinger distance, depth quantiles and inverse-depth block statistics.
+
+    Parameters
+    ----------
+    func : callable, ``(B, 4) -> (B, 3)``
+        The conditioned triangulation (non-finite rows are the rejected samples).
+    mean, cov : array_like, shapes (N, 4), (N, 4, 4)
+        Pixel means and covariances.
+    n_samples, seed, block_size :
+        Those of the Monte Carlo run (fix the block layout and seeds).
+    max_samples : int
+        How many of the run's samples (whole first blocks) to use.
+    gaussians : dict
+        ``name -> (mu (N, 3), S (N, 3, 3), representation)`` with representation
+        ``"cartesian"`` (X, Y, Z) or ``"inverse_depth"`` (X/Z, Y/Z, 1/Z).
+    level : float
+        Probability of the ellipsoid ``(y - mu)^T S^-1 (y - mu) <= chi2.ppf(level, 3)``.
+    exact : RectifiedStereo, optional
+        For a rectified rig: the exact density (:mod:`stereo_uq.density`) gives the
+        Hellinger distance of every Gaussian; ``d_min_px`` is then required.
+
+    Returns
+    -------
+    dict with
+        ``n`` (N,) accepted samples used; ``n_drawn`` (N,);
+        ``coverage``: name -> (N,) fraction inside the ellipsoid;
+        ``hellinger``, ``hellinger_se``: name -> (N,) (only with ``exact``);
+        ``depth_quantiles_m``: (N, len(quantiles));
+        ``inverse_depth``: :class:`~stereo_uq.montecarlo.BlockStats` of ``(X/Z, Y/Z, 1/Z)`` per block.
+    """
+    from scipy.linalg import solve_triangular
+
+    mu, S = broadcast_mean_cov(mean, cov)
+    N, n = mu.shape
+    for name, g in gaussians.items():
+        if len(g) != 3 or g[2] not in REPRESENTATIONS:
+            raise ValueError(f"gaussians[{name!r}] must be (mean, cov, representation in {REPRESENTATIONS})")
+    if exact is not None and d_min_px is None:
+        raise ValueError("the exact density needs the estimand's d_min_px")
+    sizes = mc.block_sizes(n_samples, block_size)
+    K = min(sizes.size, -(-int(max_samples) // int(block_size)))
+    point_ids = np.arange(N) if point_ids is None else np.asarray(point_ids, dtype=np.int64)
+    L = np.linalg.cholesky(S)
+    seed = mc._seed_tuple(seed)
+    thr = chi2_threshold(level, 3)
+    names = list(gaussians)
+    chol = {k: np.linalg.cholesky(np.asarray(g[1], dtype=float)) for k, g in gaussians.items()}
+    inside = {k: np.zeros(N, np.int64) for k in names}
+    sums = {k: np.zeros((N, 2)) for k in names}
+    out = {"n": np.zeros(N, np.int64), "n_drawn": np.zeros(N, np.int64),
+           "depth_quantiles_m": np.zeros((N, len(quantiles)))}
+    id_count, id_rej = np.zeros((N, K), np.int64), np.zeros((N, K), np.int64)
+    id_mean, id_m2 = np.zeros((N, K, 3)), np.zeros((N, K, 3, 3))
+    buf = np.empty(n * int(sizes[:K].max()))
+    for i in range(N):
+        depths = []
+        for k in range(K):
+            xT = mc.draw_block(seed, point_ids[i], k, int(sizes[k]), mu[i], L[i], out=buf)
+            yT = np.asarray(func(xT.T)).T
+            yT = yT[:, np.isfinite(yT).all(axis=0)]  # (3, s) accepted samples
+            iT = to_inverse_depth(yT, axis=0)
+            out["n_drawn"][i] += int(sizes[k])
+            out["n"][i] += yT.shape[1]
+            c = yT.shape[1]
+            id_count[i, k], id_rej[i, k] = c, int(sizes[k]) - c
+            if c:
+                id_mean[i, k] = iT.mean(axis=1)
+                dev = iT - id_mean[i, k][:, None]
+                id_m2[i, k] = dev @ dev.T
+            if exact is not None and c:
+                log_p = {"cartesian": log_density(exact, mu[i], S[i], yT.T, d_min_px, "cartesian")}
+                log_p["inverse_depth"] = log_p["cartesian"] + 4 * np.log(yT[2])  # |dy / d iota| = Z^4
+            for name in names:
+                gm, gc, rep = gaussians[name]
+                pts = yT if rep == "cartesian" else iT
+                w = solve_triangular(chol[name][i], pts - np.asarray(gm[i], dtype=float)[:, None], lower=True)
+                inside[name][i] += int(np.count_nonzero(np.einsum("ij,ij->j", w, w) <= thr))
+                if exact is not None and c:
+                    e = hellinger_terms(gaussian_log_density(pts.T, gm[i], gc[i]), log_p[rep])
+                    sums[name][i] += (e.sum(), np.dot(e, e))
+            depths.append(yT[2].copy())
+        z = np.concatenate(depths)
+        if z.size < 2:
+            raise ValueError(f"point {int(point_ids[i])}: fewer than 2 accepted samples for diagnostics")
+        out["depth_quantiles_m"][i] = np.quantile(z, quantiles)
+    out["coverage"] = {k: inside[k] / out["n"] for k in names}
+    if exact is not None:
+        hs = {k: hellinger_from_sums(out["n"], sums[k][:, 0], sums[k][:, 1]) for k in names}
+        out["hellinger"] = {k: v[0] for k, v in hs.items()}
+        out["hellinger_se"] = {k: v[1] for k, v in hs.items()}
+    out["inverse_depth"] = mc.BlockStats(np.arange(K), id_count, id_rej, id_mean, id_m2)
+    return out
