@@ -11,11 +11,11 @@ from stereo_uq.chapter import key_numbers, results_fragment, rst_to_text
 from stereo_uq.io import atomic_path
 
 
-def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, tables, settings):
+def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, tables, settings, all_metrics_paths=()):
     thr, _ = io.read_table(thresholds_path, "regime")
     metrics = io.load_tables(metrics_paths, "metrics")
     mc = io.load_tables(mc_paths, "montecarlo")
-    macros = key_numbers(thr, metrics, mc, settings)
+    macros = key_numbers(thr, metrics, mc, settings, io.load_tables(all_metrics_paths, "metrics") if all_metrics_paths else None)
     summary = (
         "With the assumed rig ($f = \\SUQFocalPx$~px, $b = \\SUQBaselineM$~m) and pixel noise "
         "($\\sigma = \\SUQSigmaPx$~px), \\SUQSamples{} Monte Carlo samples per point are the ground truth. "
@@ -34,6 +34,9 @@ def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, 
         + ("The inverse-depth Gaussian, linearised in $(X/Z, Y/Z, 1/Z)$ where rectified triangulation is linear, "
            "is trusted \\SUQInverseDepthVerdictPhrase{}: the breakdown is a property of the Cartesian "
            "representation, not of linearisation. " if "SUQInverseDepthVerdictPhrase" in macros else "")
+        + ("On the \\SUQInverseDepthOtherGeometries{} geometries, where inverse depth is not exactly linear in the "
+           "pixels, the coverage of its linearised Gaussian lies between \\SUQInverseDepthOtherCoverageMin{} and "
+           "\\SUQInverseDepthOtherCoverageMax{}. " if "SUQInverseDepthOtherGeometries" in macros else "")
         + "The Monte Carlo depth bias is \\SUQSibleyRatio{} $\\pm$ \\SUQSibleyRatioSE{} "
         "times Sibley's $Z\\sigma_d^2/d^2$ where $d/\\sigma_d > 10$."
     )
@@ -45,4 +48,4 @@ def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, 
 if "snakemake" in globals():
     p = snakemake.params
     main(snakemake.input.thresholds, list(snakemake.input.metrics), list(snakemake.input.mc), snakemake.output.tex,
-         p.figures, p.captions, p.tables, p.settings)
+         p.figures, p.captions, p.tables, p.settings, list(snakemake.input.all_metrics))

@@ -15,8 +15,14 @@ DATA = ["scenes/*.parquet", "montecarlo/*.parquet", "propagated/*/*.parquet", "m
 CLUSTER = ROOT / "tests" / "slurm" / "cluster.sh"
 
 
+#: The test installs slurm-wlm and munge, edits /etc and starts daemons: only on CI or when asked for.
+OPT_IN = "STEREO_UQ_SLURM_TEST"
+
+
 @pytest.fixture(scope="module")
 def slurm():
+    if not (os.environ.get("CI") or os.environ.get(OPT_IN) == "1"):
+        pytest.skip(f"changes the machine (installs SLURM, edits /etc, starts daemons): runs on CI or with {OPT_IN}=1")
     if os.geteuid() != 0 or shutil.which("apt-get") is None:
         if os.environ.get("CI"):
             pytest.fail("the SLURM test needs root and apt-get on CI")

@@ -32,12 +32,14 @@ def _fmt(v: float) -> str:
     return f"{v:.3g}"
 
 
-def key_numbers(thresholds: pd.DataFrame, depth_metrics: pd.DataFrame, depth_mc: pd.DataFrame, settings: dict) -> dict:
+def key_numbers(thresholds: pd.DataFrame, depth_metrics: pd.DataFrame, depth_mc: pd.DataFrame, settings: dict,
+                all_metrics: pd.DataFrame | None = None) -> dict:
     """Macro name (letters only) -> text, from the regime thresholds and the depth sweep.
 
     For each method and criterion: the threshold d/sigma_d, the largest trusted
     depth on the configured rig and its MC interval (or the range limit with
-    a "beyond"/"below" wording when the threshold was not crossed).
+    a "beyond"/"below" wording when the threshold was not crossed). From ``all_metrics`` (every scenario),
+    the range of the inverse-depth coverage on the geometries where it is not exactly linear.
     """
     out = {
         "SUQFocalPx": _fmt(settings["focal_px"]), "SUQBaselineM": _fmt(settings["baseline_m"]),
@@ -65,6 +67,12 @@ def key_numbers(thresholds: pd.DataFrame, depth_metrics: pd.DataFrame, depth_mc:
             out[base + "DepthM"] = f"below {_fmt(r.depth_m)}"
             out[base + "DepthRangeM"] = f"below {_fmt(r.depth_m)}"
             out[base + "Phrase"] = f"nowhere in the swept range (not even at {_fmt(r.depth_m)}~m)"
+    if all_metrics is not None:
+        inv = all_metrics[(all_metrics["method"] == "inverse_depth") & (all_metrics["geometry"] != "rectified")]
+        if len(inv):
+            out["SUQInverseDepthOtherGeometries"] = ", ".join(sorted(set(inv["geometry"]))).replace("_", " ")
+            out["SUQInverseDepthOtherCoverageMin"] = _fmt(inv["coverage"].min())
+            out["SUQInverseDepthOtherCoverageMax"] = _fmt(inv["coverage"].max())
     # Sibley et al. (2005): MC depth bias over Z sigma_d^2 / d^2 where the expansion holds (d/sigma_d > 10)
     lin = depth_metrics[(depth_metrics["method"] == depth_metrics["method"].iloc[0]) & (depth_metrics["d_over_sigma_d"] > 10)]
     floor = depth_metrics.drop_duplicates(["scenario", "point_id"])
