@@ -30,6 +30,7 @@ montecarlo:
   block_size: 8192
   shards: 2
   groups: 8
+  estimator: control_variate
 
 methods:
   enabled: [linearised, unscented, second_order, cubature, gauss_hermite, inverse_depth]

@@ -34,6 +34,7 @@ montecarlo:
   block_size: 65536
   shards: 4
   groups: 16
+  estimator: control_variate   # see setup.csv
 
 methods:
   enabled: [linearised, unscented, second_order, cubature, gauss_hermite, inverse_depth]

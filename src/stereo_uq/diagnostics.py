@@ -2,9 +2,12 @@
 depth quantiles and inverse-depth moments.
 
 The first ``ceil(max_samples / block_size)`` blocks of each point are re-drawn
-with the run's seeds (:func:`stereo_uq.montecarlo.draw_block`), so these are
-exactly samples of the Monte Carlo run, on the same declared estimand (the
-caller passes the conditioned ``func``; :meth:`stereo_uq.models.Model.conditioned`).
+with the run's block seeds (:func:`stereo_uq.montecarlo.draw_block`): for the plain
+estimator exactly the Monte Carlo run's samples, for the control-variate estimator
+(whose blocks are antithetic pairs) independent draws from the same generators, so
+that the samples are i.i.d. and the binomial standard error of coverage holds. They
+are on the same declared estimand (the caller passes the conditioned ``func``;
+:meth:`stereo_uq.models.Model.conditioned`).
 """
 
 from __future__ import annotations

@@ -39,6 +39,7 @@ __all__ = [
     "provenance",
     "cov_to_columns",
     "cov_from_columns",
+    "cov_columns",
     "vec_columns",
     "load_tables",
 ]
@@ -93,7 +94,10 @@ SCHEMAS: dict[str, list[tuple[str, pa.DataType]]] = {
     + [("geometry", pa.string())]
     + _f(["uL_px", "vL_px", "uR_px", "vR_px", "disparity_px", "sigma_disparity_px", "d_over_sigma_d"]),
     "mc_shard": [("point_id", pa.int64()), ("block", pa.int64())] + _STATS,
-    "mc_groups": [("point_id", pa.int64()), ("group", pa.int64())] + _STATS,
+    "mc_shard_cv": [("point_id", pa.int64()), ("block", pa.int64())] + _STATS + _i(["drawn"])
+    + _f(vec_columns("cv_u")) + _f(cov_columns("cv_u2")),
+    "mc_groups": [("point_id", pa.int64()), ("group", pa.int64())] + _f(vec_columns("loo_mean"))
+    + _f(cov_columns("loo_cov")),
     "montecarlo": [("point_id", pa.int64())]
     + _i(["n_used", "n_rejected"])
     + _f(["rejected_fraction"])
@@ -103,7 +107,8 @@ SCHEMAS: dict[str, list[tuple[str, pa.DataType]]] = {
     + _f(cov_columns("cov_se"))
     + _f(vec_columns("std_se"))
     + _f(["var_z_rel_se"])
-    + [("moments_unstable", pa.bool_())],
+    + [("moments_unstable", pa.bool_()), ("estimator", pa.string())]
+    + _f(["variance_reduction_var_z", "variance_reduction_mean_z"]),
     "propagated": [("point_id", pa.int64()), ("method", pa.string()), ("variant", pa.string()),
                    ("representation", pa.string())]
     + _f(vec_columns("mean"))

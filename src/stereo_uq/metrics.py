@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .montecarlo import MonteCarloMoments, jackknife_se, leave_one_out
+from .montecarlo import MonteCarloMoments, jackknife_se
 
 __all__ = [
     "kl_divergence",
@@ -190,7 +190,9 @@ def metrics_with_uncertainty(mu_p, S_p, mc: MonteCarloMoments) -> dict[str, np.n
     """
     N = mu_p.shape[0]
     out = gaussian_metrics(mu_p, S_p, mc.mean, mc.cov)
-    mean_loo, cov_loo = leave_one_out(mc.groups)
+    if mc.loo_mean is None:
+        raise ValueError("these Monte Carlo moments carry no leave-one-group-out estimates for a jackknife")
+    mean_loo, cov_loo = mc.loo_mean, mc.loo_cov
     G = mean_loo.shape[1]
     rep = lambda a: np.repeat(a[:, None], G, axis=1).reshape((N * G,) + a.shape[1:])  # noqa: E731
     loo = gaussian_metrics(rep(mu_p), rep(S_p), mean_loo.reshape(N * G, -1), cov_loo.reshape((N * G,) + cov_loo.shape[2:]))

@@ -43,6 +43,7 @@ __all__ = [
     "merge_blocks",
     "group_blocks",
     "finalise",
+    "from_estimates",
     "leave_one_out",
     "jackknife_se",
     "moments",
@@ -102,10 +103,13 @@ def draw_block(seed, point: int, block: int, size: int, mean_i, chol_i, out=None
     z = out.reshape(-1)[: n * size].reshape(n, size)
     block_generator(seed, point, block).standard_normal(out=z)
     if np.count_nonzero(chol_i - np.diag(np.diagonal(chol_i))) == 0:
-        z *= np.diagonal(chol_i)[:, None]
+        for a in range(n):  # row by row: the second pass finds the row still in cache
+            row = z[a]
+            row *= chol_i[a, a]
+            row += mean_i[a]
     else:
         z[...] = chol_i @ z
-    z += mean_i[:, None]
+        z += mean_i[:, None]
     return z
 
 
@@ -219,7 +223,8 @@ def block_statistics(func, mean, cov, n_samples: int, seed, block_size: int = DE
             rejected[i, j] = size - c
             if c:
                 mu_b = sums / c
-                yT -= mu_b[:, None]
+                for a in range(m):  # row by row, while the row is in cache
+                    yT[a] -= mu_b[a]
                 bmean[i, j] = mu_b
                 for a in range(m):
                     for b in range(a, m):
@@ -291,10 +296,12 @@ class MonteCarloMoments:
     n_used, n_rejected : (N,) int64
         Accepted samples, and samples rejected (non-finite output: for stereo,
         outside the declared estimand ``d > d_min``).
-    groups : BlockStats or None
-        Per-group statistics for jackknife estimates of derived quantities
-        (None for a multi-point :func:`adaptive_moments` result, whose points
-        have different numbers of blocks).
+    loo_mean : (N, G, m) or None
+    loo_cov : (N, G, m, m) or None
+        The estimates with each of ``G`` groups of blocks left out in turn, for
+        jackknife standard errors of anything derived from the moments
+        (:func:`jackknife_se`); None for a multi-point :func:`adaptive_moments`
+        result, whose points have different numbers of groups.
     std_se : (N, m)
         Jackknife standard errors of the standard deviations ``sqrt(diag(cov))``.
     """
@@ -305,7 +312,8 @@ class MonteCarloMoments:
     cov_se: np.ndarray
     n_used: np.ndarray
     n_rejected: np.ndarray
-    groups: BlockStats
+    loo_mean: np.ndarray | None
+    loo_cov: np.ndarray | None
     std_se: np.ndarray
 
     @property
@@ -367,17 +375,17 @@ def finalise(stats: BlockStats, n_groups: int = DEFAULT_GROUPS) -> MonteCarloMom
         )
     n, r, mean, M = merge_blocks(stats)
     cov = _cov_from(n, M)
-    groups = group_blocks(stats, n_groups)
-    _, cov_loo = leave_one_out(groups)
+    mean_loo, cov_loo = leave_one_out(group_blocks(stats, n_groups))
+    return from_estimates(mean, cov, np.sqrt(np.diagonal(cov, axis1=1, axis2=2) / n[:, None]), n, r, mean_loo, cov_loo)
+
+
+def from_estimates(mean, cov, mean_se, n_used, n_rejected, loo_mean, loo_cov) -> MonteCarloMoments:
+    """:class:`MonteCarloMoments` from an estimator's moments and its leave-one-group-out estimates
+    (covariance and standard-deviation standard errors by the jackknife)."""
     return MonteCarloMoments(
-        mean=mean,
-        cov=cov,
-        mean_se=np.sqrt(np.diagonal(cov, axis1=1, axis2=2) / n[:, None]),
-        cov_se=jackknife_se(cov_loo),
-        n_used=n,
-        n_rejected=r,
-        groups=groups,
-        std_se=jackknife_se(np.sqrt(np.diagonal(cov_loo, axis1=2, axis2=3))),
+        mean=mean, cov=cov, mean_se=mean_se, cov_se=jackknife_se(loo_cov), n_used=n_used, n_rejected=n_rejected,
+        loo_mean=loo_mean, loo_cov=loo_cov,
+        std_se=jackknife_se(np.sqrt(np.clip(np.diagonal(loo_cov, axis1=2, axis2=3), 0, None))),
     )
 
 
@@ -475,7 +483,7 @@ def adaptive_moments(func, mean, cov, seed, block_size: int, rel_tol: float, max
     # every point has blocks 0..h_i-1; finalise each separately and stack
     res = [finalise(p, n_groups) for p in per_point]
     stack = lambda name: np.concatenate([getattr(r, name) for r in res])  # noqa: E731
-    groups = res[0].groups if N == 1 else None
+    loo = (res[0].loo_mean, res[0].loo_cov) if N == 1 else (None, None)
     moments_ = MonteCarloMoments(stack("mean"), stack("cov"), stack("mean_se"), stack("cov_se"),
-                                 stack("n_used"), stack("n_rejected"), groups, stack("std_se"))
+                                 stack("n_used"), stack("n_rejected"), *loo, stack("std_se"))
     return AdaptiveResult(moments_, used, conv)

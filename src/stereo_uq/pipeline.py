@@ -22,11 +22,12 @@ from .metrics import CARTESIAN_ONLY, metrics_with_uncertainty
 from .propagate import PROPAGATORS, linearised, unscented
 from .reference import rectified_moments
 from .scenes import model_of, pixel_covariance, scenario_key
+from . import variance_reduction as vr
 
 __all__ = [
     "setup_logging", "shard_blocks", "scene_inputs", "rig_groups", "mc_shard", "mc_merge",
-    "mc_from_tables", "method_call", "propagate_points", "propagate_scene", "scene_metrics", "ut_parameter_study",
-    "METHODS", "RIG_COLUMNS",
+    "mc_from_tables", "loo_frame", "method_call", "propagate_points", "propagate_scene", "scene_metrics", "ut_parameter_study",
+    "METHODS", "RIG_COLUMNS", "effective_estimator", "shard_table",
 ]
 
 #: Methods of the pipeline: the propagators of :data:`~stereo_uq.propagate.PROPAGATORS` on Cartesian
@@ -109,11 +110,73 @@ def _stats_from_frame(df: pd.DataFrame, index_name: str) -> tuple[np.ndarray, mc
                                df["rejected"].to_numpy().reshape(N, K), mean, m2)
 
 
+_CV_COLS = io.vec_columns("cv_u") + io.cov_columns("cv_u2")
+
+
+def shard_table(estimator: str) -> str:
+    """The table name of a Monte Carlo shard: ``mc_shard`` (plain) or ``mc_shard_cv`` (control variate)."""
+    return {"plain": "mc_shard", "control_variate": "mc_shard_cv"}[estimator]
+
+
+def effective_estimator(estimator: str, geometry: str) -> str:
+    """The estimator a scenario runs with: ``control_variate`` needs the closed-form ``P(d > d_min)`` of a
+    rectified rig (:mod:`stereo_uq.variance_reduction`); other geometries use ``plain``."""
+    if estimator not in vr.ESTIMATORS:
+        raise ValueError(f"montecarlo.estimator must be one of {vr.ESTIMATORS}, got {estimator!r}")
+    return estimator if geometry == "rectified" else "plain"
+
+
+def _cv_frame(point_ids, cv: vr.CVStats) -> pd.DataFrame:
+    N, K = cv.drawn.shape
+    df = pd.DataFrame({"point_id": np.repeat(point_ids, K), "block": np.tile(cv.blocks, N),
+                       "drawn": cv.drawn.ravel()})
+    for a, c in enumerate(_CV_COLS[:3]):
+        df[c] = cv.u[:, :, a].ravel()
+    for c, (i, j) in zip(_CV_COLS[3:], io.COV_PAIRS):
+        df[c] = cv.u2[:, :, i, j].ravel()
+    return df
+
+
+def _cv_from_frame(df: pd.DataFrame) -> vr.CVStats:
+    df = df.sort_values(["point_id", "block"], kind="stable")
+    N, K = df["point_id"].nunique(), df["block"].nunique()
+    u2 = np.empty((N, K, 3, 3))
+    for c, (i, j) in zip(_CV_COLS[3:], io.COV_PAIRS):
+        u2[:, :, i, j] = u2[:, :, j, i] = df[c].to_numpy().reshape(N, K)
+    return vr.CVStats(np.sort(df["block"].unique()).astype(np.int64), df["drawn"].to_numpy().reshape(N, K),
+                      df[_CV_COLS[:3]].to_numpy().reshape(N, K, 3), u2)
+
+
+def _taylor_inputs(scene: pd.DataFrame, d_min_px: float):
+    """Per point of a rectified scene: ``E[q~]``, ``E[q~ q~^T]``, the centre ``f(mu)`` and ``P(d > d_min)``."""
+    from .estimand import kept_probability
+    from .propagate import second_order
+
+    pids, mu, cov = scene_inputs(scene)
+    N = len(scene)
+    eq, eqq, c, p = np.empty((N, 3)), np.empty((N, 3, 3)), np.empty((N, 3)), np.empty(N)
+    for rows, model in rig_groups(scene):
+        st = model.rectified
+        mq, cq = second_order(st.triangulate, mu[rows], cov[rows], st.jacobian, st.hessian)
+        c[rows] = st.triangulate(mu[rows])
+        eq[rows], eqq[rows] = vr.taylor_moments(mq, cq, c[rows])
+        p[rows] = kept_probability(st.disparity(mu[rows]), st.sigma_disparity(cov[rows]), d_min_px)
+    return eq, eqq, c, p
+
+
 def mc_shard(scene: pd.DataFrame, seed: int, samples: int, block_size: int, shards: int, shard: int,
-             d_min_px: float) -> pd.DataFrame:
-    """Per point, the mergeable statistics of the blocks of one shard (table ``mc_shard``), on the declared
-    estimand ``d > d_min_px`` (samples outside it are rejected and counted)."""
+             d_min_px: float, estimator: str = "plain") -> pd.DataFrame:
+    """Per point, the mergeable statistics of the blocks of one shard, on the declared estimand
+    ``d > d_min_px`` (samples outside it are rejected and counted).
+
+    ``estimator = "plain"`` gives table ``mc_shard``; ``"control_variate"`` (rectified scenes) draws
+    antithetic blocks and gives table ``mc_shard_cv``: the plain statistics of those samples plus
+    the control-variate terms (:mod:`stereo_uq.variance_reduction`).
+    """
     d_min_px = check_d_min(d_min_px)
+    geometries = set(scene["geometry"])
+    if estimator == "control_variate" and geometries != {"rectified"}:
+        raise ValueError(f"the control-variate estimator needs a rectified scene, got geometry {sorted(geometries)}")
     name = scene["scenario"].iloc[0]
     blocks = shard_blocks(samples, block_size, shards, shard)
     pids, mu, cov = scene_inputs(scene)
@@ -127,27 +190,52 @@ def mc_shard(scene: pd.DataFrame, seed: int, samples: int, block_size: int, shar
                  name, shard, done[0] + points_done, len(scene), samples_done, total, time.perf_counter() - t0)
 
     for rows, model in rig_groups(scene):
-        st = mc.block_statistics(model.conditioned(d_min_px), mu[rows], cov[rows], samples, (seed, scenario_key(name)),
-                                 block_size, blocks=blocks, point_ids=pids[rows], progress=progress)
+        key = (seed, scenario_key(name))
+        if estimator == "control_variate":
+            st, cv = vr.cv_block_statistics(model.conditioned(d_min_px), model.jacobian(mu[rows]),
+                                            model.hessian(mu[rows]), mu[rows], cov[rows], samples, key, block_size,
+                                            blocks=blocks, point_ids=pids[rows], progress=progress)
+            frame = _stats_frame(pids[rows], "block", blocks, st).merge(_cv_frame(pids[rows], cv),
+                                                                         on=["point_id", "block"], validate="1:1")
+        else:
+            st = mc.block_statistics(model.conditioned(d_min_px), mu[rows], cov[rows], samples, key, block_size,
+                                     blocks=blocks, point_ids=pids[rows], progress=progress)
+            frame = _stats_frame(pids[rows], "block", blocks, st)
         done[0] += rows.size
-        parts.append(_stats_frame(pids[rows], "block", blocks, st))
+        parts.append(frame)
     return pd.concat(parts, ignore_index=True).sort_values(["point_id", "block"], kind="stable").reset_index(drop=True)
 
 
 def mc_merge(shards: list[pd.DataFrame], samples: int, block_size: int, groups: int,
-             unstable_rel_se: float) -> tuple[pd.DataFrame, pd.DataFrame]:
+             unstable_rel_se: float, estimator: str = "plain", scene: pd.DataFrame | None = None,
+             d_min_px: float | None = None) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Merge shard tables exactly, in block order; return the ``montecarlo`` and ``mc_groups`` tables.
 
+    With ``estimator = "control_variate"`` (shards of table ``mc_shard_cv``; ``scene`` and
+    ``d_min_px`` give the Taylor moments and ``P(d > d_min)``) each point keeps the
+    control-variate moments unless they are less precise than the plain moments of the same
+    samples (:func:`stereo_uq.variance_reduction.choose`); ``estimator`` and the
+    variance-reduction factors are columns of the result.
     A point is flagged ``moments_unstable`` when the jackknife relative standard
-    error of its depth variance exceeds ``unstable_rel_se`` (heavy tails near
-    d = 0 make the truncated variance dominated by rare samples).
+    error of its depth variance exceeds ``unstable_rel_se``.
     """
-    pids, stats = _stats_from_frame(pd.concat(shards, ignore_index=True), "block")
+    table = pd.concat(shards, ignore_index=True)
+    pids, stats = _stats_from_frame(table, "block")
     K = mc.block_sizes(samples, block_size).size
     if not np.array_equal(stats.blocks, np.arange(K)):
         missing = sorted(set(range(K)) - set(stats.blocks.tolist()))
         raise ValueError(f"shards do not cover every block exactly once (missing blocks {missing[:10]})")
-    res = mc.finalise(stats, groups)
+    if estimator == "control_variate":
+        if scene is None or d_min_px is None:
+            raise ValueError("the control-variate merge needs the scene and d_min_px")
+        scene = scene.sort_values("point_id")
+        if not np.array_equal(scene["point_id"].to_numpy(), pids):
+            raise ValueError("the scene's points do not match the shards'")
+        res_cv, res_plain = vr.finalise_cv(stats, _cv_from_frame(table), *_taylor_inputs(scene, d_min_px), groups)
+        res, used, f_var, f_mean = vr.choose(res_cv, res_plain)
+    else:
+        res = mc.finalise(stats, groups)
+        used, f_var, f_mean = np.full(len(pids), "plain", dtype=object), np.ones(len(pids)), np.ones(len(pids))
     out = pd.DataFrame({"point_id": pids, "n_used": res.n_used, "n_rejected": res.n_rejected,
                         "rejected_fraction": res.rejected_fraction})
     for a, c in enumerate(io.vec_columns("mean")):
@@ -160,18 +248,37 @@ def mc_merge(shards: list[pd.DataFrame], samples: int, block_size: int, groups: 
         out[c] = res.std_se[:, a]
     out["var_z_rel_se"] = res.var_z_rel_se
     out["moments_unstable"] = res.depth_variance_unstable(unstable_rel_se)
-    return out, _stats_frame(pids, "group", res.groups.blocks, res.groups)
+    out["estimator"] = used.astype(str)
+    out["variance_reduction_var_z"] = f_var
+    out["variance_reduction_mean_z"] = f_mean
+    return out, loo_frame(pids, res)
+
+
+def loo_frame(point_ids, res: mc.MonteCarloMoments) -> pd.DataFrame:
+    """Table ``mc_groups``: per point and jackknife group, the moments with that group left out."""
+    N, G = res.loo_mean.shape[:2]
+    df = pd.DataFrame({"point_id": np.repeat(point_ids, G), "group": np.tile(np.arange(G), N)})
+    for a, c in enumerate(io.vec_columns("loo_mean")):
+        df[c] = res.loo_mean[:, :, a].ravel()
+    for c, (i, j) in zip(io.cov_columns("loo_cov"), io.COV_PAIRS):
+        df[c] = res.loo_cov[:, :, i, j].ravel()
+    return df
 
 
 def mc_from_tables(mc_df: pd.DataFrame, groups_df: pd.DataFrame) -> mc.MonteCarloMoments:
     """Rebuild :class:`~stereo_uq.montecarlo.MonteCarloMoments` from the merged tables."""
     mc_df = mc_df.sort_values("point_id")
-    _, groups = _stats_from_frame(groups_df, "group")
+    g = groups_df.sort_values(["point_id", "group"], kind="stable")
+    N, G = len(mc_df), int(g["group"].nunique())
+    if len(g) != N * G or not np.array_equal(g["point_id"].unique(), mc_df["point_id"].to_numpy()):
+        raise ValueError(f"leave-one-out table is not a full point x group grid ({len(g)} rows for {N} x {G})")
+    loo_mean = g[io.vec_columns("loo_mean")].to_numpy().reshape(N, G, 3)
+    loo_cov = io.cov_from_columns(g, "loo_cov").reshape(N, G, 3, 3)
     return mc.MonteCarloMoments(
         mean=mc_df[io.vec_columns("mean")].to_numpy(), cov=io.cov_from_columns(mc_df, "cov"),
         mean_se=mc_df[io.vec_columns("mean_se")].to_numpy(), cov_se=io.cov_from_columns(mc_df, "cov_se"),
-        n_used=mc_df["n_used"].to_numpy(), n_rejected=mc_df["n_rejected"].to_numpy(), groups=groups,
-        std_se=mc_df[io.vec_columns("std_se")].to_numpy())
+        n_used=mc_df["n_used"].to_numpy(), n_rejected=mc_df["n_rejected"].to_numpy(), loo_mean=loo_mean,
+        loo_cov=loo_cov, std_se=mc_df[io.vec_columns("std_se")].to_numpy())
 
 
 def method_call(model, method: str, params: dict | None = None):
@@ -331,7 +438,7 @@ def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFr
             rm, rc, kept = rectified_moments(exact, mu[rows], cov[rows], d_min=d_min_px)
             ref_mean[rows], ref_std[rows], ref_rej[rows] = rm[:, 2], np.sqrt(rc[:, 2, 2]), 1 - kept
         n_cov[rows], quant[rows] = d["n"], d["depth_quantiles_m"]
-        id_res = _diagnostics_moments(d["inverse_depth"], res.groups.blocks.size)
+        id_res = _diagnostics_moments(d["inverse_depth"], res.loo_mean.shape[1])
         for j, r in enumerate(rows):
             id_stats[r] = (id_res, j)
     res_id = _stack_moments([s_[0] for s_ in id_stats], [s_[1] for s_ in id_stats])
@@ -386,16 +493,12 @@ def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFr
 
 
 def _stack_moments(parts: list, index: list) -> mc.MonteCarloMoments:
-    """One :class:`~stereo_uq.montecarlo.MonteCarloMoments` from rows ``index[i]`` of ``parts[i]`` (rig groups
-    may have different numbers of diagnostics blocks, so their jackknife groups are kept per point)."""
+    """One :class:`~stereo_uq.montecarlo.MonteCarloMoments` from rows ``index[i]`` of ``parts[i]``."""
     pick = lambda name: np.stack([getattr(p, name)[j] for p, j in zip(parts, index)])  # noqa: E731
-    G = {p.groups.blocks.size for p in parts}
-    if len(G) != 1:
+    if len({p.loo_mean.shape[1] for p in parts}) != 1:
         raise ValueError("rig groups of one scene have different numbers of diagnostics blocks")
-    groups = mc.BlockStats(parts[0].groups.blocks, *(np.stack([getattr(p.groups, a)[j] for p, j in zip(parts, index)])
-                                                       for a in ("count", "rejected", "mean", "m2")))
     return mc.MonteCarloMoments(pick("mean"), pick("cov"), pick("mean_se"), pick("cov_se"), pick("n_used"),
-                                pick("n_rejected"), groups, pick("std_se"))
+                                pick("n_rejected"), pick("loo_mean"), pick("loo_cov"), pick("std_se"))
 
 
 def ut_parameter_study(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFrame, alphas, betas,

@@ -78,6 +78,11 @@ def setup_table(config: dict) -> pd.DataFrame:
         ("Monte Carlo", "block size", m["block_size"], "samples", "seeding unit; bounds memory"),
         ("Monte Carlo", "shards per scenario", m["shards"], "-", "parallelism only; results do not depend on it"),
         ("Monte Carlo", "jackknife groups", m["groups"], "-", "MC uncertainty of every metric"),
+        ("Monte Carlo", "estimator", m["estimator"], "-",
+         "control_variate: antithetic pairs and the second-order Taylor polynomial as a control variate; at the same "
+         "samples its variance of the depth variance is 10-8000 times lower for d/sigma_d >= 8 at about 1.3 times the "
+         "CPU time (benchmarks/README.md), so the same run has a far lower noise floor; each point falls back to plain "
+         "where that is more precise (near the trust boundary), and non-rectified geometries use plain"),
         ("UT", "alpha", ut["alpha"], "-", "Julier (2002) scaled UT; alpha = 1 keeps W_m0 = lambda/(n+lambda) = 0"),
         ("UT", "beta", ut["beta"], "-", "optimal for Gaussian priors"),
         ("UT", "kappa", ut["kappa"], "-", "common default (n + kappa = 4)"),

@@ -4,6 +4,7 @@ import json
 from snakemake.exceptions import WorkflowError
 
 from stereo_uq.configcheck import check_config
+from stereo_uq.pipeline import effective_estimator
 
 try:
     SCENES = check_config(config)
@@ -64,6 +65,12 @@ def default_rig():
 
 def scenario_samples(wildcards):
     return config["scenarios"][wildcards.scenario].get("samples", config["montecarlo"]["samples"])
+
+
+def scenario_estimator(wildcards):
+    """montecarlo.estimator where it applies (rectified scenarios), plain elsewhere."""
+    sc = config["scenarios"][wildcards.scenario]
+    return effective_estimator(config["montecarlo"]["estimator"], sc.get("geometry", "rectified"))
 
 
 def coverage_samples(wildcards):

@@ -17,6 +17,7 @@ rule montecarlo_shard:
         block_size=config["montecarlo"]["block_size"],
         shards=config["montecarlo"]["shards"],
         d_min_px=config["estimand"]["d_min_px"],
+        estimator=scenario_estimator,
         # fault injection for tests: True only for the chosen shard, so that clearing it
         # changes the params of that shard alone
         fail=lambda w: int(w.shard) == config["testing"]["fail_shard"],
@@ -27,6 +28,7 @@ rule montecarlo_shard:
 rule montecarlo_merge:
     input:
         shards=mc_shards,
+        scene="results/scenes/{scenario}.parquet",
     output:
         moments="results/montecarlo/{scenario}.parquet",
         groups="results/montecarlo/{scenario}/groups.parquet",
@@ -43,5 +45,7 @@ rule montecarlo_merge:
         block_size=config["montecarlo"]["block_size"],
         groups=config["montecarlo"]["groups"],
         unstable_rel_se=config["metrics"]["unstable_rel_se"],
+        estimator=scenario_estimator,
+        d_min_px=config["estimand"]["d_min_px"],
     script:
         "../../scripts/montecarlo_merge.py"

@@ -91,6 +91,7 @@ properties:
       block_size: {type: integer, minimum: 256, maximum: 4194304, default: 65536, description: "Samples per seeded block; fixes the random stream and bounds memory."}
       shards: {type: integer, minimum: 1, maximum: 1024, default: 4, description: "Jobs per scenario; results do not depend on it."}
       groups: {type: integer, minimum: 2, maximum: 256, default: 16, description: "Jackknife groups of blocks for MC uncertainty of every metric."}
+      estimator: {enum: [plain, control_variate], default: control_variate, description: "Monte Carlo estimator of the moments: plain, or antithetic pairs with a second-order Taylor control variate (rectified scenarios; per point it falls back to plain where that is more precise; other geometries use plain)."}
   methods:
     type: object
     additionalProperties: false
