@@ -4,16 +4,15 @@ Inputs: results/metrics/{depth sweeps}.parquet. Outputs: report/figures/bias_vs_
 """
 
 import numpy as np
-import matplotlib.pyplot as plt
 
 from stereo_uq import io, plotting
 
 
-def main(metrics_paths, pdf, png):
-    plotting.use_style()
+def main(metrics_paths, pdf, png, page=None):
+    plotting.use_style(page)
     df = io.load_tables(metrics_paths, "metrics")
     df = df[df["representation"] == "cartesian"]  # the Cartesian moments of an inverse-depth Gaussian do not exist
-    fig, axes = plt.subplots(1, 2, figsize=(7.0, 2.9))
+    fig, axes = plotting.subplots(1, 2, aspect=0.6)
     mc = df.drop_duplicates(["scenario", "point_id"]).sort_values("z_true_m")
     z = mc["z_true_m"]
     rel = 100 * (mc["mc_mean_z_m"] - z) / z
@@ -23,7 +22,8 @@ def main(metrics_paths, pdf, png):
     for (m, v), g in df.groupby(["method", "variant"], sort=False):
         g = g.sort_values("z_true_m")
         axes[0].plot(g["z_true_m"], 100 * (g["method_mean_z_m"] - g["z_true_m"]) / g["z_true_m"],
-                     color=plotting.method_colour(m), marker="o", ms=3, label=plotting.method_label(m, v))
+                     color=plotting.method_colour(m), marker=plotting.method_marker(m), ms=3,
+                     ls=plotting.method_linestyle(m), label=plotting.short_label(m, v))
     axes[0].set_yscale("symlog", linthresh=0.01)
     axes[0].set_ylabel(r"depth bias $(E[Z] - Z)/Z$ [%]")
     plotting.method_series(axes[1], df, "z_true_m", "rel_mean_err_z", "rel_mean_err_z_se", scale=100)
@@ -33,11 +33,9 @@ def main(metrics_paths, pdf, png):
     for ax in axes:
         ax.set_xscale("log")
         ax.set_xlabel("true depth Z [m]")
-    axes[0].legend(fontsize=7, loc="upper left")
-    fig.suptitle("Mean depth: error bars are 1 MC standard error", fontsize=9)
-    fig.tight_layout()
+    plotting.legend_below(fig, ncol=3)
     plotting.save_figure(fig, pdf, png)
 
 
 if "snakemake" in globals():
-    main(list(snakemake.input.metrics), snakemake.output.pdf, snakemake.output.png)
+    main(list(snakemake.input.metrics), snakemake.output.pdf, snakemake.output.png, page=snakemake.params.page)

@@ -6,18 +6,20 @@ Inputs: results/metrics/{depth sweeps}.parquet. Outputs: report/figures/coverage
 from stereo_uq import io, plotting
 
 
-def main(metrics_paths, pdf, png, trust_coverage_min):
-    plotting.use_style()
+def main(metrics_paths, pdf, png, trust_coverage_min, page=None):
+    plotting.use_style(page)
     df = io.load_tables(metrics_paths, "metrics")
     level = float(df["coverage_level"].iloc[0])
-    fig, axes = plotting.sweep_figure(df, "z_true_m", "true depth Z [m]", [
-        dict(y="coverage", yerr="coverage_se", ylabel=f"coverage of the {100 * level:.0f} % ellipsoid", ref=level,
-             ref_label=f"nominal {level:.2f}", mark_unstable=False),
-    ], figsize=(5.0, 3.2), title="Coverage of MC samples (error bars: binomial standard error)")
-    axes[0].axhline(trust_coverage_min, color="0.4", lw=0.8, ls=":", label=f"trust threshold {trust_coverage_min}")
-    axes[0].legend(fontsize=7, loc="lower left")
+    # the trust limit first, so that it enters the figure's legend
+    fig, axes = plotting.sweep_figure(df, "z_true_m", "true depth $Z$ [m]", [
+        dict(y="coverage", yerr="coverage_se", ylabel=f"coverage ({100 * level:g} % ellipsoid)", ref=level,
+             ref_label=f"nominal {level:g}"),
+    ], aspect=0.62)
+    axes[0].axhline(trust_coverage_min, color="0.4", lw=0.8, ls=":")
+    axes[0].annotate(f"trust limit {trust_coverage_min:g}", (0.02, trust_coverage_min), xycoords=("axes fraction", "data"),
+                     va="bottom", fontsize="small", color="0.3")
     plotting.save_figure(fig, pdf, png)
 
 
 if "snakemake" in globals():
-    main(list(snakemake.input.metrics), snakemake.output.pdf, snakemake.output.png, snakemake.params.trust_coverage_min)
+    main(list(snakemake.input.metrics), snakemake.output.pdf, snakemake.output.png, snakemake.params.trust_coverage_min, page=snakemake.params.page)

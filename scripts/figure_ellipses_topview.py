@@ -6,7 +6,6 @@ report/figures/ellipses_topview.pdf/.png.
 """
 
 import numpy as np
-import matplotlib.pyplot as plt
 from scipy import stats
 
 from stereo_uq import io, plotting
@@ -17,8 +16,8 @@ from stereo_uq.scenes import scenario_key
 N_SHOW = 4000
 
 
-def main(scene_path, moments_path, propagated_paths, pdf, png, seed, block_size, level):
-    plotting.use_style()
+def main(scene_path, moments_path, propagated_paths, pdf, png, seed, block_size, level, page=None):
+    plotting.use_style(page)
     scene, _ = io.read_table(scene_path, "scene")
     mcm, _ = io.read_table(moments_path, "montecarlo")
     prop = io.load_tables(propagated_paths, "propagated")
@@ -27,7 +26,7 @@ def main(scene_path, moments_path, propagated_paths, pdf, png, seed, block_size,
     dsd = scene["d_over_sigma_d"].to_numpy()
     picks = np.unique([int(np.argmin(np.abs(np.log(dsd / t)))) for t in (100.0, 20.0, 8.0, 4.0)])
     r2 = stats.chi2.ppf(level, 2)
-    fig, axes = plt.subplots(1, len(picks), figsize=(7.0, 2.9))
+    fig, axes = plotting.subplots(1, len(picks), aspect=0.55)
     axes = np.atleast_1d(axes)
     model = dict((int(i), m) for rows, m in rig_groups(scene) for i in rows)
     name = scene["scenario"].iloc[0]
@@ -51,23 +50,20 @@ def main(scene_path, moments_path, propagated_paths, pdf, png, seed, block_size,
                 e = e[e[:, 1] > 0]
                 e = np.column_stack([e[:, 0] / e[:, 1], 1 / e[:, 1]])
             ax.plot(e[:, 0], e[:, 1], color=plotting.method_colour(meth), ls=plotting.method_linestyle(meth),
-                    label=plotting.method_label(meth, var))
+                    label=plotting.short_label(meth, var))
         ax.plot(scene["x_true_m"].iloc[i], scene["z_true_m"].iloc[i], "k+", ms=8, label="true point")
-        ax.set_title(f"Z = {scene['z_true_m'].iloc[i]:.3g} m, d/$\\sigma_d$ = {scene['d_over_sigma_d'].iloc[i]:.3g}", fontsize=8)
+        ax.set_title(f"$Z$ = {scene['z_true_m'].iloc[i]:.3g} m\n$d/\\sigma_d$ = {scene['d_over_sigma_d'].iloc[i]:.3g}")
         ax.set_xlabel("X [m]")
         lo, hi = np.quantile(y[:, 2], [0.002, 0.998])  # limits from the samples, not the (possibly huge) MC ellipse
         ax.set_ylim(lo - 0.15 * (hi - lo), hi + 0.15 * (hi - lo))
         xlo, xhi = np.quantile(y[:, 0], [0.002, 0.998])
         ax.set_xlim(xlo - 0.3 * (xhi - xlo), xhi + 0.3 * (xhi - xlo))
     axes[0].set_ylabel("Z [m]")
-    handles, labels = axes[0].get_legend_handles_labels()
-    fig.suptitle(f"Triangulated MC samples and {100 * level:.0f} % ellipses (X-Z marginal)", fontsize=9)
-    fig.tight_layout(rect=(0, 0.08, 1, 1))
-    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=7)
+    plotting.legend_below(fig, ncol=4)
     plotting.save_figure(fig, pdf, png)
 
 
 if "snakemake" in globals():
     p = snakemake.params
     main(snakemake.input.scene, snakemake.input.moments, list(snakemake.input.propagated), snakemake.output.pdf,
-         snakemake.output.png, p.seed, p.block_size, p.level)
+         snakemake.output.png, p.seed, p.block_size, p.level, page=snakemake.params.page)

@@ -6,12 +6,12 @@ Inputs: results/metrics/{baseline_m sweeps}.parquet. Outputs: report/figures/err
 from stereo_uq import io, plotting
 
 
-def main(metrics_paths, pdf, png):
-    plotting.use_style()
+def main(metrics_paths, pdf, png, page=None):
+    plotting.use_style(page)
     df = io.load_tables(metrics_paths, "metrics")
-    fig, _ = plotting.kl_and_coverage_figure(df, "baseline_m", "baseline b [m]", "the baseline")
+    fig, _ = plotting.kl_and_coverage_figure(df, "baseline_m", "baseline $b$ [m]")
     plotting.save_figure(fig, pdf, png)
 
 
 if "snakemake" in globals():
-    main(list(snakemake.input.metrics), snakemake.output.pdf, snakemake.output.png)
+    main(list(snakemake.input.metrics), snakemake.output.pdf, snakemake.output.png, page=snakemake.params.page)

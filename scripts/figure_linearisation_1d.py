@@ -6,24 +6,20 @@ exact density of Z (shaded, change of variables, truncated to d > 0) and the
 linearised Gaussian (eqs. 3.6-3.7). No inputs; outputs report/figures/linearisation_1d.pdf/.png.
 """
 
-import matplotlib.pyplot as plt
-
 from stereo_uq import plotting
 from stereo_uq.illustrate import depth_illustration
 
 
-def main(pdf, png, focal_px, baseline_m, sigma_px, depth_m):
-    plotting.use_style()
-    fig, axes = plt.subplots(1, 2, figsize=(7.0, 2.9))
+def main(pdf, png, focal_px, baseline_m, sigma_px, depth_m, page=None):
+    plotting.use_style(page)
+    fig, axes = plotting.subplots(1, 2, aspect=0.55)
     ill = depth_illustration(focal_px, baseline_m, sigma_px, depth_m, method="linearised")
-    ill.draw(axes, plotting.method_colour("linearised"), plotting.method_label("linearised"))
+    ill.draw(axes, plotting.method_colour("linearised"), plotting.short_label("linearised"))
     axes[0].plot(ill.d_grid, ill.tangent, color=plotting.method_colour("linearised"), lw=1.2, label="tangent at mean")
-    axes[0].legend(fontsize=7, loc="upper right")
-    fig.suptitle(f"Linearisation of Z = fb/d at Z = {depth_m:g} m (d/$\\sigma_d$ = {ill.d_over_sigma_d:.2g})", fontsize=9)
-    fig.tight_layout()
+    plotting.legend_below(fig, ncol=3)
     plotting.save_figure(fig, pdf, png)
 
 
 if "snakemake" in globals():
     p = snakemake.params
-    main(snakemake.output.pdf, snakemake.output.png, p.focal_px, p.baseline_m, p.sigma_px, p.depth_m)
+    main(snakemake.output.pdf, snakemake.output.png, p.focal_px, p.baseline_m, p.sigma_px, p.depth_m, page=snakemake.params.page)

@@ -4,35 +4,34 @@ Inputs: results/scenes/*.parquet. Outputs: report/figures/scene_layout.pdf/.png.
 """
 
 import numpy as np
-import matplotlib.pyplot as plt
 
 from stereo_uq import io, plotting
 
 
-def main(scene_paths, pdf, png, image_width_px):
-    plotting.use_style()
+def main(scene_paths, pdf, png, image_width_px, page=None):
+    plotting.use_style(page)
     scenes = io.load_tables(scene_paths, "scene")
-    fig, ax = plt.subplots(figsize=(6.5, 3.6))
+    fig, ax = plotting.subplots(1, 1, aspect=0.5)
     markers = "osD^vP*X"
     for k, (name, g) in enumerate(scenes.groupby("scenario", sort=False)):
         ax.plot(g["x_true_m"], g["z_true_m"], markers[k % len(markers)], ms=4, label=f"{name} ({g['sweep'].iloc[0]})", alpha=0.85)
     f, b, cx = scenes["focal_px"].iloc[0], scenes["baseline_m"].iloc[0], scenes["cx_px"].iloc[0]
-    zmax = scenes["z_true_m"].max() * 1.05
-    z = np.linspace(0.0, zmax, 400)  # sampled: straight edges are curves on the symlog axis
+    zmax = scenes["z_true_m"].max() * 1.3
+    zmin = scenes["z_true_m"].min() / 1.5
+    z = np.geomspace(zmin, zmax, 400)  # sampled: straight edges are smooth curves on the log axis
     for c in (0.0, b):  # field-of-view edges of both cameras
         for u in (0.0, image_width_px):
             ax.plot(c + (u - cx) / f * z, z, color="0.6", lw=0.6, ls="--")
-    ax.plot([0, b], [0, 0], "k^", ms=6, label="cameras (left, right)")
-    ax.set_yscale("symlog", linthresh=5)
+    ax.set_yscale("log")
     ax.set_xlabel("lateral position X [m]")
     ax.set_ylabel("depth Z [m]")
-    ax.set_ylim(0, zmax)
+    ax.set_ylim(zmin, zmax)
     xr = 1.4 * np.abs(scenes["x_true_m"]).max() + 2.0
     ax.set_xlim(-xr, xr)
-    ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=7)
-    ax.set_title(f"Scene layout (rig f = {f:.1f} px, b = {b:.3f} m; fields of view dashed)")
+    ax.plot([], [], color="0.6", lw=0.6, ls="--", label="fields of view")
+    fig.legend(loc="outside right center")
     plotting.save_figure(fig, pdf, png)
 
 
 if "snakemake" in globals():
-    main(list(snakemake.input.scenes), snakemake.output.pdf, snakemake.output.png, snakemake.params.image_width_px)
+    main(list(snakemake.input.scenes), snakemake.output.pdf, snakemake.output.png, snakemake.params.image_width_px, page=snakemake.params.page)

@@ -6,30 +6,25 @@ Right: the exact density of Z (shaded, truncated to d > 0) and the UT Gaussian
 report/figures/unscented_1d.pdf/.png.
 """
 
-import matplotlib.pyplot as plt
-
 from stereo_uq import plotting
 from stereo_uq.illustrate import depth_illustration
 
 
-def main(pdf, png, focal_px, baseline_m, sigma_px, depth_m, alpha, beta, kappa):
-    plotting.use_style()
-    fig, axes = plt.subplots(1, 2, figsize=(7.0, 2.9))
+def main(pdf, png, focal_px, baseline_m, sigma_px, depth_m, alpha, beta, kappa, page=None):
+    plotting.use_style(page)
+    fig, axes = plotting.subplots(1, 2, aspect=0.55)
     ill = depth_illustration(focal_px, baseline_m, sigma_px, depth_m, method="unscented",
                              alpha=alpha, beta=beta, kappa=kappa)
     c = plotting.method_colour("unscented")
-    ill.draw(axes, c, plotting.method_label("unscented"))
+    ill.draw(axes, c, plotting.short_label("unscented"))
     axes[0].plot(ill.sigma_d, ill.sigma_z, "o", color=c, ms=6, label="sigma points")
     for d, z in zip(ill.sigma_d, ill.sigma_z):
         axes[0].plot([d, d], [axes[0].get_ylim()[0], z], color=c, lw=0.6, ls=":")
-    axes[0].legend(fontsize=7, loc="upper right")
-    fig.suptitle(f"Unscented transform of Z = fb/d at Z = {depth_m:g} m "
-                 f"($\\alpha$={alpha:g}, $\\beta$={beta:g}, $\\kappa$={kappa:g})", fontsize=9)
-    fig.tight_layout()
+    plotting.legend_below(fig, ncol=3)
     plotting.save_figure(fig, pdf, png)
 
 
 if "snakemake" in globals():
     p = snakemake.params
     main(snakemake.output.pdf, snakemake.output.png, p.focal_px, p.baseline_m, p.sigma_px, p.depth_m,
-         p.alpha, p.beta, p.kappa)
+         p.alpha, p.beta, p.kappa, page=snakemake.params.page)

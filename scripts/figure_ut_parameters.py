@@ -11,8 +11,8 @@ import matplotlib.pyplot as plt
 from stereo_uq import io, plotting
 
 
-def main(study_paths, pdf, png):
-    plotting.use_style()
+def main(study_paths, pdf, png, page=None):
+    plotting.use_style(page)
     df = io.load_tables(study_paths, "ut_parameters")
     # points where every combination is defined, so each average is over the same points
     defined = df.groupby("point_id")["method_valid"].transform("all")
@@ -20,7 +20,7 @@ def main(study_paths, pdf, png):
     band = df[(df["d_over_sigma_d"] > 5) & (df["d_over_sigma_d"] <= 20) & ~df["moments_unstable"]]
     if band.empty:  # small configs: fall back to every stable point
         band = df[~df["moments_unstable"]]
-    fig, axes = plt.subplots(1, 2, figsize=(7.0, 2.9))
+    fig, axes = plotting.subplots(1, 2, aspect=0.6)
     styles = ["-", "--", ":", "-."]
     colours = plt.get_cmap("viridis")(np.linspace(0, 0.85, df["kappa"].nunique()))
     for bi, (beta, gb) in enumerate(band.groupby("beta")):
@@ -39,13 +39,9 @@ def main(study_paths, pdf, png):
     for ax in axes:
         ax.set_xscale("log")
         ax.set_xlabel(r"UT spread $\alpha$")
-    axes[1].legend(fontsize=6, ncol=2)
-    lo, hi = band["d_over_sigma_d"].min(), band["d_over_sigma_d"].max()
-    fig.suptitle(f"UT parameters on {band['point_id'].nunique()} depth points with d/$\\sigma_d$ in "
-                 f"[{lo:.3g}, {hi:.3g}]", fontsize=9)
-    fig.tight_layout()
+    plotting.legend_below(fig, ncol=3)
     plotting.save_figure(fig, pdf, png)
 
 
 if "snakemake" in globals():
-    main(list(snakemake.input.study), snakemake.output.pdf, snakemake.output.png)
+    main(list(snakemake.input.study), snakemake.output.pdf, snakemake.output.png, page=snakemake.params.page)

@@ -44,7 +44,7 @@ class DepthIllustration:
     def draw(self, axes, colour, label):
         """Left: the curve and p(d); right: exact p(Z) shaded and the Gaussian approximation."""
         ax0, ax1 = axes
-        ax0.plot(self.d_grid, self.z_curve, "k", lw=1.2, label="Z = fb/d")
+        ax0.plot(self.d_grid, self.z_curve, "k", lw=1.2, label="$Z = fb/d$")
         ylo, yhi = 0.0, float(np.quantile(self.z_grid, 0.98))
         pd_ = stats.norm.pdf(self.d_grid, self.D, self.sd)
         ax0.fill_between(self.d_grid, ylo, ylo + 0.25 * (yhi - ylo) * pd_ / pd_.max(), color="0.8", label="p(d)")
@@ -56,7 +56,6 @@ class DepthIllustration:
         ax1.axvline(self.fb / self.D, color="k", lw=0.6, ls=":", label="true depth")
         ax1.set_xlabel("depth Z [m]")
         ax1.set_ylabel("density [1/m]")
-        ax1.legend(fontsize=7, loc="upper right")
 
 
 def depth_illustration(focal_px, baseline_m, sigma_px, depth_m, method="linearised", alpha=1.0, beta=2.0,

@@ -110,6 +110,9 @@ def regime_inputs():
 def rectified_metrics():
     return expand("results/metrics/{scenario}.parquet",
                   scenario=[s for s in SCENARIOS if config["scenarios"][s].get("geometry", "rectified") == "rectified"])
+#: The report's page: figures are drawn at this text width and font size.
+PAGE = {"text_width_pt": config["report"]["text_width_pt"], "font_size_pt": config["report"]["font_size_pt"]}
+
 ILLUSTRATION = dict(
     focal_px=config["rig"]["focal_px"],
     baseline_m=config["rig"]["baseline_m"],

@@ -27,6 +27,7 @@ for _name, (_inputs, _params, _category) in FIGURES.items():
             runtime=5,
         params:
             figure=_name,  # bound now; `script:` is resolved per job, after the loop has moved on
+            page=PAGE,
             **_params,
         script:
             "../../scripts/figure_{params.figure}.py"
