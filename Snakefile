@@ -41,6 +41,7 @@ localrules:
     table_runtime,
     table_estimand_sensitivity,
     chapter_results,
+    chapter,
 
 
 workflow.localrules(*(f"figure_{name}" for name in FIGURES))

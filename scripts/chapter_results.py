@@ -7,11 +7,12 @@ and table (so that the fragment is written after them). Output: report/chapter3_
 from pathlib import Path
 
 from stereo_uq import io
-from stereo_uq.chapter import key_numbers, results_fragment, rst_to_text
+from stereo_uq.chapter import key_numbers, render_caption, results_fragment, rst_to_latex
 from stereo_uq.io import atomic_path
 
 
-def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, tables, settings, all_metrics_paths=()):
+def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, tables, settings, all_metrics_paths=(),
+         config=None):
     thr, _ = io.read_table(thresholds_path, "regime")
     metrics = io.load_tables(metrics_paths, "metrics")
     mc = io.load_tables(mc_paths, "montecarlo")
@@ -40,7 +41,8 @@ def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, 
         + "The Monte Carlo depth bias is \\SUQSibleyRatio{} $\\pm$ \\SUQSibleyRatioSE{} "
         "times Sibley's $Z\\sigma_d^2/d^2$ where $d/\\sigma_d > 10$."
     )
-    text = results_fragment(macros, [(n, rst_to_text(captions[n])) for n in figures], tables, summary)
+    caps = [(n, rst_to_latex(render_caption(captions[n], config or {}))) for n in figures]
+    text = results_fragment(macros, caps, tables, summary)
     with atomic_path(out_path) as tmp:
         Path(tmp).write_text(text)
 
@@ -48,4 +50,4 @@ def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, 
 if "snakemake" in globals():
     p = snakemake.params
     main(snakemake.input.thresholds, list(snakemake.input.metrics), list(snakemake.input.mc), snakemake.output.tex,
-         p.figures, p.captions, p.tables, p.settings, list(snakemake.input.all_metrics))
+         p.figures, p.captions, p.tables, p.settings, list(snakemake.input.all_metrics), p.config)

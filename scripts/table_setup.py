@@ -1,17 +1,18 @@
 """Table `setup`: every assumed parameter with its value and why.
 
-Inputs: none (config). Outputs: report/tables/setup.csv, report/tables/setup.tex.
+Inputs: none (config). Outputs: report/tables/setup.csv, .tex, .html.
 """
 
-from stereo_uq.tables import setup_table, write_table_files
+from stereo_uq.tables import setup_table, setup_view, write_table_files
 
 
-def main(config, csv_path, tex_path):
+def main(config, csv_path, tex_path, html_path):
     df = setup_table(config)
-    write_table_files(df, csv_path, tex_path,
+    shown, cols, group = setup_view(df)
+    write_table_files(df, csv_path, tex_path, html_path, cols,
                       "Experimental setup. Every value is an assumption: the chapter's own settings are not available.",
-                      "tab:stereo-uq-setup", config, sources=["config"], column_format="p{2.1cm}p{3.3cm}p{2.6cm}lp{5.2cm}")
+                      "tab:stereo-uq-setup", config, sources=["config"], group=group, long=True, shown=shown)
 
 
 if "snakemake" in globals():
-    main(snakemake.params.config, snakemake.output.csv, snakemake.output.tex)
+    main(snakemake.params.config, snakemake.output.csv, snakemake.output.tex, snakemake.output.html)

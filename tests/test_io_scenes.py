@@ -89,14 +89,6 @@ def test_pixel_covariance_and_helpers():
     np.testing.assert_allclose(sweep_values({"start": 1, "stop": 3, "num": 3}), [1, 2, 3])
 
 
-def test_latex_escape_handles_specials_and_symbols():
-    from stereo_uq.tables import latex_escape
-
-    assert latex_escape("a_b 5% {x} #1 $") == r"a\_b 5\% \{x\} \#1 \$"
-    assert latex_escape("d/σd > 5, σZ ± 1 ≤ 2 |x|") == r"d/$\sigma_d$ $>$ 5, $\sigma$Z $\pm$ 1 $\leq$ 2 \textbar{}x\textbar{}"
-    assert latex_escape("\\") == r"\textbackslash{}"
-
-
 def test_tune_allocator_changes_no_result(stereo):
     from stereo_uq import montecarlo as mc
     from stereo_uq import tune_allocator

@@ -198,41 +198,88 @@ def test_chapter_fragment_and_report(ci_run, tmp_path):
     for name in TABLES:
         assert f"tables/{name}.tex" in tex
     assert "\\providecommand{\\SUQLinCoverageDepthM}{" in tex and "\\providecommand{\\SUQSibleyRatio}{" in tex
+    assert "d/sigma_d" not in tex and "$d/\\sigma_d" in tex  # maths typeset, not escaped text
     assert all(ord(ch) < 128 for ch in tex), "non-ASCII characters in the LaTeX fragment"
     out = snakemake(ci_run, "--report", "report/report.html", "--configfile", "config/ci.yaml")
     html = (ci_run / "report" / "report.html").read_text(errors="replace")
     assert "Regime map" in html and "regime_map.png" in html, out.stdout[-2000:]
+    for name in TABLES:  # the tables are in the report too, from the same builder as the LaTeX
+        assert f"{name}.html" in html, name
 
 
-def test_fragment_compiles_with_pdflatex(ci_run):
+def _need_pdflatex():
     import os
     import shutil
-    import subprocess
 
     if shutil.which("pdflatex") is None:
         if os.environ.get("CI"):
             pytest.fail("pdflatex is not installed on CI (.ci/run installs texlive-latex-base)")
         pytest.skip("pdflatex not installed (.ci/run installs it)")
-    report = ci_run / "report"
-    (report / "wrapper.tex").write_text(
-        "\\documentclass{article}\n\\usepackage[margin=2cm]{geometry}\n\\usepackage{graphicx}\n"
-        "\\usepackage{booktabs}\n\\begin{document}\n\\input{chapter3_results}\n\\end{document}\n")
-    proc = subprocess.run(["pdflatex", "-interaction=nonstopmode", "-halt-on-error", "wrapper.tex"], cwd=report,
-                          capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stdout[-3000:]
-    assert (report / "wrapper.pdf").stat().st_size > 50_000
-    assert "Undefined control sequence" not in proc.stdout
 
 
-def test_figures_target_redraws_without_monte_carlo(ci_run):
-    fig = ci_run / "report" / "figures" / "coverage_vs_depth.png"
+def test_chapter_pdf_compiles_without_overfull_boxes_or_undefined_references(ci_run):
+    from stereo_uq.chapter import check_latex_log
+
+    _need_pdflatex()
+    pdf = ci_run / "report" / "chapter3.pdf"
+    assert pdf.stat().st_size > 100_000  # built by the default target where pdflatex exists
+    log = (ci_run / "logs" / "chapter.log").read_text(errors="replace")
+    assert "Output written on chapter3.pdf" in log
+    assert check_latex_log(log) == []
+    assert "Overfull" not in log and "undefined" not in log.lower().replace("undefined references", "")
+    tex = (ci_run / "report" / "chapter3.tex").read_text()
+    assert "textwidth=455.24pt" in tex and "11pt" in tex
+
+
+def test_check_latex_log_finds_what_a_thesis_must_not_have():
+    from stereo_uq.chapter import check_latex_log
+
+    log = ("Overfull \\hbox (3.5pt too wide) in paragraph at lines 6--48\n"
+           "LaTeX Warning: Reference `fig:x' on page 2 undefined on input line 5.\n"
+           "! LaTeX Error: File `figures/missing.pdf' not found.\nUnderfull \\hbox (badness 10000)\n")
+    assert len(check_latex_log(log)) == 3
+
+
+def test_figures_are_drawn_at_the_text_width(ci_run):
+    text_width_bp = 455.24 / 72.27 * 72  # the CI config's report.text_width_pt (default) in PDF points
+    for name in FIGURES:
+        data = (ci_run / "report" / "figures" / f"{name}.pdf").read_bytes()
+        box = [float(v) for v in re.search(rb"/MediaBox\s*\[\s*([\d.\s]+)\]", data).group(1).split()]
+        assert box[2] - box[0] <= text_width_bp + 0.01 and box[2] - box[0] > 0.9 * text_width_bp, (name, box)
+
+
+_SIG = re.compile(r"(?<![\d.{])(\d+)\.(\d+)")
+
+
+def test_latex_tables_are_thesis_grade(ci_run):
+    for name in TABLES:
+        tex = (ci_run / "report" / "tables" / f"{name}.tex").read_text()
+        assert "\\resizebox" not in tex and "\\small" not in tex and "\\toprule" in tex
+        header = tex.split("\\toprule\n", 1)[1].split("\n", 1)[0]
+        assert not re.search(r"[a-z]\\_[a-z]", header), (name, header)  # no raw snake_case column names
+        body = tex.split("\\midrule\n", 1)[1]
+        for line in body.splitlines():
+            if line.startswith("\\multicolumn") or not line.strip() or line.startswith("\\"):
+                continue
+            for whole, frac in _SIG.findall(line):
+                digits = (whole + frac).lstrip("0")
+                assert len(digits) <= 4, (name, line)
+
+
+def test_figures_target_redraws_without_monte_carlo(ci_run, tmp_path):
+    import shutil
+
+    project = tmp_path / "copy"  # this test deletes and edits files: never in the session's shared run
+    shutil.copytree(ci_run, project, symlinks=True)
+    fig = project / "report" / "figures" / "coverage_vs_depth.png"
     fig.unlink()
-    out = snakemake(ci_run, "figures", "--cores", "2", "--configfile", "config/ci.yaml").stdout
+    out = snakemake(project, "figures", "--cores", "2", "--configfile", "config/ci.yaml").stdout
     assert fig.exists()
     assert "montecarlo_shard" not in out and "rule propagate" not in out and "rule metrics" not in out
-    # editing one plotting script reruns only its figure (and the fragment that lists the figures)
-    script = ci_run / "scripts" / "figure_bias_vs_depth.py"
+    # editing one plotting script reruns only its figure (and the fragment and PDF that include it)
+    script = project / "scripts" / "figure_bias_vs_depth.py"
     script.write_text(script.read_text() + "\n# edited\n")
-    dry = snakemake(ci_run, "-n", "--configfile", "config/ci.yaml").stdout
+    dry = snakemake(project, "-n", "--configfile", "config/ci.yaml").stdout
     rules = set(re.findall(r"^rule (\w+):", dry, re.M)) | set(re.findall(r"^localrule (\w+):", dry, re.M))
-    assert rules <= {"figure_bias_vs_depth", "chapter_results", "all"} and "figure_bias_vs_depth" in rules, rules
+    allowed = {"figure_bias_vs_depth", "chapter_results", "chapter", "all"}
+    assert rules <= allowed and "figure_bias_vs_depth" in rules, rules

@@ -5,8 +5,9 @@ A value with a standard error is written in the concise notation of metrology,
 last digit shown. The standard error keeps two significant digits when its
 leading digit is 1 or 2 and one otherwise (the Particle Data Group's rule,
 simplified), and the value is rounded to the same decimal place; a value never
-shows more than :data:`MAX_DIGITS` significant digits (where the standard error
-is smaller still, it is written separately, ``27.31 +- 2e-05``). Small and large
+shows more than :data:`MAX_DIGITS` significant digits: where the standard error
+is below the last of those, the value stands alone (``27.31``: every digit shown
+is certain), which captions say as "no parentheses: exact to the digits shown". Small and large
 magnitudes use a power of ten, ``1.23(4) x 10^-5``. Without a standard error a
 number gets three significant digits.
 """
@@ -20,8 +21,7 @@ __all__ = ["MAX_DIGITS", "number", "value_se", "latex_escape", "interval"]
 MAX_DIGITS = 4
 
 _LATEX = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "_": r"\_", "#": r"\#", "$": r"\$", "{": r"\{",
-          "}": r"\}", "^": r"\^{}", "~": r"\textasciitilde{}", "<": r"\textless{}", ">": r"\textgreater{}",
-          "|": r"\textbar{}"}
+          "}": r"\}", "^": r"\^{}", "~": r"\textasciitilde{}", "<": "$<$", ">": "$>$", "|": "$|$"}
 
 
 def latex_escape(s: str) -> str:
@@ -82,12 +82,8 @@ def value_se(v, se, latex: bool = True) -> str:
         d += 1
         units = round(se / 10.0**d)
     e_v = _exp10(v) if v != 0 else d
-    if e_v - d + 1 > MAX_DIGITS:  # the s.e. is below the digits a value may show: write it separately
-        pm = "\\pm" if latex else "+-"
-        vs, ss = number(v, MAX_DIGITS, False), number(se, 1, False)
-        if latex:
-            vs, ss = number(v, MAX_DIGITS, True)[1:-1], number(se, 1, True)[1:-1]
-        return _wrap(f"{vs} {pm} {ss}", latex)
+    if e_v - d + 1 > MAX_DIGITS:  # the s.e. is below the last digit a value may show: the digits shown are exact
+        return number(v, MAX_DIGITS, latex)
     E = max(e_v, d)
     if -3 <= E < 4 and d <= 0:
         decimals = -d

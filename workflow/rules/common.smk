@@ -1,5 +1,6 @@
 # Helpers shared by the rules: config checks, target lists, parameter dicts.
 import json
+import sys
 
 from snakemake.exceptions import WorkflowError
 
@@ -160,12 +161,26 @@ def table_names():
 
 
 def table_targets():
-    return [f"report/tables/{n}.{ext}" for n in table_names() for ext in ("csv", "tex")]
+    return [f"report/tables/{n}.{ext}" for n in table_names() for ext in ("csv", "tex", "html")]
 
 
 def chapter_targets():
     return ["report/chapter3_results.tex"] if RECTIFIED_DEPTH else []
 
 
+def pdf_targets():
+    """report/chapter3.pdf where pdflatex can build it; otherwise a note (the rest of the workflow runs)."""
+    import shutil
+
+    if not RECTIFIED_DEPTH:
+        return []
+    if shutil.which("pdflatex") is None:
+        print("note: pdflatex is not on the PATH, so report/chapter3.pdf is not built; install TeX Live "
+              "(Debian: texlive-latex-base texlive-latex-recommended), then run `snakemake --cores 2 chapter`",
+              file=sys.stderr)
+        return []
+    return ["report/chapter3.pdf"]
+
+
 def all_targets():
-    return data_targets() + figure_targets() + table_targets() + chapter_targets()
+    return data_targets() + figure_targets() + table_targets() + chapter_targets() + pdf_targets()

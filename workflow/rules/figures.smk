@@ -37,6 +37,12 @@ rule table_setup:
     output:
         csv="report/tables/setup.csv",
         tex="report/tables/setup.tex",
+        html=report(
+            "report/tables/setup.html",
+            caption="../report/table_setup.rst",
+            category="7 Tables",
+            labels={"table": "setup"},
+        ),
     log:
         "logs/tables/setup.log",
     benchmark:
@@ -57,6 +63,12 @@ rule table_accuracy_summary:
     output:
         csv="report/tables/accuracy_summary.csv",
         tex="report/tables/accuracy_summary.tex",
+        html=report(
+            "report/tables/accuracy_summary.html",
+            caption="../report/table_accuracy_summary.rst",
+            category="7 Tables",
+            labels={"table": "accuracy_summary"},
+        ),
     log:
         "logs/tables/accuracy_summary.log",
     benchmark:
@@ -77,6 +89,12 @@ rule table_regime_map:
     output:
         csv="report/tables/regime_map.csv",
         tex="report/tables/regime_map.tex",
+        html=report(
+            "report/tables/regime_map.html",
+            caption="../report/table_regime_map.rst",
+            category="7 Tables",
+            labels={"table": "regime_map"},
+        ),
     log:
         "logs/tables/regime_map.log",
     benchmark:
@@ -95,6 +113,12 @@ rule table_estimand_sensitivity:
     output:
         csv="report/tables/estimand_sensitivity.csv",
         tex="report/tables/estimand_sensitivity.tex",
+        html=report(
+            "report/tables/estimand_sensitivity.html",
+            caption="../report/table_estimand_sensitivity.rst",
+            category="7 Tables",
+            labels={"table": "estimand_sensitivity"},
+        ),
     log:
         "logs/tables/estimand_sensitivity.log",
     benchmark:
@@ -103,6 +127,9 @@ rule table_estimand_sensitivity:
     resources:
         mem_mb=500,
         runtime=5,
+    params:
+        focal_px=config["rig"]["focal_px"],
+        baseline_m=config["rig"]["baseline_m"],
     script:
         "../../scripts/table_estimand_sensitivity.py"
 
@@ -115,6 +142,12 @@ rule table_runtime:
     output:
         csv="report/tables/runtime.csv",
         tex="report/tables/runtime.tex",
+        html=report(
+            "report/tables/runtime.html",
+            caption="../report/table_runtime.rst",
+            category="7 Tables",
+            labels={"table": "runtime"},
+        ),
     log:
         "logs/tables/runtime.log",
     benchmark:
@@ -169,5 +202,28 @@ rule chapter_results:
             hellinger_max=config["metrics"]["trust_hellinger_max"],
             d_min_px=config["estimand"]["d_min_px"],
         )),
+        config=canonical({k: v for k, v in config.items() if k != "testing"}),
     script:
         "../../scripts/chapter_results.py"
+
+
+rule chapter:
+    input:
+        fragment="report/chapter3_results.tex",
+        figures=figure_targets(),
+        tables=table_targets(),
+    output:
+        tex="report/chapter3.tex",
+        pdf="report/chapter3.pdf",
+    log:
+        "logs/chapter.log",
+    benchmark:
+        "results/benchmarks/chapter.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    params:
+        page=PAGE,
+    script:
+        "../../scripts/chapter.py"
