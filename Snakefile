@@ -1,6 +1,9 @@
 # stereo-uq: linearisation vs the scaled unscented transform for stereo
 # triangulation, judged against Monte Carlo. See README.md.
+from snakemake.exceptions import WorkflowError
 from snakemake.utils import min_version, validate
+
+from stereo_uq.configcheck import prepare_config
 
 min_version("9.0")
 
@@ -10,6 +13,11 @@ if not workflow.overwrite_configfiles:
     configfile: "config/config.yaml"
 
 
+# one-setting overrides (`--config noise='{sigma_px: 1.0}'`) and rig.calibration, then the schema
+try:
+    prepare_config(config, "workflow/schemas/config.schema.yaml")
+except ValueError as exc:
+    raise WorkflowError(f"invalid config: {exc}")
 validate(config, "workflow/schemas/config.schema.yaml")
 
 

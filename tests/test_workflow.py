@@ -183,6 +183,27 @@ def test_bad_config_fails_before_any_job(tmp_path, edit, needle):
     assert not (project / "results").exists()
 
 
+def test_one_setting_override_and_a_calibration_file(tmp_path):
+    from test_calibration import KITTI_00
+
+    project = make_project(tmp_path / "p")
+    out = snakemake(project, "-n", "--configfile", "config/ci.yaml", "--config", "noise={sigma_px: 1.0}").stdout
+    assert "montecarlo_shard" in out
+    cfg = _load_ci()
+    for k in ("focal_px", "baseline_m", "cx", "cy"):
+        cfg["rig"].pop(k)
+    cfg["rig"]["calibration"] = "kitti.txt"
+    (project / "kitti.txt").write_text(KITTI_00)
+    (project / "config" / "cal.yaml").write_text(yaml.safe_dump(cfg))
+    snakemake(project, "results/scenes/depth.parquet", "--cores", "1", "--configfile", "config/cal.yaml")
+    scene = pd.read_parquet(project / "results/scenes/depth.parquet")
+    assert (scene["focal_px"] == 718.856).all() and np.allclose(scene["baseline_m"], 386.1448 / 718.856)
+    cfg["rig"]["baseline_m"] = 0.5
+    (project / "config" / "bad.yaml").write_text(yaml.safe_dump(cfg))
+    bad = snakemake(project, "-n", "--configfile", "config/bad.yaml", check=False)
+    assert bad.returncode != 0 and "rig.calibration is given, so rig.baseline_m must not be" in bad.stdout + bad.stderr
+
+
 def test_lint_has_no_findings_but_software_deployment(tmp_path):
     project = make_project(tmp_path / "p")
     out = snakemake(project, "--lint", "--configfile", "config/ci.yaml", check=False)

@@ -16,6 +16,8 @@ from .perf import tune_allocator
 from .propagate import PROPAGATORS, cubature, gauss_hermite, linearised, second_order, unscented
 from .stereo import RectifiedStereo
 from .twoview import TwoViewRig, rectify
+from .calibration import read_calibration
+from .uncertainty import TriangulationResult, triangulate_with_uncertainty
 
 __version__ = "0.1.0"
 
@@ -24,4 +26,5 @@ __all__ = [
     "PinholeCamera", "RectifiedStereo", "TwoViewRig", "rectify", "check_covariance",
     "MonteCarloMoments", "moments", "PROPAGATORS", "tune_allocator",
     "linearised", "unscented", "second_order", "cubature", "gauss_hermite",
+    "read_calibration", "triangulate_with_uncertainty", "TriangulationResult",
 ]

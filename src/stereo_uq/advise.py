@@ -177,8 +177,14 @@ def main(argv=None) -> int:
     a = sub.add_parser("advise", help="depth range in which each propagator is trustworthy for a rectified rig",
                        description="The depth range in which each propagator is trustworthy for a rectified rig. "
                        + CRITERIA_HELP)
-    a.add_argument("--focal-px", type=float, required=True, help="focal length, pixels")
-    a.add_argument("--baseline-m", type=float, required=True, help="baseline, metres")
+    a.add_argument("--calibration", nargs="+", metavar="FILE", default=None,
+                   help="read the rectified rig from a calibration file: KITTI calib.txt or calib_cam_to_cam.txt, "
+                        "OpenCV FileStorage YAML with P1 and P2, or the left and right ROS CameraInfo YAML files "
+                        "(instead of --focal-px and --baseline-m)")
+    a.add_argument("--cameras", nargs=2, type=int, default=[0, 1], metavar=("LEFT", "RIGHT"),
+                   help="the camera pair of a KITTI file (default 0 1; 2 3 for the colour pair)")
+    a.add_argument("--focal-px", type=float, default=None, help="focal length, pixels")
+    a.add_argument("--baseline-m", type=float, default=None, help="baseline, metres")
     a.add_argument("--sigma-px", type=float, required=True, help="pixel noise standard deviation, pixels")
     a.add_argument("--corr-u", type=float, default=0.0, help="correlation of uL and uR noise (default 0)")
     a.add_argument("--methods", nargs="+", default=None, help=f"subset of {sorted(METHODS)}")
@@ -198,6 +204,16 @@ def main(argv=None) -> int:
     # where a method is undefined on the sweep its row says so; per-point warnings are for pipeline logs
     logging.getLogger("stereo_uq").setLevel(logging.ERROR)
     try:
+        if args.calibration:
+            if args.focal_px is not None or args.baseline_m is not None:
+                raise ValueError("give either --calibration or --focal-px and --baseline-m, not both")
+            from .calibration import read_calibration
+
+            cal = read_calibration(args.calibration, tuple(args.cameras))
+            args.focal_px, args.baseline_m = cal.stereo.focal_px, cal.stereo.baseline_m
+            print(f"rig read: {cal.describe()}", flush=True)
+        elif args.focal_px is None or args.baseline_m is None:
+            raise ValueError("give --calibration FILE, or both --focal-px and --baseline-m")
         df, _ = advise(args.focal_px, args.baseline_m, args.sigma_px, args.corr_u, args.methods, args.samples,
                        args.coverage_min, args.hellinger_max, args.kl_max, d_min_px=args.d_min_px)
     except ValueError as exc:

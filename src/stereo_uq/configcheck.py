@@ -10,7 +10,78 @@ from . import montecarlo as mc
 from .propagate import unscented_weights
 from .scenes import build_scene
 
-__all__ = ["check_config"]
+__all__ = ["check_config", "prepare_config", "coerce_by_schema", "apply_calibration"]
+
+_RIG_KEYS = ("focal_px", "baseline_m", "cx", "cy")
+
+
+def coerce_by_schema(value, schema: dict, root: dict | None = None):
+    """``value`` with strings turned into the numbers or booleans ``schema`` asks for, recursively.
+
+    ``snakemake --config noise='{sigma_px: 1.0}'`` passes nested values as strings (YAML's base loader);
+    this makes a one-setting override work. A string that does not parse is left as it is, so that the
+    schema's validation names the key.
+    """
+    root = schema if root is None else root
+    if "$ref" in schema:
+        node = root
+        for part in schema["$ref"].lstrip("#/").split("/"):
+            node = node[part]
+        schema = node
+    for alt in schema.get("oneOf", schema.get("anyOf", [])):  # the alternative of the value's shape
+        if alt.get("type") == {list: "array", dict: "object"}.get(type(value), "scalar") or (
+                isinstance(value, str) and alt.get("type") in ("number", "integer", "boolean")):
+            return coerce_by_schema(value, alt, root)
+    if isinstance(value, dict):
+        props = schema.get("properties", {})
+        extra = schema.get("additionalProperties")
+        for k, v in value.items():
+            sub = props.get(k, extra if isinstance(extra, dict) else None)
+            if sub is not None:
+                value[k] = coerce_by_schema(v, sub, root)
+        return value
+    if isinstance(value, list) and isinstance(schema.get("items"), dict):
+        return [coerce_by_schema(v, schema["items"], root) for v in value]
+    if isinstance(value, str):
+        kind = schema.get("type")
+        try:
+            if kind == "integer":
+                return int(value)
+            if kind == "number":
+                return float(value)
+        except ValueError:
+            return value
+        if kind == "boolean" and value.lower() in ("true", "false"):
+            return value.lower() == "true"
+    return value
+
+
+def apply_calibration(config: dict) -> dict:
+    """Fill ``rig.focal_px``, ``baseline_m``, ``cx``, ``cy`` from ``rig.calibration`` (a file, or the left and
+    right ROS files; :func:`stereo_uq.calibration.read_calibration`). Giving both is an error."""
+    from .calibration import read_calibration
+
+    rig = config.get("rig") or {}
+    if "calibration" not in rig:
+        return config
+    both = [k for k in _RIG_KEYS if k in rig]
+    if both:
+        raise ValueError(f"rig.calibration is given, so rig.{both[0]} must not be (it comes from the file)")
+    try:
+        cal = read_calibration(rig["calibration"], tuple(rig.get("calibration_cameras", (0, 1))))
+    except ValueError as exc:
+        raise ValueError(f"rig.calibration: {exc}") from None
+    s = cal.stereo
+    rig.update(focal_px=s.focal_px, baseline_m=s.baseline_m, cx=s.cx, cy=s.cy)
+    return config
+
+
+def prepare_config(config: dict, schema_path) -> dict:
+    """Before validation: coerce ``--config`` strings by the schema, then resolve ``rig.calibration``."""
+    import yaml
+
+    coerce_by_schema(config, yaml.safe_load(open(schema_path)))
+    return apply_calibration(config)
 
 
 def check_config(config: dict) -> dict[str, object]:

@@ -293,7 +293,7 @@ def method_call(model, method: str, params: dict | None = None):
     return fn, model.triangulate, kw, "cartesian"
 
 
-def propagate_points(fn, func, mu, cov, kw, pids, label: str):
+def propagate_points(fn, func, mu, cov, kw, pids, label: str, repeats: int = 3):
     """Propagate every point with ``fn(func, mu, cov, **kw)``; isolate the points where it is undefined.
 
     Returns
@@ -301,7 +301,8 @@ def propagate_points(fn, func, mu, cov, kw, pids, label: str):
     mean : (N, m), cov : (N, m, m)
         NaN rows where the method is undefined.
     seconds_per_point : (N,)
-        Best of 3 timings of the vectorised call on the valid points, divided by their number.
+        Best of ``repeats`` timings of the vectorised call on the valid points, divided by their number
+        (NaN with ``repeats = 0``: no timing, one call).
     failure : (N,) object
         ``""`` or the reason (the ``ValueError`` of a one-point call, e.g. a sigma point with d <= 0).
     """
@@ -310,8 +311,9 @@ def propagate_points(fn, func, mu, cov, kw, pids, label: str):
     call = lambda r: fn(func, mu[r], cov[r], **kw)  # noqa: E731
     ok = np.arange(N)
     try:
-        call(ok)
+        first = call(ok)
     except ValueError:
+        first = None
         for r in range(N):
             try:
                 call(np.array([r]))
@@ -319,19 +321,19 @@ def propagate_points(fn, func, mu, cov, kw, pids, label: str):
                 failure[r] = str(exc).replace("point(s) [0]", f"point {int(pids[r])}")
                 log.warning("%s undefined at point %d: %s", label, pids[r], failure[r])
         ok = np.flatnonzero(failure == "")
-    mean_y, cov_y = None, None
     secs = np.full(N, np.nan)
+    mean_y, cov_y = np.full((N, 3), np.nan), np.full((N, 3, 3), np.nan)
     if ok.size:
+        m, C = first if first is not None else call(ok)
         best = np.inf
-        for _ in range(3):
+        for _ in range(repeats):
             t0 = time.perf_counter()
-            m, C = call(ok)
+            call(ok)
             best = min(best, time.perf_counter() - t0)
         mean_y = np.full((N,) + m.shape[1:], np.nan)
         cov_y = np.full((N,) + C.shape[1:], np.nan)
-        mean_y[ok], cov_y[ok], secs[ok] = m, C, best / ok.size
-    else:
-        mean_y, cov_y = np.full((N, 3), np.nan), np.full((N, 3, 3), np.nan)
+        mean_y[ok], cov_y[ok] = m, C
+        secs[ok] = best / ok.size if repeats else np.nan
     return mean_y, cov_y, secs, failure
 
 

@@ -269,10 +269,15 @@ def setup_view(df: pd.DataFrame):
     return shown, cols, "group_tex"
 
 
+def _z_range(lo: float, hi: float, latex: bool) -> str:
+    a, b = number(lo, 3, latex), number(hi, 3, latex)
+    return a if a == b else f"{a}{'--' if latex else '-'}{b}"
+
+
 def accuracy_view(df: pd.DataFrame):
-    g_tex = [f"{_band_tex(r.band_low, r.band_high)}; $Z$ = {number(r.depth_min_m, 3)}--{number(r.depth_max_m, 3)} m; "
+    g_tex = [f"{_band_tex(r.band_low, r.band_high)}; $Z$ = {_z_range(r.depth_min_m, r.depth_max_m, True)} m; "
              f"{r.points} point{'s' if r.points != 1 else ''}" for r in df.itertuples()]
-    g_html = [f"{r.band}; Z = {number(r.depth_min_m, 3, False)}-{number(r.depth_max_m, 3, False)} m; {r.points} points"
+    g_html = [f"{r.band}; Z = {_z_range(r.depth_min_m, r.depth_max_m, False)} m; {r.points} points"
               for r in df.itertuples()]
     shown = df.assign(group_tex=g_tex, group_tex_html=g_html,
                       method_short=[_SHORT_BY_LABEL.get(m, m) for m in df["method"]])
@@ -303,10 +308,12 @@ def regime_view(df: pd.DataFrame):
     crit = {"coverage": "coverage", "hellinger": "Hellinger", "kl": "KL (reported)"}
     shown = df.assign(
         group_tex=[latex_escape(m) for m in df["method"]], group_tex_html=df["method"],
-        criterion_shown=[crit.get(c, f"verdict ({role.split(': ')[-1]} binds)") for c, role in zip(df["criterion"], df["role"])],
+        criterion_shown=[crit[c] if c in crit else f"verdict ({crit[role.split(': ')[-1]]} binds)"
+                         for c, role in zip(df["criterion"], df["role"])],
         status_shown=[_SHORT_STATUS.get(x, x) for x in df["status"]])
     cols = [Column("Criterion", "Criterion", _text("criterion_shown"), "l"),
-            Column("Limit", "Limit", lambda r, latex: "" if not np.isfinite(r["limit"]) else number(r["limit"], 3, latex)),
+            Column("Limit", "Limit", lambda r, latex: "" if not np.isfinite(r["limit"]) else
+                   (f"${r['limit']:g}$" if latex else f"{r['limit']:g}")),
             Column(r"$d/\sigma_d$ [interval]", "d/sigma_d [interval]", lambda r, latex: _threshold_cells(r, latex, "threshold")),
             Column(r"Depth [m] [interval]", "Depth [m] [interval]", lambda r, latex: _threshold_cells(r, latex, "depth_m")),
             Column("Status", "Status", _text("status_shown"), "l")]

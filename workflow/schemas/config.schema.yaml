@@ -30,8 +30,22 @@ properties:
     type: object
     additionalProperties: false
     default: {}
-    description: The stereo rig (ASSUMPTION - KITTI-like rectified pair, Geiger et al. 2012, sequence 00 calibration).
+    description: >
+      The stereo rig (ASSUMPTION - KITTI-like rectified pair, Geiger et al. 2012, sequence 00 calibration).
+      Give either rig.calibration or the explicit focal_px, baseline_m, cx, cy - not both.
     properties:
+      calibration:
+        description: "A rectified calibration file to read focal_px, baseline_m, cx and cy from: KITTI odometry calib.txt or raw calib_cam_to_cam.txt, OpenCV FileStorage YAML with P1 and P2, or [left, right] ROS CameraInfo YAML files. Then focal_px, baseline_m, cx and cy must not be given."
+        oneOf:
+          - {type: string}
+          - {type: array, items: {type: string}, minItems: 2, maxItems: 2}
+      calibration_cameras:
+        type: array
+        items: {type: integer, minimum: 0, maximum: 3}
+        minItems: 2
+        maxItems: 2
+        default: [0, 1]
+        description: "The camera pair of a KITTI calibration file (left, right): [0, 1] grey, [2, 3] colour."
       focal_px: {type: number, exclusiveMinimum: 0, default: 718.856, description: "Focal length, pixels."}
       baseline_m: {type: number, exclusiveMinimum: 0, default: 0.5372, description: "Baseline, metres."}
       cx: {type: number, default: 607.1928, description: "Principal point u, pixels."}

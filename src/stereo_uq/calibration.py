@@ -1,0 +1,201 @@
+"""Rectified stereo rigs from the calibration files users have (no OpenCV needed at run time).
+
+Formats (:func:`read_calibration` detects which):
+
+- **KITTI odometry** ``calib.txt``: lines ``P0: ...`` to ``P3: ...``, 3x4 projection matrices of the
+  rectified cameras; the default pair is cameras 0 and 1 (``cameras=(0, 1)``).
+- **KITTI raw** ``calib_cam_to_cam.txt``: ``P_rect_00`` ... ``P_rect_03`` (pairs ``(0, 1)`` grey, ``(2, 3)`` colour).
+- **OpenCV** ``cv::FileStorage`` YAML (``%YAML:1.0`` or, from OpenCV 5, ``%YAML 1.2``; ``!!opencv-matrix`` nodes) holding the
+  ``stereoRectify`` outputs ``P1``, ``P2`` (``Q`` optional). A file with ``K1, D1, K2, D2, R, T`` of an
+  unrectified pair is refused with the reason: rectify it first.
+- **ROS** a pair of ``sensor_msgs/CameraInfo`` YAML files (left, right) with ``camera_matrix`` and
+  ``projection_matrix``; the right camera's ``P`` has ``Tx = -f b``.
+
+For two rectified cameras with projection matrices ``P_l = K [I | t_l]`` and ``P_r = K [I | t_r]``
+(``K`` shared), the right centre relative to the left is ``t_l - t_r = K^-1 (P_l[:, 3] - P_r[:, 3])``
+and the baseline its first component: for KITTI odometry ``-P1[0, 3] / P1[0, 0]``. A pair is accepted as rectified when both matrices have the same ``K``
+(to 1e-6 relative), no rotation (``P[:, :3] = K``) and vertical or axial offsets of the two centres
+below 1 % of the baseline (KITTI's colour cameras sit a few millimetres off). Every problem is a
+``ValueError`` naming the file and the key; nothing is guessed.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .stereo import RectifiedStereo
+
+__all__ = ["CalibratedRig", "read_calibration", "rig_from_projections", "read_kitti", "read_opencv_yaml",
+           "read_ros_pair", "FORMATS"]
+
+FORMATS = ("kitti_odometry", "kitti_raw", "opencv", "ros")
+
+
+@dataclass(frozen=True)
+class CalibratedRig:
+    """A rectified rig read from a calibration file: ``stereo``, the file(s), the format and which cameras."""
+
+    stereo: RectifiedStereo
+    source: str
+    format: str
+    cameras: str
+
+    def describe(self) -> str:
+        s = self.stereo
+        return (f"f = {s.focal_px:g} px, b = {s.baseline_m:.6g} m, cx = {s.cx:g} px, cy = {s.cy:g} px "
+                f"({self.format}, {self.cameras}, from {self.source})")
+
+
+def rig_from_projections(P_left, P_right, where: str, keys: tuple[str, str]) -> RectifiedStereo:
+    """The rectified rig of two 3x4 projection matrices (see the module docstring), or a ``ValueError``
+    naming ``where`` (the file) and the offending key."""
+    Pl, Pr = (np.asarray(P, dtype=float) for P in (P_left, P_right))
+    for P, k in ((Pl, keys[0]), (Pr, keys[1])):
+        if P.shape != (3, 4) or not np.isfinite(P).all():
+            raise ValueError(f"{where}: {k} must be a finite 3x4 projection matrix, got shape {P.shape}")
+    f = Pl[0, 0]
+    if not f > 0:
+        raise ValueError(f"{where}: {keys[0]} has focal length P[0, 0] = {f!r}; it must be > 0")
+    for P, k in ((Pl, keys[0]), (Pr, keys[1])):
+        K = P[:, :3]
+        if abs(K[1, 1] - K[0, 0]) > 1e-6 * K[0, 0] or abs(K[0, 1]) > 1e-9 * K[0, 0] or np.any(np.abs(K[1:, 0]) > 0) \
+                or abs(K[2, 1]) > 0 or abs(K[2, 2] - 1) > 1e-9:
+            raise ValueError(f"{where}: {k} is not a rectified camera's projection matrix K [I | t] with square pixels "
+                             f"(P[:, :3] = {K.round(6).tolist()})")
+    if not np.allclose(Pl[:, :3], Pr[:, :3], rtol=1e-6, atol=1e-9):
+        raise ValueError(f"{where}: {keys[0]} and {keys[1]} have different intrinsics: not a rectified pair")
+    K_inv = np.linalg.inv(Pl[:, :3])
+    delta = K_inv @ Pl[:, 3] - K_inv @ Pr[:, 3]  # right centre relative to the left one, metres
+    b = float(delta[0])
+    if b == 0:
+        raise ValueError(f"{where}: {keys[1]} gives baseline b = 0 (P[0, 3] equal to {keys[0]}'s)")
+    if b < 0:
+        raise ValueError(f"{where}: {keys[1]} gives baseline b = {b:.6g} m < 0: left and right swapped?")
+    off = np.abs(delta[1:])
+    if np.any(off > 0.01 * b):
+        raise ValueError(f"{where}: the centres of {keys[0]} and {keys[1]} differ by {off.round(6).tolist()} m off the "
+                         f"baseline ({b:.6g} m): not a rectified pair")
+    return RectifiedStereo(float(f), float(b), float(Pl[0, 2]), float(Pl[1, 2]))
+
+
+def _matrix(values: list[str], where: str, key: str, shape=(3, 4)) -> np.ndarray:
+    try:
+        a = np.array([float(v) for v in values])
+    except ValueError:
+        raise ValueError(f"{where}: {key} holds a value that is not a number") from None
+    if a.size != shape[0] * shape[1]:
+        raise ValueError(f"{where}: {key} has {a.size} numbers, expected {shape[0] * shape[1]} ({shape[0]}x{shape[1]})")
+    return a.reshape(shape)
+
+
+def read_kitti(path, cameras=(0, 1)) -> CalibratedRig:
+    """A KITTI odometry ``calib.txt`` (``P0:`` ...) or raw ``calib_cam_to_cam.txt`` (``P_rect_00:`` ...)."""
+    where = str(path)
+    entries = {}
+    for line in Path(path).read_text().splitlines():
+        if ":" in line:
+            k, v = line.split(":", 1)
+            entries[k.strip()] = v.split()
+    raw = any(k.startswith("P_rect_") for k in entries)
+    i, j = (int(c) for c in cameras)
+    keys = (f"P_rect_0{i}", f"P_rect_0{j}") if raw else (f"P{i}", f"P{j}")
+    for k in keys:
+        if k not in entries:
+            raise ValueError(f"{where}: key {k} is missing (cameras {i} {j}; keys found: {sorted(entries)[:12]})")
+    stereo = rig_from_projections(_matrix(entries[keys[0]], where, keys[0]), _matrix(entries[keys[1]], where, keys[1]),
+                                  where, keys)
+    return CalibratedRig(stereo, where, "kitti_raw" if raw else "kitti_odometry", f"cameras {i} {j}")
+
+
+def _opencv_loader():
+    import yaml
+
+    class Loader(yaml.SafeLoader):
+        pass
+
+    def matrix(loader, node):
+        m = loader.construct_mapping(node, deep=True)
+        return np.asarray(m["data"], dtype=float).reshape(int(m["rows"]), int(m["cols"]))
+
+    def nd_matrix(loader, node):
+        m = loader.construct_mapping(node, deep=True)
+        return np.asarray(m["data"], dtype=float).reshape([int(k) for k in m["sizes"]])
+
+    Loader.add_constructor("tag:yaml.org,2002:opencv-matrix", matrix)
+    Loader.add_constructor("tag:yaml.org,2002:opencv-nd-matrix", nd_matrix)
+    return Loader
+
+
+def read_opencv_yaml(path) -> CalibratedRig:
+    """An OpenCV ``FileStorage`` YAML file with the ``stereoRectify`` outputs ``P1``, ``P2``."""
+    import yaml
+
+    where = str(path)
+    text = Path(path).read_text()
+    text = re.sub(r"^%YAML[: ]1\.\d\s*\n(---\s*\n)?", "", text)  # OpenCV's %YAML:1.0 (or 1.2) header, not for PyYAML
+    try:
+        doc = yaml.load(text, Loader=_opencv_loader())
+    except (yaml.YAMLError, KeyError, ValueError) as exc:
+        raise ValueError(f"{where}: not a readable OpenCV FileStorage YAML file ({exc})") from None
+    if not isinstance(doc, dict):
+        raise ValueError(f"{where}: not an OpenCV FileStorage YAML mapping")
+    if not {"P1", "P2"} <= set(doc):
+        if {"K1", "K2", "R", "T"} <= set(doc):
+            raise ValueError(f"{where}: holds an unrectified pair (K1, D1, K2, D2, R, T); advise needs a rectified rig: "
+                             "rectify it first (cv::stereoRectify) and save P1 and P2")
+        missing = sorted({"P1", "P2"} - set(doc))
+        raise ValueError(f"{where}: key {missing[0]} is missing (keys found: {sorted(doc)})")
+    for k in ("P1", "P2"):
+        if not isinstance(doc[k], np.ndarray):
+            raise ValueError(f"{where}: {k} is not an !!opencv-matrix")
+    return CalibratedRig(rig_from_projections(doc["P1"], doc["P2"], where, ("P1", "P2")), where, "opencv", "P1 P2")
+
+
+def _ros_matrix(doc: dict, key: str, shape, where: str) -> np.ndarray:
+    node = doc.get(key)
+    if not isinstance(node, dict) or "data" not in node:
+        raise ValueError(f"{where}: key {key} (with rows, cols, data) is missing")
+    return _matrix(node["data"], where, f"{key}.data", shape)
+
+
+def read_ros_pair(left, right) -> CalibratedRig:
+    """Two ``sensor_msgs/CameraInfo`` YAML files of a rectified pair (left, right)."""
+    import yaml
+
+    docs = []
+    for path in (left, right):
+        try:
+            doc = yaml.safe_load(Path(path).read_text())
+        except yaml.YAMLError as exc:
+            raise ValueError(f"{path}: not readable YAML ({exc})") from None
+        if not isinstance(doc, dict):
+            raise ValueError(f"{path}: not a CameraInfo YAML mapping")
+        _ros_matrix(doc, "camera_matrix", (3, 3), str(path))
+        docs.append(_ros_matrix(doc, "projection_matrix", (3, 4), str(path)))
+    where = f"{left} + {right}"
+    stereo = rig_from_projections(docs[0], docs[1], where, ("projection_matrix (left)", "projection_matrix (right)"))
+    return CalibratedRig(stereo, where, "ros", "left right")
+
+
+def read_calibration(paths, cameras=(0, 1)) -> CalibratedRig:
+    """The rectified rig of one calibration file, or of two ROS CameraInfo files; the format is detected."""
+    paths = [paths] if isinstance(paths, (str, Path)) else list(paths)
+    for p in paths:
+        if not Path(p).is_file():
+            raise ValueError(f"{p}: calibration file does not exist")
+    head = Path(paths[0]).read_text(errors="replace")[:20000]
+    if len(paths) == 2:
+        return read_ros_pair(*paths)
+    if len(paths) != 1:
+        raise ValueError(f"give one calibration file (or two ROS CameraInfo files), got {len(paths)}")
+    if "projection_matrix" in head and "camera_matrix" in head:
+        raise ValueError(f"{paths[0]}: a ROS CameraInfo file describes one camera: give the left and the right file")
+    if head.startswith("%YAML") or "!!opencv-matrix" in head:
+        return read_opencv_yaml(paths[0])
+    if re.search(r"^(P0|P_rect_00)\s*:", head, re.M) or re.search(r"^P\d\s*:", head, re.M):
+        return read_kitti(paths[0], cameras)
+    raise ValueError(f"{paths[0]}: not a calibration format this reads ({', '.join(FORMATS)})")

@@ -1,0 +1,213 @@
+"""Calibration files in (KITTI, OpenCV, ROS), regime-aware covariances out, one-setting config overrides."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from stereo_uq.calibration import read_calibration
+from stereo_uq.configcheck import apply_calibration, coerce_by_schema
+from stereo_uq.propagate import linearised, unscented
+from stereo_uq.scenes import pixel_covariance
+from stereo_uq.stereo import RectifiedStereo
+from stereo_uq.uncertainty import COST_ORDER, triangulate_with_uncertainty
+from workflow_helpers import ROOT
+
+# KITTI odometry, sequence 00 (Geiger et al. 2012)
+KITTI_00 = """P0: 7.188560000000e+02 0.000000000000e+00 6.071928000000e+02 0.000000000000e+00 0.000000000000e+00 7.188560000000e+02 1.852157000000e+02 0.000000000000e+00 0.000000000000e+00 0.000000000000e+00 1.000000000000e+00 0.000000000000e+00
+P1: 7.188560000000e+02 0.000000000000e+00 6.071928000000e+02 -3.861448000000e+02 0.000000000000e+00 7.188560000000e+02 1.852157000000e+02 0.000000000000e+00 0.000000000000e+00 0.000000000000e+00 1.000000000000e+00 0.000000000000e+00
+P2: 7.188560000000e+02 0.000000000000e+00 6.071928000000e+02 4.538225000000e+01 0.000000000000e+00 7.188560000000e+02 1.852157000000e+02 -1.130887000000e-01 0.000000000000e+00 0.000000000000e+00 1.000000000000e+00 3.779761000000e-03
+P3: 7.188560000000e+02 0.000000000000e+00 6.071928000000e+02 -3.372877000000e+02 0.000000000000e+00 7.188560000000e+02 1.852157000000e+02 2.369057000000e+00 0.000000000000e+00 0.000000000000e+00 1.000000000000e+00 4.915215000000e-03
+Tr: 4.276802385584e-04 -9.999672484946e-01 -8.084491683471e-03 -1.198459927713e-02 -7.210626507497e-03 8.081198471645e-03 -9.999413164504e-01 -5.403984729748e-02 9.999738645903e-01 4.859485810390e-04 -7.206933692422e-03 -2.921968648686e-01
+"""
+# KITTI raw, 2011_09_26 calib_cam_to_cam.txt (the rectified projections)
+KITTI_RAW = """calib_time: 09-Jan-2012 13:57:47
+corner_dist: 9.950000e-02
+P_rect_00: 7.215377e+02 0.000000e+00 6.095593e+02 0.000000e+00 0.000000e+00 7.215377e+02 1.728540e+02 0.000000e+00 0.000000e+00 0.000000e+00 1.000000e+00 0.000000e+00
+P_rect_01: 7.215377e+02 0.000000e+00 6.095593e+02 -3.875744e+02 0.000000e+00 7.215377e+02 1.728540e+02 0.000000e+00 0.000000e+00 0.000000e+00 1.000000e+00 0.000000e+00
+P_rect_02: 7.215377e+02 0.000000e+00 6.095593e+02 4.485728e+01 0.000000e+00 7.215377e+02 1.728540e+02 2.163791e-01 0.000000e+00 0.000000e+00 1.000000e+00 2.745884e-03
+P_rect_03: 7.215377e+02 0.000000e+00 6.095593e+02 -3.395242e+02 0.000000e+00 7.215377e+02 1.728540e+02 2.199936e+00 0.000000e+00 0.000000e+00 1.000000e+00 2.729905e-03
+"""
+
+
+def _write(tmp_path, name, text):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def test_kitti_odometry_sequence_00(tmp_path):
+    p = _write(tmp_path, "calib.txt", KITTI_00)
+    r = read_calibration(p)
+    assert r.stereo.focal_px == 718.856 and r.stereo.baseline_m == pytest.approx(386.1448 / 718.856, rel=1e-12)
+    assert (r.stereo.cx, r.stereo.cy) == (607.1928, 185.2157) and r.format == "kitti_odometry"
+    colour = read_calibration(p, cameras=(2, 3)).stereo  # offsets of a few mm off the baseline are accepted
+    K = np.array([[718.856, 0, 607.1928], [0, 718.856, 185.2157], [0, 0, 1]])
+    t2, t3 = np.linalg.solve(K, [45.38225, -0.1130887, 0.003779761]), np.linalg.solve(K, [-337.2877, 2.369057, 0.004915215])
+    assert colour.baseline_m == pytest.approx(t2[0] - t3[0], rel=1e-12)
+
+
+def test_kitti_raw_cam_to_cam(tmp_path):
+    p = _write(tmp_path, "calib_cam_to_cam.txt", KITTI_RAW)
+    assert read_calibration(p).stereo.baseline_m == pytest.approx(387.5744 / 721.5377, rel=1e-12)
+    r = read_calibration(p, cameras=(2, 3))
+    assert r.format == "kitti_raw" and r.cameras == "cameras 2 3"
+    K = np.array([[721.5377, 0, 609.5593], [0, 721.5377, 172.854], [0, 0, 1]])
+    t2, t3 = np.linalg.solve(K, [44.85728, 0.2163791, 0.002745884]), np.linalg.solve(K, [-339.5242, 2.199936, 0.002729905])
+    assert r.stereo.baseline_m == pytest.approx(t2[0] - t3[0], rel=1e-12)
+
+
+def test_opencv_filestorage_round_trip(tmp_path):
+    cv2 = pytest.importorskip("cv2")
+    f, b, cx, cy = 1400.0, 0.12, 640.5, 360.25
+    P1 = np.array([[f, 0, cx, 0], [0, f, cy, 0], [0, 0, 1, 0]])
+    P2 = P1.copy()
+    P2[0, 3] = -f * b
+    path = tmp_path / "stereo.yaml"
+    fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_WRITE)
+    fs.write("P1", P1)
+    fs.write("P2", P2)
+    fs.write("Q", np.eye(4))
+    fs.release()
+    assert path.read_text().startswith("%YAML") and "!!opencv-matrix" in path.read_text()  # 1.0, or 1.2 from OpenCV 5
+    s = read_calibration(path).stereo
+    assert (s.focal_px, s.baseline_m, s.cx, s.cy) == pytest.approx((f, b, cx, cy), rel=1e-15)
+    # an unrectified pair is refused with the reason
+    raw = tmp_path / "raw.yaml"
+    fs = cv2.FileStorage(str(raw), cv2.FILE_STORAGE_WRITE)
+    for k, v in {"K1": np.eye(3), "D1": np.zeros(5), "K2": np.eye(3), "D2": np.zeros(5), "R": np.eye(3),
+                 "T": np.array([-0.12, 0, 0])}.items():
+        fs.write(k, v)
+    fs.release()
+    with pytest.raises(ValueError, match=r"raw.yaml: holds an unrectified pair .*stereoRectify"):
+        read_calibration(raw)
+
+
+def _ros(P, name):
+    return yaml.safe_dump({"image_width": 1280, "image_height": 720, "camera_name": name,
+                           "camera_matrix": {"rows": 3, "cols": 3, "data": [1400.0, 0, 640.5, 0, 1400.0, 360.25, 0, 0, 1]},
+                           "distortion_model": "plumb_bob", "distortion_coefficients": {"rows": 1, "cols": 5, "data": [0] * 5},
+                           "projection_matrix": {"rows": 3, "cols": 4, "data": P}})
+
+
+def test_ros_camera_info_pair(tmp_path):
+    left = _write(tmp_path, "left.yaml", _ros([1400.0, 0, 640.5, 0, 0, 1400.0, 360.25, 0, 0, 0, 1, 0], "left"))
+    right = _write(tmp_path, "right.yaml", _ros([1400.0, 0, 640.5, -168.0, 0, 1400.0, 360.25, 0, 0, 0, 1, 0], "right"))
+    r = read_calibration([left, right])
+    assert r.stereo.baseline_m == pytest.approx(0.12) and r.format == "ros"
+    with pytest.raises(ValueError, match="left and right swapped"):
+        read_calibration([right, left])
+    with pytest.raises(ValueError, match="give the left and the right file"):
+        read_calibration(left)
+
+
+@pytest.mark.parametrize("edit,needle", [
+    (lambda t: t.replace("P1:", "Q1:"), r"calib.txt: key P1 is missing"),
+    (lambda t: t.replace("-3.861448000000e+02", "abc"), r"calib.txt: P1 holds a value that is not a number"),
+    (lambda t: t.replace("-3.861448000000e+02", "0.0"), r"calib.txt: P1 gives baseline b = 0"),
+    (lambda t: t.replace("-3.861448000000e+02", "3.861448000000e+02"), r"calib.txt: P1 gives baseline .* left and right swapped"),
+    (lambda t: t.replace("P0: 7.188560000000e+02", "P0: -7.188560000000e+02"), r"calib.txt: P0 has focal length"),
+    (lambda t: t.replace("P1: 7.188560000000e+02 0.000000000000e+00 6.071928000000e+02 -3.861448000000e+02 "
+                         "0.000000000000e+00", "P1: 7.188560000000e+02 0.000000000000e+00 6.071928000000e+02 "
+                         "-3.861448000000e+02 2.0e-01"), r"calib.txt: P1 is not a rectified camera"),
+    (lambda t: t.replace("P1: 7.188560000000e+02 0.000000000000e+00 6.071928000000e+02 -3.861448000000e+02 "
+                         "0.000000000000e+00 7.188560000000e+02 1.852157000000e+02 0.000000000000e+00",
+                         "P1: 7.188560000000e+02 0.000000000000e+00 6.071928000000e+02 -3.861448000000e+02 "
+                         "0.000000000000e+00 7.188560000000e+02 1.852157000000e+02 3.0e+01"), r"not a rectified pair"),
+])
+def test_bad_files_name_the_file_and_key(tmp_path, edit, needle):
+    p = _write(tmp_path, "calib.txt", edit(KITTI_00))
+    with pytest.raises(ValueError, match=needle):
+        read_calibration(p)
+
+
+def test_unknown_and_missing_files(tmp_path):
+    with pytest.raises(ValueError, match="does not exist"):
+        read_calibration(tmp_path / "nope.txt")
+    with pytest.raises(ValueError, match="not a calibration format"):
+        read_calibration(_write(tmp_path, "x.txt", "hello\n"))
+
+
+def test_advise_reads_a_kitti_file(tmp_path):
+    p = _write(tmp_path, "calib.txt", KITTI_00)
+    out = subprocess.run([sys.executable, "-m", "stereo_uq", "advise", "--calibration", str(p), "--sigma-px", "0.5",
+                          "--methods", "linearised", "inverse_depth"], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    first = out.stdout.splitlines()[0]
+    assert first.startswith("rig read: f = 718.856 px, b = 0.537166 m, cx = 607.193 px") and "calib.txt" in first
+    assert "linearised" in out.stdout and "trusted up to" in out.stdout
+    bad = subprocess.run([sys.executable, "-m", "stereo_uq", "advise", "--calibration", str(p), "--focal-px", "700",
+                          "--sigma-px", "0.5"], capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "not both" in bad.stderr
+
+
+def _regime(thresholds: dict) -> pd.DataFrame:
+    """A regime table with a verdict row per method: threshold -> crossed; None -> trusted over the whole range."""
+    rows = []
+    for m, t in thresholds.items():
+        whole = t is None
+        rows.append({"method": m, "variant": "default", "criterion": "verdict", "threshold": 3.0 if whole else t,
+                     "threshold_low": 3.0 if whole else 0.95 * t, "threshold_high": 3.0 if whole else 1.05 * t,
+                     "status": "trusted over the whole range" if whole else "crossed", "range_min": 3.0})
+    return pd.DataFrame(rows)
+
+
+def test_auto_uses_the_cheapest_trusted_propagator_exactly():
+    rig = RectifiedStereo(718.856, 0.5372, 607.1928, 185.2157)
+    rng = np.random.default_rng(2)
+    Z = np.geomspace(2, 400, 600)
+    px = rig.project(np.column_stack([rng.uniform(-2, 2, 600), rng.uniform(-1, 1, 600), Z])) + rng.normal(0, 0.5, (600, 4))
+    thr = _regime({"linearised": 12.0, "unscented": 8.0, "cubature": 8.5, "second_order": 9.0, "gauss_hermite": 8.2})
+    r = triangulate_with_uncertainty(px, rig, 0.5, thresholds=thr)
+    cov = pixel_covariance(np.full(600, 0.5))
+    assert np.array_equal(r.d_over_sigma_d, rig.disparity(px) / rig.sigma_disparity(cov))
+    lin, ut = r.method == "linearised", r.method == "unscented"
+    assert lin.any() and ut.any() and (~r.trusted).any()
+    np.testing.assert_array_equal(r.d_over_sigma_d[lin & r.trusted] >= 12.0 * 1.05, True)
+    m, C = linearised(rig.triangulate, px[lin], cov[lin], jacobian=rig.jacobian)
+    assert np.array_equal(m, r.points[lin]) and np.array_equal(C, r.cov[lin])
+    m, C = unscented(rig.triangulate, px[ut], cov[ut])
+    assert np.array_equal(m, r.points[ut]) and np.array_equal(C, r.cov[ut])
+    # where nothing Cartesian is trusted the covariance is still there, and the inverse-depth Gaussian everywhere
+    untrusted = ~r.trusted & np.isfinite(r.points).all(axis=1)
+    assert untrusted.any() and np.isfinite(r.cov[untrusted]).all() and (r.d_over_sigma_d[untrusted] < 8.0 * 1.05).all()
+    np.testing.assert_allclose(r.inverse_depth_mean, rig.inverse_depth(px), rtol=1e-12, atol=1e-15)
+    assert r.inverse_depth_cov.shape == (600, 3, 3) and set(r.method) <= set(COST_ORDER) | {"undefined (disparity <= 0)"}
+    # a method name forces it; trusted says whether the criteria allow it
+    forced = triangulate_with_uncertainty(px, rig, np.diag([0.25] * 4), method="linearised", thresholds=thr)
+    defined = forced.d_over_sigma_d > 0  # linearisation needs a positive measured disparity
+    assert (forced.method[defined] == "linearised").all() and (forced.method[~defined] == "undefined (disparity <= 0)").all()
+    assert np.array_equal(forced.trusted, forced.d_over_sigma_d >= 12.6)
+    with pytest.raises(ValueError, match="method must be"):
+        triangulate_with_uncertainty(px, rig, 0.5, method="magic", thresholds=thr)
+
+
+def test_quick_sweep_thresholds_are_the_default():
+    rig = RectifiedStereo(718.856, 0.5372, 607.1928, 185.2157)
+    px = rig.project(np.array([[0.5, 0.2, 10.0], [0.5, 0.2, 150.0]]))
+    r = triangulate_with_uncertainty(px, rig, 0.5)
+    assert "quick sweep" in r.thresholds_source
+    assert r.method[0] == "linearised" and r.trusted[0] and not r.trusted[1]
+
+
+def test_one_setting_overrides_are_coerced_by_the_schema():
+    schema = yaml.safe_load((ROOT / "workflow/schemas/config.schema.yaml").read_text())
+    cfg = {"noise": {"sigma_px": "1.0"}, "montecarlo": {"samples": "200000", "estimator": "plain"},
+           "scenarios": {"x": {"sweep": "depth_m", "values": ["1.5", "2"], "set": {"depth_m": "3"}}}}
+    out = coerce_by_schema(cfg, schema)
+    assert out["noise"]["sigma_px"] == 1.0 and out["montecarlo"]["samples"] == 200000
+    assert out["scenarios"]["x"]["values"] == [1.5, 2.0] and out["scenarios"]["x"]["set"]["depth_m"] == 3.0
+    assert coerce_by_schema({"noise": {"sigma_px": "lots"}}, schema)["noise"]["sigma_px"] == "lots"  # schema names it
+
+
+def test_config_calibration(tmp_path):
+    p = _write(tmp_path, "calib.txt", KITTI_00)
+    cfg = apply_calibration({"rig": {"calibration": str(p)}})
+    assert cfg["rig"]["focal_px"] == 718.856 and cfg["rig"]["baseline_m"] == pytest.approx(0.537166, abs=1e-6)
+    with pytest.raises(ValueError, match="rig.calibration is given, so rig.baseline_m must not be"):
+        apply_calibration({"rig": {"calibration": str(p), "baseline_m": 0.5}})
+    with pytest.raises(ValueError, match="rig.calibration: .*key P1 is missing"):
+        apply_calibration({"rig": {"calibration": str(_write(tmp_path, "b.txt", KITTI_00.replace("P1:", "X1:")))}})
