@@ -56,6 +56,6 @@ workflow.localrules(*(f"figure_{name}" for name in FIGURES))
 
 
 rule all:
+    default_target: True
     input:
         all_targets(),
-    default_target: True

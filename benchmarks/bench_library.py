@@ -12,13 +12,12 @@ Run: python benchmarks/bench_library.py [--tuned] [--quick]
 """
 
 import argparse
-import sys
 import time
 import tracemalloc
 
 import numpy as np
 
-from _common import best_of, machine
+from _common import machine
 from stereo_uq import montecarlo as mc
 from stereo_uq.propagate import linearised, unscented
 from stereo_uq.scenes import pixel_covariance

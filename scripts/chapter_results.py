@@ -16,7 +16,8 @@ def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, 
     thr, _ = io.read_table(thresholds_path, "regime")
     metrics = io.load_tables(metrics_paths, "metrics")
     mc = io.load_tables(mc_paths, "montecarlo")
-    macros = key_numbers(thr, metrics, mc, settings, io.load_tables(all_metrics_paths, "metrics") if all_metrics_paths else None)
+    every = io.load_tables(all_metrics_paths, "metrics") if all_metrics_paths else None
+    macros = key_numbers(thr, metrics, mc, settings, every)
     summary = (
         "With the assumed rig ($f = \\SUQFocalPx$~px, $b = \\SUQBaselineM$~m) and pixel noise "
         "($\\sigma = \\SUQSigmaPx$~px), \\SUQSamples{} Monte Carlo samples per point are the ground truth. "

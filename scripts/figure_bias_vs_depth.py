@@ -3,7 +3,6 @@
 Inputs: results/metrics/{depth sweeps}.parquet. Outputs: report/figures/bias_vs_depth.pdf/.png.
 """
 
-import numpy as np
 
 from stereo_uq import io, plotting
 

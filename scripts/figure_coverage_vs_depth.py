@@ -22,4 +22,5 @@ def main(metrics_paths, pdf, png, trust_coverage_min, page=None):
 
 
 if "snakemake" in globals():
-    main(list(snakemake.input.metrics), snakemake.output.pdf, snakemake.output.png, snakemake.params.trust_coverage_min, page=snakemake.params.page)
+    main(list(snakemake.input.metrics), snakemake.output.pdf, snakemake.output.png, snakemake.params.trust_coverage_min,
+         page=snakemake.params.page)

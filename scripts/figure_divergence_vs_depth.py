@@ -34,4 +34,5 @@ def main(metrics_paths, pdf, png, hellinger_max, page=None):
 
 
 if "snakemake" in globals():
-    main(list(snakemake.input.metrics), snakemake.output.pdf, snakemake.output.png, snakemake.params.hellinger_max, page=snakemake.params.page)
+    main(list(snakemake.input.metrics), snakemake.output.pdf, snakemake.output.png, snakemake.params.hellinger_max,
+         page=snakemake.params.page)

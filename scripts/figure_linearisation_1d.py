@@ -22,4 +22,5 @@ def main(pdf, png, focal_px, baseline_m, sigma_px, depth_m, page=None):
 
 if "snakemake" in globals():
     p = snakemake.params
-    main(snakemake.output.pdf, snakemake.output.png, p.focal_px, p.baseline_m, p.sigma_px, p.depth_m, page=snakemake.params.page)
+    main(snakemake.output.pdf, snakemake.output.png, p.focal_px, p.baseline_m, p.sigma_px, p.depth_m,
+         page=snakemake.params.page)

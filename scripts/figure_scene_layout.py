@@ -14,7 +14,8 @@ def main(scene_paths, pdf, png, image_width_px, page=None):
     fig, ax = plotting.subplots(1, 1, aspect=0.5)
     markers = "osD^vP*X"
     for k, (name, g) in enumerate(scenes.groupby("scenario", sort=False)):
-        ax.plot(g["x_true_m"], g["z_true_m"], markers[k % len(markers)], ms=4, label=f"{name} ({g['sweep'].iloc[0]})", alpha=0.85)
+        ax.plot(g["x_true_m"], g["z_true_m"], markers[k % len(markers)], ms=4, label=f"{name} ({g['sweep'].iloc[0]})",
+                alpha=0.85)
     f, b, cx = scenes["focal_px"].iloc[0], scenes["baseline_m"].iloc[0], scenes["cx_px"].iloc[0]
     zmax = scenes["z_true_m"].max() * 1.3
     zmin = scenes["z_true_m"].min() / 1.5
@@ -34,4 +35,5 @@ def main(scene_paths, pdf, png, image_width_px, page=None):
 
 
 if "snakemake" in globals():
-    main(list(snakemake.input.scenes), snakemake.output.pdf, snakemake.output.png, snakemake.params.image_width_px, page=snakemake.params.page)
+    main(list(snakemake.input.scenes), snakemake.output.pdf, snakemake.output.png, snakemake.params.image_width_px,
+         page=snakemake.params.page)

@@ -74,7 +74,7 @@ def _fault(kind, S, k):
 def test_checked_cholesky_names_the_first_bad_matrix(rng, kind, message):
     S = random_spd(rng, 50)
     bad = _fault(kind, S, 17)
-    for name, c3 in layouts(bad).items():
+    for c3 in layouts(bad).values():
         with pytest.raises(ValueError, match=rf"cov\[{100 + 17}\] {message}"):
             checked_cholesky_cm(c3, offset=100)
 

@@ -39,7 +39,8 @@ def _decimal_ut(stereo, mu, S, alpha, beta, kappa, digits=60):
             s = sum(L[i][q] * L[j][q] for q in range(j))
             L[i][j] = (A[i][i] - s).sqrt() if i == j else (A[i][j] - s) / L[j][j]
     m0 = [D(repr(float(v))) for v in mu]
-    X = [m0] + [[m0[r] + L[r][i] for r in range(n)] for i in range(n)] + [[m0[r] - L[r][i] for r in range(n)] for i in range(n)]
+    X = ([m0] + [[m0[r] + L[r][i] for r in range(n)] for i in range(n)]
+         + [[m0[r] - L[r][i] for r in range(n)] for i in range(n)])
     f, bl, cx, cy = (D(repr(float(v))) for v in (stereo.focal_px, stereo.baseline_m, stereo.cx, stereo.cy))
 
     def tri(x):

@@ -1,7 +1,6 @@
 import numpy as np
 import pytest
 
-from stereo_uq import montecarlo as mc
 from stereo_uq.propagate import gauss_hermite, second_order
 from stereo_uq.reference import rectified_moments
 from stereo_uq.scenes import pixel_covariance

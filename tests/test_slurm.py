@@ -36,7 +36,7 @@ def slurm():
 def test_slurm_run_equals_local_run(slurm, ci_run, tmp_path):
     local = ci_run
     cluster = make_project(tmp_path / "cluster")
-    out = snakemake(cluster, "data", "--workflow-profile", "workflow/profiles/slurm", "--configfile", "config/ci.yaml",
+    snakemake(cluster, "data", "--workflow-profile", "workflow/profiles/slurm", "--configfile", "config/ci.yaml",
                     "--slurm-status-command", "squeue", "--slurm-init-seconds-before-status-checks", "2",
                     timeout=900)
     # the Monte Carlo shards really ran as SLURM jobs; local rules did not

@@ -207,7 +207,7 @@ def test_one_setting_override_and_a_calibration_file(tmp_path):
 def test_lint_has_no_findings_but_software_deployment(tmp_path):
     project = make_project(tmp_path / "p")
     out = snakemake(project, "--lint", "--configfile", "config/ci.yaml", check=False)
-    findings = [l.strip() for l in (out.stdout + out.stderr).splitlines() if l.strip().startswith("* ")]
+    findings = [line.strip() for line in (out.stdout + out.stderr).splitlines() if line.strip().startswith("* ")]
     assert findings, "lint printed nothing to check"
     assert all("conda environment or container" in f for f in findings), findings
 

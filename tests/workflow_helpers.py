@@ -26,7 +26,8 @@ def make_project(dest: Path) -> Path:
 def snakemake(project: Path, *args, check=True, timeout=600):
     proc = subprocess.run(SNAKEMAKE + list(args), cwd=project, capture_output=True, text=True, timeout=timeout)
     if check and proc.returncode != 0:
-        raise AssertionError(f"snakemake {' '.join(args)} failed ({proc.returncode}):\n{proc.stdout[-4000:]}\n{proc.stderr[-6000:]}")
+        raise AssertionError(f"snakemake {' '.join(args)} failed ({proc.returncode}):\n{proc.stdout[-4000:]}\n"
+                             f"{proc.stderr[-6000:]}")
     return proc
 
 

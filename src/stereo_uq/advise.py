@@ -221,7 +221,8 @@ def main(argv=None) -> int:
         return 2
     sd = sigma_disparity_px(args.sigma_px, args.corr_u)
     print(f"rig f = {args.focal_px:g} px, b = {args.baseline_m:g} m, sigma = {args.sigma_px:g} px "
-          f"(sigma_d = {sd:.3g} px); estimand d > {args.d_min_px:g} px (Z < {args.focal_px * args.baseline_m / args.d_min_px:.4g} m)")
+          f"(sigma_d = {sd:.3g} px); estimand d > {args.d_min_px:g} px "
+          f"(Z < {args.focal_px * args.baseline_m / args.d_min_px:.4g} m)")
     print(f"trusted while coverage >= {args.coverage_min} and Hellinger <= {args.hellinger_max}")
     for r in df.itertuples():
         if r.status == "trusted over the whole range":

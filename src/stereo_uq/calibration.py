@@ -13,7 +13,8 @@ Formats (:func:`read_calibration` detects which):
 
 For two rectified cameras with projection matrices ``P_l = K [I | t_l]`` and ``P_r = K [I | t_r]``
 (``K`` shared), the right centre relative to the left is ``t_l - t_r = K^-1 (P_l[:, 3] - P_r[:, 3])``
-and the baseline its first component: for KITTI odometry ``-P1[0, 3] / P1[0, 0]``. A pair is accepted as rectified when both matrices have the same ``K``
+and the baseline its first component: for KITTI odometry ``-P1[0, 3] / P1[0, 0]``. A pair is accepted as
+rectified when both matrices have the same ``K``
 (to 1e-6 relative), no rotation (``P[:, :3] = K``) and vertical or axial offsets of the two centres
 below 1 % of the baseline (KITTI's colour cameras sit a few millimetres off). Every problem is a
 ``ValueError`` naming the file and the key; nothing is guessed.

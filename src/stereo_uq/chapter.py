@@ -121,7 +121,8 @@ def key_numbers(thresholds: pd.DataFrame, depth_metrics: pd.DataFrame, depth_mc:
             out["SUQInverseDepthOtherCoverageMin"] = _fmt(inv["coverage"].min())
             out["SUQInverseDepthOtherCoverageMax"] = _fmt(inv["coverage"].max())
     # Sibley et al. (2005): MC depth bias over Z sigma_d^2 / d^2 where the expansion holds (d/sigma_d > 10)
-    lin = depth_metrics[(depth_metrics["method"] == depth_metrics["method"].iloc[0]) & (depth_metrics["d_over_sigma_d"] > 10)]
+    first = depth_metrics["method"] == depth_metrics["method"].iloc[0]
+    lin = depth_metrics[first & (depth_metrics["d_over_sigma_d"] > 10)]
     floor = depth_metrics.drop_duplicates(["scenario", "point_id"])
     far = floor[floor["d_over_sigma_d"] == floor["d_over_sigma_d"].min()].iloc[0]
     out["SUQFloorHellingerFar"] = _fmt(far["hellinger_exact_mc_gaussian"])

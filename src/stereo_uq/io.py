@@ -224,7 +224,8 @@ def read_table(path, table: str) -> tuple[pd.DataFrame, dict]:
     if got != table:
         raise CorruptTableError(f"{path}: expected a {table!r} table, metadata says {got or 'nothing'!r}")
     if meta.get(b"stereo_uq.schema_version", b"").decode() != SCHEMA_VERSION:
-        raise CorruptTableError(f"{path}: schema version {meta.get(b'stereo_uq.schema_version')!r}, expected {SCHEMA_VERSION}")
+        raise CorruptTableError(f"{path}: schema version {meta.get(b'stereo_uq.schema_version')!r}, "
+                                f"expected {SCHEMA_VERSION}")
     if table in SCHEMAS:
         want = pa.schema(SCHEMAS[table])
         for field in want:

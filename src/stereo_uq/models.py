@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import partial
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -124,7 +124,8 @@ class _Distorted:
         ideal = self.stereo.project(points)
         out = np.empty_like(ideal)
         for sl in (slice(0, 2), slice(2, 4)):
-            out[..., sl] = self.cam.normalised_to_pixels(distort(self.cam.pixels_to_normalised(ideal[..., sl]), self.cam.dist))
+            xy = self.cam.pixels_to_normalised(ideal[..., sl])
+            out[..., sl] = self.cam.normalised_to_pixels(distort(xy, self.cam.dist))
         return out
 
     def triangulate(self, pixels):

@@ -136,13 +136,13 @@ class BlockStats:
     mean: np.ndarray
     m2: np.ndarray
 
-    def select(self, mask_or_index) -> "BlockStats":
+    def select(self, mask_or_index) -> BlockStats:
         """A subset of blocks (columns)."""
         j = mask_or_index
         return BlockStats(self.blocks[j], self.count[:, j], self.rejected[:, j], self.mean[:, j], self.m2[:, j])
 
     @staticmethod
-    def concat(parts: list["BlockStats"]) -> "BlockStats":
+    def concat(parts: list[BlockStats]) -> BlockStats:
         """Concatenate along the block axis and sort by block index; duplicate blocks are an error."""
         blocks = np.concatenate([p.blocks for p in parts])
         order = np.argsort(blocks, kind="stable")

@@ -26,7 +26,8 @@ from . import variance_reduction as vr
 
 __all__ = [
     "setup_logging", "shard_blocks", "scene_inputs", "rig_groups", "mc_shard", "mc_merge",
-    "mc_from_tables", "loo_frame", "method_call", "propagate_points", "propagate_scene", "scene_metrics", "ut_parameter_study",
+    "mc_from_tables", "loo_frame", "method_call", "propagate_points", "propagate_scene", "scene_metrics",
+    "ut_parameter_study",
     "METHODS", "RIG_COLUMNS", "effective_estimator", "shard_table",
 ]
 

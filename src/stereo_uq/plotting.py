@@ -21,8 +21,10 @@ import numpy as np  # noqa: E402
 from .io import atomic_path  # noqa: E402
 from .labels import METHOD_LABELS, method_label, short_label  # noqa: E402,F401
 
-__all__ = ["STYLE", "METHOD_COLOURS", "METHOD_LABELS", "MC_COLOUR", "use_style", "subplots", "legend_below", "log_errorbars", "DEFAULT_PAGE", "save_figure",
-           "method_colour", "method_label", "method_linestyle", "method_marker", "METHOD_LINESTYLES", "METHOD_MARKERS", "ellipse_points", "method_series", "off_scale_handle", "edge_markers", "sweep_figure", "kl_and_coverage_figure", "HELLINGER_YLIM"]
+__all__ = ["STYLE", "METHOD_COLOURS", "METHOD_LABELS", "MC_COLOUR", "use_style", "subplots", "legend_below",
+           "log_errorbars", "DEFAULT_PAGE", "save_figure", "method_colour", "method_label", "short_label",
+           "method_linestyle", "method_marker", "METHOD_LINESTYLES", "METHOD_MARKERS", "ellipse_points", "method_series",
+           "off_scale_handle", "edge_markers", "sweep_figure", "kl_and_coverage_figure", "HELLINGER_YLIM"]
 
 STYLE = Path(__file__).with_name("stereo_uq.mplstyle")
 MC_COLOUR = "0.2"
@@ -148,7 +150,8 @@ def method_series(ax, df, x: str, y: str, yerr: str | None = None, *, scale: flo
             off |= bool(below.any() or above.any())
             shown = np.clip(v, lo, hi)
             if err is not None:
-                err = np.vstack([np.clip(np.minimum(err, shown - lo), 0, None), np.clip(np.minimum(err, hi - shown), 0, None)])
+                err = np.vstack([np.clip(np.minimum(err, shown - lo), 0, None),
+                                 np.clip(np.minimum(err, hi - shown), 0, None)])
                 err[:, below | above] = 0
             edge_markers(ax, xs[below], lo, "v", c)
             edge_markers(ax, xs[above], hi, "^", c)

@@ -99,7 +99,7 @@ def resolve_points(name: str, scenario: dict, config: dict) -> pd.DataFrame:
     return df
 
 
-def model_of(row) -> "object":
+def model_of(row) -> object:
     """The :class:`~stereo_uq.models.Model` of one scene row (a mapping or pandas row)."""
     return build_model(
         row["geometry"], row["focal_px"], row["baseline_m"], row["cx_px"], row["cy_px"],
@@ -140,7 +140,8 @@ def build_scene(name: str, config: dict) -> pd.DataFrame:
             pix = model.project(X)[0]
         except ValueError as exc:
             raise ValueError(f"{where} is behind a camera: {exc}") from None
-        if not (np.all(pix[[0, 2]] >= 0) and np.all(pix[[0, 2]] < W) and np.all(pix[[1, 3]] >= 0) and np.all(pix[[1, 3]] < H)):
+        u, v = pix[[0, 2]], pix[[1, 3]]
+        if not (np.all(u >= 0) and np.all(u < W) and np.all(v >= 0) and np.all(v < H)):
             raise ValueError(
                 f"{where} projects outside the {W}x{H} image at (uL, vL, uR, vR) = {np.round(pix, 1).tolist()}"
             )

@@ -10,7 +10,7 @@ import html
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 import pandas as pd
@@ -32,7 +32,7 @@ def machine_description() -> str:
     cpu = platform.processor() or platform.machine()
     try:
         with open("/proc/cpuinfo") as fh:
-            cpu = next((l.split(":", 1)[1].strip() for l in fh if l.startswith("model name")), cpu)
+            cpu = next((line.split(":", 1)[1].strip() for line in fh if line.startswith("model name")), cpu)
     except OSError:
         pass
     return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}"
@@ -51,11 +51,14 @@ def setup_table(config: dict) -> pd.DataFrame:
         ("rig", "baseline", r["baseline_m"], "m", "KITTI-like rectified rig"),
         ("rig", "principal point cx", r["cx"], "px", "KITTI-like rectified rig"),
         ("rig", "principal point cy", r["cy"], "px", "KITTI-like rectified rig"),
-        ("rig", "image size", f"{r['image_width_px']} x {r['image_height_px']}", "px", "KITTI image size; points must project inside"),
+        ("rig", "image size", f"{r['image_width_px']} x {r['image_height_px']}", "px",
+         "KITTI image size; points must project inside"),
         ("rig", "lens distortion (k1,k2,p1,p2,k3)", ", ".join(f"{v:g}" for v in r["distortion"]), "-",
-         "used only by the distorted and verged geometries (KITTI raw camera 00 lens); rectified images are distortion-free"),
+         "used only by the distorted and verged geometries (KITTI raw camera 00 lens); rectified images are "
+         "distortion-free"),
         ("rig", "vergence (total toe-in)", r["vergence_deg"], "deg", "used only by the verged geometries"),
-        ("noise", "pixel noise std", n["sigma_px"], "px", "typical sub-pixel matcher error; image noise only (chapter footnote 1)"),
+        ("noise", "pixel noise std", n["sigma_px"], "px",
+         "typical sub-pixel matcher error; image noise only (chapter footnote 1)"),
         ("noise", "uL-uR correlation", n["corr_u"], "-", "independent matching errors"),
         ("noise", "vL-vR correlation", n["corr_v"], "-", "independent matching errors"),
         ("point", "default depth", d["depth_m"], "m", "mid-range of a driving scene"),
@@ -67,7 +70,8 @@ def setup_table(config: dict) -> pd.DataFrame:
          f"f b / d_min = {r['focal_px'] * r['baseline_m'] / config['estimand']['d_min_px']:.4g} m (about ten times "
          "the deepest point swept), removes a small counted fraction of samples (rejected_fraction per point) and "
          "bounds every moment so that the Monte Carlo standard errors are honest at the trust boundary"),
-        ("estimand", "d_min values of the sensitivity table", ", ".join(f"{v:g}" for v in config["estimand"]["sensitivity_d_min_px"]),
+        ("estimand", "d_min values of the sensitivity table",
+         ", ".join(f"{v:g}" for v in config["estimand"]["sensitivity_d_min_px"]),
          "px", "how far the thresholds move with the estimand"),
         ("Monte Carlo", "samples per point", m["samples"], "-", "MC standard error well below the effects measured"),
         ("Monte Carlo", "block size", m["block_size"], "samples", "seeding unit; bounds memory"),
@@ -97,7 +101,8 @@ def setup_table(config: dict) -> pd.DataFrame:
         extra = ", ".join(f"{k} = {x:g}" for k, x in sc.get("set", {}).items())
         if "samples" in sc:
             extra = (extra + ", " if extra else "") + f"{sc['samples']} MC samples per point"
-        rows.append((f"scenario {name}", f"sweep of {sc['sweep']}", desc, "-", (extra + "; " if extra else "") + sc.get("geometry", "rectified")))
+        why = (extra + "; " if extra else "") + sc.get("geometry", "rectified")
+        rows.append((f"scenario {name}", f"sweep of {sc['sweep']}", desc, "-", why))
     return pd.DataFrame(rows, columns=["group", "parameter", "value", "unit", "why (assumption)"]).astype({"value": str})
 
 
@@ -205,7 +210,8 @@ def render_table(df: pd.DataFrame, columns: list[Column], caption: str, label: s
         body.append(" & ".join(c.cell(r, True) for c in columns) + r" \\")
     cap = caption + (" " + note if note else "")
     if long:
-        tex = [f"\\begin{{longtable}}{{{spec}}}", f"\\caption{{{cap}}}\\label{{{label}}}\\\\", r"\toprule", head, r"\midrule",
+        tex = [f"\\begin{{longtable}}{{{spec}}}", f"\\caption{{{cap}}}\\label{{{label}}}\\\\", r"\toprule", head,
+               r"\midrule",
                r"\endfirsthead", r"\toprule", head, r"\midrule", r"\endhead", r"\bottomrule", r"\endlastfoot",
                *body, r"\end{longtable}"]
     else:
@@ -314,7 +320,8 @@ def regime_view(df: pd.DataFrame):
     cols = [Column("Criterion", "Criterion", _text("criterion_shown"), "l"),
             Column("Limit", "Limit", lambda r, latex: "" if not np.isfinite(r["limit"]) else
                    (f"${r['limit']:g}$" if latex else f"{r['limit']:g}")),
-            Column(r"$d/\sigma_d$ [interval]", "d/sigma_d [interval]", lambda r, latex: _threshold_cells(r, latex, "threshold")),
+            Column(r"$d/\sigma_d$ [interval]", "d/sigma_d [interval]",
+                   lambda r, latex: _threshold_cells(r, latex, "threshold")),
             Column(r"Depth [m] [interval]", "Depth [m] [interval]", lambda r, latex: _threshold_cells(r, latex, "depth_m")),
             Column("Status", "Status", _text("status_shown"), "l")]
     return shown, cols, "group_tex"
@@ -333,7 +340,8 @@ def sensitivity_view(df: pd.DataFrame, focal_px: float, baseline_m: float):
     v = v.assign(kl_threshold=[kl.loc[(r.d_min_px, r.method), "threshold"] for r in v.itertuples()],
                  kl_status=[kl.loc[(r.d_min_px, r.method), "status"] for r in v.itertuples()],
                  binding=[role.split(": ")[-1] for role in v["role"]])
-    g_tex = [f"$d_{{\\min}} = {number(r.d_min_px, 3)[1:-1]}$ px ($Z < {number(focal_px * baseline_m / r.d_min_px, 3)[1:-1]}$ m); "
+    g_tex = [f"$d_{{\\min}} = {number(r.d_min_px, 3)[1:-1]}$ px "
+             f"($Z < {number(focal_px * baseline_m / r.d_min_px, 3)[1:-1]}$ m); "
              f"at most {number(100 * r.removed_fraction_max, 2)[1:-1]}\\,\\% of the samples removed" for r in v.itertuples()]
     g_html = [f"d_min = {r.d_min_px:g} px; at most {100 * r.removed_fraction_max:.2g} % removed" for r in v.itertuples()]
     shown = v.assign(group_tex=g_tex, group_tex_html=g_html)

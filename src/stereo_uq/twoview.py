@@ -77,14 +77,14 @@ class TwoViewRig:
 
     # ------------------------------------------------------------ constructors
     @classmethod
-    def from_rectified(cls, stereo: RectifiedStereo) -> "TwoViewRig":
+    def from_rectified(cls, stereo: RectifiedStereo) -> TwoViewRig:
         """The general form of a :class:`RectifiedStereo` (same frame, same pixels)."""
         cam = PinholeCamera(stereo.focal_px, stereo.focal_px, stereo.cx, stereo.cy)
         return cls(cam, cam, np.eye(3), np.zeros(3), np.eye(3), np.array([-stereo.baseline_m, 0.0, 0.0]))
 
     @classmethod
     def verged(cls, camera: PinholeCamera, baseline_m: float, vergence_deg: float,
-               right_camera: PinholeCamera | None = None) -> "TwoViewRig":
+               right_camera: PinholeCamera | None = None) -> TwoViewRig:
         """A symmetric toed-in pair.
 
         The left centre is at the origin, the right at ``(b, 0, 0)``; each optical

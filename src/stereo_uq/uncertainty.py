@@ -142,7 +142,8 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
         for m in reversed(COST_ORDER):  # the cheapest trusted method wins
             choice[trust[m]] = m
         trusted = choice != ""
-        robust = min(COST_ORDER, key=lambda m: thr[(thr["method"] == m) & (thr["criterion"] == "verdict")]["threshold"].iloc[0])
+        verdict = thr[thr["criterion"] == "verdict"].set_index("method")["threshold"]
+        robust = min(COST_ORDER, key=lambda m: verdict[m])
         choice[~trusted] = robust
     else:
         choice, trusted = np.full(N, method, dtype=object), trust[method]

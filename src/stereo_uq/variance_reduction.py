@@ -65,7 +65,7 @@ class CVStats:
     u2: np.ndarray
 
     @staticmethod
-    def concat(parts: list["CVStats"]) -> "CVStats":
+    def concat(parts: list[CVStats]) -> CVStats:
         """Concatenate along the block axis, sorted by block; duplicate blocks are an error."""
         blocks = np.concatenate([p.blocks for p in parts])
         order = np.argsort(blocks, kind="stable")

@@ -35,12 +35,14 @@ def canonical(obj):
 
 def scenario_config(wildcards):
     """Everything that determines a scene: the scenario and the shared rig/noise/defaults."""
-    return canonical({
-        "scenario": config["scenarios"][wildcards.scenario],
-        "rig": config["rig"],
-        "noise": config["noise"],
-        "defaults": config["defaults"],
-    })
+    return canonical(
+        {
+            "scenario": config["scenarios"][wildcards.scenario],
+            "rig": config["rig"],
+            "noise": config["noise"],
+            "defaults": config["defaults"],
+        }
+    )
 
 
 def method_params(wildcards):
@@ -109,8 +111,12 @@ def regime_inputs():
 
 
 def rectified_metrics():
-    return expand("results/metrics/{scenario}.parquet",
-                  scenario=[s for s in SCENARIOS if config["scenarios"][s].get("geometry", "rectified") == "rectified"])
+    return expand(
+        "results/metrics/{scenario}.parquet",
+        scenario=[s for s in SCENARIOS if config["scenarios"][s].get("geometry", "rectified") == "rectified"],
+    )
+
+
 #: The report's page: figures are drawn at this text width and font size.
 PAGE = {"text_width_pt": config["report"]["text_width_pt"], "font_size_pt": config["report"]["font_size_pt"]}
 
@@ -125,29 +131,52 @@ ILLUSTRATION = dict(
 FIGURES = {
     "linearisation_1d": ({}, ILLUSTRATION, "1 Propagation in one dimension"),
     "unscented_1d": ({}, canonical(dict(ILLUSTRATION, **config["methods"]["unscented"])), "1 Propagation in one dimension"),
-    "scene_layout": ({"scenes": expand("results/scenes/{scenario}.parquet", scenario=SCENARIOS)},
-                     {"image_width_px": config["rig"]["image_width_px"]}, "2 Scenes"),
-    "ellipses_topview": ({"scene": f"results/scenes/{RECTIFIED_DEPTH[0]}.parquet",
-                          "moments": f"results/montecarlo/{RECTIFIED_DEPTH[0]}.parquet",
-                          "propagated": expand("results/propagated/{s}/{m}.parquet", s=RECTIFIED_DEPTH[0], m=METHODS)}
-                         if RECTIFIED_DEPTH else None,
-                         {"seed": config["seed"], "block_size": config["montecarlo"]["block_size"],
-                          "level": config["metrics"]["coverage_level"]}, "3 Depth"),
+    "scene_layout": (
+        {"scenes": expand("results/scenes/{scenario}.parquet", scenario=SCENARIOS)},
+        {"image_width_px": config["rig"]["image_width_px"]},
+        "2 Scenes",
+    ),
+    "ellipses_topview": (
+        (
+            {
+                "scene": f"results/scenes/{RECTIFIED_DEPTH[0]}.parquet",
+                "moments": f"results/montecarlo/{RECTIFIED_DEPTH[0]}.parquet",
+                "propagated": expand("results/propagated/{s}/{m}.parquet", s=RECTIFIED_DEPTH[0], m=METHODS),
+            }
+            if RECTIFIED_DEPTH
+            else None
+        ),
+        {
+            "seed": config["seed"],
+            "block_size": config["montecarlo"]["block_size"],
+            "level": config["metrics"]["coverage_level"],
+        },
+        "3 Depth",
+    ),
     "bias_vs_depth": ({"metrics": regime_inputs()}, {}, "3 Depth"),
     "covariance_error_vs_depth": ({"metrics": regime_inputs()}, {}, "3 Depth"),
-    "divergence_vs_depth": ({"metrics": regime_inputs()},
-                            {"hellinger_max": config["metrics"]["trust_hellinger_max"]}, "3 Depth"),
-    "coverage_vs_depth": ({"metrics": regime_inputs()},
-                          {"trust_coverage_min": config["metrics"]["trust_coverage_min"]}, "3 Depth"),
+    "divergence_vs_depth": (
+        {"metrics": regime_inputs()},
+        {"hellinger_max": config["metrics"]["trust_hellinger_max"]},
+        "3 Depth",
+    ),
+    "coverage_vs_depth": (
+        {"metrics": regime_inputs()},
+        {"trust_coverage_min": config["metrics"]["trust_coverage_min"]},
+        "3 Depth",
+    ),
     "error_vs_noise": ({"metrics": metrics_of("sigma_px")}, {}, "4 Noise and rig"),
     "error_vs_baseline": ({"metrics": metrics_of("baseline_m")}, {}, "4 Noise and rig"),
-    "regime_map": ({"metrics": rectified_metrics(), "thresholds": "results/regime/thresholds.parquet"}
-                   if RECTIFIED_DEPTH else None,
-                   {"coverage_min": config["metrics"]["trust_coverage_min"],
-                    "hellinger_max": config["metrics"]["trust_hellinger_max"]},
-                   "5 Regime map"),
-    "ut_parameters": ({"study": expand("results/ut_parameters/{scenario}.parquet", scenario=RECTIFIED_DEPTH)},
-                      {}, "6 UT parameters"),
+    "regime_map": (
+        {"metrics": rectified_metrics(), "thresholds": "results/regime/thresholds.parquet"} if RECTIFIED_DEPTH else None,
+        {"coverage_min": config["metrics"]["trust_coverage_min"], "hellinger_max": config["metrics"]["trust_hellinger_max"]},
+        "5 Regime map",
+    ),
+    "ut_parameters": (
+        {"study": expand("results/ut_parameters/{scenario}.parquet", scenario=RECTIFIED_DEPTH)},
+        {},
+        "6 UT parameters",
+    ),
 }
 FIGURES = {k: v for k, v in FIGURES.items() if v[0] is not None and all(v[0].values())}
 
@@ -175,9 +204,11 @@ def pdf_targets():
     if not RECTIFIED_DEPTH:
         return []
     if shutil.which("pdflatex") is None:
-        print("note: pdflatex is not on the PATH, so report/chapter3.pdf is not built; install TeX Live "
-              "(Debian: texlive-latex-base texlive-latex-recommended), then run `snakemake --cores 2 chapter`",
-              file=sys.stderr)
+        print(
+            "note: pdflatex is not on the PATH, so report/chapter3.pdf is not built; install TeX Live "
+            "(Debian: texlive-latex-base texlive-latex-recommended), then run `snakemake --cores 2 chapter`",
+            file=sys.stderr,
+        )
         return []
     return ["report/chapter3.pdf"]
 

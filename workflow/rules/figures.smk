@@ -26,9 +26,9 @@ for _name, (_inputs, _params, _category) in FIGURES.items():
             mem_mb=1000,
             runtime=5,
         params:
+            **_params,
             figure=_name,  # bound now; `script:` is resolved per job, after the loop has moved on
             page=PAGE,
-            **_params,
         script:
             "../../scripts/figure_{params.figure}.py"
 
@@ -191,17 +191,19 @@ rule chapter_results:
         figures=list(FIGURES),
         captions={n: open(workflow.source_path(f"../report/{n}.rst")).read() for n in FIGURES},
         tables=table_names(),
-        settings=canonical(dict(
-            focal_px=config["rig"]["focal_px"],
-            baseline_m=config["rig"]["baseline_m"],
-            sigma_px=config["noise"]["sigma_px"],
-            samples=config["montecarlo"]["samples"],
-            coverage_level=config["metrics"]["coverage_level"],
-            coverage_min=config["metrics"]["trust_coverage_min"],
-            kl_max=config["metrics"]["trust_kl_max"],
-            hellinger_max=config["metrics"]["trust_hellinger_max"],
-            d_min_px=config["estimand"]["d_min_px"],
-        )),
+        settings=canonical(
+            dict(
+                focal_px=config["rig"]["focal_px"],
+                baseline_m=config["rig"]["baseline_m"],
+                sigma_px=config["noise"]["sigma_px"],
+                samples=config["montecarlo"]["samples"],
+                coverage_level=config["metrics"]["coverage_level"],
+                coverage_min=config["metrics"]["trust_coverage_min"],
+                kl_max=config["metrics"]["trust_kl_max"],
+                hellinger_max=config["metrics"]["trust_hellinger_max"],
+                d_min_px=config["estimand"]["d_min_px"],
+            )
+        ),
         config=canonical({k: v for k, v in config.items() if k != "testing"}),
     script:
         "../../scripts/chapter_results.py"
