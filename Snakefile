@@ -50,6 +50,7 @@ localrules:
     table_estimand_sensitivity,
     chapter_results,
     chapter,
+    provenance_config,
 
 
 workflow.localrules(*(f"figure_{name}" for name in FIGURES))

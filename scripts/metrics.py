@@ -9,7 +9,7 @@ from stereo_uq.pipeline import scene_metrics, setup_logging
 
 
 def main(scene_path, moments_path, groups_path, propagated_paths, out_path, seed, samples, block_size,
-         coverage_samples, coverage_level, d_min_px, log_path=None):
+         coverage_samples, coverage_level, d_min_px, log_path=None, run_config=None):
     log = setup_logging(log_path)
     scene, _ = io.read_table(scene_path, "scene")
     moments, _ = io.read_table(moments_path, "montecarlo")
@@ -19,7 +19,7 @@ def main(scene_path, moments_path, groups_path, propagated_paths, out_path, seed
                        d_min_px)
     params = dict(seed=seed, samples=samples, block_size=block_size, coverage_samples=coverage_samples,
                   coverage_level=coverage_level, d_min_px=d_min_px)
-    io.write_table(df, out_path, "metrics", io.provenance(params))
+    io.write_table(df, out_path, "metrics", io.provenance(run_config=run_config, params=params))
     for (method, variant), g in df.groupby(["method", "variant"]):
         log.info("%s/%s: median KL(MC||method) %.3g nats, min coverage %.3f", method, variant,
                  g["kl_mc_method_nats"].median(), g["coverage"].min())
@@ -29,4 +29,4 @@ if "snakemake" in globals():
     p = snakemake.params
     main(snakemake.input.scene, snakemake.input.moments, snakemake.input.groups, list(snakemake.input.propagated),
          snakemake.output.metrics, p.seed, p.samples, p.block_size, p.coverage_samples, p.coverage_level,
-         p.d_min_px, snakemake.log[0])
+         p.d_min_px, snakemake.log[0], run_config=snakemake.config)

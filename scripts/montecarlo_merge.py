@@ -12,15 +12,15 @@ from stereo_uq.pipeline import mc_merge, setup_logging, shard_table
 
 
 def main(shard_paths, scene_path, moments_path, groups_path, samples, block_size, groups, unstable_rel_se,
-         estimator="plain", d_min_px=None, log_path=None):
+         estimator="plain", d_min_px=None, log_path=None, run_config=None):
     log = setup_logging(log_path)
     shards = [io.read_table(p, shard_table(estimator))[0] for p in shard_paths]
     scene, _ = io.read_table(scene_path, "scene")
     moments, grp = mc_merge(shards, samples, block_size, groups, unstable_rel_se, estimator, scene, d_min_px)
     params = dict(samples=samples, block_size=block_size, groups=groups, unstable_rel_se=unstable_rel_se,
                   estimator=estimator, d_min_px=d_min_px)
-    io.write_table(grp, groups_path, "mc_groups", io.provenance(params))
-    io.write_table(moments, moments_path, "montecarlo", io.provenance(params))
+    io.write_table(grp, groups_path, "mc_groups", io.provenance(run_config=run_config, params=params))
+    io.write_table(moments, moments_path, "montecarlo", io.provenance(run_config=run_config, params=params))
     log.info("merged %d shards: %d points, %d flagged unstable, max rejected fraction %.3g",
              len(shards), len(moments), int(moments["moments_unstable"].sum()), moments["rejected_fraction"].max())
     for r in moments.itertuples():
@@ -31,4 +31,5 @@ def main(shard_paths, scene_path, moments_path, groups_path, samples, block_size
 if "snakemake" in globals():
     p = snakemake.params
     main(list(snakemake.input.shards), snakemake.input.scene, snakemake.output.moments, snakemake.output.groups,
-         p.samples, p.block_size, p.groups, p.unstable_rel_se, p.estimator, p.d_min_px, snakemake.log[0])
+         p.samples, p.block_size, p.groups, p.unstable_rel_se, p.estimator, p.d_min_px, snakemake.log[0],
+         run_config=snakemake.config)

@@ -11,7 +11,7 @@ from stereo_uq.pipeline import mc_shard, setup_logging, shard_table
 
 
 def main(scene_path, out_path, shard, seed, samples, block_size, shards, d_min_px, estimator="plain", fail=False,
-         log_path=None):
+         log_path=None, run_config=None):
     log = setup_logging(log_path)
     scene, _ = io.read_table(scene_path, "scene")
     if fail:
@@ -22,11 +22,11 @@ def main(scene_path, out_path, shard, seed, samples, block_size, shards, d_min_p
     df = mc_shard(scene, seed, samples, block_size, shards, shard, d_min_px, estimator)
     params = dict(seed=seed, samples=samples, block_size=block_size, shards=shards, shard=shard, d_min_px=d_min_px,
                   estimator=estimator)
-    io.write_table(df, out_path, shard_table(estimator), io.provenance(params, **params))
+    io.write_table(df, out_path, shard_table(estimator), io.provenance(run_config=run_config, params=params, **params))
     log.info("wrote %s (%d rows)", out_path, len(df))
 
 
 if "snakemake" in globals():
     p = snakemake.params
     main(snakemake.input.scene, snakemake.output.shard, int(snakemake.wildcards.shard), p.seed, p.samples,
-         p.block_size, p.shards, p.d_min_px, p.estimator, p.fail, snakemake.log[0])
+         p.block_size, p.shards, p.d_min_px, p.estimator, p.fail, snakemake.log[0], run_config=snakemake.config)

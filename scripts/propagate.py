@@ -9,14 +9,15 @@ from stereo_uq import io
 from stereo_uq.pipeline import propagate_scene, setup_logging
 
 
-def main(scene_path, out_path, method, method_params, log_path=None):
+def main(scene_path, out_path, method, method_params, log_path=None, run_config=None):
     log = setup_logging(log_path)
     scene, _ = io.read_table(scene_path, "scene")
     df = propagate_scene(scene, method, dict(method_params))
-    io.write_table(df, out_path, "propagated", io.provenance({"method": method, **method_params}))
+    prov = io.provenance(run_config=run_config, params={"method": method, **method_params})
+    io.write_table(df, out_path, "propagated", prov)
     log.info("%s on %d points: %.3g us per point", method, len(df), 1e6 * df["seconds_per_point"].mean())
 
 
 if "snakemake" in globals():
     main(snakemake.input.scene, snakemake.output.propagated, snakemake.params.method,
-         snakemake.params.method_params, snakemake.log[0])
+         snakemake.params.method_params, snakemake.log[0], run_config=snakemake.config)

@@ -10,10 +10,10 @@ from stereo_uq.pipeline import setup_logging
 from stereo_uq.regime import regime_table
 
 
-def main(metrics_paths, out_path, limits, rig, log_path=None):
+def main(metrics_paths, out_path, limits, rig, log_path=None, run_config=None):
     log = setup_logging(log_path)
     df = regime_table(io.load_tables(metrics_paths, "metrics"), limits, **rig)
-    io.write_table(df, out_path, "regime", io.provenance({"limits": limits, "rig": rig}))
+    io.write_table(df, out_path, "regime", io.provenance(run_config=run_config, params={"limits": limits, "rig": rig}))
     for r in df.itertuples():
         log.info("%s %s: d/sigma_d* = %.3g [%.3g, %.3g] (%s)", r.method, r.criterion, r.threshold,
                  r.threshold_low, r.threshold_high, r.status)
@@ -21,4 +21,5 @@ def main(metrics_paths, out_path, limits, rig, log_path=None):
 
 if "snakemake" in globals():
     p = snakemake.params
-    main(list(snakemake.input.metrics), snakemake.output.thresholds, dict(p.limits), dict(p.rig), snakemake.log[0])
+    main(list(snakemake.input.metrics), snakemake.output.thresholds, dict(p.limits), dict(p.rig), snakemake.log[0],
+         run_config=snakemake.config)

@@ -68,7 +68,26 @@ def test_outputs_are_sane(ci_run):
     assert (prop["valid"] == (prop["failure"] == "")).all()
     meta = __import__("pyarrow.parquet", fromlist=["x"]).read_schema(ci_run / "results/montecarlo/depth.parquet").metadata
     prov = __import__("json").loads(meta[b"stereo_uq.provenance"])
-    assert prov["package_versions"]["numpy"] == np.__version__ and "config_hash" in prov
+    assert prov["package_versions"]["numpy"] == np.__version__ and "params_hash" in prov
+
+
+def test_every_results_table_records_the_same_config_sha256_and_seed(ci_run):
+    import json
+
+    import pyarrow.parquet as pq
+
+    from stereo_uq.io import config_sha256
+
+    tables = sorted((ci_run / "results").rglob("*.parquet"))
+    assert len(tables) > 30
+    provs = [json.loads(pq.read_schema(p).metadata[b"stereo_uq.provenance"]) for p in tables]
+    shas = {p.get("config_sha256") for p in provs}
+    assert len(shas) == 1 and None not in shas, shas
+    assert {p.get("seed") for p in provs} == {_load_ci()["seed"]}
+    (sha,) = shas
+    record = json.loads((ci_run / "results" / "provenance" / f"config-{sha[:16]}.json").read_text())
+    assert record["config_sha256"] == sha == config_sha256(record["config"])
+    assert record["config"]["montecarlo"] == {**_load_ci()["montecarlo"], **record["config"]["montecarlo"]}
 
 
 def test_monte_carlo_agrees_with_the_reference_at_every_rectified_point(ci_run):

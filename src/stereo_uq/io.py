@@ -35,6 +35,8 @@ __all__ = [
     "write_table",
     "read_table",
     "config_hash",
+    "config_sha256",
+    "effective_config",
     "package_versions",
     "provenance",
     "cov_to_columns",
@@ -156,12 +158,29 @@ def config_hash(config: dict) -> str:
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
-def provenance(config: dict | None = None, **extra) -> dict:
-    """Provenance record: config hash, seed, package versions, and ``extra``."""
+def effective_config(config: dict) -> dict:
+    """The config a run used, as recorded: everything but the test-suite's fault injection (``testing``)."""
+    return {k: v for k, v in config.items() if k != "testing"}
+
+
+def config_sha256(config: dict) -> str:
+    """SHA-256 (64 hex digits) of the canonical JSON of the effective config (:func:`effective_config`);
+    ``results/provenance/config-<first 16 digits>.json`` holds that config."""
+    blob = json.dumps(effective_config(config), sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
+def provenance(params: dict | None = None, run_config: dict | None = None, **extra) -> dict:
+    """Provenance record of a table: package versions; with ``run_config`` (a rule script's
+    ``snakemake.config``) the ``config_sha256`` of the whole effective config and the root ``seed``;
+    ``params_hash`` of the writer's own parameters; and ``extra``."""
     rec = {"package_versions": package_versions()}
-    if config is not None:
-        rec["config_hash"] = config_hash(config)
-        rec["seed"] = config.get("seed")
+    if params is not None:
+        rec["params_hash"] = config_hash(params)
+        rec["seed"] = params.get("seed")
+    if run_config is not None:
+        rec["config_sha256"] = config_sha256(run_config)
+        rec["seed"] = run_config.get("seed")
     rec.update(extra)
     return rec
 

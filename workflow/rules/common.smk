@@ -5,6 +5,7 @@ import sys
 from snakemake.exceptions import WorkflowError
 
 from stereo_uq.configcheck import check_config
+from stereo_uq.io import config_sha256, effective_config
 from stereo_uq.pipeline import effective_estimator
 
 try:
@@ -13,6 +14,9 @@ except ValueError as exc:
     raise WorkflowError(f"invalid config: {exc}")
 
 SCENARIOS = list(config["scenarios"])
+#: The effective config's SHA-256: every results table records it; the config itself is written once here.
+CONFIG_SHA256 = config_sha256(config)
+PROVENANCE_CONFIG = f"results/provenance/config-{CONFIG_SHA256[:16]}.json"
 SHARDS = list(range(config["montecarlo"]["shards"]))
 METHODS = list(config["methods"]["enabled"])
 
@@ -94,7 +98,7 @@ def propagated(wildcards):
 
 
 def data_targets():
-    return expand("results/metrics/{scenario}.parquet", scenario=SCENARIOS)
+    return expand("results/metrics/{scenario}.parquet", scenario=SCENARIOS) + [PROVENANCE_CONFIG]
 
 
 def metrics_of(*sweeps):

@@ -1,3 +1,21 @@
+rule provenance_config:
+    output:
+        config=PROVENANCE_CONFIG,
+    log:
+        "logs/provenance_config.log",
+    benchmark:
+        "results/benchmarks/provenance_config.tsv"
+    threads: 1
+    resources:
+        mem_mb=200,
+        runtime=1,
+    params:
+        config=canonical(effective_config(config)),
+        sha256=CONFIG_SHA256,
+    script:
+        "../../scripts/provenance_config.py"
+
+
 rule scenes:
     output:
         scene="results/scenes/{scenario}.parquet",
