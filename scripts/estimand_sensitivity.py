@@ -6,7 +6,7 @@ d_min). Output: results/regime/estimand_sensitivity.parquet (table `estimand_sen
 
 from stereo_uq import io
 from stereo_uq.advise import estimand_sensitivity
-from stereo_uq.pipeline import setup_logging
+from stereo_uq.joblog import setup_logging
 
 
 def main(out_path, d_min_px, samples, seed, limits, rig, methods, level, log_path=None, run_config=None):

@@ -10,7 +10,7 @@ from scipy import stats
 
 from stereo_uq import io, plotting
 from stereo_uq.montecarlo import draw_block
-from stereo_uq.pipeline import rig_groups, scene_inputs
+from stereo_uq.scenes import rig_groups, scene_inputs
 from stereo_uq.scenes import scenario_key
 
 N_SHOW = 4000

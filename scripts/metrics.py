@@ -5,7 +5,8 @@ Output: results/metrics/{scenario}.parquet (table `metrics`).
 """
 
 from stereo_uq import io
-from stereo_uq.pipeline import scene_metrics, setup_logging
+from stereo_uq.joblog import setup_logging
+from stereo_uq.pipeline import scene_metrics
 
 
 def main(scene_path, moments_path, groups_path, propagated_paths, out_path, seed, samples, block_size,

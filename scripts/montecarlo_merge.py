@@ -8,7 +8,8 @@ results/montecarlo/{scenario}/groups.parquet (table `mc_groups`: jackknife group
 """
 
 from stereo_uq import io
-from stereo_uq.pipeline import mc_merge, setup_logging, shard_table
+from stereo_uq.joblog import setup_logging
+from stereo_uq.pipeline import mc_merge, shard_table
 
 
 def main(shard_paths, scene_path, moments_path, groups_path, samples, block_size, groups, unstable_rel_se,

@@ -7,7 +7,8 @@ estimand d > d_min_px (samples outside it are rejected and counted).
 """
 
 from stereo_uq import io
-from stereo_uq.pipeline import mc_shard, setup_logging, shard_table
+from stereo_uq.joblog import setup_logging
+from stereo_uq.pipeline import mc_shard, shard_table
 
 
 def main(scene_path, out_path, shard, seed, samples, block_size, shards, d_min_px, estimator="plain", fail=False,

@@ -6,7 +6,8 @@ covariance, seconds per point).
 """
 
 from stereo_uq import io
-from stereo_uq.pipeline import propagate_scene, setup_logging
+from stereo_uq.joblog import setup_logging
+from stereo_uq.pipeline import propagate_scene
 
 
 def main(scene_path, out_path, method, method_params, log_path=None, run_config=None):

@@ -6,7 +6,7 @@ depths they correspond to on the configured rig).
 """
 
 from stereo_uq import io
-from stereo_uq.pipeline import setup_logging
+from stereo_uq.joblog import setup_logging
 from stereo_uq.regime import regime_table
 
 

@@ -5,7 +5,7 @@ Inputs: none (config only). Output: results/scenes/{scenario}.parquet
 """
 
 from stereo_uq import io
-from stereo_uq.pipeline import setup_logging
+from stereo_uq.joblog import setup_logging
 from stereo_uq.scenes import build_scene
 
 

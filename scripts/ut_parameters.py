@@ -5,7 +5,8 @@ Inputs: the scene, MC moments and groups. Output: results/ut_parameters/{scenari
 """
 
 from stereo_uq import io
-from stereo_uq.pipeline import setup_logging, ut_parameter_study
+from stereo_uq.joblog import setup_logging
+from stereo_uq.pipeline import ut_parameter_study
 
 
 def main(scene_path, moments_path, groups_path, out_path, alpha, beta, kappa, log_path=None, run_config=None):

@@ -24,10 +24,12 @@ def _mc_frame(n=3):
 def test_round_trip_with_provenance(tmp_path):
     df = _mc_frame()
     p = tmp_path / "a" / "shard.parquet"
-    io.write_table(df, p, "mc_shard", io.provenance(CONFIG, shard=0))
+    io.write_table(df, p, "mc_shard", io.provenance({"block": 4}, run_config=CONFIG, shard=0))
     back, prov = io.read_table(p, "mc_shard")
     pd.testing.assert_frame_equal(back, df)
-    assert prov["config_hash"] == io.config_hash(CONFIG) and prov["seed"] == 1 and prov["shard"] == 0
+    assert prov["params_hash"] == io.config_hash({"block": 4}) and prov["seed"] == 1 and prov["shard"] == 0
+    assert prov["config_sha256"] == io.config_sha256(CONFIG) and len(prov["config_sha256"]) == 64
+    assert io.config_sha256({**CONFIG, "testing": {"fail_shard": 1}}) == prov["config_sha256"]  # not part of a run's config
     assert prov["package_versions"]["numpy"] == np.__version__
     assert [f.name for f in p.parent.iterdir()] == ["shard.parquet"]  # no temp file left
 

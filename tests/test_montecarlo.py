@@ -5,6 +5,7 @@ import pytest
 from scipy import stats
 
 from stereo_uq import montecarlo as mc
+from stereo_uq.adaptive import adaptive_moments
 from stereo_uq.scenes import pixel_covariance
 
 
@@ -129,8 +130,8 @@ def test_adaptive_stops_within_tolerance_and_is_reproducible(stereo):
     mu2, S2, _ = _point(stereo, 6)
     m = np.vstack([mu, mu2])
     C = np.concatenate([S, S2])
-    a = mc.adaptive_moments(stereo.triangulate, m, C, seed=9, block_size=4096, rel_tol=0.02, max_samples=2**21)
-    b = mc.adaptive_moments(stereo.triangulate, m, C, seed=9, block_size=4096, rel_tol=0.02, max_samples=2**21)
+    a = adaptive_moments(stereo.triangulate, m, C, seed=9, block_size=4096, rel_tol=0.02, max_samples=2**21)
+    b = adaptive_moments(stereo.triangulate, m, C, seed=9, block_size=4096, rel_tol=0.02, max_samples=2**21)
     assert np.array_equal(a.moments.cov, b.moments.cov) and np.array_equal(a.n_samples, b.n_samples)
     assert a.converged.all()
     # the non-linear point needs more samples; the estimate meets the tolerance (2 s.e. <= tol * sigma)
@@ -140,5 +141,5 @@ def test_adaptive_stops_within_tolerance_and_is_reproducible(stereo):
     # equal to a fixed-size run with the same blocks
     fixed = mc.moments(stereo.triangulate, mu, S, int(a.n_samples[0]), seed=9, block_size=4096)
     np.testing.assert_array_equal(fixed.mean[0], a.moments.mean[0])
-    tight = mc.adaptive_moments(stereo.triangulate, mu2, S2, seed=9, block_size=4096, rel_tol=1e-4, max_samples=8 * 4096)
+    tight = adaptive_moments(stereo.triangulate, mu2, S2, seed=9, block_size=4096, rel_tol=1e-4, max_samples=8 * 4096)
     assert not tight.converged[0] and tight.n_samples[0] == 8 * 4096

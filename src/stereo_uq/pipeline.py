@@ -21,14 +21,13 @@ from .estimand import check_d_min
 from .metrics import CARTESIAN_ONLY, metrics_with_uncertainty
 from .propagate import PROPAGATORS, linearised, unscented
 from .reference import rectified_moments
-from .scenes import model_of, pixel_covariance, scenario_key
+from .scenes import rig_groups, scenario_key, scene_inputs
 from . import variance_reduction as vr
 
 __all__ = [
-    "setup_logging", "shard_blocks", "scene_inputs", "rig_groups", "mc_shard", "mc_merge",
-    "mc_from_tables", "loo_frame", "method_call", "propagate_points", "propagate_scene", "scene_metrics",
+    "mc_shard", "mc_merge", "method_call", "propagate_points", "propagate_scene", "scene_metrics",
     "ut_parameter_study",
-    "METHODS", "RIG_COLUMNS", "effective_estimator", "shard_table",
+    "METHODS", "effective_estimator", "shard_table",
 ]
 
 #: Methods of the pipeline: the propagators of :data:`~stereo_uq.propagate.PROPAGATORS` on Cartesian
@@ -37,81 +36,6 @@ METHODS = tuple(PROPAGATORS) + ("inverse_depth",)
 
 log = logging.getLogger("stereo_uq")
 
-RIG_COLUMNS = ["geometry", "focal_px", "baseline_m", "cx_px", "cy_px", "vergence_deg", "k1", "k2", "p1", "p2", "k3"]
-_STAT_COLS = io.vec_columns("mean") + [f"m2_{io.AXES[i]}{io.AXES[j]}_m2" for i, j in io.COV_PAIRS]
-
-
-def setup_logging(path=None, level=logging.INFO) -> logging.Logger:
-    """Log to ``path`` (the rule's log file) and stderr, with timestamps; tune the allocator
-    (:func:`stereo_uq.perf.tune_allocator`) for the job."""
-    handlers = [logging.StreamHandler()]
-    if path:
-        handlers.append(logging.FileHandler(path, mode="w"))
-    logging.basicConfig(level=level, format="%(asctime)s %(levelname)s %(message)s", handlers=handlers, force=True)
-    import os
-    import platform
-
-    from .perf import tune_allocator
-
-    log.info("host %s, SLURM job %s, allocator tuned: %s", platform.node(), os.environ.get("SLURM_JOB_ID", "none"),
-             tune_allocator())
-    return log
-
-
-def shard_blocks(n_samples: int, block_size: int, shards: int, shard: int) -> np.ndarray:
-    """The blocks of shard ``shard`` of ``shards``: contiguous, near-equal ranges of block indices."""
-    K = mc.block_sizes(n_samples, block_size).size
-    if not 0 <= shard < shards:
-        raise ValueError(f"shard must be in [0, {shards}), got {shard}")
-    if shards > K:
-        raise ValueError(f"montecarlo.shards = {shards} exceeds the {K} blocks of samples / block_size")
-    return np.array_split(np.arange(K), shards)[shard]
-
-
-def scene_inputs(scene: pd.DataFrame) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(point_ids (N,), pixel means (N, 4), pixel covariances (N, 4, 4))`` of a scene table."""
-    mu = scene[["uL_px", "vL_px", "uR_px", "vR_px"]].to_numpy(dtype=float)
-    cov = pixel_covariance(scene["sigma_px"].to_numpy(), scene["corr_u"].to_numpy(), scene["corr_v"].to_numpy())
-    return scene["point_id"].to_numpy(dtype=np.int64), mu, cov
-
-
-def rig_groups(scene: pd.DataFrame):
-    """Yield ``(row positions, model)`` for each distinct rig of a scene, in first-appearance order."""
-    keys = scene[RIG_COLUMNS].astype(str).agg("|".join, axis=1)
-    for key in dict.fromkeys(keys):
-        rows = np.flatnonzero((keys == key).to_numpy())
-        yield rows, model_of(scene.iloc[rows[0]])
-
-
-def _stats_frame(point_ids, index_name, index, stats: mc.BlockStats) -> pd.DataFrame:
-    N, K = stats.count.shape
-    df = pd.DataFrame({"point_id": np.repeat(point_ids, K), index_name: np.tile(index, N)})
-    df["count"] = stats.count.ravel()
-    df["rejected"] = stats.rejected.ravel()
-    for a in range(3):
-        df[io.vec_columns("mean")[a]] = stats.mean[:, :, a].ravel()
-    for name, (i, j) in zip(_STAT_COLS[3:], io.COV_PAIRS):
-        df[name] = stats.m2[:, :, i, j].ravel()
-    return df
-
-
-def _stats_from_frame(df: pd.DataFrame, index_name: str) -> tuple[np.ndarray, mc.BlockStats]:
-    df = df.sort_values(["point_id", index_name], kind="stable")
-    pids = df["point_id"].unique()
-    idx = df[index_name].unique()
-    idx.sort()
-    N, K = pids.size, idx.size
-    if len(df) != N * K:
-        raise ValueError(f"statistics table is not a full point x {index_name} grid ({len(df)} rows for {N} x {K})")
-    mean = df[io.vec_columns("mean")].to_numpy().reshape(N, K, 3)
-    m2 = np.empty((N, K, 3, 3))
-    for name, (i, j) in zip(_STAT_COLS[3:], io.COV_PAIRS):
-        m2[:, :, i, j] = m2[:, :, j, i] = df[name].to_numpy().reshape(N, K)
-    return pids, mc.BlockStats(idx.astype(np.int64), df["count"].to_numpy().reshape(N, K),
-                               df["rejected"].to_numpy().reshape(N, K), mean, m2)
-
-
-_CV_COLS = io.vec_columns("cv_u") + io.cov_columns("cv_u2")
 
 
 def shard_table(estimator: str) -> str:
@@ -125,27 +49,6 @@ def effective_estimator(estimator: str, geometry: str) -> str:
     if estimator not in vr.ESTIMATORS:
         raise ValueError(f"montecarlo.estimator must be one of {vr.ESTIMATORS}, got {estimator!r}")
     return estimator if geometry == "rectified" else "plain"
-
-
-def _cv_frame(point_ids, cv: vr.CVStats) -> pd.DataFrame:
-    N, K = cv.drawn.shape
-    df = pd.DataFrame({"point_id": np.repeat(point_ids, K), "block": np.tile(cv.blocks, N),
-                       "drawn": cv.drawn.ravel()})
-    for a, c in enumerate(_CV_COLS[:3]):
-        df[c] = cv.u[:, :, a].ravel()
-    for c, (i, j) in zip(_CV_COLS[3:], io.COV_PAIRS):
-        df[c] = cv.u2[:, :, i, j].ravel()
-    return df
-
-
-def _cv_from_frame(df: pd.DataFrame) -> vr.CVStats:
-    df = df.sort_values(["point_id", "block"], kind="stable")
-    N, K = df["point_id"].nunique(), df["block"].nunique()
-    u2 = np.empty((N, K, 3, 3))
-    for c, (i, j) in zip(_CV_COLS[3:], io.COV_PAIRS):
-        u2[:, :, i, j] = u2[:, :, j, i] = df[c].to_numpy().reshape(N, K)
-    return vr.CVStats(np.sort(df["block"].unique()).astype(np.int64), df["drawn"].to_numpy().reshape(N, K),
-                      df[_CV_COLS[:3]].to_numpy().reshape(N, K, 3), u2)
 
 
 def _taylor_inputs(scene: pd.DataFrame, d_min_px: float):
@@ -179,7 +82,7 @@ def mc_shard(scene: pd.DataFrame, seed: int, samples: int, block_size: int, shar
     if estimator == "control_variate" and geometries != {"rectified"}:
         raise ValueError(f"the control-variate estimator needs a rectified scene, got geometry {sorted(geometries)}")
     name = scene["scenario"].iloc[0]
-    blocks = shard_blocks(samples, block_size, shards, shard)
+    blocks = mc.shard_blocks(samples, block_size, shards, shard)
     pids, mu, cov = scene_inputs(scene)
     parts = []
     t0 = time.perf_counter()
@@ -196,12 +99,12 @@ def mc_shard(scene: pd.DataFrame, seed: int, samples: int, block_size: int, shar
             st, cv = vr.cv_block_statistics(model.conditioned(d_min_px), model.jacobian(mu[rows]),
                                             model.hessian(mu[rows]), mu[rows], cov[rows], samples, key, block_size,
                                             blocks=blocks, point_ids=pids[rows], progress=progress)
-            frame = _stats_frame(pids[rows], "block", blocks, st).merge(_cv_frame(pids[rows], cv),
+            frame = io.block_stats_frame(pids[rows], "block", blocks, st).merge(io.cv_stats_frame(pids[rows], cv),
                                                                          on=["point_id", "block"], validate="1:1")
         else:
             st = mc.block_statistics(model.conditioned(d_min_px), mu[rows], cov[rows], samples, key, block_size,
                                      blocks=blocks, point_ids=pids[rows], progress=progress)
-            frame = _stats_frame(pids[rows], "block", blocks, st)
+            frame = io.block_stats_frame(pids[rows], "block", blocks, st)
         done[0] += rows.size
         parts.append(frame)
     return pd.concat(parts, ignore_index=True).sort_values(["point_id", "block"], kind="stable").reset_index(drop=True)
@@ -221,7 +124,7 @@ def mc_merge(shards: list[pd.DataFrame], samples: int, block_size: int, groups: 
     error of its depth variance exceeds ``unstable_rel_se``.
     """
     table = pd.concat(shards, ignore_index=True)
-    pids, stats = _stats_from_frame(table, "block")
+    pids, stats = io.block_stats_from_frame(table, "block")
     K = mc.block_sizes(samples, block_size).size
     if not np.array_equal(stats.blocks, np.arange(K)):
         missing = sorted(set(range(K)) - set(stats.blocks.tolist()))
@@ -232,7 +135,7 @@ def mc_merge(shards: list[pd.DataFrame], samples: int, block_size: int, groups: 
         scene = scene.sort_values("point_id")
         if not np.array_equal(scene["point_id"].to_numpy(), pids):
             raise ValueError("the scene's points do not match the shards'")
-        res_cv, res_plain = vr.finalise_cv(stats, _cv_from_frame(table), *_taylor_inputs(scene, d_min_px), groups)
+        res_cv, res_plain = vr.finalise_cv(stats, io.cv_stats_from_frame(table), *_taylor_inputs(scene, d_min_px), groups)
         res, used, f_var, f_mean = vr.choose(res_cv, res_plain)
     else:
         res = mc.finalise(stats, groups)
@@ -252,34 +155,7 @@ def mc_merge(shards: list[pd.DataFrame], samples: int, block_size: int, groups: 
     out["estimator"] = used.astype(str)
     out["variance_reduction_var_z"] = f_var
     out["variance_reduction_mean_z"] = f_mean
-    return out, loo_frame(pids, res)
-
-
-def loo_frame(point_ids, res: mc.MonteCarloMoments) -> pd.DataFrame:
-    """Table ``mc_groups``: per point and jackknife group, the moments with that group left out."""
-    N, G = res.loo_mean.shape[:2]
-    df = pd.DataFrame({"point_id": np.repeat(point_ids, G), "group": np.tile(np.arange(G), N)})
-    for a, c in enumerate(io.vec_columns("loo_mean")):
-        df[c] = res.loo_mean[:, :, a].ravel()
-    for c, (i, j) in zip(io.cov_columns("loo_cov"), io.COV_PAIRS):
-        df[c] = res.loo_cov[:, :, i, j].ravel()
-    return df
-
-
-def mc_from_tables(mc_df: pd.DataFrame, groups_df: pd.DataFrame) -> mc.MonteCarloMoments:
-    """Rebuild :class:`~stereo_uq.montecarlo.MonteCarloMoments` from the merged tables."""
-    mc_df = mc_df.sort_values("point_id")
-    g = groups_df.sort_values(["point_id", "group"], kind="stable")
-    N, G = len(mc_df), int(g["group"].nunique())
-    if len(g) != N * G or not np.array_equal(g["point_id"].unique(), mc_df["point_id"].to_numpy()):
-        raise ValueError(f"leave-one-out table is not a full point x group grid ({len(g)} rows for {N} x {G})")
-    loo_mean = g[io.vec_columns("loo_mean")].to_numpy().reshape(N, G, 3)
-    loo_cov = io.cov_from_columns(g, "loo_cov").reshape(N, G, 3, 3)
-    return mc.MonteCarloMoments(
-        mean=mc_df[io.vec_columns("mean")].to_numpy(), cov=io.cov_from_columns(mc_df, "cov"),
-        mean_se=mc_df[io.vec_columns("mean_se")].to_numpy(), cov_se=io.cov_from_columns(mc_df, "cov_se"),
-        n_used=mc_df["n_used"].to_numpy(), n_rejected=mc_df["n_rejected"].to_numpy(), loo_mean=loo_mean,
-        loo_cov=loo_cov, std_se=mc_df[io.vec_columns("std_se")].to_numpy())
+    return out, io.loo_frame(pids, res)
 
 
 def method_call(model, method: str, params: dict | None = None):
@@ -399,7 +275,7 @@ def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFr
     """
     d_min_px = check_d_min(d_min_px)
     name = scene["scenario"].iloc[0]
-    res = mc_from_tables(mc_df, groups_df)
+    res = io.mc_from_tables(mc_df, groups_df)
     pids, mu, cov = scene_inputs(scene)
     if not np.array_equal(np.sort(mc_df["point_id"].to_numpy()), pids):
         raise ValueError(f"scenario {name}: Monte Carlo table does not match the scene's points")
@@ -514,7 +390,7 @@ def ut_parameter_study(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.D
     undefined (a sigma point with d <= 0, e.g. large alpha far away) the row has
     ``method_valid = False`` and NaN metrics.
     """
-    res = mc_from_tables(mc_df, groups_df)
+    res = io.mc_from_tables(mc_df, groups_df)
     pids, mu, cov = scene_inputs(scene)
     unstable = mc_df.sort_values("point_id")["moments_unstable"].to_numpy()
     N = len(scene)

@@ -23,7 +23,11 @@ import pandas as pd
 
 from .models import GEOMETRIES, build_model
 
-__all__ = ["POINT_PARAMS", "pixel_covariance", "scenario_key", "sweep_values", "resolve_points", "build_scene", "model_of"]
+__all__ = ["RIG_COLUMNS", "scene_inputs", "rig_groups",
+           "POINT_PARAMS", "pixel_covariance", "scenario_key", "sweep_values", "resolve_points", "build_scene", "model_of"]
+
+#: Columns of a scene table that define its rig: rows that agree on all of them share one model.
+RIG_COLUMNS = ["geometry", "focal_px", "baseline_m", "cx_px", "cy_px", "vergence_deg", "k1", "k2", "p1", "p2", "k3"]
 
 POINT_PARAMS = ("depth_m", "lateral_m", "height_m", "sigma_px", "corr_u", "corr_v", "baseline_m", "focal_px", "vergence_deg")
 
@@ -153,3 +157,18 @@ def build_scene(name: str, config: dict) -> pd.DataFrame:
                     "disparity_px": d, "sigma_disparity_px": sd, "d_over_sigma_d": d / sd})
         out.append(row)
     return pd.DataFrame(out)
+
+
+def scene_inputs(scene: pd.DataFrame) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(point_ids (N,), pixel means (N, 4), pixel covariances (N, 4, 4))`` of a scene table."""
+    mu = scene[["uL_px", "vL_px", "uR_px", "vR_px"]].to_numpy(dtype=float)
+    cov = pixel_covariance(scene["sigma_px"].to_numpy(), scene["corr_u"].to_numpy(), scene["corr_v"].to_numpy())
+    return scene["point_id"].to_numpy(dtype=np.int64), mu, cov
+
+
+def rig_groups(scene: pd.DataFrame):
+    """Yield ``(row positions, model)`` for each distinct rig of a scene, in first-appearance order."""
+    keys = scene[RIG_COLUMNS].astype(str).agg("|".join, axis=1)
+    for key in dict.fromkeys(keys):
+        rows = np.flatnonzero((keys == key).to_numpy())
+        yield rows, model_of(scene.iloc[rows[0]])

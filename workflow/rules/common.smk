@@ -97,8 +97,12 @@ def propagated(wildcards):
     return expand("results/propagated/{scenario}/{method}.parquet", scenario=wildcards.scenario, method=METHODS)
 
 
+def metrics_targets():
+    return expand("results/metrics/{scenario}.parquet", scenario=SCENARIOS)
+
+
 def data_targets():
-    return expand("results/metrics/{scenario}.parquet", scenario=SCENARIOS) + [PROVENANCE_CONFIG]
+    return metrics_targets() + [PROVENANCE_CONFIG]
 
 
 def metrics_of(*sweeps):

@@ -173,7 +173,7 @@ rule chapter_results:
     input:
         thresholds="results/regime/thresholds.parquet",
         metrics=regime_inputs(),
-        all_metrics=data_targets(),
+        all_metrics=metrics_targets(),
         mc=expand("results/montecarlo/{scenario}.parquet", scenario=RECTIFIED_DEPTH),
         figures=figure_targets(),
         tables=table_targets(),
