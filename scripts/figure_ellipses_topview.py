@@ -11,7 +11,7 @@ from scipy import stats
 from stereo_uq import io, plotting
 from stereo_uq.montecarlo import draw_block
 from stereo_uq.scenes import rig_groups, scene_inputs
-from stereo_uq.scenes import scenario_key
+from stereo_uq.scenes import scenario_seed
 
 N_SHOW = 4000
 
@@ -31,7 +31,7 @@ def main(scene_path, moments_path, propagated_paths, pdf, png, seed, block_size,
     model = dict((int(i), m) for rows, m in rig_groups(scene) for i in rows)
     name = scene["scenario"].iloc[0]
     for ax, i in zip(axes, picks):
-        x = draw_block((seed, scenario_key(name)), pids[i], 0, block_size, mu[i], np.linalg.cholesky(cov[i])).T
+        x = draw_block(scenario_seed(seed, name), pids[i], 0, block_size, mu[i], np.linalg.cholesky(cov[i])).T
         y = model[int(i)].triangulate(x[:N_SHOW])
         y = y[np.isfinite(y).all(1)]
         ax.plot(y[:, 0], y[:, 2], ".", ms=1, color="0.6", alpha=0.5, rasterized=True)

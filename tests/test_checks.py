@@ -3,7 +3,12 @@
 import numpy as np
 import pytest
 
-from stereo_uq.checks import checked_cholesky_cm, cholesky_coordinate_major, coordinate_major, sandwich_factor
+from stereo_uq.checks import checked_cholesky_cm, cholesky_coordinate_major, coordinate_major, sandwich_factor_cm
+
+
+def sandwich_factor(J, L):
+    """:func:`sandwich_factor_cm` as a symmetric ``(N, m, m)`` array."""
+    return np.moveaxis(sandwich_factor_cm(J, L), -1, 0)
 
 
 def random_spd(rng, M, n=4):

@@ -150,10 +150,6 @@ class PinholeCamera:
         """Intrinsic matrix, shape (3, 3)."""
         return np.array([[self.fx, self.skew, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
 
-    @property
-    def has_distortion(self) -> bool:
-        return any(self.dist)
-
     def normalised_to_pixels(self, xy) -> np.ndarray:
         """Map (already distorted) normalised coordinates ``(..., 2)`` to pixels ``(..., 2)``."""
         xy = np.asarray(xy, dtype=float)

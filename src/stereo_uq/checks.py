@@ -10,7 +10,6 @@ import numpy as np
 
 __all__ = [
     "batched_cholesky",
-    "sandwich_factor",
     "sandwich_factor_cm",
     "checked_cholesky_cm",
     "coordinate_major",
@@ -262,9 +261,7 @@ def sandwich_factor_cm(J: np.ndarray, L: np.ndarray, out: np.ndarray | None = No
     return C
 
 
-def sandwich_factor(J: np.ndarray, L: np.ndarray) -> np.ndarray:
-    """:func:`sandwich_factor_cm` as a symmetric ``(N, m, m)`` array (stored coordinate-major)."""
-    return np.moveaxis(sandwich_factor_cm(J, L), -1, 0)
+
 
 
 def broadcast_mean_cov(mean, cov, check_values: bool = True) -> tuple[np.ndarray, np.ndarray]:

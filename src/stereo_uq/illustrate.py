@@ -11,6 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from .estimand import sigma_disparity_px
 from scipy import stats
 
 from .propagate import linearised, sigma_points, unscented
@@ -63,7 +65,7 @@ def depth_illustration(focal_px, baseline_m, sigma_px, depth_m, method="linearis
     """Curves and the Gaussian of ``method`` ("linearised" or "unscented") for the 1-D depth map."""
     fb = focal_px * baseline_m
     D = fb / depth_m
-    sd = np.sqrt(2.0) * sigma_px
+    sd = sigma_disparity_px(sigma_px)
     f = lambda d: fb / d  # noqa: E731
     lo = max(D - 3.5 * sd, 0.25 * D)
     d_grid = np.linspace(lo, D + 3.5 * sd, 400)

@@ -28,7 +28,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .camera import PinholeCamera, distort, undistort
+from .camera import PinholeCamera
 from .estimand import check_d_min, to_inverse_depth
 from .numdiff import central_jacobian
 from .stereo import RectifiedStereo
@@ -114,18 +114,18 @@ class _Distorted:
         self.cam = PinholeCamera(stereo.focal_px, stereo.focal_px, stereo.cx, stereo.cy, dist=tuple(dist))
 
     def _ideal(self, pixels):
+        """Measured (distorted) pixels -> the ideal pixels of the rectified pair, ``(..., 4)``."""
         p = np.asarray(pixels, dtype=float)
         out = np.empty_like(p)
         for sl in (slice(0, 2), slice(2, 4)):
-            out[..., sl] = self.cam.normalised_to_pixels(undistort(self.cam.pixels_to_normalised(p[..., sl]), self.cam.dist))
+            out[..., sl] = self.cam.normalised_to_pixels(self.cam.undistort_pixels(p[..., sl]))
         return out
 
     def project(self, points):
         ideal = self.stereo.project(points)
         out = np.empty_like(ideal)
         for sl in (slice(0, 2), slice(2, 4)):
-            xy = self.cam.pixels_to_normalised(ideal[..., sl])
-            out[..., sl] = self.cam.normalised_to_pixels(distort(xy, self.cam.dist))
+            out[..., sl] = self.cam.distort_pixels(ideal[..., sl])
         return out
 
     def triangulate(self, pixels):

@@ -21,7 +21,7 @@ from .estimand import check_d_min
 from .metrics import CARTESIAN_ONLY, metrics_with_uncertainty
 from .propagate import PROPAGATORS, linearised, unscented
 from .reference import rectified_moments
-from .scenes import rig_groups, scenario_key, scene_inputs
+from .scenes import rig_groups, scenario_seed, scene_inputs
 from . import variance_reduction as vr
 
 __all__ = [
@@ -94,7 +94,7 @@ def mc_shard(scene: pd.DataFrame, seed: int, samples: int, block_size: int, shar
                  name, shard, done[0] + points_done, len(scene), samples_done, total, time.perf_counter() - t0)
 
     for rows, model in rig_groups(scene):
-        key = (seed, scenario_key(name))
+        key = scenario_seed(seed, name)
         if estimator == "control_variate":
             st, cv = vr.cv_block_statistics(model.conditioned(d_min_px), model.jacobian(mu[rows]),
                                             model.hessian(mu[rows]), mu[rows], cov[rows], samples, key, block_size,
@@ -306,7 +306,7 @@ def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFr
             g_rows[k] = (gm, gc, rep[k])
         g_rows[mc_key] = (res.mean[rows], res.cov[rows], "cartesian")
         exact = model.rectified if model.geometry == "rectified" else None
-        d = sample_diagnostics(model.conditioned(d_min_px), mu[rows], cov[rows], samples, (seed, scenario_key(name)),
+        d = sample_diagnostics(model.conditioned(d_min_px), mu[rows], cov[rows], samples, scenario_seed(seed, name),
                                block_size, coverage_samples, g_rows, level=level, point_ids=pids[rows],
                                exact=exact, d_min_px=d_min_px)
         for k in keys:

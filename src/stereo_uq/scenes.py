@@ -22,14 +22,20 @@ import numpy as np
 import pandas as pd
 
 from .models import GEOMETRIES, build_model
+from .stereo import RectifiedStereo
 
-__all__ = ["RIG_COLUMNS", "scene_inputs", "rig_groups",
+__all__ = ["RIG_COLUMNS", "scene_inputs", "rig_groups", "scenario_seed",
            "POINT_PARAMS", "pixel_covariance", "scenario_key", "sweep_values", "resolve_points", "build_scene", "model_of"]
 
 #: Columns of a scene table that define its rig: rows that agree on all of them share one model.
 RIG_COLUMNS = ["geometry", "focal_px", "baseline_m", "cx_px", "cy_px", "vergence_deg", "k1", "k2", "p1", "p2", "k3"]
 
 POINT_PARAMS = ("depth_m", "lateral_m", "height_m", "sigma_px", "corr_u", "corr_v", "baseline_m", "focal_px", "vergence_deg")
+
+
+def scenario_seed(seed: int, name: str) -> tuple[int, int]:
+    """The seed of scenario ``name``'s Monte Carlo: ``(root seed, scenario_key(name))`` (then point, block)."""
+    return int(seed), scenario_key(name)
 
 
 def scenario_key(name: str) -> int:
@@ -152,7 +158,7 @@ def build_scene(name: str, config: dict) -> pd.DataFrame:
         cov = pixel_covariance(p.sigma_px, p.corr_u, p.corr_v)[0]
         rect = model.rectify_pixels(pix[None])[0]
         d = rect[0] - rect[2]
-        sd = float(np.sqrt(cov[0, 0] + cov[2, 2] - 2 * cov[0, 2]))
+        sd = float(RectifiedStereo.sigma_disparity(cov))
         row.update({"uL_px": pix[0], "vL_px": pix[1], "uR_px": pix[2], "vR_px": pix[3],
                     "disparity_px": d, "sigma_disparity_px": sd, "d_over_sigma_d": d / sd})
         out.append(row)

@@ -9,7 +9,7 @@ from stereo_uq.io import config_sha256, effective_config
 from stereo_uq.pipeline import effective_estimator
 
 try:
-    SCENES = check_config(config)
+    check_config(config)
 except ValueError as exc:
     raise WorkflowError(f"invalid config: {exc}")
 
