@@ -55,7 +55,7 @@ def test_schema_enforced_on_write_and_failed_write_leaves_nothing(tmp_path):
     with pytest.raises(ValueError, match="missing columns"):
         io.write_table(_mc_frame().drop(columns=["count"]), tmp_path / "x.parquet", "mc_shard")
     assert list(tmp_path.iterdir()) == []
-    with pytest.raises(RuntimeError):
+    with pytest.raises(RuntimeError, match="killed"):
         with io.atomic_path(tmp_path / "y.parquet") as tmp:
             tmp.write_text("partial")
             raise RuntimeError("killed")
@@ -98,6 +98,8 @@ def test_tune_allocator_changes_no_result(stereo):
     mu = stereo.project(np.array([[1.0, 0.0, 30.0]]))
     cov = pixel_covariance(np.array([0.5]))
     before = mc.moments(stereo.triangulate, mu, cov, 20_000, seed=3, block_size=4096)
-    assert tune_allocator() in (True, False)
+    import platform
+
+    assert tune_allocator() is (platform.libc_ver()[0] == "glibc")  # applied exactly where glibc's mallopt exists
     after = mc.moments(stereo.triangulate, mu, cov, 20_000, seed=3, block_size=4096)
     assert np.array_equal(before.cov, after.cov)

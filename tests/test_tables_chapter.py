@@ -1,0 +1,69 @@
+"""The chapter's tables and key numbers, against hand computations on small inputs."""
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from stereo_uq.chapter import key_numbers, render_caption, rst_to_latex
+from stereo_uq.tables import DEPTH_BANDS, accuracy_summary, setup_table
+from workflow_helpers import ROOT
+
+
+def _metrics():
+    rows = []
+    for i, (z, r) in enumerate([(2.0, 273.0), (30.0, 18.2), (40.0, 13.6), (160.0, 3.4)]):
+        for m, e in (("linearised", -0.01 * i), ("unscented", 0.001 * i)):
+            rows.append({"scenario": "depth", "point_id": i, "method": m, "variant": "default", "z_true_m": z,
+                         "d_over_sigma_d": r, "rel_mean_err_z": e, "rel_mean_err_z_se": 0.001, "std_ratio_z": 1 - 0.01 * i,
+                         "std_ratio_z_se": 0.002, "kl_mc_method_nats": 0.01 * i, "kl_mc_method_nats_se": 0.001,
+                         "hellinger_exact": 0.02 * (i + 1), "hellinger_exact_se": 0.003 * (i + 1),
+                         "coverage": 0.95 - 0.01 * i, "coverage_se": 0.001, "moments_unstable": False,
+                         "mc_mean_z_m": z * (1 + 1 / r**2),
+                         "mc_mean_z_se_m": z * 1e-4, "hellinger_exact_mc_gaussian": 0.01 * (i + 1)})
+    return pd.DataFrame(rows)
+
+
+def test_accuracy_summary_band_means_and_standard_errors():
+    out = accuracy_summary(_metrics())
+    band = out[(out["band_low"] == 8.0) & (out["method"] == "Linearisation (EKF)")].iloc[0]
+    assert band["points"] == 2 and (band["depth_min_m"], band["depth_max_m"]) == (30.0, 40.0)
+    assert band["depth_err_pct"] == pytest.approx(100 * (-0.01 - 0.02) / 2)
+    assert band["depth_err_pct_se"] == pytest.approx(100 * np.sqrt(2 * 0.001**2) / 2)  # independent points
+    assert band["hellinger"] == pytest.approx((0.04 + 0.06) / 2)
+    assert set(out["band_low"]) <= {lo for lo, _ in DEPTH_BANDS}
+
+
+def test_key_numbers_come_from_the_tables():
+    thr = pd.DataFrame([
+        {"method": "linearised", "criterion": "verdict", "threshold": 11.5, "depth_m": 47.5, "depth_low_m": 48.2,
+         "depth_high_m": 46.8, "status": "crossed"},
+        {"method": "inverse_depth", "criterion": "verdict", "threshold": 3.41, "depth_m": 160.0, "depth_low_m": 160.0,
+         "depth_high_m": 160.0, "status": "trusted over the whole range"},
+    ])
+    mc = pd.DataFrame({"rejected_fraction": [0.0, 0.0012], "moments_unstable": [False, False]})
+    settings = dict(focal_px=718.856, baseline_m=0.5372, sigma_px=0.5, samples=10**7, coverage_level=0.95,
+                    coverage_min=0.9, kl_max=0.05, hellinger_max=0.1, d_min_px=0.25)
+    k = key_numbers(thr, _metrics(), mc, settings)
+    assert k["SUQLinVerdictDsd"] == "11.5" and k["SUQLinVerdictDepthM"] == "47.5"
+    assert k["SUQLinVerdictDepthRangeM"] == "46.8--48.2" and k["SUQInverseDepthVerdictDepthM"] == "beyond 160"
+    assert k["SUQZMaxM"] == f"{718.856 * 0.5372 / 0.25:.3g}" and k["SUQMaxRejectedFraction"] == "0.0012"
+    assert k["SUQFloorHellingerFar"] == "0.04" and k["SUQFarDsd"] == "3.4"
+    assert k["SUQSibleyRatio"] == "1"  # the synthetic MC bias is exactly Z sigma_d^2 / d^2
+
+
+def test_setup_table_lists_every_assumption_of_the_config():
+    cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+    df = setup_table(cfg)
+    assert set(cfg["scenarios"]) == {g.removeprefix("scenario ") for g in df["group"] if g.startswith("scenario ")}
+    values = dict(zip(df["parameter"], df["value"]))
+    assert values["smallest valid disparity d_min"] == str(cfg["estimand"]["d_min_px"])
+    assert values["estimator"] == cfg["montecarlo"]["estimator"] and (df["why (assumption)"].str.len() > 5).all()
+
+
+def test_captions_render_to_latex_with_config_values():
+    rst = (ROOT / "workflow/report/coverage_vs_depth.rst").read_text()
+    cfg = yaml.safe_load((ROOT / "config" / "ci.yaml").read_text())
+    cfg.setdefault("metrics", {}).update(coverage_level=0.95, trust_coverage_min=0.9)
+    tex = rst_to_latex(render_caption(rst, cfg))
+    assert "95 \\% ellipsoid" in tex and "$(X/Z, Y/Z, 1/Z)$" in tex and "{{" not in tex
