@@ -63,7 +63,8 @@ def sweep(focal_px: float, baseline_m: float, sigma_px: float, ratios, corr_u: f
     shard = mc_shard(scene, seed, samples, _BLOCK, 1, 0, d_min_px)
     mc_df, groups_df = mc_merge([shard], samples, _BLOCK, _GROUPS, unstable_rel_se)
     prop = [propagate_scene(scene, m, {}) for m in methods]
-    return scene_metrics(scene, mc_df, groups_df, prop, seed, samples, _BLOCK, samples, level, d_min_px)
+    # the quadrature reference is not part of the verdict: skipped here
+    return scene_metrics(scene, mc_df, groups_df, prop, seed, samples, _BLOCK, samples, level, d_min_px, reference=False)
 
 
 def estimand_sensitivity(d_min_values, samples: int, seed: int, limits: dict, methods, level: float,

@@ -254,7 +254,7 @@ def _diagnostics_moments(stats: mc.BlockStats, groups: int) -> mc.MonteCarloMome
 
 def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFrame,
                   propagated: list[pd.DataFrame], seed: int, samples: int, block_size: int,
-                  coverage_samples: int, level: float, d_min_px: float) -> pd.DataFrame:
+                  coverage_samples: int, level: float, d_min_px: float, reference: bool = True) -> pd.DataFrame:
     """Every metric per point x method (and variant) with its MC uncertainty, on the declared estimand.
 
     Rows where the method is undefined (``valid = False`` in its propagated
@@ -267,7 +267,8 @@ def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFr
     and the method's Gaussian, estimated from the same samples; elsewhere it is
     NaN with ``hellinger_available = False``. ``hellinger_exact_mc_gaussian`` is
     the same distance for the Gaussian of the MC moments: the floor no Cartesian
-    Gaussian can go below.
+    Gaussian can go below. ``reference = False`` skips the quadrature reference moments
+    (``ref_available = False``, NaN ``ref_*`` columns).
     Rows with ``representation = "inverse_depth"`` compare the method's Gaussian
     in ``(X/Z, Y/Z, 1/Z)`` with the MC samples mapped there (moments from the
     diagnostics' samples); metrics in Cartesian units (:data:`~stereo_uq.metrics.CARTESIAN_ONLY`)
@@ -314,8 +315,9 @@ def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFr
         if exact is not None:
             for k in keys + [mc_key]:
                 hell[k][rows], hell_se[k][rows] = d["hellinger"][k], d["hellinger_se"][k]
-            rm, rc, kept = rectified_moments(exact, mu[rows], cov[rows], d_min=d_min_px)
-            ref_mean[rows], ref_std[rows], ref_rej[rows] = rm[:, 2], np.sqrt(rc[:, 2, 2]), 1 - kept
+            if reference:
+                rm, rc, kept = rectified_moments(exact, mu[rows], cov[rows], d_min=d_min_px)
+                ref_mean[rows], ref_std[rows], ref_rej[rows] = rm[:, 2], np.sqrt(rc[:, 2, 2]), 1 - kept
         n_cov[rows], quant[rows] = d["n"], d["depth_quantiles_m"]
         id_res = _diagnostics_moments(d["inverse_depth"], res.loo_mean.shape[1])
         for j, r in enumerate(rows):
@@ -361,7 +363,7 @@ def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFr
         df["rejected_fraction"] = res.rejected_fraction
         df["moments_unstable"] = unstable
         df["depth_q025_m"], df["depth_median_m"], df["depth_q975_m"] = quant.T
-        df["ref_available"] = rectified
+        df["ref_available"] = rectified & reference
         df["ref_mean_z_m"], df["ref_std_z_m"], df["ref_rejected_fraction"] = ref_mean, ref_std, ref_rej
         df["mc_minus_ref_z_in_se"] = (res.mean[:, 2] - ref_mean) / res.mean_se[:, 2]
         df["mc_minus_ref_std_z_in_se"] = (df["mc_std_z_m"] - ref_std) / res.std_se[:, 2]
