@@ -39,7 +39,7 @@ def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, 
         + ("On the \\SUQInverseDepthOtherGeometries{} geometries, where inverse depth is not exactly linear in the "
            "pixels, the coverage of its linearised Gaussian lies between \\SUQInverseDepthOtherCoverageMin{} and "
            "\\SUQInverseDepthOtherCoverageMax{}. " if "SUQInverseDepthOtherGeometries" in macros else "")
-        + "The Monte Carlo depth bias is \\SUQSibleyRatio{} $\\pm$ \\SUQSibleyRatioSE{} "
+        + "The Monte Carlo depth bias is \\SUQSibleyRatio{} "
         "times Sibley's $Z\\sigma_d^2/d^2$ where $d/\\sigma_d > 10$."
     )
     caps = [(n, rst_to_latex(render_caption(captions[n], config or {}))) for n in figures]

@@ -47,9 +47,9 @@ def test_key_numbers_come_from_the_tables():
     k = key_numbers(thr, _metrics(), mc, settings)
     assert k["SUQLinVerdictDsd"] == "11.5" and k["SUQLinVerdictDepthM"] == "47.5"
     assert k["SUQLinVerdictDepthRangeM"] == "46.8--48.2" and k["SUQInverseDepthVerdictDepthM"] == "beyond 160"
-    assert k["SUQZMaxM"] == f"{718.856 * 0.5372 / 0.25:.3g}" and k["SUQMaxRejectedFraction"] == "0.0012"
+    assert k["SUQZMaxM"] == "1545" and k["SUQMaxRejectedFraction"] == "0.0012"
     assert k["SUQFloorHellingerFar"] == "0.04" and k["SUQFarDsd"] == "3.4"
-    assert k["SUQSibleyRatio"] == "1"  # the synthetic MC bias is exactly Z sigma_d^2 / d^2
+    assert k["SUQSibleyRatio"].startswith("1.000(")  # the synthetic MC bias is exactly Z sigma_d^2 / d^2
 
 
 def test_setup_table_lists_every_assumption_of_the_config():

@@ -13,7 +13,7 @@ import re
 import numpy as np
 import pandas as pd
 
-from .numfmt import latex_escape
+from .numfmt import latex_escape, number, value_se
 
 __all__ = ["key_numbers", "results_fragment", "rst_to_text", "render_caption", "rst_to_latex", "standalone_document",
            "check_latex_log", "METHOD_MACRO"]
@@ -76,7 +76,9 @@ def check_latex_log(log: str) -> list[str]:
 
 
 def _fmt(v: float) -> str:
-    return f"{v:.3g}"
+    """Three significant digits for running text; no exponent notation where plain digits serve (1545, 0.04)."""
+    s = f"{float(v):.3g}"
+    return number(float(v), 3, latex=False) if "e" in s else s
 
 
 def key_numbers(thresholds: pd.DataFrame, depth_metrics: pd.DataFrame, depth_mc: pd.DataFrame, settings: dict,
@@ -132,8 +134,9 @@ def key_numbers(thresholds: pd.DataFrame, depth_metrics: pd.DataFrame, depth_mc:
         pred = lin["z_true_m"] / lin["d_over_sigma_d"] ** 2
         ratio = (lin["mc_mean_z_m"] - lin["z_true_m"]) / pred
         w = 1 / (lin["mc_mean_z_se_m"] / pred) ** 2
-        out["SUQSibleyRatio"] = _fmt(float(np.sum(w * ratio) / np.sum(w)))
-        out["SUQSibleyRatioSE"] = _fmt(float(1 / np.sqrt(np.sum(w))))
+        mean, se = float(np.sum(w * ratio) / np.sum(w)), float(1 / np.sqrt(np.sum(w)))
+        out["SUQSibleyRatio"] = value_se(mean, se, latex=False)  # concise: 1.000 or 1.03(2)
+        out["SUQSibleyRatioSE"] = number(se, 2, latex=False)
     return out
 
 
