@@ -48,6 +48,7 @@ __all__ = [
     "jackknife_se",
     "moments",
     "shard_blocks",
+    "concat_by_block",
     "DEFAULT_BLOCK_SIZE",
     "DEFAULT_GROUPS",
     "DEFAULT_UNSTABLE_REL_SE",
@@ -143,12 +144,17 @@ class BlockStats:
     @staticmethod
     def concat(parts: list[BlockStats]) -> BlockStats:
         """Concatenate along the block axis and sort by block index; duplicate blocks are an error."""
-        blocks = np.concatenate([p.blocks for p in parts])
-        order = np.argsort(blocks, kind="stable")
-        if np.any(np.diff(blocks[order]) == 0):
-            raise ValueError("the same block appears in more than one part")
-        cat = lambda name: np.concatenate([getattr(p, name) for p in parts], axis=1)[:, order]  # noqa: E731
-        return BlockStats(blocks[order], cat("count"), cat("rejected"), cat("mean"), cat("m2"))
+        return BlockStats(*concat_by_block(parts, ("count", "rejected", "mean", "m2")))
+
+
+def concat_by_block(parts: list, fields: tuple[str, ...]) -> tuple:
+    """``(blocks, *arrays)`` of per-block statistics ``parts`` (each with ``blocks (K,)`` and arrays ``(N, K, ...)``
+    named ``fields``) concatenated along the block axis and sorted by block; a block in two parts is an error."""
+    blocks = np.concatenate([p.blocks for p in parts])
+    order = np.argsort(blocks, kind="stable")
+    if np.any(np.diff(blocks[order]) == 0):
+        raise ValueError("the same block appears in more than one part")
+    return (blocks[order], *(np.concatenate([getattr(p, f) for p in parts], axis=1)[:, order] for f in fields))
 
 
 def block_statistics(func, mean, cov, n_samples: int, seed, block_size: int = DEFAULT_BLOCK_SIZE,

@@ -67,12 +67,7 @@ class CVStats:
     @staticmethod
     def concat(parts: list[CVStats]) -> CVStats:
         """Concatenate along the block axis, sorted by block; duplicate blocks are an error."""
-        blocks = np.concatenate([p.blocks for p in parts])
-        order = np.argsort(blocks, kind="stable")
-        if np.any(np.diff(blocks[order]) == 0):
-            raise ValueError("the same block appears in more than one part")
-        cat = lambda a: np.concatenate([getattr(p, a) for p in parts], axis=1)[:, order]  # noqa: E731
-        return CVStats(blocks[order], cat("drawn"), cat("u"), cat("u2"))
+        return CVStats(*mc.concat_by_block(parts, ("drawn", "u", "u2")))
 
 
 def antithetic_block(seed, point: int, block: int, size: int, mean_i, chol_i) -> np.ndarray:
