@@ -9,7 +9,7 @@ from stereo_uq import io, plotting
 def main(metrics_paths, pdf, png, page=None):
     plotting.use_style(page)
     df = io.load_tables(metrics_paths, "metrics")
-    fig, _ = plotting.kl_and_coverage_figure(df, "sigma_px", r"pixel noise $\sigma$ [px]")
+    fig, _ = plotting.trust_criteria_figure(df, "sigma_px", r"pixel noise $\sigma$ [px]")
     plotting.save_figure(fig, pdf, png)
 
 

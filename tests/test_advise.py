@@ -51,3 +51,4 @@ def test_module_entry_point_and_help():
     helptext = subprocess.run([sys.executable, "-m", "stereo_uq", "advise", "--help"], capture_output=True, text=True,
                               timeout=60).stdout
     assert "Hellinger" in helptext and "covers at least" in helptext and "--d-min-px" in helptext
+    assert "95 % ellipsoid" in helptext and "%%" not in helptext

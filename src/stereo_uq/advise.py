@@ -26,12 +26,12 @@ import numpy as np
 import pandas as pd
 
 from .estimand import DEFAULT_D_MIN_PX, check_d_min, depth_at_ratio, sigma_disparity_px
-from .regime import CRITERIA, TRUST_CRITERIA, trust_thresholds
+from .regime import CRITERIA, DEFAULT_LIMITS, TRUST_CRITERIA, trust_thresholds
 
 __all__ = ["advise", "sweep", "estimand_sensitivity", "main", "CRITERIA_HELP"]
 
 CRITERIA_HELP = (
-    "A method is trusted at a depth while (1) its 95 %% ellipsoid covers at least --coverage-min of the Monte Carlo "
+    "A method is trusted at a depth while (1) its 95 % ellipsoid covers at least --coverage-min of the Monte Carlo "
     "samples and (2) the Hellinger distance between the exact distribution of the triangulated point and the "
     "method's Gaussian is at most --hellinger-max. Both exist at every depth. KL(MC || method) on the declared "
     "estimand (the point conditioned on disparity d > --d-min-px, the matcher's valid range) is reported, not used "
@@ -111,7 +111,8 @@ def _check(row: pd.Series, limits: dict, binding: str | None, status: str) -> tu
 
 
 def advise(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float = 0.0, methods=None,
-           samples: int = 200_000, coverage_min: float = 0.9, hellinger_max: float = 0.1, kl_max: float = 0.05,
+           samples: int = 200_000, coverage_min: float = DEFAULT_LIMITS["coverage"],
+           hellinger_max: float = DEFAULT_LIMITS["hellinger"], kl_max: float = DEFAULT_LIMITS["kl"],
            level: float = 0.95, seed: int = 1, d_min_px: float = DEFAULT_D_MIN_PX, n_ratios: int = 32,
            ratio_range=(60.0, 3.0)) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Per method: the largest trusted depth (metres) with its interval, and an independent boundary check.
@@ -190,10 +191,12 @@ def main(argv=None) -> int:
     a.add_argument("--corr-u", type=float, default=0.0, help="correlation of uL and uR noise (default 0)")
     a.add_argument("--methods", nargs="+", default=None, help=f"subset of {sorted(METHODS)}")
     a.add_argument("--samples", type=int, default=200_000, help="MC samples per point of the quick sweep")
-    a.add_argument("--coverage-min", type=float, default=0.9, help="trusted while coverage >= this (default 0.9)")
-    a.add_argument("--hellinger-max", type=float, default=0.1,
-                   help="... and Hellinger(exact, method) <= this (default 0.1)")
-    a.add_argument("--kl-max", type=float, default=0.05, help="limit of the reported KL(MC || method), nats")
+    a.add_argument("--coverage-min", type=float, default=DEFAULT_LIMITS["coverage"],
+                   help="trusted while coverage >= this (default %(default)s)")
+    a.add_argument("--hellinger-max", type=float, default=DEFAULT_LIMITS["hellinger"],
+                   help="... and Hellinger(exact, method) <= this (default %(default)s)")
+    a.add_argument("--kl-max", type=float, default=DEFAULT_LIMITS["kl"],
+                   help="limit of the reported KL(MC || method), nats (default %(default)s)")
     a.add_argument("--d-min-px", type=float, default=DEFAULT_D_MIN_PX,
                    help=f"the estimand: disparities <= this are outside the matcher's range (default {DEFAULT_D_MIN_PX})")
     args = ap.parse_args(argv)

@@ -24,7 +24,7 @@ from .labels import METHOD_LABELS, method_label, short_label  # noqa: E402,F401
 __all__ = ["STYLE", "METHOD_COLOURS", "METHOD_LABELS", "MC_COLOUR", "use_style", "subplots", "legend_below",
            "log_errorbars", "DEFAULT_PAGE", "save_figure", "method_colour", "method_label", "short_label",
            "method_linestyle", "method_marker", "METHOD_LINESTYLES", "METHOD_MARKERS", "ellipse_points", "method_series",
-           "off_scale_handle", "edge_markers", "sweep_figure", "kl_and_coverage_figure", "HELLINGER_YLIM"]
+           "off_scale_handle", "edge_markers", "sweep_figure", "trust_criteria_figure", "HELLINGER_YLIM"]
 
 STYLE = Path(__file__).with_name("stereo_uq.mplstyle")
 MC_COLOUR = "0.2"
@@ -227,7 +227,7 @@ def sweep_figure(df, x: str, xlabel: str, panels, *, logx: bool = True, aspect: 
     return fig, axes
 
 
-def kl_and_coverage_figure(df, x: str, xlabel: str):
+def trust_criteria_figure(df, x: str, xlabel: str):
     """The two-panel 'trust criteria vs ``x``' figure used by the noise and baseline sweeps: the Hellinger
     distance to the exact distribution and the coverage of the ellipsoid."""
     level = float(df["coverage_level"].iloc[0])

@@ -35,7 +35,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-__all__ = ["crossing", "trust_thresholds", "regime_table", "CRITERIA", "TRUST_CRITERIA", "INTERVAL_Z", "STATUSES"]
+__all__ = ["crossing", "trust_thresholds", "regime_table", "CRITERIA", "TRUST_CRITERIA", "INTERVAL_Z", "STATUSES",
+           "DEFAULT_LIMITS"]
 
 #: criterion -> (metric column, s.e. column, "below"/"above": which side of the limit is a violation, role)
 CRITERIA = {
@@ -44,6 +45,8 @@ CRITERIA = {
     "kl": ("kl_mc_method_nats", "kl_mc_method_nats_se", "above", "reported"),
 }
 TRUST_CRITERIA = tuple(k for k, v in CRITERIA.items() if v[3] == "trust")
+#: The chapter's limits (config metrics.trust_coverage_min, trust_hellinger_max, trust_kl_max defaults).
+DEFAULT_LIMITS = {"coverage": 0.9, "hellinger": 0.1, "kl": 0.05}
 #: Half-width of the threshold interval in standard errors of the metric.
 INTERVAL_Z = 2.0
 STATUSES = ("crossed", "crossed (method undefined beyond)", "trusted over the whole range",

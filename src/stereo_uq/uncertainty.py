@@ -67,7 +67,7 @@ def _quick_thresholds(focal_px: float, baseline_m: float, sigma_px: float, corr_
     import logging
 
     from .advise import sweep
-    from .regime import trust_thresholds
+    from .regime import DEFAULT_LIMITS, trust_thresholds
 
     t0 = time.perf_counter()
     logger = logging.getLogger("stereo_uq")
@@ -77,7 +77,7 @@ def _quick_thresholds(focal_px: float, baseline_m: float, sigma_px: float, corr_
         m = sweep(focal_px, baseline_m, sigma_px, np.geomspace(60.0, 3.0, 24), corr_u, list(COST_ORDER))
     finally:
         logger.setLevel(level)
-    thr = trust_thresholds(m, {"coverage": 0.9, "hellinger": 0.1, "kl": 0.05})
+    thr = trust_thresholds(m, DEFAULT_LIMITS)
     return thr, f"a quick sweep on this rig and noise ({time.perf_counter() - t0:.1f} s)"
 
 
