@@ -16,7 +16,7 @@ import numpy as np
 
 from . import montecarlo as mc
 from .checks import broadcast_mean_cov
-from .density import REPRESENTATIONS, gaussian_log_density, hellinger_from_sums, hellinger_terms, log_density
+from .density import REPRESENTATIONS, hellinger_from_sums, hellinger_terms, log_density
 from .estimand import to_inverse_depth
 from .metrics import chi2_threshold
 
@@ -83,6 +83,9 @@ def sample_diagnostics(func, mean, cov, n_samples: int, seed, block_size: int, m
     thr = chi2_threshold(level, 3)
     names = list(gaussians)
     chol = {k: np.linalg.cholesky(np.asarray(g[1], dtype=float)) for k, g in gaussians.items()}
+    # log N(y; m, L L^T) = -|L^-1 (y - m)|^2 / 2 - sum log diag L - (3/2) log 2 pi: the solve serves coverage too
+    log_norm = {k: -np.log(np.diagonal(c, axis1=-2, axis2=-1)).sum(axis=-1) - 1.5 * np.log(2 * np.pi)
+                for k, c in chol.items()}
     inside = {k: np.zeros(N, np.int64) for k in names}
     sums = {k: np.zeros((N, 2)) for k in names}
     out = {"n": np.zeros(N, np.int64), "n_drawn": np.zeros(N, np.int64),
@@ -109,12 +112,13 @@ def sample_diagnostics(func, mean, cov, n_samples: int, seed, block_size: int, m
                 log_p = {"cartesian": log_density(exact, mu[i], S[i], yT.T, d_min_px, "cartesian")}
                 log_p["inverse_depth"] = log_p["cartesian"] + 4 * np.log(yT[2])  # |dy / d iota| = Z^4
             for name in names:
-                gm, gc, rep = gaussians[name]
+                gm, _, rep = gaussians[name]
                 pts = yT if rep == "cartesian" else iT
                 w = solve_triangular(chol[name][i], pts - np.asarray(gm[i], dtype=float)[:, None], lower=True)
-                inside[name][i] += int(np.count_nonzero(np.einsum("ij,ij->j", w, w) <= thr))
+                maha = np.einsum("ij,ij->j", w, w)
+                inside[name][i] += int(np.count_nonzero(maha <= thr))
                 if exact is not None and c:
-                    e = hellinger_terms(gaussian_log_density(pts.T, gm[i], gc[i]), log_p[rep])
+                    e = hellinger_terms(log_norm[name][i] - 0.5 * maha, log_p[rep])
                     sums[name][i] += (e.sum(), np.dot(e, e))
             depths.append(yT[2].copy())
         z = np.concatenate(depths)
