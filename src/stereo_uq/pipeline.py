@@ -289,7 +289,7 @@ def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFr
         valid[k], rep[k] = p["valid"].to_numpy(), p["representation"].iloc[0]
         gauss[k] = (p[io.vec_columns("mean")].to_numpy(dtype=float), io.cov_from_columns(p, "cov"))
     # sample diagnostics (coverage, exact Hellinger, inverse-depth moments), rig group by rig group;
-    # an undefined method gets a placeholder Gaussian (its row's metrics become NaN below)
+    # an undefined method gets a placeholder unit Gaussian there (its row's diagnostics are discarded below)
     mc_key = ("__mc__", "")
     coverage = {k: np.full(N, np.nan) for k in keys}
     hell = {k: np.full(N, np.nan) for k in keys + [mc_key]}
@@ -303,7 +303,7 @@ def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFr
         for k in keys:
             gm, gc = gauss[k][0][rows].copy(), gauss[k][1][rows].copy()
             bad = ~valid[k][rows]
-            gm[bad], gc[bad] = (0.0, np.eye(3)) if rep[k] == "inverse_depth" else (res.mean[rows][bad], res.cov[rows][bad])
+            gm[bad], gc[bad] = 0.0, np.eye(3)
             g_rows[k] = (gm, gc, rep[k])
         g_rows[mc_key] = (res.mean[rows], res.cov[rows], "cartesian")
         exact = model.rectified if model.geometry == "rectified" else None

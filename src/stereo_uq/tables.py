@@ -17,7 +17,7 @@ import pandas as pd
 
 from .io import atomic_path, config_hash
 from .labels import METHOD_LABELS, METHOD_SHORT, method_label
-from .numfmt import latex_escape, number, value_se
+from .numfmt import interval, latex_escape, number, value_se
 
 __all__ = ["setup_table", "accuracy_summary", "runtime_table", "write_table_files", "render_table", "Column",
            "DEPTH_BANDS", "machine_description", "mc_benchmark_rows", "setup_view", "accuracy_view", "regime_view",
@@ -295,18 +295,21 @@ def accuracy_view(df: pd.DataFrame):
     return shown, cols, "group_tex"
 
 
-def _threshold_cells(r, latex: bool, value: str) -> str:
-    lo, hi = ("threshold_low", "threshold_high") if value == "threshold" else ("depth_high_m", "depth_low_m")
-    if r["status"] == "trusted over the whole range":
-        op = ("\\leq " if value == "threshold" else "\\geq ") if latex else ("<= " if value == "threshold" else ">= ")
-        n = number(r[value], 3, latex)
-        return f"${op}{n[1:-1]}$" if latex else op + n
-    if r["status"] == "not trusted anywhere in the range":
-        op = ("\\geq " if value == "threshold" else "\\leq ") if latex else (">= " if value == "threshold" else "<= ")
-        n = number(r[value], 3, latex)
-        return f"${op}{n[1:-1]}$" if latex else op + n
-    from .numfmt import interval
+#: status -> does the threshold (d/sigma_d) lie below the range's end (trusted all the way) or above its start
+_BOUND_BELOW = {"trusted over the whole range": True, "not trusted anywhere in the range": False}
 
+
+def _threshold_cells(r, latex: bool, value: str) -> str:
+    """A threshold (``value = "threshold"``) or its depth (``"depth_m"``) with its interval; a bound where the
+    sweep's range limits it. Depth falls as d/sigma_d rises, so its bound points the other way."""
+    if r["status"] in _BOUND_BELOW:
+        below = _BOUND_BELOW[r["status"]] == (value == "threshold")
+        n = number(r[value], 3, latex)
+        if latex:
+            op = r"\leq" if below else r"\geq"
+            return f"${op} {n[1:-1]}$"
+        return f"{'<=' if below else '>='} {n}"
+    lo, hi = ("threshold_low", "threshold_high") if value == "threshold" else ("depth_high_m", "depth_low_m")
     return interval(r[value], r[lo], r[hi], 3, latex)
 
 
