@@ -7,6 +7,9 @@
    (best of 7 each). Target >= 300. Printed for covariances as the pipeline builds them
    (``pixel_covariance``, stored coordinate-major) and as a C-ordered (N, 4, 4) array.
 3. Monte Carlo peak memory (tracemalloc) for 1e8 vs 1e6 samples. Target <= 1.2.
+4. The validated batched Cholesky (``stereo_uq.cholesky.cholesky``, as the propagators call it on
+   chunks of 16384 covariances) vs ``np.linalg.cholesky`` on the same (N, 4, 4) stack (which
+   validates nothing and returns point-major); best of 7 interleaved.
 
 Run: python benchmarks/bench_library.py [--tuned] [--quick]
 """
@@ -19,6 +22,7 @@ import numpy as np
 
 from _common import machine
 from stereo_uq import montecarlo as mc
+from stereo_uq.cholesky import CHUNK, cholesky
 from stereo_uq.propagate import linearised, unscented
 from stereo_uq.scenes import pixel_covariance
 from stereo_uq.stereo import RectifiedStereo
@@ -90,6 +94,29 @@ def ut_vs_filterpy(n_points, loop_points=1000, rounds=7):
     return best, t_loop
 
 
+def cholesky_vs_lapack(n_points, rounds=7):
+    """Per-matrix times of :func:`stereo_uq.cholesky.cholesky` (chunked, as the propagators call it)
+    and of ``np.linalg.cholesky`` on the same C-ordered ``(N, 4, 4)`` stack."""
+    rng = np.random.default_rng(2)
+    A = rng.normal(size=(n_points, 4, 4))
+    S = A @ np.swapaxes(A, 1, 2) + 0.5 * np.eye(4)
+
+    def ours():
+        for i in range(0, n_points, CHUNK):
+            cholesky(S[i:i + CHUNK])
+
+    runs = {"ours": ours, "lapack": lambda: np.linalg.cholesky(S)}
+    best = {k: np.inf for k in runs}
+    for fn in runs.values():
+        fn()
+    for _ in range(rounds):
+        for k, fn in runs.items():
+            t = time.perf_counter()
+            fn()
+            best[k] = min(best[k], (time.perf_counter() - t) / n_points)
+    return best["ours"], best["lapack"]
+
+
 def mc_peak_memory(n_samples):
     mu = RIG.project(np.array([[1.0, 0.5, 30.0]]))
     cov = pixel_covariance(np.array([0.5]))
@@ -115,6 +142,9 @@ def main(quick=False, tuned=False):
     print(f"filterpy loop (MerweScaledSigmaPoints + unscented_transform): {1e6 * t_loop:.1f} us/point")
     for name, tb in t.items():
         print(f"batch {name}: {1e9 * tb:.0f} ns/point; speed-up vs filterpy loop = {t_loop / tb:.0f}x (target >= 300)")
+    t_ours, t_lapack = cholesky_vs_lapack(20_000 if quick else 200_000, 3 if quick else 7)
+    print(f"batched Cholesky (validated, coordinate-major): {1e9 * t_ours:.0f} ns/matrix; np.linalg.cholesky "
+          f"(no validation): {1e9 * t_lapack:.0f} ns/matrix; speed-up = {t_lapack / t_ours:.1f}x")
     small, large = mc_peak_memory(10**6), mc_peak_memory(10**7 if quick else 10**8)
     print(f"MC peak memory: {small / 2**20:.2f} MiB at 1e6 samples, {large / 2**20:.2f} MiB at "
           f"{'1e7' if quick else '1e8'}; ratio = {large / small:.3f} (target <= 1.2)")

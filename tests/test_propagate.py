@@ -191,7 +191,7 @@ def test_propagator_errors(stereo, batch):
 
 
 def test_chunking_is_invisible(stereo, rng):
-    from stereo_uq.checks import CHUNK
+    from stereo_uq.cholesky import CHUNK
 
     N = CHUNK + 7
     P = random_points(rng, N, 3, 80)

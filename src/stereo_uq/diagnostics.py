@@ -78,7 +78,7 @@ def sample_diagnostics(func, mean, cov, n_samples: int, seed, block_size: int, m
     sizes = mc.block_sizes(n_samples, block_size)
     K = min(sizes.size, -(-int(max_samples) // int(block_size)))
     point_ids = np.arange(N) if point_ids is None else np.asarray(point_ids, dtype=np.int64)
-    L = np.linalg.cholesky(S)
+    L = mc.input_factors(S)
     seed = mc._seed_tuple(seed)
     thr = chi2_threshold(level, 3)
     names = list(gaussians)

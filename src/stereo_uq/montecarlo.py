@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .checks import broadcast_mean_cov
+from .cholesky import cholesky
 
 __all__ = [
     "BlockStats",
@@ -39,6 +40,7 @@ __all__ = [
     "block_sizes",
     "block_generator",
     "draw_block",
+    "input_factors",
     "block_statistics",
     "merge_blocks",
     "group_blocks",
@@ -85,6 +87,13 @@ def block_sizes(n_samples: int, block_size: int) -> np.ndarray:
 def block_generator(seed, point: int, block: int) -> np.random.Generator:
     """The generator of block ``block`` of point ``point`` (see module docstring)."""
     return np.random.Generator(np.random.PCG64(np.random.SeedSequence(_seed_tuple(seed) + (int(point), int(block)))))
+
+
+def input_factors(cov: np.ndarray) -> np.ndarray:
+    """Lower Cholesky factors ``(N, n, n)`` of input covariances ``(N, n, n)``: the ``L`` of
+    ``x = mu + L z`` in every block drawer (plain, control-variate and diagnostics draws share it,
+    so they draw the same samples)."""
+    return np.moveaxis(cholesky(cov), -1, 0)
 
 
 def draw_block(seed, point: int, block: int, size: int, mean_i, chol_i, out=None) -> np.ndarray:
@@ -194,10 +203,7 @@ def block_statistics(func, mean, cov, n_samples: int, seed, block_size: int = DE
     point_ids = np.arange(N) if point_ids is None else np.asarray(point_ids, dtype=np.int64)
     if point_ids.shape != (N,):
         raise ValueError(f"point_ids must have shape ({N},), got {point_ids.shape}")
-    try:
-        L = np.linalg.cholesky(S)
-    except np.linalg.LinAlgError:
-        raise ValueError("cov is not positive definite (Cholesky failed)") from None
+    L = input_factors(S)
     seed = _seed_tuple(seed)
     K = blocks.size
     m = None

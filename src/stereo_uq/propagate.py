@@ -23,7 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .checks import CHUNK, batched_cholesky, broadcast_mean_cov, checked_cholesky_cm, sandwich_factor_cm
+from .checks import broadcast_mean_cov
+from .cholesky import CHUNK, cholesky
 from .numdiff import central_jacobian
 
 __all__ = [
@@ -133,10 +134,36 @@ def _linearised_kernel(mu, S, offset, out, func, jacobian):
     if J.shape != (mu.shape[0], y.shape[1], mu.shape[1]):
         raise ValueError(f"jacobian returned shape {J.shape}, expected {(mu.shape[0], y.shape[1], mu.shape[1])}")
     mean_v, cov_v = out.chunk(offset, mu.shape[0], y.shape[1])
-    sandwich_factor_cm(J, _checked_factor(S, offset, out), out=cov_v)
+    _sandwich_factor_cm(J, _checked_factor(S, offset, out), out=cov_v)
     mean_v[...] = y.T
     if not np.isfinite(cov_v).all():  # y is finite (checked); a non-finite or huge Jacobian
         _refuse_overflow(mean_v, cov_v, "linearised", offset, "a non-finite Jacobian or an overflow")
+
+
+def _sandwich_factor_cm(J: np.ndarray, L: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """``J S J^T = (J L)(J L)^T``, coordinate-major ``(m, m, N)``, for Jacobians ``J (N, m, n)`` and
+    lower Cholesky factors of ``S`` stored coordinate-major, ``L (n, n, N)`` or ``(n, n, 1)`` for a
+    shared covariance (as :func:`stereo_uq.cholesky.cholesky` returns them).
+
+    Element-wise over points: ``(J L)_ik = sum_{a >= k} J_ia L_ak`` uses the triangle of ``L``
+    (30 products per point for m = 3, n = 4 instead of the 48 of ``J S``), then one dot product
+    per entry of the upper triangle, mirrored (into ``out`` if given, best contiguous).
+    """
+    J = np.asarray(J, dtype=float)
+    N, m, n = J.shape
+    if L.shape[:2] != (n, n) or L.shape[2] not in (1, N):
+        raise ValueError(f"L must have shape ({n}, {n}, {N}) or ({n}, {n}, 1), got {L.shape}")
+    Jc = np.moveaxis(J, 0, -1)  # (m, n, N); contiguous when J was built coordinate-major
+    JL = np.empty((m, n, N))
+    for k in range(n):
+        np.einsum("ian,an->in", Jc[:, k:], np.broadcast_to(L[k:, k], (n - k, N)), out=JL[:, k])
+    C = np.empty((m, m, N)) if out is None else out
+    for i in range(m):
+        for j in range(i, m):
+            np.einsum("kn,kn->n", JL[i], JL[j], out=C[i, j])
+            if j > i:
+                C[j, i] = C[i, j]
+    return C
 
 
 def _checked_factor(S: np.ndarray, offset: int, work: _Outputs | None = None) -> np.ndarray:
@@ -144,7 +171,7 @@ def _checked_factor(S: np.ndarray, offset: int, work: _Outputs | None = None) ->
     or ``(n, n, 1)`` when one covariance is broadcast to all points (in ``work``'s scratch)."""
     S = S[:1] if S.strides[0] == 0 else S
     buf = None if work is None else work.scratch("L", (S.shape[1], S.shape[2], S.shape[0]))
-    return checked_cholesky_cm(S, offset=offset, out=buf)
+    return cholesky(S, offset=offset, out=buf)
 
 
 def unscented_weights(n: int, alpha: float = 1.0, beta: float = 2.0, kappa: float = 0.0):
@@ -220,7 +247,7 @@ def unscented(func, mean, cov, alpha: float = 1.0, beta: float = 2.0, kappa: flo
         Spread, prior-knowledge and secondary scaling parameters; ``alpha > 0``
         and ``n + lambda = alpha^2 (n + kappa) > 0``.
 
-    Points are processed in chunks of :data:`stereo_uq.checks.CHUNK`; ``func``
+    Points are processed in chunks of :data:`stereo_uq.cholesky.CHUNK`; ``func``
     is called once per chunk.
 
     Returns
@@ -304,7 +331,7 @@ def cubature(func, mean, cov):
     """
     mu, S = broadcast_mean_cov(mean, cov)
     n = mu.shape[1]
-    L = batched_cholesky(S)
+    L = np.moveaxis(cholesky(S), -1, 0)  # point-major view (N, n, n)
     cols = np.sqrt(n) * np.swapaxes(L, 1, 2)
     X = np.concatenate([mu[:, None, :] + cols, mu[:, None, :] - cols], axis=1)
     Y = _evaluate(func, X, "cubature points")
@@ -334,7 +361,7 @@ def gauss_hermite(func, mean, cov, order: int = 5):
     weights = weights / np.sqrt(2 * np.pi)
     grid = np.stack(np.meshgrid(*([nodes] * n), indexing="ij"), axis=-1).reshape(-1, n)
     w = np.prod(np.stack(np.meshgrid(*([weights] * n), indexing="ij"), axis=-1).reshape(-1, n), axis=1)
-    L = batched_cholesky(S)
+    L = np.moveaxis(cholesky(S), -1, 0)  # point-major view (N, n, n)
     X = mu[:, None, :] + grid[None, :, :] @ np.swapaxes(L, 1, 2)
     Y = _evaluate(func, X, "Gauss-Hermite nodes")
     return _weighted_moments(Y, w / w.sum())

@@ -105,7 +105,7 @@ def cv_block_statistics(func, jac0, hess0, mean, cov, n_samples: int, seed, bloc
     sizes = mc.block_sizes(n_samples, block_size)
     blocks = np.arange(sizes.size) if blocks is None else np.asarray(blocks, dtype=np.int64)
     point_ids = np.arange(N) if point_ids is None else np.asarray(point_ids, dtype=np.int64)
-    L = np.linalg.cholesky(S)
+    L = mc.input_factors(S)
     seed = mc._seed_tuple(seed)
     f0 = np.asarray(func(mu), dtype=float)
     if not np.isfinite(f0).all():

@@ -1,9 +1,12 @@
-"""Batched validators and kernels of stereo_uq.checks, against numpy/LAPACK."""
+"""The batched, validated Cholesky of stereo_uq.cholesky and the factor sandwich of the linearised
+propagator, against numpy/LAPACK."""
 
 import numpy as np
 import pytest
 
-from stereo_uq.checks import checked_cholesky_cm, cholesky_coordinate_major, coordinate_major, sandwich_factor_cm
+from stereo_uq.cholesky import _coordinate_major as coordinate_major
+from stereo_uq.cholesky import cholesky
+from stereo_uq.propagate import _sandwich_factor_cm as sandwich_factor_cm
 
 
 def sandwich_factor(J, L):
@@ -38,16 +41,34 @@ def test_coordinate_major_is_a_transpose_for_any_layout(rng, M):
         coordinate_major(S, out=np.empty((4, 4, M + 1)))
 
 
-def test_checked_cholesky_matches_lapack(rng):
+def test_cholesky_matches_lapack(rng):
     S = random_spd(rng, 3000)
     ref = np.linalg.cholesky(S)
     for name, c3 in layouts(S).items():
-        L = checked_cholesky_cm(c3)
+        L = cholesky(c3)
         assert L.shape == (4, 4, 3000)
         np.testing.assert_allclose(np.moveaxis(L, -1, 0), ref, rtol=1e-12, atol=1e-14, err_msg=name)
         assert not np.triu(np.moveaxis(L, -1, 0), 1).any()
-    np.testing.assert_array_equal(cholesky_coordinate_major(S), checked_cholesky_cm(S))
-    assert checked_cholesky_cm(S[:0]).shape == (4, 4, 0)
+    assert cholesky(S[:0]).shape == (4, 4, 0)
+    np.testing.assert_allclose(cholesky(S[0])[..., 0], ref[0], rtol=1e-12, atol=1e-14)  # one (n, n) matrix
+
+
+@pytest.mark.parametrize("n", [2, 9])  # element-wise kernel and the LAPACK path for n > 8
+def test_cholesky_any_dimension(rng, n):
+    S = random_spd(rng, 40, n)
+    L = np.moveaxis(cholesky(S), -1, 0)
+    np.testing.assert_allclose(L @ np.swapaxes(L, 1, 2), S, rtol=1e-12, atol=1e-12)
+    assert not np.triu(L, 1).any()
+    bad = S.copy()
+    bad[7, 0, 1] += 1e-3
+    with pytest.raises(ValueError, match=r"cov\[7\] is not symmetric"):
+        cholesky(bad)
+    bad = S.copy()
+    bad[9] = -np.eye(n)
+    with pytest.raises(ValueError, match=r"cov\[9\] is not positive definite \(smallest eigenvalue -1\)"):
+        cholesky(bad)
+    with pytest.raises(ValueError, match="must have shape"):
+        cholesky(S[..., :-1])
 
 
 def _fault(kind, S, k):
@@ -76,18 +97,18 @@ def _fault(kind, S, k):
     ("indefinite", "is not positive definite"),
     ("semidefinite", "is not positive definite"),
 ])
-def test_checked_cholesky_names_the_first_bad_matrix(rng, kind, message):
+def test_cholesky_names_the_first_bad_matrix(rng, kind, message):
     S = random_spd(rng, 50)
     bad = _fault(kind, S, 17)
     for c3 in layouts(bad).values():
         with pytest.raises(ValueError, match=rf"cov\[{100 + 17}\] {message}"):
-            checked_cholesky_cm(c3, offset=100)
+            cholesky(c3, offset=100)
 
 
 def test_asymmetry_within_tolerance_is_accepted(rng):
     S = random_spd(rng, 20)
     S[5, 3, 1] *= 1 + 1e-13  # far below rtol = 1e-10: rounding noise, not a different matrix
-    L = checked_cholesky_cm(S)
+    L = cholesky(S)
     lower = np.tril(S) + np.swapaxes(np.tril(S, -1), 1, 2)  # the triangle the factorisation reads
     np.testing.assert_allclose(np.moveaxis(L, -1, 0), np.linalg.cholesky(lower), rtol=1e-12)
 
@@ -97,7 +118,7 @@ def test_sandwich_factor_is_J_S_Jt(rng, shared):
     N = 300
     J = rng.normal(size=(N, 3, 4))
     S = random_spd(rng, 1 if shared else N)
-    L = checked_cholesky_cm(S)
+    L = cholesky(S)
     C = sandwich_factor(J, L)
     ref = np.einsum("nij,njk,nlk->nil", J, np.broadcast_to(S, (N, 4, 4)), J)
     np.testing.assert_allclose(C, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
