@@ -62,6 +62,36 @@ def test_schema_enforced_on_write_and_failed_write_leaves_nothing(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_every_table_has_a_schema(tmp_path):
+    """Each table a rule script writes has a schema: checked on write and on read (a wrong type is caught)."""
+    import re
+    from pathlib import Path
+
+    scripts = Path(__file__).resolve().parents[1] / "scripts"
+    written = set()
+    for p in scripts.glob("*.py"):
+        written |= set(re.findall(r'write_table\([^)]*?"([a-z_]+)"', p.read_text(), flags=re.S))
+    written |= {"mc_shard", "mc_shard_cv"}  # montecarlo_shard.py names its table through shard_table(estimator)
+    assert {"metrics", "regime", "ut_parameters", "estimand_sensitivity", "scene", "propagated"} <= written
+    assert written <= set(io.SCHEMAS), written - set(io.SCHEMAS)
+    with pytest.raises(ValueError, match="unknown table 'nonsense': every table needs a schema"):
+        io.write_table(pd.DataFrame({"x": [1.0]}), tmp_path / "n.parquet", "nonsense")
+    with pytest.raises(ValueError, match="unknown table 'nonsense'"):
+        io.read_table(tmp_path / "n.parquet", "nonsense")
+    df = pd.DataFrame({n: ["x"] if t == io.pa.string() else [1.0] for n, t in io.SCHEMAS["regime"]})
+    io.write_table(df, tmp_path / "r.parquet", "regime")
+    back, _ = io.read_table(tmp_path / "r.parquet", "regime")
+    assert list(back.columns) == [n for n, _ in io.SCHEMAS["regime"]]
+    df["threshold"] = "not a number"
+    with pytest.raises((ValueError, TypeError, io.pa.ArrowException)):
+        io.write_table(df, tmp_path / "r2.parquet", "regime")
+    at = io.pq.read_table(tmp_path / "r.parquet")  # a table whose column type drifted is refused on read
+    i = at.schema.get_field_index("status")
+    io.pq.write_table(at.set_column(i, "status", io.pa.array([3.0])), tmp_path / "r3.parquet")
+    with pytest.raises(io.CorruptTableError, match="column 'status' has type double, expected string"):
+        io.read_table(tmp_path / "r3.parquet", "regime")
+
+
 def test_scene_contents():
     df = build_scene("depth", CONFIG)
     assert len(df) == 5 and [c for c, _ in io.SCHEMAS["scene"]] == list(df.columns)

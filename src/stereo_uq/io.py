@@ -25,6 +25,8 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from .metrics import METRIC_COLUMNS
+
 __all__ = [
     "CorruptTableError",
     "SCHEMAS",
@@ -52,7 +54,7 @@ __all__ = [
     "mc_from_tables",
 ]
 
-SCHEMA_VERSION = "3"
+SCHEMA_VERSION = "4"  # 4: every table has a schema (metrics, regime, ut_parameters, estimand_sensitivity)
 AXES = ("x", "y", "z")
 #: Upper-triangle pairs of a 3x3 covariance, in the stored column order.
 COV_PAIRS = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
@@ -92,7 +94,21 @@ def _i(names):
     return [(n, pa.int64()) for n in names]
 
 
+def _s(names):
+    return [(n, pa.string()) for n in names]
+
+
+def _b(names):
+    return [(n, pa.bool_()) for n in names]
+
+
 _STATS = _i(["count", "rejected"]) + _f(vec_columns("mean")) + _f(cov_columns("m2"))
+#: The moment metrics of :func:`stereo_uq.metrics.metrics_with_uncertainty`: each of
+#: :data:`stereo_uq.metrics.METRIC_COLUMNS` with its jackknife ``_se``, then the two errors in s.e. units.
+_MOMENT_METRICS = _f([c + s for s in ("", "_se") for c in METRIC_COLUMNS] + ["mean_err_z_in_se", "mean_err_mahal_in_se"])
+#: One row of :func:`stereo_uq.regime.trust_thresholds`, with the depths of :func:`stereo_uq.regime.regime_table`.
+_THRESHOLD = (_s(["method", "variant", "criterion", "role"]) + _f(["limit", "threshold", "threshold_low", "threshold_high"])
+              + _s(["status"]) + _f(["range_min", "range_max", "depth_m", "depth_low_m", "depth_high_m"]))
 
 SCHEMAS: dict[str, list[tuple[str, pa.DataType]]] = {
     "scene": [("scenario", pa.string()), ("sweep", pa.string()), ("sweep_value", pa.float64()), ("point_id", pa.int64())]
@@ -123,6 +139,23 @@ SCHEMAS: dict[str, list[tuple[str, pa.DataType]]] = {
     + _f(cov_columns("cov"))
     + _f(["seconds_per_point"])
     + [("valid", pa.bool_()), ("failure", pa.string())],
+    # pipeline.scene_metrics: point x method, in the order that function builds its columns
+    "metrics": _s(["scenario"]) + _i(["point_id"]) + _s(["sweep"]) + _f(["sweep_value"]) + _s(["geometry"])
+    + _f(["x_true_m", "z_true_m", "d_over_sigma_d", "sigma_px", "baseline_m", "focal_px"])
+    + _s(["method", "variant", "representation"])
+    + _MOMENT_METRICS
+    + _f(["coverage", "coverage_se", "hellinger_exact", "hellinger_exact_se"]) + _b(["hellinger_available"])
+    + _f(["hellinger_exact_mc_gaussian", "hellinger_exact_mc_gaussian_se"]) + _b(["method_valid"])
+    + _f(["coverage_level"]) + _i(["coverage_samples"])
+    + _f(["estimand_d_min_px", "mc_mean_z_m", "mc_mean_z_se_m", "mc_std_z_m", "mc_std_z_se_m", "method_mean_z_m",
+          "method_std_z_m", "rejected_fraction"]) + _b(["moments_unstable"])
+    + _f(["depth_q025_m", "depth_median_m", "depth_q975_m"]) + _b(["ref_available"])
+    + _f(["ref_mean_z_m", "ref_std_z_m", "ref_rejected_fraction", "mc_minus_ref_z_in_se", "mc_minus_ref_std_z_in_se",
+          "inv_depth_mean_per_m", "inv_depth_std_per_m"]),
+    "regime": _THRESHOLD,
+    "estimand_sensitivity": _f(["d_min_px"]) + _THRESHOLD + _f(["removed_fraction_max"]),
+    "ut_parameters": _i(["point_id"]) + _f(["z_true_m", "d_over_sigma_d", "alpha", "beta", "kappa"])
+    + _b(["moments_unstable", "method_valid"]) + _MOMENT_METRICS,
 }
 
 
@@ -191,27 +224,22 @@ def provenance(params: dict | None = None, run_config: dict | None = None, **ext
     return rec
 
 
-def _arrow_schema(table: str, df: pd.DataFrame) -> pa.Schema:
-    if table in SCHEMAS:
-        return pa.schema(SCHEMAS[table])
-    return pa.Schema.from_pandas(df, preserve_index=False)
-
-
 def write_table(df: pd.DataFrame, path, table: str, prov: dict | None = None) -> None:
     """Write ``df`` atomically as Parquet table ``table`` with provenance metadata.
 
-    For tables in :data:`SCHEMAS` the columns must be exactly the schema's
-    (extra columns are an error, missing columns are an error).
+    ``table`` must be a key of :data:`SCHEMAS`, and the columns exactly the schema's
+    (extra columns are an error, missing columns are an error); they are written in the
+    schema's order and types.
     """
-    if table in SCHEMAS:
-        want = [n for n, _ in SCHEMAS[table]]
-        missing = [c for c in want if c not in df.columns]
-        extra = [c for c in df.columns if c not in want]
-        if missing or extra:
-            raise ValueError(f"table {table!r}: missing columns {missing}, unexpected columns {extra}")
-        df = df[want]
-    schema = _arrow_schema(table, df)
-    at = pa.Table.from_pandas(df, schema=schema, preserve_index=False)
+    if table not in SCHEMAS:
+        raise ValueError(f"unknown table {table!r}: every table needs a schema in stereo_uq.io.SCHEMAS "
+                         f"(known: {sorted(SCHEMAS)})")
+    want = [n for n, _ in SCHEMAS[table]]
+    missing = [c for c in want if c not in df.columns]
+    extra = [c for c in df.columns if c not in want]
+    if missing or extra:
+        raise ValueError(f"table {table!r}: missing columns {missing}, unexpected columns {extra}")
+    at = pa.Table.from_pandas(df[want], schema=pa.schema(SCHEMAS[table]), preserve_index=False)
     meta = {
         b"stereo_uq.table": table.encode(),
         b"stereo_uq.schema_version": SCHEMA_VERSION.encode(),
@@ -236,6 +264,8 @@ def read_table(path, table: str) -> tuple[pd.DataFrame, dict]:
         If the file is missing, unreadable or truncated, names another table,
         or lacks a column of the schema.
     """
+    if table not in SCHEMAS:
+        raise ValueError(f"unknown table {table!r} (known: {sorted(SCHEMAS)})")
     path = Path(path)
     if not path.exists():
         raise CorruptTableError(f"{path}: file does not exist")
@@ -251,15 +281,13 @@ def read_table(path, table: str) -> tuple[pd.DataFrame, dict]:
     if meta.get(b"stereo_uq.schema_version", b"").decode() != SCHEMA_VERSION:
         raise CorruptTableError(f"{path}: schema version {meta.get(b'stereo_uq.schema_version')!r}, "
                                 f"expected {SCHEMA_VERSION}")
-    if table in SCHEMAS:
-        want = pa.schema(SCHEMAS[table])
-        for field in want:
-            if field.name not in at.schema.names:
-                raise CorruptTableError(f"{path}: column {field.name!r} is missing")
-            if not at.schema.field(field.name).type.equals(field.type):
-                raise CorruptTableError(
-                    f"{path}: column {field.name!r} has type {at.schema.field(field.name).type}, expected {field.type}"
-                )
+    for field in pa.schema(SCHEMAS[table]):
+        if field.name not in at.schema.names:
+            raise CorruptTableError(f"{path}: column {field.name!r} is missing")
+        if not at.schema.field(field.name).type.equals(field.type):
+            raise CorruptTableError(
+                f"{path}: column {field.name!r} has type {at.schema.field(field.name).type}, expected {field.type}"
+            )
     prov = json.loads(meta.get(b"stereo_uq.provenance", b"{}").decode() or "{}")
     return at.to_pandas(), prov
 
