@@ -1,0 +1,137 @@
+"""The stage functions of stereo_uq.pipeline, each against the library call it must equal
+(or an identity), on a small rectified depth sweep."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from stereo_uq import montecarlo as mc
+from stereo_uq import pipeline
+from stereo_uq.diagnostics import coverage_se
+from stereo_uq.estimand import sigma_disparity_px
+from stereo_uq.metrics import gaussian_metrics
+from stereo_uq.propagate import gauss_hermite, unscented
+from stereo_uq.scenes import build_scene, rig_groups, scene_inputs, scenario_seed
+
+SEED, SAMPLES, BLOCK, GROUPS, D_MIN = 3, 8192, 1024, 4, 0.25
+CONFIG = {
+    "seed": SEED,
+    "rig": {"focal_px": 718.856, "baseline_m": 0.5372, "cx": 607.1928, "cy": 185.2157,
+            "image_width_px": 1242, "image_height_px": 375, "distortion": [0, 0, 0, 0, 0], "vergence_deg": 0.0},
+    "noise": {"sigma_px": 0.5, "corr_u": 0.0, "corr_v": 0.0},
+    "defaults": {"depth_m": 20.0, "lateral_m": 1.0, "height_m": 0.5},
+    # d / sigma_d from 137 down to 3.4: Gauss-Hermite's outer nodes reach d <= 0 at the far end
+    "scenarios": {"depth": {"sweep": "depth_m", "values": [4.0, 20.0, 160.0]}},
+}
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return build_scene("depth", CONFIG)
+
+
+@pytest.fixture(scope="module")
+def merged(scene):
+    shards = [pipeline.mc_shard(scene, SEED, SAMPLES, BLOCK, 2, s, D_MIN) for s in range(2)]
+    return shards, pipeline.mc_merge(shards, SAMPLES, BLOCK, GROUPS, 0.1)
+
+
+def test_mc_stages_equal_one_library_call(scene, merged):
+    shards, (moments, groups) = merged
+    one = pipeline.mc_merge([pipeline.mc_shard(scene, SEED, SAMPLES, BLOCK, 1, 0, D_MIN)], SAMPLES, BLOCK, GROUPS, 0.1)
+    pd.testing.assert_frame_equal(one[0], moments)  # shard count does not change a bit
+    pd.testing.assert_frame_equal(one[1], groups)
+    pids, mu, cov = scene_inputs(scene)
+    (rows, model), = rig_groups(scene)
+    ref = mc.moments(model.conditioned(D_MIN), mu, cov, SAMPLES, scenario_seed(SEED, "depth"), BLOCK, GROUPS)
+    np.testing.assert_array_equal(moments[["mean_x_m", "mean_y_m", "mean_z_m"]].to_numpy(), ref.mean)
+    np.testing.assert_array_equal(moments["cov_zz_m2"].to_numpy(), ref.cov[:, 2, 2])
+    np.testing.assert_array_equal(moments["n_rejected"].to_numpy(), ref.n_rejected)
+    assert moments["n_rejected"].iloc[-1] > 0 and moments["n_rejected"].iloc[0] == 0  # only the far point loses samples
+    assert len(groups) == len(scene) * GROUPS
+    with pytest.raises(ValueError, match=r"shards do not cover every block exactly once \(missing blocks \[0, 1, 2"):
+        pipeline.mc_merge(shards[1:], SAMPLES, BLOCK, GROUPS, 0.1)
+    with pytest.raises(ValueError, match="the same block appears in more than one part|not a full point"):
+        pipeline.mc_merge(shards + shards[:1], SAMPLES, BLOCK, GROUPS, 0.1)
+
+
+def test_control_variate_stages_keep_the_plain_samples(scene):
+    cv = [pipeline.mc_shard(scene, SEED, SAMPLES, BLOCK, 2, s, D_MIN, "control_variate") for s in range(2)]
+    moments, _ = pipeline.mc_merge(cv, SAMPLES, BLOCK, GROUPS, 0.1, "control_variate", scene, D_MIN)
+    used = moments["estimator"].to_numpy()
+    assert set(used) <= {"plain", "control_variate"}
+    # the estimator kept at each point is the more precise one: its variance-reduction factor is >= 1
+    assert (moments.loc[used == "control_variate", "variance_reduction_var_z"] >= 1).all()
+    assert used[0] == "control_variate"  # d / sigma_d = 137: the Taylor control variate is nearly exact
+    with pytest.raises(ValueError, match="needs the scene and d_min_px"):
+        pipeline.mc_merge(cv, SAMPLES, BLOCK, GROUPS, 0.1, "control_variate")
+    with pytest.raises(ValueError, match="montecarlo.estimator must be one of"):
+        pipeline.effective_estimator("antithetic", "rectified")
+
+
+def test_propagate_scene_equals_the_propagator_and_isolates_undefined_points(scene):
+    pids, mu, cov = scene_inputs(scene)
+    (_, model), = rig_groups(scene)
+    gh = pipeline.propagate_scene(scene, "gauss_hermite", {"order": 5})
+    assert gh["valid"].tolist() == [True, True, False]
+    assert "not finite at the Gauss-Hermite nodes of point 2" in gh["failure"].iloc[2]
+    assert np.isnan(gh.loc[2, ["mean_z_m", "cov_zz_m2", "seconds_per_point"]].to_numpy(dtype=float)).all()
+    m, C = gauss_hermite(model.triangulate, mu[:2], cov[:2], order=5)
+    np.testing.assert_array_equal(gh.loc[:1, ["mean_x_m", "mean_y_m", "mean_z_m"]].to_numpy(), m)
+    np.testing.assert_array_equal(gh.loc[:1, "cov_xz_m2"].to_numpy(), C[:, 0, 2])
+    assert (gh.loc[:1, "seconds_per_point"] > 0).all()
+    ut = pipeline.propagate_scene(scene, "unscented", {"alpha": 1.0, "beta": 2.0, "kappa": 0.0})
+    m, C = unscented(model.triangulate, mu, cov, alpha=1.0, beta=2.0, kappa=0.0)
+    np.testing.assert_array_equal(ut[["mean_x_m", "mean_y_m", "mean_z_m"]].to_numpy(), m)
+    inv = pipeline.propagate_scene(scene, "inverse_depth", {})
+    assert (inv["representation"] == "inverse_depth").all()
+    np.testing.assert_allclose(inv["mean_z_m"], 1 / scene["z_true_m"], rtol=1e-12)  # rho = 1/Z at the mean
+    with pytest.raises(ValueError, match="unknown method 'ekf'"):
+        pipeline.propagate_scene(scene, "ekf", {})
+
+
+@pytest.fixture(scope="module")
+def metric_rows(scene, merged):
+    _, (moments, groups) = merged
+    props = [pipeline.propagate_scene(scene, "linearised", {}),
+             pipeline.propagate_scene(scene, "gauss_hermite", {"order": 5})]
+    return pipeline.scene_metrics(scene, moments, groups, props, SEED, SAMPLES, BLOCK, 4096, 0.95, D_MIN)
+
+
+def test_scene_metrics_equal_direct_computations(scene, merged, metric_rows):
+    _, (moments, groups) = merged
+    from stereo_uq import io
+
+    res = io.mc_from_tables(moments, groups)
+    lin = metric_rows[metric_rows["method"] == "linearised"].reset_index(drop=True)
+    prop = pipeline.propagate_scene(scene, "linearised", {})
+    direct = gaussian_metrics(prop[io.vec_columns("mean")].to_numpy(), io.cov_from_columns(prop, "cov"),
+                              res.mean, res.cov)
+    for k in ("kl_mc_method_nats", "hellinger", "std_ratio_z", "mean_err_z_m"):
+        np.testing.assert_allclose(lin[k], direct[k], rtol=1e-12, err_msg=k)
+    np.testing.assert_allclose(lin["coverage_se"], coverage_se(lin["coverage"], lin["coverage_samples"]))
+    n = lin["coverage_samples"]  # accepted among the first 4096 drawn: all of them but at the far point
+    assert n.tolist()[:2] == [4096, 4096] and 3500 < n.iloc[2] < 4096
+    np.testing.assert_allclose(lin["coverage_se"], np.sqrt(lin["coverage"] * (1 - lin["coverage"]) / n), rtol=1e-12)
+    assert ((lin["coverage"] > 0.5) & (lin["coverage"] <= 1)).all()
+    assert lin["method_valid"].all() and lin["hellinger_available"].all()
+    assert 0 <= lin["hellinger_exact"].iloc[0] < 0.05 < lin["hellinger_exact"].iloc[2] <= 1  # Gaussian near, not far
+    sd = sigma_disparity_px(0.5)
+    np.testing.assert_allclose(lin["d_over_sigma_d"], 718.856 * 0.5372 / scene["z_true_m"] / sd)
+    # the far Gauss-Hermite row is undefined: NaN metrics, never a silent number
+    gh = metric_rows[metric_rows["method"] == "gauss_hermite"].reset_index(drop=True)
+    assert gh["method_valid"].tolist() == [True, True, False]
+    assert gh.loc[2, ["kl_mc_method_nats", "coverage", "hellinger_exact"]].isna().all()
+    # the MC columns are the MC table's, whichever method the row is for
+    np.testing.assert_array_equal(gh["mc_mean_z_m"], moments["mean_z_m"])
+
+
+def test_ut_parameter_study_default_combination_equals_the_unscented_rows(scene, merged):
+    _, (moments, groups) = merged
+    study = pipeline.ut_parameter_study(scene, moments, groups, [1.0, 1e-3], [2.0], [0.0])
+    ut = pipeline.propagate_scene(scene, "unscented", {"alpha": 1.0, "beta": 2.0, "kappa": 0.0})
+    rows = pipeline.scene_metrics(scene, moments, groups, [ut], SEED, SAMPLES, BLOCK, 2048, 0.95, D_MIN)
+    default = study[study["alpha"] == 1.0].reset_index(drop=True)
+    for k in ("kl_mc_method_nats", "forstner", "mean_err_z_m", "kl_mc_method_nats_se"):
+        np.testing.assert_array_equal(default[k], rows[k], err_msg=k)
+    assert len(study) == 2 * len(scene) and study["method_valid"].all()
