@@ -37,4 +37,4 @@ def test_no_import_cycle():
 
 def test_no_module_is_huge():
     sizes = {p.name: len(p.read_text().splitlines()) for p in SRC.glob("*.py")}
-    assert max(sizes.values()) <= 440, sorted(sizes.items(), key=lambda kv: -kv[1])[:3]
+    assert max(sizes.values()) <= 410, sorted(sizes.items(), key=lambda kv: -kv[1])[:3]

@@ -4,7 +4,8 @@ and the metrics that compare them.
 
 Modules: :mod:`~stereo_uq.camera`, :mod:`~stereo_uq.stereo`, :mod:`~stereo_uq.cholesky`,
 :mod:`~stereo_uq.twoview`, :mod:`~stereo_uq.models`, :mod:`~stereo_uq.numdiff`,
-:mod:`~stereo_uq.propagate`, :mod:`~stereo_uq.montecarlo`,
+:mod:`~stereo_uq.propagate`, :mod:`~stereo_uq.montecarlo` (with :mod:`~stereo_uq.blockstats`),
+:mod:`~stereo_uq.methods`,
 :mod:`~stereo_uq.metrics`, :mod:`~stereo_uq.scenes`, :mod:`~stereo_uq.io`.
 """
 

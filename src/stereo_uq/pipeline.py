@@ -19,20 +19,17 @@ from . import montecarlo as mc
 from .diagnostics import coverage_se, sample_diagnostics
 from .estimand import check_d_min
 from .metrics import CARTESIAN_ONLY, metrics_with_uncertainty
-from .propagate import PROPAGATORS, linearised, unscented
+from .methods import METHODS, method_call, propagate_points
+from .propagate import unscented
 from .reference import rectified_moments
 from .scenes import rig_groups, scenario_seed, scene_inputs
 from . import variance_reduction as vr
 
 __all__ = [
-    "mc_shard", "mc_merge", "method_call", "propagate_points", "propagate_scene", "scene_metrics",
-    "ut_parameter_study",
+    "mc_shard", "mc_merge", "propagate_scene", "scene_metrics", "ut_parameter_study",
     "METHODS", "effective_estimator", "shard_table",
 ]
 
-#: Methods of the pipeline: the propagators of :data:`~stereo_uq.propagate.PROPAGATORS` on Cartesian
-#: triangulation, and ``inverse_depth`` (linearised propagation into ``(X/Z, Y/Z, 1/Z)``).
-METHODS = tuple(PROPAGATORS) + ("inverse_depth",)
 
 log = logging.getLogger("stereo_uq")
 
@@ -156,62 +153,6 @@ def mc_merge(shards: list[pd.DataFrame], samples: int, block_size: int, groups: 
     out["variance_reduction_var_z"] = f_var
     out["variance_reduction_mean_z"] = f_mean
     return out, io.loo_frame(pids, res)
-
-
-def method_call(model, method: str, params: dict | None = None):
-    """``(propagator, func, keyword arguments, representation)`` of a pipeline method on one rig model."""
-    if method == "inverse_depth":
-        return linearised, model.inverse_depth, {"jacobian": model.inverse_depth_jacobian}, "inverse_depth"
-    if method not in PROPAGATORS:
-        raise ValueError(f"unknown method {method!r}; known: {sorted(METHODS)}")
-    fn, needs = PROPAGATORS[method]
-    kw = {k: model.derivative(k) for k in needs}
-    kw.update(params or {})
-    return fn, model.triangulate, kw, "cartesian"
-
-
-def propagate_points(fn, func, mu, cov, kw, pids, label: str, repeats: int = 3):
-    """Propagate every point with ``fn(func, mu, cov, **kw)``; isolate the points where it is undefined.
-
-    Returns
-    -------
-    mean : (N, m), cov : (N, m, m)
-        NaN rows where the method is undefined.
-    seconds_per_point : (N,)
-        Best of ``repeats`` timings of the vectorised call on the valid points, divided by their number
-        (NaN with ``repeats = 0``: no timing, one call).
-    failure : (N,) object
-        ``""`` or the reason (the ``ValueError`` of a one-point call, e.g. a sigma point with d <= 0).
-    """
-    N = len(mu)
-    failure = np.full(N, "", dtype=object)
-    call = lambda r: fn(func, mu[r], cov[r], **kw)  # noqa: E731
-    ok = np.arange(N)
-    try:
-        first = call(ok)
-    except ValueError:
-        first = None
-        for r in range(N):
-            try:
-                call(np.array([r]))
-            except ValueError as exc:
-                failure[r] = str(exc).replace("point(s) [0]", f"point {int(pids[r])}")
-                log.warning("%s undefined at point %d: %s", label, pids[r], failure[r])
-        ok = np.flatnonzero(failure == "")
-    secs = np.full(N, np.nan)
-    mean_y, cov_y = np.full((N, 3), np.nan), np.full((N, 3, 3), np.nan)
-    if ok.size:
-        m, C = first if first is not None else call(ok)
-        best = np.inf
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            call(ok)
-            best = min(best, time.perf_counter() - t0)
-        mean_y = np.full((N,) + m.shape[1:], np.nan)
-        cov_y = np.full((N,) + C.shape[1:], np.nan)
-        mean_y[ok], cov_y[ok] = m, C
-        secs[ok] = best / ok.size if repeats else np.nan
-    return mean_y, cov_y, secs, failure
 
 
 def propagate_scene(scene: pd.DataFrame, method: str, params: dict, variant: str = "default") -> pd.DataFrame:

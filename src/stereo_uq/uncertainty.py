@@ -117,7 +117,7 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
     """
     from .io import read_table
     from .models import build_model
-    from .pipeline import method_call, propagate_points
+    from .methods import method_call, propagate_points
     from .propagate import linearised
 
     px = np.asarray(pixels, dtype=float)
