@@ -1,7 +1,8 @@
 """Library performance ratios, each against a baseline measured in the same process.
 
 1. Monte Carlo throughput vs numpy generating the same number of standard normals
-   (same PCG64 generator, in place, block by block: numpy's fastest rate). Target >= 0.8.
+   (same PCG64 generator, in place, block by block: numpy's fastest rate), for the kernel with
+   the pipeline's inputs and for ``stereo_uq.moments`` as a user calls it. Target >= 0.8.
 2. Batch UT and batch linearisation vs a per-point filterpy loop
    (MerweScaledSigmaPoints + unscented_transform) on 200k points, in interleaved rounds
    (best of 7 each). Target >= 300. Printed for covariances as the pipeline builds them
@@ -21,6 +22,7 @@ import tracemalloc
 import numpy as np
 
 from _common import machine
+import stereo_uq
 from stereo_uq import montecarlo as mc
 from stereo_uq.cholesky import CHUNK, cholesky
 from stereo_uq.propagate import linearised, unscented
@@ -30,9 +32,14 @@ from stereo_uq.stereo import RectifiedStereo
 RIG = RectifiedStereo(718.856, 0.5372, 607.1928, 185.2157)
 
 
-def mc_throughput(n_samples, block_size=mc.DEFAULT_BLOCK_SIZE):
+def mc_throughput(n_samples, block_size=mc.DEFAULT_BLOCK_SIZE, rounds=7):
+    """Rates of the Monte Carlo kernel (``block_statistics`` with the pipeline's inputs: covariances
+    from ``pixel_covariance``) and of the public ``stereo_uq.moments`` as a user calls it (mean
+    ``(4,)``, a C-ordered ``(4, 4)`` covariance, default arguments), each as a ratio to numpy
+    generating the same number of standard normals; interleaved rounds, best of each."""
     mu = RIG.project(np.array([[1.0, 0.5, 30.0]]))
     cov = pixel_covariance(np.array([0.5]))
+    mu_user, cov_user = mu[0].copy(), np.diag([0.25] * 4)
     rng = np.random.default_rng(0)
     buf = np.empty((4, block_size))
     blocks = -(-n_samples // block_size)
@@ -41,17 +48,19 @@ def mc_throughput(n_samples, block_size=mc.DEFAULT_BLOCK_SIZE):
         for _ in range(blocks):
             rng.standard_normal(out=buf)
 
-    # interleaved, best of 5 each: this machine's speed drifts by ~10 % between repeats
-    t_mc, t_np = np.inf, np.inf
-    baseline()
-    for _ in range(5):
-        t = time.perf_counter()
-        mc.block_statistics(RIG.triangulate, mu, cov, n_samples, 1, block_size)
-        t_mc = min(t_mc, time.perf_counter() - t)
-        t = time.perf_counter()
-        baseline()
-        t_np = min(t_np, time.perf_counter() - t)
-    return t_np / t_mc, n_samples / t_mc
+    runs = {"rng": baseline,
+            "kernel": lambda: mc.block_statistics(RIG.triangulate, mu, cov, n_samples, 1, block_size),
+            "moments": lambda: stereo_uq.moments(RIG.triangulate, mu_user, cov_user, n_samples, 1)}
+    # interleaved, best of each: this machine's speed drifts by ~10 % between repeats
+    best = {k: np.inf for k in runs}
+    for fn in runs.values():
+        fn()
+    for _ in range(rounds):
+        for k, fn in runs.items():
+            t = time.perf_counter()
+            fn()
+            best[k] = min(best[k], time.perf_counter() - t)
+    return {k: (best["rng"] / best[k], n_samples / best[k]) for k in ("kernel", "moments")}
 
 
 def ut_vs_filterpy(n_points, loop_points=1000, rounds=7):
@@ -136,8 +145,10 @@ def main(quick=False, tuned=False):
     else:
         print("default glibc allocator (pass --tuned for the setting every pipeline job uses)")
     n = 2**22 if quick else 2**24
-    ratio, rate = mc_throughput(n)
-    print(f"MC throughput: {rate / 1e6:.1f} M samples/s; ratio vs numpy standard normals = {ratio:.2f} (target >= 0.8)")
+    for name, (ratio, rate) in mc_throughput(n, rounds=3 if quick else 7).items():
+        what = "block_statistics, pipeline inputs" if name == "kernel" else "stereo_uq.moments as a user calls it"
+        print(f"MC throughput ({what}): {rate / 1e6:.1f} M samples/s; ratio vs numpy standard normals = "
+              f"{ratio:.2f} (target >= 0.8)")
     t, t_loop = ut_vs_filterpy(20_000 if quick else 200_000, 300 if quick else 1000, 3 if quick else 7)
     print(f"filterpy loop (MerweScaledSigmaPoints + unscented_transform): {1e6 * t_loop:.1f} us/point")
     for name, tb in t.items():
