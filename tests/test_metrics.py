@@ -93,3 +93,19 @@ def test_bad_covariance_raises():
         M.kl_divergence(np.zeros((1, 3)), -np.eye(3)[None], np.zeros((1, 3)), np.eye(3)[None])
     with pytest.raises(ValueError, match="level"):
         M.chi2_threshold(1.5, 3)
+
+
+def test_metrics_where_defined_are_nan_exactly_at_undefined_points(stereo):
+    P = np.array([[0.5, 0.2, 5.0], [1.0, 0.1, 15.0], [-1.0, 0.3, 30.0]])
+    mu, cov = stereo.project(P), pixel_covariance(np.full(3, 0.5))
+    res = mc.moments(stereo.triangulate, mu, cov, 4 * 4096, 2, 4096, 4)
+    m, C = linearised(stereo.triangulate, mu, cov, jacobian=stereo.jacobian)
+    m[1], C[1] = np.nan, np.nan  # the method failed at point 1
+    out = M.metrics_where_defined(m, C, res, np.array([True, False, True]))
+    ref = M.metrics_with_uncertainty(m[[0, 2]], C[[0, 2]], mc.from_estimates(
+        res.mean[[0, 2]], res.cov[[0, 2]], res.mean_se[[0, 2]], res.n_used[[0, 2]], res.n_rejected[[0, 2]],
+        res.loo_mean[[0, 2]], res.loo_cov[[0, 2]]))
+    assert set(out) == set(ref)
+    for k, v in out.items():
+        assert np.isnan(v[1]), k
+        np.testing.assert_array_equal(v[[0, 2]], ref[k], err_msg=k)  # per point: the others do not change them

@@ -31,6 +31,7 @@ __all__ = [
     "expected_nees",
     "gaussian_metrics",
     "metrics_with_uncertainty",
+    "metrics_where_defined",
     "chi2_threshold",
     "METRIC_COLUMNS",
     "CARTESIAN_ONLY",
@@ -203,3 +204,16 @@ def metrics_with_uncertainty(mu_p, S_p, mc: MonteCarloMoments) -> dict[str, np.n
     Sn = mc.cov / mc.n_used[:, None, None]
     out["mean_err_mahal_in_se"] = np.sqrt((np.swapaxes(d, -1, -2) @ _chol_solve(Sn, d))[:, 0, 0])
     return out
+
+
+def metrics_where_defined(mu_p, S_p, mc: MonteCarloMoments, defined) -> dict[str, np.ndarray]:
+    """:func:`metrics_with_uncertainty` of a method's Gaussians at the points where the method is
+    ``defined`` (``(N,)`` bool), NaN at the others, whatever ``mu_p``/``S_p`` hold there (NaN, say).
+
+    The batched metrics are computed with the MC moments themselves as placeholders at undefined
+    points, so that one undefined point cannot fail or poison the batch; those rows are then NaN.
+    """
+    v = np.asarray(defined, dtype=bool)
+    m = np.where(v[:, None], mu_p, mc.mean)
+    C = np.where(v[:, None, None], S_p, mc.cov)
+    return {k: np.where(v, a, np.nan) for k, a in metrics_with_uncertainty(m, C, mc).items()}

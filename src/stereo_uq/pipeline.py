@@ -18,7 +18,7 @@ from . import io
 from . import montecarlo as mc
 from .diagnostics import coverage_se, sample_diagnostics
 from .estimand import check_d_min
-from .metrics import CARTESIAN_ONLY, metrics_with_uncertainty
+from .metrics import CARTESIAN_ONLY, metrics_where_defined
 from .methods import METHODS, method_call, propagate_points
 from .propagate import unscented
 from .reference import rectified_moments
@@ -272,8 +272,8 @@ def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFr
         v = valid[k]
         m, C = gauss[k]
         truth = res_id if rep[k] == "inverse_depth" else res
-        m, C = np.where(v[:, None], m, truth.mean), np.where(v[:, None, None], C, truth.cov)  # placeholders
-        met = metrics_with_uncertainty(m, C, truth)
+        met = metrics_where_defined(m, C, truth, v)
+        cart = v & (rep[k] == "cartesian")
         if rep[k] == "inverse_depth":
             for col in CARTESIAN_ONLY:
                 met[col] = np.full(N, np.nan)
@@ -282,7 +282,7 @@ def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFr
         df["method"], df["variant"] = k
         df["representation"] = rep[k]
         for col, val in met.items():
-            df[col] = np.where(v, val, np.nan)
+            df[col] = val
         df["coverage"] = np.where(v, coverage[k], np.nan)
         df["coverage_se"] = np.where(v, coverage_se(coverage[k], n_cov), np.nan)
         df["hellinger_exact"] = np.where(v, hell[k], np.nan)
@@ -298,7 +298,6 @@ def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFr
         df["mc_mean_z_se_m"] = res.mean_se[:, 2]
         df["mc_std_z_m"] = np.sqrt(res.cov[:, 2, 2])
         df["mc_std_z_se_m"] = res.std_se[:, 2]
-        cart = v & (rep[k] == "cartesian")
         df["method_mean_z_m"] = np.where(cart, m[:, 2], np.nan)
         df["method_std_z_m"] = np.where(cart, np.sqrt(C[:, 2, 2]), np.nan)
         df["rejected_fraction"] = res.rejected_fraction
@@ -348,14 +347,12 @@ def ut_parameter_study(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.D
                         unscented, model.triangulate, mu[rows], cov[rows], dict(alpha=a, beta=b, kappa=k), pids[rows],
                         f"UT(alpha={a:g}, beta={b:g}, kappa={k:g})")
                 ok = failure == ""
-                # undefined points: placeholder MC moments for the batched metrics, then NaN
-                m[~ok], C[~ok] = res.mean[~ok], res.cov[~ok]
-                met = metrics_with_uncertainty(m, C, res)
+                met = metrics_where_defined(m, C, res, ok)
                 df = scene[["point_id", "z_true_m", "d_over_sigma_d"]].reset_index(drop=True).copy()
                 df["alpha"], df["beta"], df["kappa"] = float(a), float(b), float(k)
                 df["moments_unstable"] = unstable
                 df["method_valid"] = ok
                 for col, v in met.items():
-                    df[col] = np.where(ok, v, np.nan)
+                    df[col] = v
                 frames.append(df)
     return pd.concat(frames, ignore_index=True)
