@@ -4,15 +4,19 @@ import os
 import time
 
 
-def best_of(fn, repeat=3):
-    """Best wall-clock time of ``repeat`` calls (after one warm-up call)."""
-    fn()
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
+def interleaved_best(runs: dict, rounds: int = 7) -> dict:
+    """Best wall-clock time of each ``runs[name]()`` over ``rounds`` interleaved rounds, after one
+    warm-up call each: this machine's speed drifts by tens of % within a minute, and interleaving
+    exposes every candidate to the same drift."""
+    best = {k: float("inf") for k in runs}
+    for fn in runs.values():
         fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
+    for _ in range(rounds):
+        for k, fn in runs.items():
+            t = time.perf_counter()
+            fn()
+            best[k] = min(best[k], time.perf_counter() - t)
+    return best
 
 
 def machine() -> str:

@@ -16,12 +16,11 @@ Run: python benchmarks/bench_library.py [--tuned] [--quick]
 """
 
 import argparse
-import time
 import tracemalloc
 
 import numpy as np
 
-from _common import machine
+from _common import interleaved_best, machine
 import stereo_uq
 from stereo_uq import montecarlo as mc
 from stereo_uq.cholesky import CHUNK, cholesky
@@ -51,15 +50,7 @@ def mc_throughput(n_samples, block_size=mc.DEFAULT_BLOCK_SIZE, rounds=7):
     runs = {"rng": baseline,
             "kernel": lambda: mc.block_statistics(RIG.triangulate, mu, cov, n_samples, 1, block_size),
             "moments": lambda: stereo_uq.moments(RIG.triangulate, mu_user, cov_user, n_samples, 1)}
-    # interleaved, best of each: this machine's speed drifts by ~10 % between repeats
-    best = {k: np.inf for k in runs}
-    for fn in runs.values():
-        fn()
-    for _ in range(rounds):
-        for k, fn in runs.items():
-            t = time.perf_counter()
-            fn()
-            best[k] = min(best[k], time.perf_counter() - t)
+    best = interleaved_best(runs, rounds)
     return {k: (best["rng"] / best[k], n_samples / best[k]) for k in ("kernel", "moments")}
 
 
@@ -84,23 +75,15 @@ def ut_vs_filterpy(n_points, loop_points=1000, rounds=7):
             unscented_transform(RIG.triangulate(s), pts.Wm, pts.Wc)
 
     runs = {
-        "UT": (lambda: unscented(RIG.triangulate, mu, cov), n_points),
-        "linearised": (lambda: linearised(RIG.triangulate, mu, cov, jacobian=RIG.jacobian), n_points),
-        "UT, C-ordered cov": (lambda: unscented(RIG.triangulate, mu, cov_c), n_points),
-        "linearised, C-ordered cov": (lambda: linearised(RIG.triangulate, mu, cov_c, jacobian=RIG.jacobian), n_points),
-        "loop": (loop, loop_points),
+        "UT": lambda: unscented(RIG.triangulate, mu, cov),
+        "linearised": lambda: linearised(RIG.triangulate, mu, cov, jacobian=RIG.jacobian),
+        "UT, C-ordered cov": lambda: unscented(RIG.triangulate, mu, cov_c),
+        "linearised, C-ordered cov": lambda: linearised(RIG.triangulate, mu, cov_c, jacobian=RIG.jacobian),
+        "loop": loop,
     }
-    # interleaved rounds, best of each: this machine's speed drifts by tens of % within a minute
-    best = {k: np.inf for k in runs}
-    for fn, _ in runs.values():
-        fn()
-    for _ in range(rounds):
-        for k, (fn, count) in runs.items():
-            t = time.perf_counter()
-            fn()
-            best[k] = min(best[k], (time.perf_counter() - t) / count)
-    t_loop = best.pop("loop")
-    return best, t_loop
+    best = interleaved_best(runs, rounds)
+    t_loop = best.pop("loop") / loop_points
+    return {k: t / n_points for k, t in best.items()}, t_loop
 
 
 def cholesky_vs_lapack(n_points, rounds=7):
@@ -114,16 +97,8 @@ def cholesky_vs_lapack(n_points, rounds=7):
         for i in range(0, n_points, CHUNK):
             cholesky(S[i:i + CHUNK])
 
-    runs = {"ours": ours, "lapack": lambda: np.linalg.cholesky(S)}
-    best = {k: np.inf for k in runs}
-    for fn in runs.values():
-        fn()
-    for _ in range(rounds):
-        for k, fn in runs.items():
-            t = time.perf_counter()
-            fn()
-            best[k] = min(best[k], (time.perf_counter() - t) / n_points)
-    return best["ours"], best["lapack"]
+    best = interleaved_best({"ours": ours, "lapack": lambda: np.linalg.cholesky(S)}, rounds)
+    return best["ours"] / n_points, best["lapack"] / n_points
 
 
 def mc_peak_memory(n_samples):

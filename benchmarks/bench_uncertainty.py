@@ -8,12 +8,11 @@ Run: python benchmarks/bench_uncertainty.py [--points N]
 """
 
 import argparse
-import time
 
 import numpy as np
 import pandas as pd
 
-from _common import machine
+from _common import interleaved_best, machine
 from stereo_uq import linearised, tune_allocator, unscented
 from stereo_uq.scenes import pixel_covariance
 from stereo_uq.stereo import RectifiedStereo
@@ -32,20 +31,18 @@ def main():
     thr = pd.DataFrame([{"method": m, "criterion": "verdict", "threshold": t, "threshold_low": t, "threshold_high": t,
                          "status": "crossed", "range_min": 3.0}
                         for m, t in zip(COST_ORDER, (12.0, 11.0, 11.2, 11.4, 11.3))])
-    best = np.inf
-    for _ in range(3):
-        t0 = time.perf_counter()
-        r = triangulate_with_uncertainty(px, rig, 0.5, thresholds=thr)
-        best = min(best, time.perf_counter() - t0)
+    r = triangulate_with_uncertainty(px, rig, 0.5, thresholds=thr)
     cov = pixel_covariance(np.full(n, 0.5))
     lin, ut = r.method == "linearised", r.method == "unscented"
-    methods = np.inf
-    for _ in range(3):
-        t0 = time.perf_counter()
+
+    def methods_alone():
         linearised(rig.triangulate, px[lin], cov[lin], jacobian=rig.jacobian)
         unscented(rig.triangulate, px[ut], cov[ut])
         linearised(rig.inverse_depth, px, cov, jacobian=rig.inverse_depth_jacobian)
-        methods = min(methods, time.perf_counter() - t0)
+
+    t = interleaved_best({"call": lambda: triangulate_with_uncertainty(px, rig, 0.5, thresholds=thr),
+                          "methods": methods_alone}, rounds=3)
+    best, methods = t["call"], t["methods"]
     print(f"machine: {machine()}; {n} points ({lin.sum()} linearised, {ut.sum()} unscented)")
     print(f"triangulate_with_uncertainty: {best:.3f} s; the propagator calls alone: {methods:.3f} s; "
           f"overhead {best - methods:.3f} s ({(best - methods) / n * 1e9:.0f} ns per point)")
