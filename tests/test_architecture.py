@@ -38,3 +38,10 @@ def test_no_import_cycle():
 def test_no_module_is_huge():
     sizes = {p.name: len(p.read_text().splitlines()) for p in SRC.glob("*.py")}
     assert max(sizes.values()) <= 410, sorted(sizes.items(), key=lambda kv: -kv[1])[:3]
+
+
+def test_montecarlo_re_exports_every_name_of_blockstats():
+    from stereo_uq import blockstats, montecarlo
+
+    assert set(blockstats.__all__) <= set(montecarlo.__all__)
+    assert all(getattr(montecarlo, n) is getattr(blockstats, n) for n in blockstats.__all__)

@@ -1,17 +1,14 @@
 """Mergeable per-block Monte Carlo statistics, and the moments and jackknife errors made from them.
 
-Each block is reduced to ``(count, rejected, mean, M2)`` with ``M2`` the sum of
-outer products of deviations from the block mean (two passes over a block held
-in memory). Blocks are merged in increasing block order by the exact pairwise
-update of Chan, Golub & LeVeque (1979), so a result depends only on
-``(func, mean, cov, n_samples, block_size, seed)``. Samples whose output is not
-finite (stereo: disparity <= 0) are rejected, counted, and never averaged.
-Memory is bounded by one block, whatever ``n_samples`` is.
+A block's statistics are ``(count, rejected, mean, M2)``, ``M2`` the sum of
+outer products of deviations from the block mean (:mod:`stereo_uq.montecarlo`
+draws and reduces the blocks). Blocks are merged in increasing block order by
+the exact pairwise update of Chan, Golub & LeVeque (1979), so a merged result
+does not depend on which blocks were computed together (a shard, a job).
 
 Uncertainty of everything derived from the moments is estimated by a
 delete-a-group jackknife over ``G`` fixed groups of blocks (block ``k`` belongs
-to group ``k mod G``).
-"""
+to group ``k mod G``)."""
 
 from __future__ import annotations
 

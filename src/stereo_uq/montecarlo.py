@@ -33,32 +33,23 @@ from __future__ import annotations
 
 import numpy as np
 
-from .blockstats import (DEFAULT_GROUPS, DEFAULT_UNSTABLE_REL_SE, BlockStats, MonteCarloMoments, concat_by_block,
-                         finalise, from_estimates, group_blocks, jackknife_se, leave_one_out, merge_blocks)
+from . import blockstats
+from .blockstats import (DEFAULT_GROUPS, DEFAULT_UNSTABLE_REL_SE, BlockStats, MonteCarloMoments,  # noqa: F401
+                         concat_by_block, finalise, from_estimates, group_blocks, jackknife_se, leave_one_out,
+                         merge_blocks)  # every name of blockstats.__all__, re-exported below
 from .checks import broadcast_mean_cov
 from .cholesky import cholesky
 
 __all__ = [
-    "BlockStats",
-    "MonteCarloMoments",
     "block_sizes",
     "block_generator",
     "draw_block",
     "input_factors",
     "block_statistics",
-    "merge_blocks",
-    "group_blocks",
-    "finalise",
-    "from_estimates",
-    "leave_one_out",
-    "jackknife_se",
     "moments",
     "shard_blocks",
-    "concat_by_block",
     "DEFAULT_BLOCK_SIZE",
-    "DEFAULT_GROUPS",
-    "DEFAULT_UNSTABLE_REL_SE",
-]
+] + blockstats.__all__  # re-exported: the Monte Carlo API in one namespace
 
 DEFAULT_BLOCK_SIZE = 65536
 
