@@ -21,6 +21,7 @@ __all__ = [
     "MonteCarloMoments",
     "concat_by_block",
     "merge_blocks",
+    "merge_along",
     "group_blocks",
     "finalise",
     "from_estimates",
@@ -81,12 +82,24 @@ def concat_by_block(parts: list, fields: tuple[str, ...]) -> tuple:
 
 def _merge_pair(na, ma, Ma, nb, mb, Mb):
     n = na + nb
-    safe = np.where(n > 0, n, 1)
+    safe = np.maximum(n, 1)  # counts are >= 0
     delta = mb - ma
     fb = (nb / safe)[..., None]
     mean = ma + delta * fb
     M = Ma + Mb + delta[..., :, None] * delta[..., None, :] * (na * nb / safe)[..., None, None]
     return n, mean, M
+
+
+def merge_along(count: np.ndarray, mean: np.ndarray, m2: np.ndarray):
+    """Merge parts ``(..., T)`` in order of the last part axis (Chan et al. 1979): ``count (..., T)``,
+    ``mean (..., T, m)``, ``m2 (..., T, m, m)`` -> ``(...)``, ``(..., m)``, ``(..., m, m)``.
+    A part with ``count`` 0 (and zero statistics) changes nothing, bit for bit."""
+    n = np.zeros(count.shape[:-1], np.int64)
+    mu = np.zeros(mean.shape[:-2] + mean.shape[-1:])
+    M = np.zeros(m2.shape[:-3] + m2.shape[-2:])
+    for t in range(count.shape[-1]):
+        n, mu, M = _merge_pair(n, mu, M, count[..., t], mean[..., t, :], m2[..., t, :, :])
+    return n, mu, M
 
 
 def merge_blocks(stats: BlockStats) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -96,26 +109,42 @@ def merge_blocks(stats: BlockStats) -> tuple[np.ndarray, np.ndarray, np.ndarray,
     -------
     count : (N,) int64, rejected : (N,) int64, mean : (N, m), m2 : (N, m, m)
     """
-    N, K = stats.count.shape
-    m = stats.mean.shape[2]
-    n = np.zeros(N, np.int64)
-    mean = np.zeros((N, m))
-    M = np.zeros((N, m, m))
-    for j in range(K):
-        n, mean, M = _merge_pair(n, mean, M, stats.count[:, j], stats.mean[:, j], stats.m2[:, j])
+    n, mean, M = merge_along(stats.count, stats.mean, stats.m2)
     return n, stats.rejected.sum(axis=1), mean, M
 
 
+def _fold_columns(columns: np.ndarray, stats: BlockStats):
+    """Merge, for every column ``g`` of ``columns`` ``(T, G)`` at once, the blocks ``columns[t, g]`` of ``stats``
+    in order of ``t`` (entries ``-1`` are skipped): ``G`` independent folds in ``T`` vectorised steps,
+    each fold the same sequence of pairwise updates as :func:`merge_blocks` on its blocks alone."""
+    N, m = stats.count.shape[0], stats.mean.shape[2]
+    G = columns.shape[1]
+    n = np.zeros((N, G), np.int64)
+    mean = np.zeros((N, G, m))
+    M = np.zeros((N, G, m, m))
+    for col in columns:
+        g = np.flatnonzero(col >= 0)
+        j = col[g]
+        n[:, g], mean[:, g], M[:, g] = _merge_pair(n[:, g], mean[:, g], M[:, g], stats.count[:, j],
+                                                   stats.mean[:, j], stats.m2[:, j])
+    return n, mean, M
+
+
 def group_blocks(stats: BlockStats, n_groups: int = DEFAULT_GROUPS) -> BlockStats:
-    """Merge blocks into ``G = min(n_groups, K)`` groups, block ``k`` -> group ``k mod G``."""
+    """Merge blocks into ``G = min(n_groups, K)`` groups, block ``k`` -> group ``k mod G`` (each group's
+    blocks in block order, as :func:`merge_blocks` would; all groups in one vectorised pass)."""
     K = stats.blocks.size
     G = max(1, min(int(n_groups), K))
-    parts = []
-    for g in range(G):
-        sub = stats.select(stats.blocks % G == g)
-        n, r, mean, M = merge_blocks(sub)
-        parts.append(BlockStats(np.array([g]), n[:, None], r[:, None], mean[:, None], M[:, None]))
-    return BlockStats.concat(parts)
+    group = stats.blocks % G
+    sizes = np.bincount(group, minlength=G)
+    columns = np.full((int(sizes.max()) if K else 0, G), -1, np.int64)
+    order = np.argsort(group, kind="stable")  # by group, in block order within each group
+    rank = np.arange(K) - np.concatenate([[0], np.cumsum(sizes)[:-1]])[group[order]]
+    columns[rank, group[order]] = order
+    n, mean, M = _fold_columns(columns, stats)
+    rejected = np.zeros((stats.count.shape[0], G), np.int64)
+    np.add.at(rejected, (slice(None), group), stats.rejected)
+    return BlockStats(np.arange(G), n, rejected, mean, M)
 
 
 @dataclass
@@ -170,26 +199,34 @@ class MonteCarloMoments:
 
 
 def _cov_from(n, M):
+    """``M / (n - 1)`` for counts ``n`` of shape ``(N,)`` or ``(N, G)``; fewer than 2 samples is an error."""
     if np.any(n < 2):
-        i = int(np.argmax(n < 2))
-        raise ValueError(f"point {i} has {int(n[i])} accepted samples; need at least 2 for a covariance")
-    return M / (n - 1)[:, None, None]
+        i = int(np.argwhere(n < 2)[0, 0])
+        raise ValueError(f"point {i} has {int(np.min(n[i]))} accepted samples; need at least 2 for a covariance")
+    return M / (n - 1)[..., None, None]
 
 
 def leave_one_out(groups: BlockStats) -> tuple[np.ndarray, np.ndarray]:
     """Moments with each group left out in turn.
+
+    Estimate ``g`` merges the other groups in order, exactly as :func:`merge_blocks` would; the ``G``
+    estimates share their common prefix (groups ``0..g-1``), so this takes ``G (G + 1) / 2`` pairwise
+    updates in ``G`` vectorised steps instead of ``G (G - 1)`` one by one.
 
     Returns
     -------
     mean : (N, G, m), cov : (N, G, m, m)
     """
     G = groups.blocks.size
-    means, covs = [], []
-    for g in range(G):
-        n, _, mean, M = merge_blocks(groups.select(np.arange(G) != g))
-        means.append(mean)
-        covs.append(_cov_from(n, M))
-    return np.stack(means, axis=1), np.stack(covs, axis=1)
+    N, m = groups.mean.shape[0], groups.mean.shape[2]
+    n, mean, M = np.zeros((N, G), np.int64), np.zeros((N, G, m)), np.zeros((N, G, m, m))
+    pn, pmean, pM = np.zeros(N, np.int64), np.zeros((N, m)), np.zeros((N, m, m))  # groups 0..j-1 merged
+    for j in range(G):
+        gj = groups.count[:, j:j + 1], groups.mean[:, j:j + 1], groups.m2[:, j:j + 1]
+        n[:, :j], mean[:, :j], M[:, :j] = _merge_pair(n[:, :j], mean[:, :j], M[:, :j], *gj)
+        n[:, j], mean[:, j], M[:, j] = pn, pmean, pM  # estimate j: everything before j, and j skipped
+        pn, pmean, pM = _merge_pair(pn, pmean, pM, groups.count[:, j], groups.mean[:, j], groups.m2[:, j])
+    return mean, _cov_from(n, M)
 
 
 def jackknife_se(values_loo: np.ndarray) -> np.ndarray:
