@@ -107,26 +107,29 @@ class RectifiedStereo:
         p = np.asarray(pixels, dtype=float)
         if p.shape[-1] != 4:
             raise ValueError(f"pixels must have shape (..., 4), got {p.shape}")
-        uL, vL, uR, vR = (p[..., j] for j in range(4))
+        uL, vL, uR, vR = p.transpose((p.ndim - 1,) + tuple(range(p.ndim - 1)))  # views, no copy
         d_min = max(float(min_disparity_px), 0.0)
-        s = np.asarray(uL - uR)  # disparity (a new array, also for one point), then in place s = b / d
+        # coordinate-major storage: out[..., j] is contiguous, which keeps
+        # Monte Carlo reductions over samples contiguous (see montecarlo.py).
+        # s = b / d is built in the Z row, so the call allocates nothing else.
+        out = np.empty((3,) + p.shape[:-1])
+        s = out[2, ...]
+        np.subtract(uL, uR, out=s)  # disparity
         if s.min(initial=np.inf) > d_min:
             np.divide(self.baseline_m, s, out=s)
         else:
-            d, s = s, np.full(s.shape, np.nan)
+            d = s.copy()
+            s[...] = np.nan
             np.divide(self.baseline_m, d, out=s, where=d > d_min)
-        # coordinate-major storage: out[..., j] is contiguous, which keeps
-        # Monte Carlo reductions over samples contiguous (see montecarlo.py)
-        out = np.empty((3,) + s.shape)
         np.subtract(uL, self.cx, out=out[0, ...])
         out[0, ...] *= s
-        np.multiply(s, self.focal_px, out=out[2, ...])
-        # Y = (vL + vR - 2 cy) (s / 2): bit-identical to ((vL + vR) / 2 - cy) s (powers of two are exact)
+        # Y = (vL + vR - 2 cy) s / 2: bit-identical to ((vL + vR) / 2 - cy) s (powers of two are exact)
         np.add(vL, vR, out=out[1, ...])
         out[1, ...] -= 2.0 * self.cy
-        s *= 0.5
         out[1, ...] *= s
-        return np.moveaxis(out, 0, -1)
+        out[1, ...] *= 0.5
+        s *= self.focal_px  # Z = f b / d, last: the other rows needed s
+        return out.transpose(tuple(range(1, out.ndim)) + (0,))  # (..., 3), a view (np.moveaxis costs 2 us)
 
     __call__ = triangulate
 
