@@ -65,6 +65,60 @@ def test_merge_equals_direct_two_pass(stereo):
     np.testing.assert_allclose(res.cov[0], np.cov(y.T), rtol=1e-10)
 
 
+def test_sub_blocks_are_drawn_in_order_from_the_block_generator(stereo):
+    """A block longer than SUB_BLOCK is its sub-blocks side by side, each an (n, size) C-order fill
+    of the block's own PCG64 stream (the documented layout), for a diagonal and a full factor."""
+    mu = stereo.project(np.array([[1.0, -0.5, 20.0]]))[0]
+    size = 2 * mc.SUB_BLOCK + 1000
+    A = np.random.default_rng(4).normal(size=(4, 4))
+    for L in (np.diag([0.5, 0.4, 0.6, 0.3]), np.linalg.cholesky(A @ A.T + np.eye(4))):
+        x = mc.draw_block((3, 9), 5, 2, size, mu, L)
+        g = np.random.Generator(np.random.PCG64(np.random.SeedSequence([3, 9, 5, 2])))
+        z = np.concatenate([g.standard_normal((4, s)) for s in (mc.SUB_BLOCK, mc.SUB_BLOCK, 1000)], axis=1)
+        np.testing.assert_allclose(x, mu[:, None] + L @ z, rtol=0, atol=1e-12)
+        assert x.shape == (4, size)
+
+
+def test_statistics_of_sub_blocked_blocks_equal_direct_two_pass(stereo):
+    """Blocks of 2 full sub-blocks and a partial one, with rejected samples (d / sigma_d = 2.5):
+    each block's count, rejected, mean and M2 equal a two-pass reduction of its accepted samples."""
+    mu, S, _ = _point(stereo, 2.5)
+    bs = 2 * mc.SUB_BLOCK + 4464
+    n = 2 * bs + 5000  # and a last block shorter than one sub-block
+    st = mc.block_statistics(stereo.triangulate, mu, S, n, seed=6, block_size=bs)
+    L = np.linalg.cholesky(S[0])
+    for k, size in enumerate(mc.block_sizes(n, bs)):
+        y = stereo.triangulate(mc.draw_block(6, 0, k, int(size), mu[0], L).T)
+        y = y[np.isfinite(y).all(axis=1)]
+        d = y - y.mean(axis=0)
+        assert st.count[0, k] == len(y) and st.rejected[0, k] == size - len(y) > 0
+        np.testing.assert_allclose(st.mean[0, k], y.mean(axis=0), rtol=1e-13)
+        np.testing.assert_allclose(st.m2[0, k], d.T @ d, rtol=1e-11)
+
+
+def test_drawers_run_with_one_blas_thread_and_do_not_depend_on_the_thread_count(stereo):
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    def blas_threads():
+        return [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+
+    seen = []
+
+    def func(x):
+        seen.append(blas_threads())
+        return stereo.triangulate(x)
+
+    mu, S, _ = _point(stereo, 12)
+    before = blas_threads()
+    results = []
+    for threads in (1, 2):
+        with threadpool_limits(limits=threads, user_api="blas"):
+            results.append(mc.moments(func, mu, S, 4 * mc.SUB_BLOCK, seed=2, block_size=mc.SUB_BLOCK))
+    assert seen and all(t and set(t) == {1} for t in seen)
+    assert blas_threads() == before  # the limit is restored afterwards
+    assert np.array_equal(results[0].cov, results[1].cov) and np.array_equal(results[0].mean, results[1].mean)
+
+
 def test_blocks_grouped_any_way_give_identical_results(stereo, rng):
     mu = stereo.project(np.array([[0.0, 0.0, 10.0], [2.0, 1.0, 60.0], [-1.0, 0.0, 150.0]]))
     S = pixel_covariance(np.array([0.5, 1.0, 0.7]))
@@ -82,6 +136,41 @@ def test_blocks_grouped_any_way_give_identical_results(stereo, rng):
     assert np.array_equal(single.m2[0], whole.m2[1])
     a, b = mc.finalise(whole), mc.finalise(mc.BlockStats.concat(parts))
     assert np.array_equal(a.cov, b.cov) and np.array_equal(a.cov_se, b.cov_se)
+
+
+def test_groups_and_leave_one_out_equal_direct_statistics_and_one_by_one_merges(rng):
+    """The vectorised grouping and leave-one-group-out folds: equal to two-pass statistics of the
+    pooled raw samples, and bit for bit to merging the same blocks one by one with merge_blocks."""
+    N, K, G, m = 2, 23, 5, 2
+    sizes = rng.integers(2, 40, size=(N, K))
+    sizes[1, 7] = 0  # an empty block (every sample rejected)
+    samples = [[rng.normal(3.0, 2.0, size=(sizes[i, k], m)) for k in range(K)] for i in range(N)]
+    mean = np.array([[x.mean(0) if len(x) else np.zeros(m) for x in row] for row in samples])
+    m2 = np.array([[(x - x.mean(0)).T @ (x - x.mean(0)) if len(x) else np.zeros((m, m)) for x in row]
+                   for row in samples])
+    blocks = np.arange(K) * 3 + 1  # a shard's blocks need not start at 0 or be contiguous
+    stats = mc.BlockStats(blocks, sizes, rng.integers(0, 5, size=(N, K)), mean, m2)
+    groups = mc.group_blocks(stats, G)
+    loo_mean, loo_cov = mc.leave_one_out(groups)
+    for g in range(G):
+        sel = blocks % G == g
+        n, r, mu, M = mc.merge_blocks(stats.select(sel))
+        assert np.array_equal(groups.count[:, g], n) and np.array_equal(groups.rejected[:, g], r)
+        assert np.array_equal(groups.mean[:, g], mu) and np.array_equal(groups.m2[:, g], M)
+        n, _, mu, M = mc.merge_blocks(groups.select(np.arange(G) != g))
+        assert np.array_equal(loo_mean[:, g], mu) and np.array_equal(loo_cov[:, g], M / (n - 1)[:, None, None])
+        for i in range(N):
+            pooled = np.concatenate([samples[i][k] for k in np.flatnonzero(sel)])
+            np.testing.assert_allclose(groups.mean[i, g], pooled.mean(0), rtol=1e-12)
+            np.testing.assert_allclose(groups.m2[i, g], (pooled - pooled.mean(0)).T @ (pooled - pooled.mean(0)),
+                                       rtol=1e-12)
+            rest = np.concatenate([samples[i][k] for k in np.flatnonzero(~sel)])
+            np.testing.assert_allclose(loo_cov[i, g], np.cov(rest.T), rtol=1e-12)
+    # a part with count 0 and zero statistics changes a merge not at all, bit for bit
+    pad = lambda a: np.concatenate([a, np.zeros_like(a[:, :1])], axis=1)
+    merged = mc.merge_along(stats.count, stats.mean, stats.m2)
+    padded = mc.merge_along(pad(stats.count), pad(stats.mean), pad(stats.m2))
+    assert all(np.array_equal(a, b) for a, b in zip(merged, padded))
 
 
 def test_seed_determinism(stereo):

@@ -16,6 +16,7 @@ import numpy as np
 
 from . import montecarlo as mc
 from .checks import broadcast_mean_cov
+from .perf import one_blas_thread
 from .density import REPRESENTATIONS, hellinger_from_sums, hellinger_terms, log_density
 from .estimand import to_inverse_depth
 from .metrics import chi2_threshold
@@ -33,6 +34,7 @@ def coverage_se(coverage, n) -> np.ndarray:
     return np.sqrt(np.maximum(c * (1 - c), 1.0 / n) / n)
 
 
+@one_blas_thread
 def sample_diagnostics(func, mean, cov, n_samples: int, seed, block_size: int, max_samples: int,
                        gaussians: dict, level: float = 0.95, quantiles=(0.025, 0.5, 0.975),
                        point_ids=None, exact=None, d_min_px: float | None = None) -> dict:

@@ -7,38 +7,47 @@ The samples of point ``i`` are drawn in fixed-size blocks. Block ``k`` of point
 ``seed`` is an int or a tuple of ints (the pipeline passes
 ``(root_seed, scenario_key)``) and ``i`` is the *global* index of the point in
 its scene. Block ``k`` holds ``block_size`` samples except the last, which holds
-the remainder of ``n_samples``. Which blocks are computed together (a shard,
-a job, a chunk in memory) therefore never changes a sample.
+the remainder of ``n_samples``. A block is drawn in sub-blocks of
+:data:`SUB_BLOCK` samples (the last holds the remainder of the block), one
+after another from the block's generator; sub-block ``t``'s standard normals
+fill an ``(n, size_t)`` array in C order, column ``s`` its sample ``s``. Which
+blocks are computed together (a shard, a job, a chunk in memory) therefore
+never changes a sample.
 
 Statistics
 ----------
-Each block is reduced to mergeable statistics :class:`~stereo_uq.blockstats.BlockStats`
-``(count, rejected, mean, M2)``, ``M2`` from two passes over the block held in
-memory; :mod:`stereo_uq.blockstats` merges blocks in block order and turns them
-into moments with delete-a-group jackknife errors (its names are re-exported
-here). Samples whose output is not finite (stereo: disparity <= 0, or
-``d <= d_min`` under the declared estimand) are rejected, counted, and never
-averaged. Memory is bounded by one block, whatever ``n_samples`` is.
+Each sub-block is reduced while it is in cache, ``M2`` from two passes over it
+(sums, then centred cross products, both BLAS dot products), and a block's
+sub-blocks are merged in order into mergeable statistics
+:class:`~stereo_uq.blockstats.BlockStats` ``(count, rejected, mean, M2)``;
+:mod:`stereo_uq.blockstats` merges blocks in block order and turns them into
+moments with delete-a-group jackknife errors (its names are re-exported here).
+Samples whose output is not finite (stereo: disparity <= 0, or ``d <= d_min``
+under the declared estimand) are rejected, counted, and never averaged. Memory
+is bounded by one sub-block, whatever ``n_samples`` and ``block_size`` are.
 
 Determinism: a result depends only on ``(func, mean, cov, n_samples,
-block_size, seed)`` and the BLAS thread count. The block's cross products are
-BLAS dot products, which OpenBLAS splits across threads for vectors longer than
-10000, so with another thread count the last bits can differ (measured:
-up to 2e-16 relative). Pipeline jobs always run with one BLAS thread (Snakemake sets
-``OPENBLAS_NUM_THREADS`` to a rule's ``threads``, 1 for every rule here), so
-the pipeline's tables are bit-identical whatever ``--cores`` or shard count.
+block_size, seed)``. The sub-blocks' sums and cross products are BLAS calls,
+whose last bits would depend on the BLAS thread count (OpenBLAS splits dot
+products longer than 10000 across threads); :func:`block_statistics` runs
+with one BLAS thread (:func:`stereo_uq.perf.one_blas_thread`), so results are
+bit-identical whatever the environment sets, and whatever ``--cores`` or
+shard count the pipeline runs with.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
 from . import blockstats
 from .blockstats import (DEFAULT_GROUPS, DEFAULT_UNSTABLE_REL_SE, BlockStats, MonteCarloMoments,  # noqa: F401
                          concat_by_block, finalise, from_estimates, group_blocks, jackknife_se, leave_one_out,
-                         merge_blocks)  # every name of blockstats.__all__, re-exported below
+                         merge_along, merge_blocks)  # every name of blockstats.__all__, re-exported below
 from .checks import broadcast_mean_cov
 from .cholesky import cholesky
+from .perf import one_blas_thread
 
 __all__ = [
     "block_sizes",
@@ -49,9 +58,13 @@ __all__ = [
     "moments",
     "shard_blocks",
     "DEFAULT_BLOCK_SIZE",
+    "SUB_BLOCK",
 ] + blockstats.__all__  # re-exported: the Monte Carlo API in one namespace
 
 DEFAULT_BLOCK_SIZE = 65536
+#: Samples drawn and reduced together (part of the seeding scheme, see above): a sub-block's inputs
+#: and outputs, about 1.8 MB for a 4 -> 3 map, stay in a core's L2 cache through every pass over them.
+SUB_BLOCK = 32768
 
 
 def _seed_tuple(seed) -> tuple[int, ...]:
@@ -88,32 +101,83 @@ def input_factors(cov: np.ndarray) -> np.ndarray:
     return np.moveaxis(cholesky(cov), -1, 0)
 
 
+def sub_block_sizes(size: int) -> list[int]:
+    """Sizes of the sub-blocks a block of ``size`` samples is drawn in (see module docstring)."""
+    return [min(SUB_BLOCK, size - a) for a in range(0, size, SUB_BLOCK)]
+
+
 def draw_block(seed, point: int, block: int, size: int, mean_i, chol_i, out=None) -> np.ndarray:
     """Draw the ``size`` input samples of one block, returned as an ``(n, size)`` array.
 
-    The block's standard normals fill an ``(n, size)`` array in C order and
-    column ``s`` is sample ``s``: ``x_s = mu + L z_s`` with ``L`` the lower
-    Cholesky factor. This sample-per-column layout keeps every later pass over
-    the block contiguous in memory. ``out`` (a C-contiguous float64 array of at
-    least ``n * size`` elements) is reused when given.
+    Column ``s`` is sample ``s``: ``x_s = mu + L z_s`` with ``L`` the lower
+    Cholesky factor, the sub-blocks side by side in order (the module docstring
+    gives the layout of the standard normals). This sample-per-column layout
+    keeps every later pass over the block contiguous in memory. ``out`` (a
+    C-contiguous float64 array of at least ``n * size`` elements) is reused
+    when given.
     """
-    mean_i = np.asarray(mean_i, dtype=float)
-    n = mean_i.size
-    if out is None:
-        out = np.empty(n * size)
-    z = out.reshape(-1)[: n * size].reshape(n, size)
-    block_generator(seed, point, block).standard_normal(out=z)
-    if np.count_nonzero(chol_i - np.diag(np.diagonal(chol_i))) == 0:
-        for a in range(n):  # row by row: the second pass finds the row still in cache
-            row = z[a]
-            row *= chol_i[a, a]
-            row += mean_i[a]
+    rng = block_generator(seed, point, block)
+    sizes = sub_block_sizes(size)
+    if len(sizes) == 1:
+        return _fill_sub_block(rng, size, mean_i, chol_i, out)
+    n = np.size(mean_i)
+    x = (np.empty(n * size) if out is None else out).reshape(-1)[: n * size].reshape(n, size)
+    buf = np.empty(n * SUB_BLOCK)
+    a = 0
+    for sz in sizes:
+        x[:, a:a + sz] = _fill_sub_block(rng, sz, mean_i, chol_i, buf)
+        a += sz
+    return x
+
+
+def _fill_sub_block(rng: np.random.Generator, size: int, mean_i, chol_i, out=None, diagonal=None) -> np.ndarray:
+    """The next ``size`` samples of ``rng``'s block as an ``(n, size)`` array (C order, in ``out`` if given).
+    ``diagonal``: ``diag(chol_i)`` as an ``(n, 1)`` column if ``chol_i`` is known to be diagonal."""
+    mean_i = np.asarray(mean_i, dtype=float).reshape(-1, 1)
+    n = mean_i.shape[0]
+    z = (np.empty(n * size) if out is None else out.reshape(-1)[: n * size]).reshape(n, size)
+    rng.standard_normal(out=z)
+    if diagonal is None and np.count_nonzero(chol_i - np.diag(np.diagonal(chol_i))) == 0:
+        diagonal = np.diagonal(chol_i).reshape(-1, 1)
+    if diagonal is not None:
+        z *= diagonal  # a sub-block stays in cache between the two passes
     else:
         z[...] = chol_i @ z
-        z += mean_i[:, None]
+    z += mean_i
     return z
 
 
+def _reduce_sub_block(yT: np.ndarray, ones: np.ndarray, mean_out: np.ndarray, m2_out: np.ndarray, where) -> int:
+    """Reduce the finite columns of ``yT`` ``(m, s)`` to their count (returned), mean and ``M2`` (written
+    to ``mean_out (m,)`` and ``m2_out (m, m)``, zero-filled, left as they are if no column is finite)
+    in two passes over ``yT``, both BLAS (sums as one matrix-vector product with ones: 2-3x
+    ``np.sum``'s speed; then dot products of the centred rows). ``yT`` is centred in place. Written
+    with few numpy calls: at a sub-block's size their overhead is a tenth of the work. ``where``:
+    ``(block, point)`` for the error message."""
+    sums = yT @ ones[: yT.shape[1]]
+    if not math.isfinite(sum(sums.tolist())):  # a finite sum of sums means every sample is finite
+        yT = np.ascontiguousarray(yT[:, np.isfinite(yT).all(axis=0)])
+        sums = yT @ ones[: yT.shape[1]]
+        if not np.isfinite(sums).all():
+            raise ValueError(f"the sum of finite func values overflows in block {where[0]} of point {where[1]}: "
+                             "rescale func's output")
+    m, c = yT.shape
+    if c:
+        np.divide(sums, c, out=mean_out)
+        yT -= mean_out[:, None]
+        rows = list(yT)
+        for a in range(m):
+            for b in range(a, m):
+                m2_out[a, b] = m2_out[b, a] = np.dot(rows[a], rows[b])
+    return c
+
+
+#: Block generators are built this many at a time, ahead of the blocks that use them: built between
+#: two blocks, a generator costs 5x as much (the block's passes have evicted what seeding needs from cache).
+GENERATOR_BATCH = 64
+
+
+@one_blas_thread
 def block_statistics(func, mean, cov, n_samples: int, seed, block_size: int = DEFAULT_BLOCK_SIZE,
                      blocks=None, point_ids=None, progress=None) -> BlockStats:
     """Draw the given blocks of every point and reduce each to mergeable statistics.
@@ -152,43 +216,37 @@ def block_statistics(func, mean, cov, n_samples: int, seed, block_size: int = DE
     if point_ids.shape != (N,):
         raise ValueError(f"point_ids must have shape ({N},), got {point_ids.shape}")
     L = input_factors(S)
+    diagonals = [np.diagonal(Li).reshape(-1, 1) if np.count_nonzero(Li - np.diag(np.diagonal(Li))) == 0 else None
+                 for Li in L]
     seed = _seed_tuple(seed)
     K = blocks.size
+    T = len(sub_block_sizes(int(sizes[blocks].max()))) if K else 0
     m = None
-    buf = np.empty(n * (int(sizes[blocks].max()) if K else 0))
+    width = min(SUB_BLOCK, int(sizes[blocks].max())) if K else 0
+    buf, ones = np.empty(n * width), np.ones(width)
     done = 0
     for i in range(N):
         for j, k in enumerate(blocks):
-            size = int(sizes[k])
-            xT = draw_block(seed, point_ids[i], k, size, mu[i], L[i], out=buf)
-            yT = np.asarray(func(xT.T)).T  # (m, size); contiguous for column-major outputs
-            if not (yT.flags.c_contiguous and yT.flags.writeable):
-                yT = np.ascontiguousarray(yT).copy() if not yT.flags.writeable else np.ascontiguousarray(yT)
-            if m is None:
-                m = yT.shape[0]
-                count = np.zeros((N, K), np.int64)
-                rejected = np.zeros((N, K), np.int64)
-                bmean = np.zeros((N, K, m))
-                bm2 = np.zeros((N, K, m, m))
-            sums = yT.sum(axis=1)
-            if not np.isfinite(sums).all():  # a finite sum means every sample is finite
-                yT = np.ascontiguousarray(yT[:, np.isfinite(yT).all(axis=0)])
-                sums = yT.sum(axis=1)
-                if not np.isfinite(sums).all():
-                    raise ValueError(f"the sum of finite func values overflows in block {k} of point "
-                                     f"{point_ids[i]}: rescale func's output")
-            c = yT.shape[1]
-            count[i, j] = c
-            rejected[i, j] = size - c
-            if c:
-                mu_b = sums / c
-                for a in range(m):  # row by row, while the row is in cache
-                    yT[a] -= mu_b[a]
-                bmean[i, j] = mu_b
-                for a in range(m):
-                    for b in range(a, m):
-                        bm2[i, j, a, b] = bm2[i, j, b, a] = np.dot(yT[a], yT[b])
-            done += size
+            if j % GENERATOR_BATCH == 0:
+                rngs = [block_generator(seed, point_ids[i], b) for b in blocks[j:j + GENERATOR_BATCH]]
+            rng = rngs[j % GENERATOR_BATCH]
+            for t, size in enumerate(sub_block_sizes(int(sizes[k]))):
+                xT = _fill_sub_block(rng, size, mu[i], L[i], buf, diagonals[i])
+                yT = np.asarray(func(xT.T)).T  # (m, size); contiguous for column-major outputs
+                if not (yT.flags.c_contiguous and yT.flags.writeable):
+                    yT = np.ascontiguousarray(yT).copy() if not yT.flags.writeable else np.ascontiguousarray(yT)
+                if m is None:
+                    m = yT.shape[0]
+                    count, rejected = np.zeros((N, K), np.int64), np.zeros((N, K), np.int64)
+                    bmean, bm2 = np.zeros((N, K, m)), np.zeros((N, K, m, m))
+                    # sub-block statistics of one point, merged into its blocks' after the point
+                    scount, smean, sm2 = np.zeros((K, T), np.int64), np.zeros((K, T, m)), np.zeros((K, T, m, m))
+                c = scount[j, t] = _reduce_sub_block(yT, ones, smean[j, t], sm2[j, t], (k, point_ids[i]))
+                rejected[i, j] += size - c
+                done += size
+        if K:
+            count[i], bmean[i], bm2[i] = blockstats.merge_along(scount, smean, sm2)
+            scount[...], smean[...], sm2[...] = 0, 0.0, 0.0
         if progress is not None:
             progress(i + 1, done)
     if m is None:  # no blocks requested: infer m from one evaluation

@@ -39,6 +39,7 @@ import numpy as np
 
 from . import montecarlo as mc
 from .checks import broadcast_mean_cov
+from .perf import one_blas_thread
 
 __all__ = ["CVStats", "antithetic_block", "cv_block_statistics", "taylor_moments", "finalise_cv", "choose",
            "ESTIMATORS"]
@@ -79,6 +80,7 @@ def antithetic_block(seed, point: int, block: int, size: int, mean_i, chol_i) ->
     return np.concatenate([mean_i[:, None] + dz, mean_i[:, None] - dz], axis=1)[:, :size]
 
 
+@one_blas_thread
 def cv_block_statistics(func, jac0, hess0, mean, cov, n_samples: int, seed, block_size: int, blocks=None,
                         point_ids=None, progress=None) -> tuple[mc.BlockStats, CVStats]:
     """Draw the given antithetic blocks of every point; reduce each to plain and control-variate statistics.
