@@ -172,9 +172,10 @@ def _reduce_sub_block(yT: np.ndarray, ones: np.ndarray, mean_out: np.ndarray, m2
     return c
 
 
-#: Block generators are built this many at a time, ahead of the blocks that use them: built between
-#: two blocks, a generator costs 5x as much (the block's passes have evicted what seeding needs from cache).
-GENERATOR_BATCH = 64
+#: Blocks handled together: their generators are built ahead (built between two blocks, a generator
+#: costs 5x as much: the block's passes have evicted what seeding needs from cache), and their
+#: sub-block statistics are merged in one vectorised step, in memory bounded by the batch.
+BATCH = 64
 
 
 @one_blas_thread
@@ -226,26 +227,28 @@ def block_statistics(func, mean, cov, n_samples: int, seed, block_size: int = DE
     buf, ones = np.empty(n * width), np.ones(width)
     done = 0
     for i in range(N):
-        for j, k in enumerate(blocks):
-            if j % GENERATOR_BATCH == 0:
-                rngs = [block_generator(seed, point_ids[i], b) for b in blocks[j:j + GENERATOR_BATCH]]
-            rng = rngs[j % GENERATOR_BATCH]
-            for t, size in enumerate(sub_block_sizes(int(sizes[k]))):
-                xT = _fill_sub_block(rng, size, mu[i], L[i], buf, diagonals[i])
-                yT = np.asarray(func(xT.T)).T  # (m, size); contiguous for column-major outputs
-                if not (yT.flags.c_contiguous and yT.flags.writeable):
-                    yT = np.ascontiguousarray(yT).copy() if not yT.flags.writeable else np.ascontiguousarray(yT)
-                if m is None:
-                    m = yT.shape[0]
-                    count, rejected = np.zeros((N, K), np.int64), np.zeros((N, K), np.int64)
-                    bmean, bm2 = np.zeros((N, K, m)), np.zeros((N, K, m, m))
-                    # sub-block statistics of one point, merged into its blocks' after the point
-                    scount, smean, sm2 = np.zeros((K, T), np.int64), np.zeros((K, T, m)), np.zeros((K, T, m, m))
-                c = scount[j, t] = _reduce_sub_block(yT, ones, smean[j, t], sm2[j, t], (k, point_ids[i]))
-                rejected[i, j] += size - c
-                done += size
-        if K:
-            count[i], bmean[i], bm2[i] = blockstats.merge_along(scount, smean, sm2)
+        for j0 in range(0, K, BATCH):
+            batch = blocks[j0:j0 + BATCH]
+            rngs = [block_generator(seed, point_ids[i], k) for k in batch]
+            for jj, (k, rng) in enumerate(zip(batch, rngs)):
+                for t, size in enumerate(sub_block_sizes(int(sizes[k]))):
+                    xT = _fill_sub_block(rng, size, mu[i], L[i], buf, diagonals[i])
+                    yT = np.asarray(func(xT.T)).T  # (m, size); contiguous for column-major outputs
+                    if not (yT.flags.c_contiguous and yT.flags.writeable):
+                        yT = np.ascontiguousarray(yT).copy() if not yT.flags.writeable else np.ascontiguousarray(yT)
+                    if m is None:
+                        m = yT.shape[0]
+                        count, rejected = np.zeros((N, K), np.int64), np.zeros((N, K), np.int64)
+                        bmean, bm2 = np.zeros((N, K, m)), np.zeros((N, K, m, m))
+                        # sub-block statistics of one batch of blocks
+                        scount, smean, sm2 = (np.zeros((BATCH, T), np.int64), np.zeros((BATCH, T, m)),
+                                              np.zeros((BATCH, T, m, m)))
+                    c = scount[jj, t] = _reduce_sub_block(yT, ones, smean[jj, t], sm2[jj, t], (k, point_ids[i]))
+                    rejected[i, j0 + jj] += size - c
+                    done += size
+            nb = batch.size  # merge each block's sub-blocks in order (missing ones are zeros: no-ops)
+            count[i, j0:j0 + nb], bmean[i, j0:j0 + nb], bm2[i, j0:j0 + nb] = blockstats.merge_along(
+                scount[:nb], smean[:nb], sm2[:nb])
             scount[...], smean[...], sm2[...] = 0, 0.0, 0.0
         if progress is not None:
             progress(i + 1, done)
