@@ -23,8 +23,9 @@ sub-blocks are merged in order into mergeable statistics
 :mod:`stereo_uq.blockstats` merges blocks in block order and turns them into
 moments with delete-a-group jackknife errors (its names are re-exported here).
 Samples whose output is not finite (stereo: disparity <= 0, or ``d <= d_min``
-under the declared estimand) are rejected, counted, and never averaged. Memory
-is bounded by one sub-block, whatever ``n_samples`` and ``block_size`` are.
+under the declared estimand) are rejected, counted, and never averaged. The
+memory for samples is one sub-block, whatever ``n_samples`` and ``block_size``
+are; the statistics kept take ``O(m^2)`` per block.
 
 Determinism: a result depends only on ``(func, mean, cov, n_samples,
 block_size, seed)``. The sub-blocks' sums and cross products are BLAS calls,
