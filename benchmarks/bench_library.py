@@ -35,7 +35,9 @@ def mc_throughput(n_samples, block_size=mc.DEFAULT_BLOCK_SIZE, rounds=7):
     """Rates of the Monte Carlo kernel (``block_statistics`` with the pipeline's inputs: covariances
     from ``pixel_covariance``) and of the public ``stereo_uq.moments`` as a user calls it (mean
     ``(4,)``, a C-ordered ``(4, 4)`` covariance, default arguments), each as a ratio to numpy
-    generating the same number of standard normals; interleaved rounds, best of each."""
+    generating the same number of standard normals; interleaved rounds, best of each. The baseline
+    fills (4, 65536) buffers, the kernel (4, SUB_BLOCK) ones: numpy's rate is the same for both
+    (measured here: 1.00x for 8192 to 131072 samples per call)."""
     mu = RIG.project(np.array([[1.0, 0.5, 30.0]]))
     cov = pixel_covariance(np.array([0.5]))
     mu_user, cov_user = mu[0].copy(), np.diag([0.25] * 4)
