@@ -119,27 +119,32 @@ def draw_block(seed, point: int, block: int, size: int, mean_i, chol_i, out=None
     """
     rng = block_generator(seed, point, block)
     sizes = sub_block_sizes(size)
+    diagonal = _diagonal_column(chol_i)
     if len(sizes) == 1:
-        return _fill_sub_block(rng, size, mean_i, chol_i, out)
+        return _fill_sub_block(rng, size, mean_i, chol_i, out, diagonal)
     n = np.size(mean_i)
     x = (np.empty(n * size) if out is None else out).reshape(-1)[: n * size].reshape(n, size)
     buf = np.empty(n * SUB_BLOCK)
     a = 0
     for sz in sizes:
-        x[:, a:a + sz] = _fill_sub_block(rng, sz, mean_i, chol_i, buf)
+        x[:, a:a + sz] = _fill_sub_block(rng, sz, mean_i, chol_i, buf, diagonal)
         a += sz
     return x
 
 
+def _diagonal_column(chol_i: np.ndarray):
+    """``diag(chol_i)`` as an ``(n, 1)`` column if ``chol_i`` is diagonal (scaling then replaces the product), else None."""
+    d = np.diagonal(chol_i)
+    return d.reshape(-1, 1) if np.count_nonzero(chol_i - np.diag(d)) == 0 else None
+
+
 def _fill_sub_block(rng: np.random.Generator, size: int, mean_i, chol_i, out=None, diagonal=None) -> np.ndarray:
     """The next ``size`` samples of ``rng``'s block as an ``(n, size)`` array (C order, in ``out`` if given).
-    ``diagonal``: ``diag(chol_i)`` as an ``(n, 1)`` column if ``chol_i`` is known to be diagonal."""
+    ``diagonal``: :func:`_diagonal_column` of ``chol_i``, computed once by the caller."""
     mean_i = np.asarray(mean_i, dtype=float).reshape(-1, 1)
     n = mean_i.shape[0]
     z = (np.empty(n * size) if out is None else out.reshape(-1)[: n * size]).reshape(n, size)
     rng.standard_normal(out=z)
-    if diagonal is None and np.count_nonzero(chol_i - np.diag(np.diagonal(chol_i))) == 0:
-        diagonal = np.diagonal(chol_i).reshape(-1, 1)
     if diagonal is not None:
         z *= diagonal  # a sub-block stays in cache between the two passes
     else:
@@ -218,13 +223,13 @@ def block_statistics(func, mean, cov, n_samples: int, seed, block_size: int = DE
     if point_ids.shape != (N,):
         raise ValueError(f"point_ids must have shape ({N},), got {point_ids.shape}")
     L = input_factors(S)
-    diagonals = [np.diagonal(Li).reshape(-1, 1) if np.count_nonzero(Li - np.diag(np.diagonal(Li))) == 0 else None
-                 for Li in L]
+    diagonals = [_diagonal_column(Li) for Li in L]
     seed = _seed_tuple(seed)
     K = blocks.size
-    T = len(sub_block_sizes(int(sizes[blocks].max()))) if K else 0
+    largest = int(sizes[blocks].max()) if K else 0
+    T = len(sub_block_sizes(largest))
     m = None
-    width = min(SUB_BLOCK, int(sizes[blocks].max())) if K else 0
+    width = min(SUB_BLOCK, largest)
     buf, ones = np.empty(n * width), np.ones(width)
     done = 0
     for i in range(N):
