@@ -1,7 +1,7 @@
 """Figure `ellipses_topview`: MC samples (X-Z) with each method's and MC's 95 % ellipses at several depths.
 
 Inputs: the depth scene, its MC moments and propagated tables. The samples are
-the run's own first block of each point (same seeds). Outputs:
+the run's own first block of each point (drawn by montecarlo.iter_blocks, as the run drew it). Outputs:
 report/figures/ellipses_topview.pdf/.png.
 """
 
@@ -9,14 +9,14 @@ import numpy as np
 from scipy import stats
 
 from stereo_uq import io, plotting
-from stereo_uq.montecarlo import draw_block
+from stereo_uq.montecarlo import iter_blocks
 from stereo_uq.scenes import rig_groups, scene_inputs
 from stereo_uq.scenes import scenario_seed
 
 N_SHOW = 4000
 
 
-def main(scene_path, moments_path, propagated_paths, pdf, png, seed, block_size, level, page=None):
+def main(scene_path, moments_path, propagated_paths, pdf, png, seed, samples, block_size, level, page=None):
     plotting.use_style(page)
     scene, _ = io.read_table(scene_path, "scene")
     mcm, _ = io.read_table(moments_path, "montecarlo")
@@ -31,7 +31,9 @@ def main(scene_path, moments_path, propagated_paths, pdf, png, seed, block_size,
     model = dict((int(i), m) for rows, m in rig_groups(scene) for i in rows)
     name = scene["scenario"].iloc[0]
     for ax, i in zip(axes, picks):
-        x = draw_block(scenario_seed(seed, name), pids[i], 0, block_size, mu[i], np.linalg.cholesky(cov[i])).T
+        (first,) = iter_blocks(mu[i:i + 1], cov[i:i + 1], samples, scenario_seed(seed, name), block_size, blocks=[0],
+                               point_ids=pids[i:i + 1])
+        x = first.samples().T
         y = model[int(i)].triangulate(x[:N_SHOW])
         y = y[np.isfinite(y).all(1)]
         ax.plot(y[:, 0], y[:, 2], ".", ms=1, color="0.6", alpha=0.5, rasterized=True)
@@ -66,4 +68,4 @@ def main(scene_path, moments_path, propagated_paths, pdf, png, seed, block_size,
 if "snakemake" in globals():
     p = snakemake.params
     main(snakemake.input.scene, snakemake.input.moments, list(snakemake.input.propagated), snakemake.output.pdf,
-         snakemake.output.png, p.seed, p.block_size, p.level, page=snakemake.params.page)
+         snakemake.output.png, p.seed, p.samples, p.block_size, p.level, page=snakemake.params.page)

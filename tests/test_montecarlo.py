@@ -9,6 +9,16 @@ from stereo_uq.adaptive import adaptive_moments
 from stereo_uq.scenes import pixel_covariance
 
 
+def _documented_block(seed, point, block, size, mu, L):
+    """A block's samples built from the module docstring alone (independent of the library):
+    PCG64(SeedSequence([*seed, point, block])), sub-blocks of SUB_BLOCK filled (n, s) in C order."""
+    seed = (seed,) if isinstance(seed, int) else tuple(seed)
+    g = np.random.Generator(np.random.PCG64(np.random.SeedSequence([*seed, point, block])))
+    sizes = [min(mc.SUB_BLOCK, size - a) for a in range(0, size, mc.SUB_BLOCK)]
+    z = np.concatenate([g.standard_normal((len(mu), s)) for s in sizes], axis=1)
+    return np.asarray(mu, dtype=float)[:, None] + L @ z
+
+
 def _point(stereo, d_over_sd, sigma=0.5, X=1.0, Y=-0.5):
     sd = sigma * np.sqrt(2)
     Z = stereo.focal_px * stereo.baseline_m / (d_over_sd * sd)
@@ -58,7 +68,7 @@ def test_merge_equals_direct_two_pass(stereo):
     res = mc.moments(stereo.triangulate, mu, S, n, seed=(7, 8), block_size=bs, n_groups=4)
     sizes = mc.block_sizes(n, bs)
     L = np.linalg.cholesky(S[0])
-    x = np.concatenate([mc.draw_block((7, 8), 0, k, int(s), mu[0], L).T for k, s in enumerate(sizes)])
+    x = np.concatenate([_documented_block((7, 8), 0, k, int(s), mu[0], L).T for k, s in enumerate(sizes)])
     assert x.shape == (n, 4)
     y = stereo.triangulate(x)
     np.testing.assert_allclose(res.mean[0], y.mean(0), rtol=1e-13)
@@ -72,10 +82,16 @@ def test_sub_blocks_are_drawn_in_order_from_the_block_generator(stereo):
     size = 2 * mc.SUB_BLOCK + 1000
     A = np.random.default_rng(4).normal(size=(4, 4))
     for L in (np.diag([0.5, 0.4, 0.6, 0.3]), np.linalg.cholesky(A @ A.T + np.eye(4))):
-        x = mc.draw_block((3, 9), 5, 2, size, mu, L)
+        cov = L @ L.T
+        plan = mc.iter_blocks(np.stack([mu, mu]), np.stack([cov, cov]), 4 * size, (3, 9), size,
+                              blocks=[2], point_ids=[4, 5])
+        blk = list(plan)[1]
+        assert (blk.i, blk.j, blk.k, blk.point_id, blk.size) == (1, 0, 2, 5, size)
+        x = blk.samples()
         g = np.random.Generator(np.random.PCG64(np.random.SeedSequence([3, 9, 5, 2])))
         z = np.concatenate([g.standard_normal((4, s)) for s in (mc.SUB_BLOCK, mc.SUB_BLOCK, 1000)], axis=1)
-        np.testing.assert_allclose(x, mu[:, None] + L @ z, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(x, mu[:, None] + plan.chol[1] @ z, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(plan.chol[1], L, rtol=0, atol=1e-12)
         assert x.shape == (4, size)
 
 
@@ -88,7 +104,7 @@ def test_statistics_of_sub_blocked_blocks_equal_direct_two_pass(stereo):
     st = mc.block_statistics(stereo.triangulate, mu, S, n, seed=6, block_size=bs)
     L = np.linalg.cholesky(S[0])
     for k, size in enumerate(mc.block_sizes(n, bs)):
-        y = stereo.triangulate(mc.draw_block(6, 0, k, int(size), mu[0], L).T)
+        y = stereo.triangulate(_documented_block(6, 0, k, int(size), mu[0], L).T)
         y = y[np.isfinite(y).all(axis=1)]
         d = y - y.mean(axis=0)
         assert st.count[0, k] == len(y) and st.rejected[0, k] == size - len(y) > 0

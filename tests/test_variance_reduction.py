@@ -32,9 +32,16 @@ def _cv(mu, cov, n, seed, block=2**13, groups=16, blocks=None):
 
 
 def test_antithetic_pairs():
-    x = vr.antithetic_block((3,), 0, 1, 10, np.arange(4.0), np.eye(4) * 2)
+    """Pairs mu +- L z with z the block generator's first ceil(size / 2) normal vectors; an odd block
+    drops the last minus sample."""
+    from stereo_uq import montecarlo as mc
+
+    blk = list(mc.iter_blocks(np.arange(4.0), np.eye(4) * 4, 20, (3,), 10, blocks=[1]))[0]
+    x = blk.antithetic()
     np.testing.assert_allclose(x[:, :5] + x[:, 5:], np.broadcast_to(2 * np.arange(4.0)[:, None], (4, 5)))
-    assert vr.antithetic_block((3,), 0, 1, 9, np.zeros(4), np.eye(4)).shape == (4, 9)
+    z = np.random.Generator(np.random.PCG64(np.random.SeedSequence([3, 0, 1]))).standard_normal((4, 5))
+    np.testing.assert_allclose(x[:, :5], np.arange(4.0)[:, None] + 2 * z, rtol=0, atol=1e-14)
+    assert list(mc.iter_blocks(np.zeros(4), np.eye(4), 18, (3,), 9, blocks=[1]))[0].antithetic().shape == (4, 9)
 
 
 def test_a_quadratic_function_is_estimated_exactly():

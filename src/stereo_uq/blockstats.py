@@ -26,6 +26,8 @@ __all__ = [
     "finalise",
     "from_estimates",
     "leave_one_out",
+    "leave_one_group_out",
+    "jackknife_groups",
     "jackknife_se",
     "DEFAULT_GROUPS",
     "DEFAULT_UNSTABLE_REL_SE",
@@ -234,20 +236,35 @@ def jackknife_se(values_loo: np.ndarray) -> np.ndarray:
 
     Needs ``G >= 2``; with fewer groups raises ``ValueError``.
     """
-    G = values_loo.shape[1]
-    if G < 2:
-        raise ValueError("a jackknife needs at least 2 groups of blocks (raise n_samples or lower block_size)")
+    G = jackknife_groups(values_loo.shape[1], values_loo.shape[1])
     dev = values_loo - values_loo.mean(axis=1, keepdims=True)
     return np.sqrt((G - 1) / G * np.sum(dev * dev, axis=1))
 
 
+def jackknife_groups(n_blocks: int, n_groups: int) -> int:
+    """The number of jackknife groups ``G = min(n_groups, n_blocks)`` of a run, checked to be at least 2
+    (the one home of that check: every estimator's jackknife calls it)."""
+    G = min(int(n_groups), int(n_blocks))
+    if G < 2:
+        raise ValueError(
+            f"the jackknife needs at least 2 groups of blocks, got {int(n_blocks)} block(s) and "
+            f"n_groups={int(n_groups)} (raise n_samples or lower block_size)"
+        )
+    return G
+
+
+def leave_one_group_out(blocks: np.ndarray, n_groups: int, estimate) -> list:
+    """``[estimate(keep_g) for g in range(G)]``, ``keep_g`` the mask of blocks outside group ``g``
+    (block ``k`` is in group ``k mod G``, as :func:`group_blocks` groups them), for an estimator whose
+    statistics do not merge like :class:`BlockStats` (the control variate's weighted averages)."""
+    blocks = np.asarray(blocks)
+    G = jackknife_groups(blocks.size, n_groups)
+    return [estimate(blocks % G != g) for g in range(G)]
+
+
 def finalise(stats: BlockStats, n_groups: int = DEFAULT_GROUPS) -> MonteCarloMoments:
     """Turn per-block statistics (all blocks of a run) into :class:`MonteCarloMoments`."""
-    if stats.blocks.size < 2 or n_groups < 2:
-        raise ValueError(
-            f"the jackknife needs at least 2 groups of blocks, got {stats.blocks.size} block(s) and "
-            f"n_groups={n_groups} (raise n_samples or lower block_size)"
-        )
+    n_groups = jackknife_groups(stats.blocks.size, n_groups)
     n, r, mean, M = merge_blocks(stats)
     cov = _cov_from(n, M)
     mean_loo, cov_loo = leave_one_out(group_blocks(stats, n_groups))

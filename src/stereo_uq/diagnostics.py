@@ -2,7 +2,7 @@
 depth quantiles and inverse-depth moments.
 
 The first ``ceil(max_samples / block_size)`` blocks of each point are re-drawn
-with the run's block seeds (:func:`stereo_uq.montecarlo.draw_block`): for the plain
+with the run's block seeds (:func:`stereo_uq.montecarlo.iter_blocks`): for the plain
 estimator exactly the Monte Carlo run's samples, for the control-variate estimator
 (whose blocks are antithetic pairs) independent draws from the same generators, so
 that the samples are i.i.d. and the binomial standard error of coverage holds. They
@@ -15,7 +15,6 @@ from __future__ import annotations
 import numpy as np
 
 from . import montecarlo as mc
-from .checks import broadcast_mean_cov
 from .perf import one_blas_thread
 from .density import REPRESENTATIONS, hellinger_from_sums, hellinger_terms, log_density
 from .estimand import to_inverse_depth
@@ -70,18 +69,17 @@ def sample_diagnostics(func, mean, cov, n_samples: int, seed, block_size: int, m
     """
     from scipy.linalg import solve_triangular
 
-    mu, S = broadcast_mean_cov(mean, cov)
-    N, n = mu.shape
     for name, g in gaussians.items():
         if len(g) != 3 or g[2] not in REPRESENTATIONS:
             raise ValueError(f"gaussians[{name!r}] must be (mean, cov, representation in {REPRESENTATIONS})")
     if exact is not None and d_min_px is None:
         raise ValueError("the exact density needs the estimand's d_min_px")
-    sizes = mc.block_sizes(n_samples, block_size)
-    K = min(sizes.size, -(-int(max_samples) // int(block_size)))
-    point_ids = np.arange(N) if point_ids is None else np.asarray(point_ids, dtype=np.int64)
-    L = mc.input_factors(S)
-    seed = mc._seed_tuple(seed)
+    n_blocks = mc.block_sizes(n_samples, block_size).size
+    plan = mc.iter_blocks(mean, cov, n_samples, seed, block_size,
+                          blocks=np.arange(min(n_blocks, -(-int(max_samples) // int(block_size)))), point_ids=point_ids)
+    mu, point_ids = plan.mean, plan.point_ids
+    N, n = mu.shape
+    K = plan.blocks.size
     thr = chi2_threshold(level, 3)
     names = list(gaussians)
     chol = {k: np.linalg.cholesky(np.asarray(g[1], dtype=float)) for k, g in gaussians.items()}
@@ -94,39 +92,40 @@ def sample_diagnostics(func, mean, cov, n_samples: int, seed, block_size: int, m
            "depth_quantiles_m": np.zeros((N, len(quantiles)))}
     id_count, id_rej = np.zeros((N, K), np.int64), np.zeros((N, K), np.int64)
     id_mean, id_m2 = np.zeros((N, K, 3)), np.zeros((N, K, 3, 3))
-    buf = np.empty(n * int(sizes[:K].max()))
-    for i in range(N):
-        depths = []
-        for k in range(K):
-            xT = mc.draw_block(seed, point_ids[i], k, int(sizes[k]), mu[i], L[i], out=buf)
-            yT = np.asarray(func(xT.T)).T
-            yT = yT[:, np.isfinite(yT).all(axis=0)]  # (3, s) accepted samples
-            iT = to_inverse_depth(yT, axis=0)
-            out["n_drawn"][i] += int(sizes[k])
-            out["n"][i] += yT.shape[1]
-            c = yT.shape[1]
-            id_count[i, k], id_rej[i, k] = c, int(sizes[k]) - c
-            if c:
-                id_mean[i, k] = iT.mean(axis=1)
-                dev = iT - id_mean[i, k][:, None]
-                id_m2[i, k] = dev @ dev.T
+    buf = np.empty(n * plan.largest)
+    for blk in plan:
+        i, k, size = blk.i, blk.k, blk.size
+        if blk.first_of_point:
+            depths = []
+        yT = np.asarray(func(blk.samples(out=buf).T)).T
+        yT = yT[:, np.isfinite(yT).all(axis=0)]  # (3, s) accepted samples
+        iT = to_inverse_depth(yT, axis=0)
+        out["n_drawn"][i] += size
+        out["n"][i] += yT.shape[1]
+        c = yT.shape[1]
+        id_count[i, k], id_rej[i, k] = c, size - c
+        if c:
+            id_mean[i, k] = iT.mean(axis=1)
+            dev = iT - id_mean[i, k][:, None]
+            id_m2[i, k] = dev @ dev.T
+        if exact is not None and c:
+            log_p = {"cartesian": log_density(exact, mu[i], plan.cov[i], yT.T, d_min_px, "cartesian")}
+            log_p["inverse_depth"] = log_p["cartesian"] + 4 * np.log(yT[2])  # |dy / d iota| = Z^4
+        for name in names:
+            gm, _, rep = gaussians[name]
+            pts = yT if rep == "cartesian" else iT
+            w = solve_triangular(chol[name][i], pts - np.asarray(gm[i], dtype=float)[:, None], lower=True)
+            maha = np.einsum("ij,ij->j", w, w)
+            inside[name][i] += int(np.count_nonzero(maha <= thr))
             if exact is not None and c:
-                log_p = {"cartesian": log_density(exact, mu[i], S[i], yT.T, d_min_px, "cartesian")}
-                log_p["inverse_depth"] = log_p["cartesian"] + 4 * np.log(yT[2])  # |dy / d iota| = Z^4
-            for name in names:
-                gm, _, rep = gaussians[name]
-                pts = yT if rep == "cartesian" else iT
-                w = solve_triangular(chol[name][i], pts - np.asarray(gm[i], dtype=float)[:, None], lower=True)
-                maha = np.einsum("ij,ij->j", w, w)
-                inside[name][i] += int(np.count_nonzero(maha <= thr))
-                if exact is not None and c:
-                    e = hellinger_terms(log_norm[name][i] - 0.5 * maha, log_p[rep])
-                    sums[name][i] += (e.sum(), np.dot(e, e))
-            depths.append(yT[2].copy())
-        z = np.concatenate(depths)
-        if z.size < 2:
-            raise ValueError(f"point {int(point_ids[i])}: fewer than 2 accepted samples for diagnostics")
-        out["depth_quantiles_m"][i] = np.quantile(z, quantiles)
+                e = hellinger_terms(log_norm[name][i] - 0.5 * maha, log_p[rep])
+                sums[name][i] += (e.sum(), np.dot(e, e))
+        depths.append(yT[2].copy())
+        if blk.last_of_point:
+            z = np.concatenate(depths)
+            if z.size < 2:
+                raise ValueError(f"point {blk.point_id}: fewer than 2 accepted samples for diagnostics")
+            out["depth_quantiles_m"][i] = np.quantile(z, quantiles)
     out["coverage"] = {k: inside[k] / out["n"] for k in names}
     if exact is not None:
         hs = {k: hellinger_from_sums(out["n"], sums[k][:, 0], sums[k][:, 1]) for k in names}

@@ -39,12 +39,14 @@ shard count the pipeline runs with.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from . import blockstats
 from .blockstats import (DEFAULT_GROUPS, DEFAULT_UNSTABLE_REL_SE, BlockStats, MonteCarloMoments,  # noqa: F401
-                         concat_by_block, finalise, from_estimates, group_blocks, jackknife_se, leave_one_out,
+                         concat_by_block, finalise, from_estimates, group_blocks, jackknife_groups, jackknife_se,
+                         leave_one_group_out, leave_one_out,
                          merge_along, merge_blocks)  # every name of blockstats.__all__, re-exported below
 from .checks import broadcast_mean_cov
 from .cholesky import cholesky
@@ -53,7 +55,10 @@ from .perf import one_blas_thread
 __all__ = [
     "block_sizes",
     "block_generator",
-    "draw_block",
+    "iter_blocks",
+    "Block",
+    "BlockPlan",
+    "seed_tuple",
     "input_factors",
     "block_statistics",
     "moments",
@@ -68,7 +73,7 @@ DEFAULT_BLOCK_SIZE = 65536
 SUB_BLOCK = 32768
 
 
-def _seed_tuple(seed) -> tuple[int, ...]:
+def seed_tuple(seed) -> tuple[int, ...]:
     if isinstance(seed, (int, np.integer)):
         seed = (int(seed),)
     seed = tuple(int(s) for s in seed)
@@ -92,44 +97,18 @@ def block_sizes(n_samples: int, block_size: int) -> np.ndarray:
 
 def block_generator(seed, point: int, block: int) -> np.random.Generator:
     """The generator of block ``block`` of point ``point`` (see module docstring)."""
-    return np.random.Generator(np.random.PCG64(np.random.SeedSequence(_seed_tuple(seed) + (int(point), int(block)))))
+    return np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed_tuple(seed) + (int(point), int(block)))))
 
 
 def input_factors(cov: np.ndarray) -> np.ndarray:
     """Lower Cholesky factors ``(N, n, n)`` of input covariances ``(N, n, n)``: the ``L`` of
-    ``x = mu + L z`` in every block drawer (plain, control-variate and diagnostics draws share it,
-    so they draw the same samples)."""
+    ``x = mu + L z`` of every block (:func:`iter_blocks`)."""
     return np.moveaxis(cholesky(cov), -1, 0)
 
 
 def sub_block_sizes(size: int) -> list[int]:
     """Sizes of the sub-blocks a block of ``size`` samples is drawn in (see module docstring)."""
     return [min(SUB_BLOCK, size - a) for a in range(0, size, SUB_BLOCK)]
-
-
-def draw_block(seed, point: int, block: int, size: int, mean_i, chol_i, out=None) -> np.ndarray:
-    """Draw the ``size`` input samples of one block, returned as an ``(n, size)`` array.
-
-    Column ``s`` is sample ``s``: ``x_s = mu + L z_s`` with ``L`` the lower
-    Cholesky factor, the sub-blocks side by side in order (the module docstring
-    gives the layout of the standard normals). This sample-per-column layout
-    keeps every later pass over the block contiguous in memory. ``out`` (a
-    C-contiguous float64 array of at least ``n * size`` elements) is reused
-    when given.
-    """
-    rng = block_generator(seed, point, block)
-    sizes = sub_block_sizes(size)
-    diagonal = _diagonal_column(chol_i)
-    if len(sizes) == 1:
-        return _fill_sub_block(rng, size, mean_i, chol_i, out, diagonal)
-    n = np.size(mean_i)
-    x = (np.empty(n * size) if out is None else out).reshape(-1)[: n * size].reshape(n, size)
-    buf = np.empty(n * SUB_BLOCK)
-    a = 0
-    for sz in sizes:
-        x[:, a:a + sz] = _fill_sub_block(rng, sz, mean_i, chol_i, buf, diagonal)
-        a += sz
-    return x
 
 
 def _diagonal_column(chol_i: np.ndarray):
@@ -184,6 +163,150 @@ def _reduce_sub_block(yT: np.ndarray, ones: np.ndarray, mean_out: np.ndarray, m2
 BATCH = 64
 
 
+@dataclass
+class Block:
+    """One seeded block of one point, as :func:`iter_blocks` yields it.
+
+    Its samples come from its own generator ``rng`` and are drawn either as the
+    plain estimator draws them (:meth:`sub_blocks`, :meth:`samples`) or as
+    antithetic pairs (:meth:`antithetic`); a block is drawn once, one way.
+
+    Attributes
+    ----------
+    i : int
+        Row of the point in the ``mean`` / ``cov`` passed to :func:`iter_blocks`.
+    j : int
+        Position of the block among the requested blocks.
+    k : int
+        The block's index in the run (part of its seed).
+    point_id : int
+        The point's global index (part of its seed).
+    size : int
+        Samples in the block.
+    rng : numpy.random.Generator
+    mean : ndarray, shape (n,)
+    chol : ndarray, shape (n, n)
+        Lower Cholesky factor of the point's input covariance.
+    first_of_point, last_of_point, last_of_batch : bool
+        Where the block stands in the iteration (:data:`BATCH` blocks of a point share a batch).
+    """
+
+    i: int
+    j: int
+    k: int
+    point_id: int
+    size: int
+    rng: np.random.Generator
+    mean: np.ndarray
+    chol: np.ndarray
+    diagonal: np.ndarray | None
+    first_of_point: bool
+    last_of_point: bool
+    last_of_batch: bool
+
+    def sub_blocks(self, buf=None):
+        """Yield the block's samples sub-block by sub-block, each an ``(n, s)`` array (in ``buf`` when
+        given: each yielded array is overwritten by the next)."""
+        for size in sub_block_sizes(self.size):
+            yield _fill_sub_block(self.rng, size, self.mean, self.chol, buf, self.diagonal)
+
+    def samples(self, out=None) -> np.ndarray:
+        """All ``(n, size)`` samples of the block, its sub-blocks side by side (``out``: a C-contiguous
+        float64 buffer of at least ``n * size`` elements, reused when given)."""
+        sizes = sub_block_sizes(self.size)
+        if len(sizes) == 1:
+            return _fill_sub_block(self.rng, self.size, self.mean, self.chol, out, self.diagonal)
+        n = self.mean.size
+        x = (np.empty(n * self.size) if out is None else out).reshape(-1)[: n * self.size].reshape(n, self.size)
+        buf = np.empty(n * SUB_BLOCK)
+        a = 0
+        for xs in self.sub_blocks(buf):
+            x[:, a:a + xs.shape[1]] = xs
+            a += xs.shape[1]
+        return x
+
+    def antithetic(self) -> np.ndarray:
+        """The ``(n, size)`` samples as antithetic pairs: columns ``mu + L z`` then ``mu - L z``,
+        ``z`` the block generator's first ``ceil(size / 2)`` standard normal vectors."""
+        h = -(-self.size // 2)
+        z = self.rng.standard_normal((self.mean.size, h))
+        dz = self.chol @ z
+        return np.concatenate([self.mean[:, None] + dz, self.mean[:, None] - dz], axis=1)[:, :self.size]
+
+
+def iter_blocks(mean, cov, n_samples: int, seed, block_size: int = DEFAULT_BLOCK_SIZE, blocks=None,
+                point_ids=None):
+    """The seeded block loop: every requested block of every point, point by point, in block order.
+
+    This is the one place that turns ``(mean, cov, n_samples, seed, block_size)`` into samples:
+    the plain and control-variate estimators, the sample diagnostics and the figures all draw
+    through it, so that they draw the run's samples (module docstring). Everything is checked
+    before the first block is drawn.
+
+    Parameters
+    ----------
+    mean : array_like, shape (N, n) or (n,)
+    cov : array_like, shape (N, n, n) or (n, n)
+        Input covariances (validated and factored once, :func:`input_factors`).
+    n_samples : int
+        Samples per point in the whole run (fixes the block layout, :func:`block_sizes`).
+    seed : int or tuple of int
+    block_size : int
+    blocks : array_like of int, optional
+        Which blocks to draw, strictly increasing in ``[0, K)`` (default: all).
+    point_ids : array_like of int, shape (N,), optional
+        Global point indices used in the seed (default ``arange(N)``).
+
+    Returns
+    -------
+    BlockPlan
+        Iterable over :class:`Block`; ``mean``, ``cov``, ``chol``, ``sizes``, ``blocks``, ``point_ids``
+        and ``seed`` of the validated plan as attributes.
+    """
+    return BlockPlan(mean, cov, n_samples, seed, block_size, blocks, point_ids)
+
+
+class BlockPlan:
+    """The validated inputs of :func:`iter_blocks`; iterating yields its :class:`Block` objects."""
+
+    def __init__(self, mean, cov, n_samples, seed, block_size, blocks=None, point_ids=None):
+        self.mean, self.cov = broadcast_mean_cov(mean, cov)
+        N = self.mean.shape[0]
+        self.sizes = block_sizes(n_samples, block_size)
+        K = self.sizes.size
+        self.blocks = np.arange(K) if blocks is None else np.asarray(blocks, dtype=np.int64).reshape(-1)
+        if self.blocks.size and (self.blocks.min() < 0 or self.blocks.max() >= K):
+            raise ValueError(f"blocks must lie in [0, {K}), got {self.blocks.min()}..{self.blocks.max()}")
+        if np.any(np.diff(self.blocks) <= 0):
+            raise ValueError("blocks must be strictly increasing")
+        self.point_ids = np.arange(N) if point_ids is None else np.asarray(point_ids, dtype=np.int64)
+        if self.point_ids.shape != (N,):
+            raise ValueError(f"point_ids must have shape ({N},), got {self.point_ids.shape}")
+        self.seed = seed_tuple(seed)
+        self.chol = input_factors(self.cov)
+        self._diagonals = [_diagonal_column(Li) for Li in self.chol]
+
+    @property
+    def largest(self) -> int:
+        """Samples in the largest requested block (0 if none)."""
+        return int(self.sizes[self.blocks].max()) if self.blocks.size else 0
+
+    def __len__(self) -> int:
+        return self.mean.shape[0] * self.blocks.size
+
+    def __iter__(self):
+        K = self.blocks.size
+        for i in range(self.mean.shape[0]):
+            pid = int(self.point_ids[i])
+            for j0 in range(0, K, BATCH):  # generators built ahead (see BATCH)
+                batch = self.blocks[j0:j0 + BATCH]
+                rngs = [block_generator(self.seed, pid, k) for k in batch]
+                for jj, (k, rng) in enumerate(zip(batch, rngs)):
+                    j = j0 + jj
+                    yield Block(i, j, int(k), pid, int(self.sizes[k]), rng, self.mean[i], self.chol[i],
+                                self._diagonals[i], j == 0, j == K - 1, jj == batch.size - 1)
+
+
 @one_blas_thread
 def block_statistics(func, mean, cov, n_samples: int, seed, block_size: int = DEFAULT_BLOCK_SIZE,
                      blocks=None, point_ids=None, progress=None) -> BlockStats:
@@ -193,16 +316,8 @@ def block_statistics(func, mean, cov, n_samples: int, seed, block_size: int = DE
     ----------
     func : callable, ``(B, n) -> (B, m)``
         Non-finite output rows are rejected.
-    mean : array_like, shape (N, n)
-    cov : array_like, shape (N, n, n) or (n, n)
-    n_samples : int
-        Samples per point in the whole run (fixes the block layout).
-    seed : int or tuple of int
-    block_size : int
-    blocks : array_like of int, optional
-        Which blocks to compute (default: all). A shard passes its share.
-    point_ids : array_like of int, shape (N,), optional
-        Global point indices used in the seed (default ``arange(N)``).
+    mean, cov, n_samples, seed, block_size, blocks, point_ids :
+        As :func:`iter_blocks`.
     progress : callable, optional
         Called as ``progress(points_done, samples_done)`` after each point.
 
@@ -211,60 +326,44 @@ def block_statistics(func, mean, cov, n_samples: int, seed, block_size: int = DE
     BlockStats
         With ``K = len(blocks)``.
     """
-    mu, S = broadcast_mean_cov(mean, cov)
-    N, n = mu.shape
-    sizes = block_sizes(n_samples, block_size)
-    blocks = np.arange(sizes.size) if blocks is None else np.asarray(blocks, dtype=np.int64)
-    if blocks.size and (blocks.min() < 0 or blocks.max() >= sizes.size):
-        raise ValueError(f"blocks must lie in [0, {sizes.size}), got {blocks.min()}..{blocks.max()}")
-    if np.any(np.diff(blocks) <= 0):
-        raise ValueError("blocks must be strictly increasing")
-    point_ids = np.arange(N) if point_ids is None else np.asarray(point_ids, dtype=np.int64)
-    if point_ids.shape != (N,):
-        raise ValueError(f"point_ids must have shape ({N},), got {point_ids.shape}")
-    L = input_factors(S)
-    diagonals = [_diagonal_column(Li) for Li in L]
-    seed = _seed_tuple(seed)
-    K = blocks.size
-    largest = int(sizes[blocks].max()) if K else 0
-    T = len(sub_block_sizes(largest))
+    plan = iter_blocks(mean, cov, n_samples, seed, block_size, blocks, point_ids)
+    N, n = plan.mean.shape
+    K = plan.blocks.size
+    T = len(sub_block_sizes(plan.largest))
     m = None
-    width = min(SUB_BLOCK, largest)
+    width = min(SUB_BLOCK, plan.largest)
     buf, ones = np.empty(n * width), np.ones(width)
     done = 0
-    for i in range(N):
-        for j0 in range(0, K, BATCH):
-            batch = blocks[j0:j0 + BATCH]
-            rngs = [block_generator(seed, point_ids[i], k) for k in batch]
-            for jj, (k, rng) in enumerate(zip(batch, rngs)):
-                for t, size in enumerate(sub_block_sizes(int(sizes[k]))):
-                    xT = _fill_sub_block(rng, size, mu[i], L[i], buf, diagonals[i])
-                    yT = np.asarray(func(xT.T)).T  # (m, size); contiguous for column-major outputs
-                    if not (yT.flags.c_contiguous and yT.flags.writeable):
-                        yT = np.ascontiguousarray(yT).copy() if not yT.flags.writeable else np.ascontiguousarray(yT)
-                    if m is None:
-                        m = yT.shape[0]
-                        count, rejected = np.zeros((N, K), np.int64), np.zeros((N, K), np.int64)
-                        bmean, bm2 = np.zeros((N, K, m)), np.zeros((N, K, m, m))
-                        # sub-block statistics of one batch of blocks
-                        scount, smean, sm2 = (np.zeros((BATCH, T), np.int64), np.zeros((BATCH, T, m)),
-                                              np.zeros((BATCH, T, m, m)))
-                    c = scount[jj, t] = _reduce_sub_block(yT, ones, smean[jj, t], sm2[jj, t], (k, point_ids[i]))
-                    rejected[i, j0 + jj] += size - c
-                    done += size
-            nb = batch.size  # merge each block's sub-blocks in order (missing ones are zeros: no-ops)
+    for blk in plan:
+        i, jj = blk.i, blk.j % BATCH
+        for t, xT in enumerate(blk.sub_blocks(buf)):
+            yT = np.asarray(func(xT.T)).T  # (m, size); contiguous for column-major outputs
+            if not (yT.flags.c_contiguous and yT.flags.writeable):
+                yT = np.ascontiguousarray(yT).copy() if not yT.flags.writeable else np.ascontiguousarray(yT)
+            if m is None:
+                m = yT.shape[0]
+                count, rejected = np.zeros((N, K), np.int64), np.zeros((N, K), np.int64)
+                bmean, bm2 = np.zeros((N, K, m)), np.zeros((N, K, m, m))
+                # sub-block statistics of one batch of blocks
+                scount, smean, sm2 = (np.zeros((BATCH, T), np.int64), np.zeros((BATCH, T, m)),
+                                      np.zeros((BATCH, T, m, m)))
+            c = scount[jj, t] = _reduce_sub_block(yT, ones, smean[jj, t], sm2[jj, t], (blk.k, blk.point_id))
+            rejected[i, blk.j] += xT.shape[1] - c
+            done += xT.shape[1]
+        if blk.last_of_batch:  # merge each block's sub-blocks in order (missing ones are zeros: no-ops)
+            j0, nb = blk.j - jj, jj + 1
             count[i, j0:j0 + nb], bmean[i, j0:j0 + nb], bm2[i, j0:j0 + nb] = blockstats.merge_along(
                 scount[:nb], smean[:nb], sm2[:nb])
             scount[...], smean[...], sm2[...] = 0, 0.0, 0.0
-        if progress is not None:
+        if blk.last_of_point and progress is not None:
             progress(i + 1, done)
     if m is None:  # no blocks requested: infer m from one evaluation
-        m = np.asarray(func(mu[:1])).shape[1]
+        m = np.asarray(func(plan.mean[:1])).shape[1]
         count = np.zeros((N, 0), np.int64)
         rejected = np.zeros((N, 0), np.int64)
         bmean = np.zeros((N, 0, m))
         bm2 = np.zeros((N, 0, m, m))
-    return BlockStats(blocks, count, rejected, bmean, bm2)
+    return BlockStats(plan.blocks, count, rejected, bmean, bm2)
 
 
 def moments(func, mean, cov, n_samples: int, seed, block_size: int = DEFAULT_BLOCK_SIZE,

@@ -38,10 +38,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import montecarlo as mc
-from .checks import broadcast_mean_cov
 from .perf import one_blas_thread
 
-__all__ = ["CVStats", "antithetic_block", "cv_block_statistics", "taylor_moments", "finalise_cv", "choose",
+__all__ = ["CVStats", "cv_block_statistics", "taylor_moments", "finalise_cv", "choose",
            "ESTIMATORS"]
 
 ESTIMATORS = ("plain", "control_variate")
@@ -71,15 +70,6 @@ class CVStats:
         return CVStats(*mc.concat_by_block(parts, ("drawn", "u", "u2")))
 
 
-def antithetic_block(seed, point: int, block: int, size: int, mean_i, chol_i) -> np.ndarray:
-    """The ``(n, size)`` samples of one block as antithetic pairs: columns ``mu + L z`` then ``mu - L z``."""
-    mean_i = np.asarray(mean_i, dtype=float)
-    h = -(-int(size) // 2)
-    z = mc.block_generator(seed, point, block).standard_normal((mean_i.size, h))
-    dz = chol_i @ z
-    return np.concatenate([mean_i[:, None] + dz, mean_i[:, None] - dz], axis=1)[:, :size]
-
-
 @one_blas_thread
 def cv_block_statistics(func, jac0, hess0, mean, cov, n_samples: int, seed, block_size: int, blocks=None,
                         point_ids=None, progress=None) -> tuple[mc.BlockStats, CVStats]:
@@ -102,66 +92,62 @@ def cv_block_statistics(func, jac0, hess0, mean, cov, n_samples: int, seed, bloc
         Of the accepted samples (exactly as the plain estimator reduces a block).
     cv : CVStats
     """
-    mu, S = broadcast_mean_cov(mean, cov)
+    plan = mc.iter_blocks(mean, cov, n_samples, seed, block_size, blocks, point_ids)
+    mu = plan.mean
     N, n = mu.shape
-    sizes = mc.block_sizes(n_samples, block_size)
-    blocks = np.arange(sizes.size) if blocks is None else np.asarray(blocks, dtype=np.int64)
-    point_ids = np.arange(N) if point_ids is None else np.asarray(point_ids, dtype=np.int64)
-    L = mc.input_factors(S)
-    seed = mc._seed_tuple(seed)
     f0 = np.asarray(func(mu), dtype=float)
     if not np.isfinite(f0).all():
         raise ValueError("the control variate needs func to be defined at every mean")
-    m, K = f0.shape[1], blocks.size
+    m, K = f0.shape[1], plan.blocks.size
     count, rejected = np.zeros((N, K), np.int64), np.zeros((N, K), np.int64)
     bmean, bm2 = np.zeros((N, K, m)), np.zeros((N, K, m, m))
     u_out, u2_out = np.zeros((N, K, m)), np.zeros((N, K, m, m))
     pa, pb = np.triu_indices(n)  # the n (n + 1) / 2 products d_a d_b of the quadratic term
     done = 0
-    for i in range(N):
-        # q~ = [J | H'] [d; d_a d_b] with H'[k, (a, b)] = H[k, a, b] (a = b) or 2 H[k, a, b] / 2 (a < b)
-        Hq = np.asarray(hess0[i], dtype=float)[:, pa, pb] * np.where(pa == pb, 0.5, 1.0)
-        A = np.concatenate([np.asarray(jac0[i], dtype=float), Hq], axis=1)
-        for j, k in enumerate(blocks):
-            size = int(sizes[k])
-            xT = antithetic_block(seed, point_ids[i], k, size, mu[i], L[i])
-            su, sU = np.zeros(m), np.zeros((m, m))
-            sf, sF, c = np.zeros(m), np.zeros((m, m)), 0
-            for a in range(0, size, _CHUNK):  # cache-sized pieces; fixed within the block, so deterministic
-                x = xT[:, a:a + _CHUNK]
-                fT = np.asarray(func(x.T), dtype=float).T - f0[i][:, None]  # f~ (m, s)
-                d = x - mu[i][:, None]
-                qT = A @ np.concatenate([d, d[pa] * d[pb]])  # q~ (m, s)
-                rT = fT - qT  # u on A
-                if np.isfinite(fT.sum()):  # every sample in the estimand: the fast path
-                    fa = fT
-                    U = qT @ rT.T
-                    U += U.T + rT @ rT.T
-                else:
-                    ok = np.isfinite(fT).all(axis=0)
-                    rT[:, ~ok] = -qT[:, ~ok]  # u = -q~ outside A
-                    qa, ra, qn = qT[:, ok], rT[:, ok], qT[:, ~ok]
-                    U = qa @ ra.T
-                    U += U.T + ra @ ra.T - qn @ qn.T
-                    fa = fT[:, ok]
-                su += rT.sum(axis=1)
-                sU += U
-                c += fa.shape[1]
-                sf += fa.sum(axis=1)
-                sF += fa @ fa.T  # about f(mu): f~ is centred near 0, so the raw second moment keeps its digits
-            count[i, j], rejected[i, j] = c, size - c
-            u_out[i, j] = su / size
-            u2_out[i, j] = sU / size
-            if c:
-                mb = sf / c
-                bmean[i, j] = mb + f0[i]
-                bm2[i, j] = sF - c * np.outer(mb, mb)
-            done += size
-        if progress is not None:
+    for blk in plan:
+        i, j, size = blk.i, blk.j, blk.size
+        if blk.first_of_point:
+            # q~ = [J | H'] [d; d_a d_b] with H'[k, (a, b)] = H[k, a, b] (a = b) or 2 H[k, a, b] / 2 (a < b)
+            Hq = np.asarray(hess0[i], dtype=float)[:, pa, pb] * np.where(pa == pb, 0.5, 1.0)
+            A = np.concatenate([np.asarray(jac0[i], dtype=float), Hq], axis=1)
+        xT = blk.antithetic()
+        su, sU = np.zeros(m), np.zeros((m, m))
+        sf, sF, c = np.zeros(m), np.zeros((m, m)), 0
+        for a in range(0, size, _CHUNK):  # cache-sized pieces; fixed within the block, so deterministic
+            x = xT[:, a:a + _CHUNK]
+            fT = np.asarray(func(x.T), dtype=float).T - f0[i][:, None]  # f~ (m, s)
+            d = x - mu[i][:, None]
+            qT = A @ np.concatenate([d, d[pa] * d[pb]])  # q~ (m, s)
+            rT = fT - qT  # u on A
+            if np.isfinite(fT.sum()):  # every sample in the estimand: the fast path
+                fa = fT
+                U = qT @ rT.T
+                U += U.T + rT @ rT.T
+            else:
+                ok = np.isfinite(fT).all(axis=0)
+                rT[:, ~ok] = -qT[:, ~ok]  # u = -q~ outside A
+                qa, ra, qn = qT[:, ok], rT[:, ok], qT[:, ~ok]
+                U = qa @ ra.T
+                U += U.T + ra @ ra.T - qn @ qn.T
+                fa = fT[:, ok]
+            su += rT.sum(axis=1)
+            sU += U
+            c += fa.shape[1]
+            sf += fa.sum(axis=1)
+            sF += fa @ fa.T  # about f(mu): f~ is centred near 0, so the raw second moment keeps its digits
+        count[i, j], rejected[i, j] = c, size - c
+        u_out[i, j] = su / size
+        u2_out[i, j] = sU / size
+        if c:
+            mb = sf / c
+            bmean[i, j] = mb + f0[i]
+            bm2[i, j] = sF - c * np.outer(mb, mb)
+        done += size
+        if blk.last_of_point and progress is not None:
             progress(i + 1, done)
     u2_out = 0.5 * (u2_out + np.swapaxes(u2_out, -1, -2))
     drawn = count + rejected
-    return (mc.BlockStats(blocks, count, rejected, bmean, bm2), CVStats(blocks, drawn, u_out, u2_out))
+    return (mc.BlockStats(plan.blocks, count, rejected, bmean, bm2), CVStats(plan.blocks, drawn, u_out, u2_out))
 
 
 def taylor_moments(mean_q, cov_q, centre) -> tuple[np.ndarray, np.ndarray]:
@@ -194,18 +180,10 @@ def finalise_cv(plain: mc.BlockStats, cv: CVStats, eq, eqq, centre, p_kept,
     """
     if not np.array_equal(plain.blocks, cv.blocks):
         raise ValueError("plain and control-variate statistics cover different blocks")
-    K = cv.blocks.size
-    G = max(1, min(int(n_groups), K))
-    if G < 2:
-        raise ValueError(f"the jackknife needs at least 2 groups of blocks, got {K} block(s)")
     mean, cov = _estimate(cv.drawn, cv.u, cv.u2, eq, eqq, centre, p_kept)
-    loo_m, loo_c = [], []
-    for g in range(G):
-        keep = cv.blocks % G != g
-        a, b = _estimate(cv.drawn[:, keep], cv.u[:, keep], cv.u2[:, keep], eq, eqq, centre, p_kept)
-        loo_m.append(a)
-        loo_c.append(b)
-    loo_m, loo_c = np.stack(loo_m, axis=1), np.stack(loo_c, axis=1)
+    loo = mc.leave_one_group_out(cv.blocks, n_groups, lambda keep: _estimate(
+        cv.drawn[:, keep], cv.u[:, keep], cv.u2[:, keep], eq, eqq, centre, p_kept))
+    loo_m, loo_c = np.stack([a for a, _ in loo], axis=1), np.stack([b for _, b in loo], axis=1)
     n_used, n_rej = plain.count.sum(axis=1), plain.rejected.sum(axis=1)
     res_cv = mc.from_estimates(mean, cov, mc.jackknife_se(loo_m), n_used, n_rej, loo_m, loo_c)
     res_plain = mc.finalise(plain, n_groups)

@@ -156,6 +156,9 @@ FIGURES = {
         ),
         {
             "seed": config["seed"],
+            "samples": config["scenarios"][RECTIFIED_DEPTH[0]].get("samples", config["montecarlo"]["samples"])
+            if RECTIFIED_DEPTH
+            else None,
             "block_size": config["montecarlo"]["block_size"],
             "level": config["metrics"]["coverage_level"],
         },
