@@ -25,7 +25,7 @@ import stereo_uq
 from stereo_uq import montecarlo as mc
 from stereo_uq.cholesky import CHUNK, cholesky
 from stereo_uq.propagate import linearised, unscented
-from stereo_uq.scenes import pixel_covariance
+from stereo_uq.noise import pixel_covariance
 from stereo_uq.stereo import RectifiedStereo
 
 RIG = RectifiedStereo(718.856, 0.5372, 607.1928, 185.2157)

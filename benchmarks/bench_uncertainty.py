@@ -14,7 +14,7 @@ import pandas as pd
 
 from _common import interleaved_best, machine
 from stereo_uq import linearised, tune_allocator, unscented
-from stereo_uq.scenes import pixel_covariance
+from stereo_uq.noise import pixel_covariance
 from stereo_uq.stereo import RectifiedStereo
 from stereo_uq.uncertainty import COST_ORDER, triangulate_with_uncertainty
 

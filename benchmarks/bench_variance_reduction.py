@@ -24,7 +24,7 @@ from stereo_uq import variance_reduction as vr
 from stereo_uq.estimand import depth_at_ratio, kept_probability, sigma_disparity_px
 from stereo_uq.models import build_model
 from stereo_uq.propagate import second_order
-from stereo_uq.scenes import pixel_covariance
+from stereo_uq.noise import pixel_covariance
 
 D_MIN = 0.25
 BLOCK = 2**16

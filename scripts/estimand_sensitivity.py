@@ -1,11 +1,11 @@
 """Rule `estimand_sensitivity`: how the trust thresholds move with the estimand's d_min.
 
-No inputs (a quick on-axis sweep on the configured rig, :func:`stereo_uq.advise.sweep`, for each
+No inputs (a quick on-axis sweep on the configured rig, :func:`stereo_uq.sweeps.sweep`, for each
 d_min). Output: results/regime/estimand_sensitivity.parquet (table `estimand_sensitivity`).
 """
 
 from stereo_uq import io
-from stereo_uq.advise import estimand_sensitivity
+from stereo_uq.sweeps import estimand_sensitivity
 from stereo_uq.joblog import setup_logging
 
 

@@ -10,16 +10,16 @@ results/montecarlo/{scenario}/groups.parquet (table `mc_groups`: jackknife group
 from stereo_uq import io
 from stereo_uq.joblog import setup_logging
 from stereo_uq.pipeline import mc_merge, shard_table
+from stereo_uq.settings import MonteCarloSettings
 
 
-def main(shard_paths, scene_path, moments_path, groups_path, samples, block_size, groups, unstable_rel_se,
-         estimator="plain", d_min_px=None, log_path=None, run_config=None):
+def main(shard_paths, scene_path, moments_path, groups_path, mc, unstable_rel_se, log_path=None, run_config=None):
     log = setup_logging(log_path)
-    shards = [io.read_table(p, shard_table(estimator))[0] for p in shard_paths]
+    settings = MonteCarloSettings.from_dict(mc)
+    shards = [io.read_table(p, shard_table(settings.estimator))[0] for p in shard_paths]
     scene, _ = io.read_table(scene_path, "scene")
-    moments, grp = mc_merge(shards, samples, block_size, groups, unstable_rel_se, estimator, scene, d_min_px)
-    params = dict(samples=samples, block_size=block_size, groups=groups, unstable_rel_se=unstable_rel_se,
-                  estimator=estimator, d_min_px=d_min_px)
+    moments, grp = mc_merge(shards, scene, settings, unstable_rel_se)
+    params = dict(mc, unstable_rel_se=unstable_rel_se)
     io.write_table(grp, groups_path, "mc_groups", io.provenance(run_config=run_config, params=params))
     io.write_table(moments, moments_path, "montecarlo", io.provenance(run_config=run_config, params=params))
     log.info("merged %d shards: %d points, %d flagged unstable, max rejected fraction %.3g",
@@ -32,5 +32,4 @@ def main(shard_paths, scene_path, moments_path, groups_path, samples, block_size
 if "snakemake" in globals():
     p = snakemake.params
     main(list(snakemake.input.shards), snakemake.input.scene, snakemake.output.moments, snakemake.output.groups,
-         p.samples, p.block_size, p.groups, p.unstable_rel_se, p.estimator, p.d_min_px, snakemake.log[0],
-         run_config=snakemake.config)
+         dict(p.mc), p.unstable_rel_se, snakemake.log[0], run_config=snakemake.config)

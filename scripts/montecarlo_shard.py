@@ -9,25 +9,27 @@ estimand d > d_min_px (samples outside it are rejected and counted).
 from stereo_uq import io
 from stereo_uq.joblog import setup_logging
 from stereo_uq.pipeline import mc_shard, shard_table
+from stereo_uq.settings import MonteCarloSettings
 
 
-def main(scene_path, out_path, shard, seed, samples, block_size, shards, d_min_px, estimator="plain", fail=False,
-         log_path=None, run_config=None):
+def main(scene_path, out_path, shard, shards, mc, fail=False, log_path=None, run_config=None):
     log = setup_logging(log_path)
+    settings = MonteCarloSettings.from_dict(mc)
     scene, _ = io.read_table(scene_path, "scene")
     if fail:
         log.error("testing.fail_shard = %d: shard %d fails on purpose", shard, shard)
         raise RuntimeError(f"testing.fail_shard = {shard}: shard {shard} fails on purpose")
     log.info("scenario %s shard %d/%d: %d points x %d samples (block %d), estimand d > %g px, %s estimator",
-             scene["scenario"].iloc[0], shard, shards, len(scene), samples, block_size, d_min_px, estimator)
-    df = mc_shard(scene, seed, samples, block_size, shards, shard, d_min_px, estimator)
-    params = dict(seed=seed, samples=samples, block_size=block_size, shards=shards, shard=shard, d_min_px=d_min_px,
-                  estimator=estimator)
-    io.write_table(df, out_path, shard_table(estimator), io.provenance(run_config=run_config, params=params, **params))
+             scene["scenario"].iloc[0], shard, shards, len(scene), settings.samples, settings.block_size,
+             settings.d_min_px, settings.estimator)
+    df = mc_shard(scene, settings, shards, shard)
+    params = dict(mc, shards=shards, shard=shard)
+    io.write_table(df, out_path, shard_table(settings.estimator),
+                   io.provenance(run_config=run_config, params=params, **params))
     log.info("wrote %s (%d rows)", out_path, len(df))
 
 
 if "snakemake" in globals():
     p = snakemake.params
-    main(snakemake.input.scene, snakemake.output.shard, int(snakemake.wildcards.shard), p.seed, p.samples,
-         p.block_size, p.shards, p.d_min_px, p.estimator, p.fail, snakemake.log[0], run_config=snakemake.config)
+    main(snakemake.input.scene, snakemake.output.shard, int(snakemake.wildcards.shard), p.shards, dict(p.mc), p.fail,
+         snakemake.log[0], run_config=snakemake.config)

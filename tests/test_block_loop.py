@@ -61,7 +61,8 @@ def test_every_user_of_the_block_loop_reproduces_the_bits_from_before_it_was_uni
     ps, cs = vr.cv_block_statistics(f, model.jacobian(mu), model.hessian(mu), mu, cov, 90_000, (5, 7), 20_000)
     got["cv"] = digest(ps.count, ps.mean, ps.m2, cs.drawn, cs.u, cs.u2)
     g = (st.triangulate(mu), np.broadcast_to(np.eye(3), (3, 3, 3)) * 4.0, "cartesian")
-    d = sample_diagnostics(f, mu, cov, 90_000, (5, 7), 20_000, 50_000, {"g": g}, exact=st, d_min_px=0.25)
+    plan = mc.iter_blocks(mu, cov, 90_000, (5, 7), 20_000, blocks=np.arange(3))  # the first 50_000 samples
+    d = sample_diagnostics(f, plan, {"g": g}, exact=st, d_min_px=0.25)
     got["diagnostics"] = digest(d["coverage"]["g"], d["hellinger"]["g"], d["depth_quantiles_m"],
                                 d["inverse_depth"].mean, d["inverse_depth"].m2)
     assert got == BEFORE

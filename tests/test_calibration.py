@@ -11,7 +11,7 @@ import yaml
 from stereo_uq.calibration import read_calibration
 from stereo_uq.configcheck import apply_calibration, coerce_by_schema
 from stereo_uq.propagate import linearised, unscented
-from stereo_uq.scenes import pixel_covariance
+from stereo_uq.noise import pixel_covariance
 from stereo_uq.stereo import RectifiedStereo
 from stereo_uq.uncertainty import COST_ORDER, triangulate_with_uncertainty
 from workflow_helpers import ROOT

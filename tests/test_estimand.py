@@ -12,7 +12,8 @@ from stereo_uq.models import build_model
 from stereo_uq.numdiff import central_jacobian
 from stereo_uq.propagate import linearised
 from stereo_uq.reference import rectified_moments
-from stereo_uq.scenes import pixel_covariance
+from stereo_uq.montecarlo import iter_blocks
+from stereo_uq.noise import pixel_covariance
 
 D_MIN = 0.25
 
@@ -94,7 +95,7 @@ def test_exact_density_integrates_to_one_and_its_hellinger_matches_quadrature(st
     bc = np.sum(np.exp(0.5 * (lp + gaussian_log_density(pts, m[0], C[0]))) * vol)
     h_quad = np.sqrt(1 - bc)
     model = build_model("rectified", stereo.focal_px, stereo.baseline_m, stereo.cx, stereo.cy)
-    d = sample_diagnostics(model.conditioned(D_MIN), mu, S, 2**19, seed=1, block_size=2**16, max_samples=2**19,
+    d = sample_diagnostics(model.conditioned(D_MIN), iter_blocks(mu, S, 2**19, 1, 2**16),
                            gaussians={"lin": (m, C, "cartesian")}, exact=stereo, d_min_px=D_MIN)
     h, se = d["hellinger"]["lin"][0], d["hellinger_se"]["lin"][0]
     assert abs(h - h_quad) < 4 * se + 2e-4, (h, h_quad, se)
@@ -106,7 +107,7 @@ def test_inverse_depth_gaussian_is_exact_up_to_the_truncation(stereo):
     mu, S = _point(stereo, 3.0)
     m, C = linearised(stereo.inverse_depth, mu, S, jacobian=stereo.inverse_depth_jacobian)
     model = build_model("rectified", stereo.focal_px, stereo.baseline_m, stereo.cx, stereo.cy)
-    d = sample_diagnostics(model.conditioned(D_MIN), mu, S, 2**17, seed=2, block_size=2**15, max_samples=2**17,
+    d = sample_diagnostics(model.conditioned(D_MIN), iter_blocks(mu, S, 2**17, 2, 2**15),
                            gaussians={"id": (m, C, "inverse_depth")}, exact=stereo, d_min_px=D_MIN)
     kept = kept_probability(stereo.disparity(mu), stereo.sigma_disparity(S), D_MIN)[0]
     assert d["hellinger"]["id"][0] == pytest.approx(np.sqrt(1 - np.sqrt(kept)), rel=1e-6)
@@ -126,7 +127,7 @@ def test_hellinger_standard_errors_are_calibrated(stereo):
     model = build_model("rectified", stereo.focal_px, stereo.baseline_m, stereo.cx, stereo.cy)
     hs, ses = [], []
     for seed in range(24):
-        d = sample_diagnostics(model.conditioned(D_MIN), mu, S, 2**14, seed=seed, block_size=2**14, max_samples=2**14,
+        d = sample_diagnostics(model.conditioned(D_MIN), iter_blocks(mu, S, 2**14, seed, 2**14),
                                gaussians={"lin": (m, C, "cartesian")}, exact=stereo, d_min_px=D_MIN)
         hs.append(d["hellinger"]["lin"][0])
         ses.append(d["hellinger_se"]["lin"][0])

@@ -3,7 +3,8 @@ import pandas as pd
 import pytest
 
 from stereo_uq import io
-from stereo_uq.scenes import build_scene, pixel_covariance, scenario_key, sweep_values
+from stereo_uq.noise import pixel_covariance
+from stereo_uq.scenes import build_scene, scenario_key, sweep_values
 
 CONFIG = {
     "seed": 1,

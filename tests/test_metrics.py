@@ -6,7 +6,8 @@ from stereo_uq import metrics as M
 from stereo_uq import montecarlo as mc
 from stereo_uq.diagnostics import sample_diagnostics
 from stereo_uq.propagate import linearised, unscented
-from stereo_uq.scenes import pixel_covariance
+from stereo_uq.montecarlo import iter_blocks
+from stereo_uq.noise import pixel_covariance
 
 
 def _rand_spd(rng, n=5):
@@ -56,8 +57,8 @@ def test_coverage_of_exact_gaussian_is_nominal(stereo):
     S = pixel_covariance(np.array([0.8]))
     m, C = linearised(f, mu, S)
     n = 200_000
-    diag = sample_diagnostics(f, mu, S, n, 4, 2**14, n, {"lin": (m, C, "cartesian"), "half": (m, 0.25 * C, "cartesian")},
-                              level=0.95)
+    diag = sample_diagnostics(f, iter_blocks(mu, S, n, 4, 2**14),
+                              {"lin": (m, C, "cartesian"), "half": (m, 0.25 * C, "cartesian")}, level=0.95)
     se = np.sqrt(0.95 * 0.05 / diag["n"][0])
     assert abs(diag["coverage"]["lin"][0] - 0.95) < 4.5 * se
     # a covariance that is 2x too small in std covers chi2_3(chi2_3^-1(0.95) / 4)

@@ -6,7 +6,7 @@ from scipy import stats
 
 from stereo_uq import montecarlo as mc
 from stereo_uq.adaptive import adaptive_moments
-from stereo_uq.scenes import pixel_covariance
+from stereo_uq.noise import pixel_covariance
 
 
 def _documented_block(seed, point, block, size, mu, L):

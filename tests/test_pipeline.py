@@ -6,14 +6,17 @@ import pandas as pd
 import pytest
 
 from stereo_uq import montecarlo as mc
-from stereo_uq import pipeline
+from stereo_uq import frames, pipeline
 from stereo_uq.diagnostics import coverage_se
 from stereo_uq.estimand import sigma_disparity_px
 from stereo_uq.metrics import gaussian_metrics
 from stereo_uq.propagate import gauss_hermite, unscented
 from stereo_uq.scenes import build_scene, rig_groups, scene_inputs, scenario_seed
+from stereo_uq.settings import MonteCarloSettings
 
 SEED, SAMPLES, BLOCK, GROUPS, D_MIN = 3, 8192, 1024, 4, 0.25
+MC = MonteCarloSettings(SEED, SAMPLES, BLOCK, GROUPS, D_MIN)
+MC_CV = MonteCarloSettings(SEED, SAMPLES, BLOCK, GROUPS, D_MIN, "control_variate")
 CONFIG = {
     "seed": SEED,
     "rig": {"focal_px": 718.856, "baseline_m": 0.5372, "cx": 607.1928, "cy": 185.2157,
@@ -32,13 +35,13 @@ def scene():
 
 @pytest.fixture(scope="module")
 def merged(scene):
-    shards = [pipeline.mc_shard(scene, SEED, SAMPLES, BLOCK, 2, s, D_MIN) for s in range(2)]
-    return shards, pipeline.mc_merge(shards, SAMPLES, BLOCK, GROUPS, 0.1)
+    shards = [pipeline.mc_shard(scene, MC, 2, s) for s in range(2)]
+    return shards, pipeline.mc_merge(shards, scene, MC, 0.1)
 
 
 def test_mc_stages_equal_one_library_call(scene, merged):
     shards, (moments, groups) = merged
-    one = pipeline.mc_merge([pipeline.mc_shard(scene, SEED, SAMPLES, BLOCK, 1, 0, D_MIN)], SAMPLES, BLOCK, GROUPS, 0.1)
+    one = pipeline.mc_merge([pipeline.mc_shard(scene, MC, 1, 0)], scene, MC, 0.1)
     pd.testing.assert_frame_equal(one[0], moments)  # shard count does not change a bit
     pd.testing.assert_frame_equal(one[1], groups)
     pids, mu, cov = scene_inputs(scene)
@@ -50,21 +53,23 @@ def test_mc_stages_equal_one_library_call(scene, merged):
     assert moments["n_rejected"].iloc[-1] > 0 and moments["n_rejected"].iloc[0] == 0  # only the far point loses samples
     assert len(groups) == len(scene) * GROUPS
     with pytest.raises(ValueError, match=r"shards do not cover every block exactly once \(missing blocks \[0, 1, 2"):
-        pipeline.mc_merge(shards[1:], SAMPLES, BLOCK, GROUPS, 0.1)
+        pipeline.mc_merge(shards[1:], scene, MC, 0.1)
     with pytest.raises(ValueError, match="the same block appears in more than one part|not a full point"):
-        pipeline.mc_merge(shards + shards[:1], SAMPLES, BLOCK, GROUPS, 0.1)
+        pipeline.mc_merge(shards + shards[:1], scene, MC, 0.1)
 
 
 def test_control_variate_stages_keep_the_plain_samples(scene):
-    cv = [pipeline.mc_shard(scene, SEED, SAMPLES, BLOCK, 2, s, D_MIN, "control_variate") for s in range(2)]
-    moments, _ = pipeline.mc_merge(cv, SAMPLES, BLOCK, GROUPS, 0.1, "control_variate", scene, D_MIN)
+    cv = [pipeline.mc_shard(scene, MC_CV, 2, s) for s in range(2)]
+    moments, _ = pipeline.mc_merge(cv, scene, MC_CV, 0.1)
     used = moments["estimator"].to_numpy()
     assert set(used) <= {"plain", "control_variate"}
     # the estimator kept at each point is the more precise one: its variance-reduction factor is >= 1
     assert (moments.loc[used == "control_variate", "variance_reduction_var_z"] >= 1).all()
     assert used[0] == "control_variate"  # d / sigma_d = 137: the Taylor control variate is nearly exact
-    with pytest.raises(ValueError, match="needs the scene and d_min_px"):
-        pipeline.mc_merge(cv, SAMPLES, BLOCK, GROUPS, 0.1, "control_variate")
+    with pytest.raises(ValueError, match="the scene's points do not match the shards'"):
+        pipeline.mc_merge(cv, scene.iloc[:2], MC_CV, 0.1)
+    with pytest.raises(ValueError, match="estimator must be one of"):
+        MonteCarloSettings(SEED, SAMPLES, BLOCK, GROUPS, D_MIN, "antithetic")
     with pytest.raises(ValueError, match="montecarlo.estimator must be one of"):
         pipeline.effective_estimator("antithetic", "rectified")
 
@@ -95,14 +100,14 @@ def metric_rows(scene, merged):
     _, (moments, groups) = merged
     props = [pipeline.propagate_scene(scene, "linearised", {}),
              pipeline.propagate_scene(scene, "gauss_hermite", {"order": 5})]
-    return pipeline.scene_metrics(scene, moments, groups, props, SEED, SAMPLES, BLOCK, 4096, 0.95, D_MIN)
+    return pipeline.scene_metrics(scene, moments, groups, props, MC, 4096, 0.95)
 
 
 def test_scene_metrics_equal_direct_computations(scene, merged, metric_rows):
     _, (moments, groups) = merged
     from stereo_uq import io
 
-    res = io.mc_from_tables(moments, groups)
+    res = frames.mc_from_tables(moments, groups)
     lin = metric_rows[metric_rows["method"] == "linearised"].reset_index(drop=True)
     prop = pipeline.propagate_scene(scene, "linearised", {})
     direct = gaussian_metrics(prop[io.vec_columns("mean")].to_numpy(), io.cov_from_columns(prop, "cov"),
@@ -130,7 +135,7 @@ def test_ut_parameter_study_default_combination_equals_the_unscented_rows(scene,
     _, (moments, groups) = merged
     study = pipeline.ut_parameter_study(scene, moments, groups, [1.0, 1e-3], [2.0], [0.0])
     ut = pipeline.propagate_scene(scene, "unscented", {"alpha": 1.0, "beta": 2.0, "kappa": 0.0})
-    rows = pipeline.scene_metrics(scene, moments, groups, [ut], SEED, SAMPLES, BLOCK, 2048, 0.95, D_MIN)
+    rows = pipeline.scene_metrics(scene, moments, groups, [ut], MC, 2048, 0.95)
     default = study[study["alpha"] == 1.0].reset_index(drop=True)
     for k in ("kl_mc_method_nats", "forstner", "mean_err_z_m", "kl_mc_method_nats_se"):
         np.testing.assert_array_equal(default[k], rows[k], err_msg=k)

@@ -6,7 +6,7 @@ from filterpy.kalman import MerweScaledSigmaPoints, unscented_transform
 
 from conftest import random_points
 from stereo_uq.propagate import cubature, gauss_hermite, linearised, second_order, sigma_points, unscented, unscented_weights
-from stereo_uq.scenes import pixel_covariance
+from stereo_uq.noise import pixel_covariance
 
 UT_PARAMS = [(1.0, 2.0, 0.0), (0.5, 2.0, 0.0), (1e-1, 2.0, 1.0), (1e-3, 2.0, 0.0), (1.0, 0.0, 3.0 - 4), (0.3, 1.0, -1.0)]
 

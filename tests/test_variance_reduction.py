@@ -10,7 +10,7 @@ from stereo_uq.estimand import depth_at_ratio, kept_probability, sigma_disparity
 from stereo_uq.models import build_model
 from stereo_uq.propagate import second_order
 from stereo_uq.reference import rectified_moments
-from stereo_uq.scenes import pixel_covariance
+from stereo_uq.noise import pixel_covariance
 
 D_MIN = 0.25
 MODEL = build_model("rectified", 718.856, 0.5372, 607.1928, 185.2157)

@@ -44,7 +44,7 @@ def cholesky(cov, name: str = "cov", rtol: float = 1e-10, offset: int = 0, out: 
     ----------
     cov : array_like, shape (M, n, n) or (n, n)
         Any memory layout; one stored coordinate-major (as
-        :func:`stereo_uq.scenes.pixel_covariance` returns it) costs a plain copy.
+        :func:`stereo_uq.noise.pixel_covariance` returns it) costs a plain copy.
     name : str
         Used in error messages, as ``name[offset + k]``.
     rtol : float

@@ -34,21 +34,18 @@ def coverage_se(coverage, n) -> np.ndarray:
 
 
 @one_blas_thread
-def sample_diagnostics(func, mean, cov, n_samples: int, seed, block_size: int, max_samples: int,
-                       gaussians: dict, level: float = 0.95, quantiles=(0.025, 0.5, 0.975),
-                       point_ids=None, exact=None, d_min_px: float | None = None) -> dict:
+def sample_diagnostics(func, plan: mc.BlockPlan, gaussians: dict, level: float = 0.95,
+                       quantiles=(0.025, 0.5, 0.975), exact=None, d_min_px: float | None = None) -> dict:
     """Coverage, exact Hellinger distance, depth quantiles and inverse-depth block statistics.
 
     Parameters
     ----------
     func : callable, ``(B, 4) -> (B, 3)``
         The conditioned triangulation (non-finite rows are the rejected samples).
-    mean, cov : array_like, shapes (N, 4), (N, 4, 4)
-        Pixel means and covariances.
-    n_samples, seed, block_size :
-        Those of the Monte Carlo run (fix the block layout and seeds).
-    max_samples : int
-        How many of the run's samples (whole first blocks) to use.
+    plan : BlockPlan
+        The blocks to draw (:func:`stereo_uq.montecarlo.iter_blocks`; the pipeline passes the
+        run's first blocks, :meth:`stereo_uq.settings.MonteCarloSettings.first_blocks`), with the
+        pixel means ``(N, 4)`` and covariances ``(N, 4, 4)``.
     gaussians : dict
         ``name -> (mu (N, 3), S (N, 3, 3), representation)`` with representation
         ``"cartesian"`` (X, Y, Z) or ``"inverse_depth"`` (X/Z, Y/Z, 1/Z).
@@ -74,10 +71,9 @@ def sample_diagnostics(func, mean, cov, n_samples: int, seed, block_size: int, m
             raise ValueError(f"gaussians[{name!r}] must be (mean, cov, representation in {REPRESENTATIONS})")
     if exact is not None and d_min_px is None:
         raise ValueError("the exact density needs the estimand's d_min_px")
-    n_blocks = mc.block_sizes(n_samples, block_size).size
-    plan = mc.iter_blocks(mean, cov, n_samples, seed, block_size,
-                          blocks=np.arange(min(n_blocks, -(-int(max_samples) // int(block_size)))), point_ids=point_ids)
-    mu, point_ids = plan.mean, plan.point_ids
+    if plan.blocks.size and not np.array_equal(plan.blocks, np.arange(plan.blocks.size)):
+        raise ValueError(f"the diagnostics use the run's first blocks 0..K-1, got blocks {plan.blocks.tolist()[:8]}")
+    mu = plan.mean
     N, n = mu.shape
     K = plan.blocks.size
     thr = chi2_threshold(level, 3)

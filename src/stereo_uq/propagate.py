@@ -7,7 +7,7 @@ Every propagator has the signature ``method(func, mean, cov, ...)`` and returns
 an evaluation point (a stereo sigma point with disparity <= 0) raises
 ``ValueError``: no propagator returns NaN silently.
 
-Memory layout: like the rig's outputs and :func:`stereo_uq.scenes.pixel_covariance`,
+Memory layout: like the rig's outputs and :func:`stereo_uq.noise.pixel_covariance`,
 the batched propagators (:func:`linearised`, :func:`unscented`) return arrays of the
 documented shapes stored coordinate-major (``cov_y[:, i, j]`` contiguous over points),
 the layout their element-wise kernels compute in; ``np.ascontiguousarray`` gives a

@@ -9,7 +9,7 @@ inverse-depth Gaussian, exact for a rectified rig, is returned for every point a
 
 The thresholds come from a regime table, either the pipeline's own ``results/regime/thresholds.parquet``
 (``thresholds=PATH`` or a DataFrame), or, by default, from a quick sweep on the rig and noise given
-(:func:`stereo_uq.advise.sweep`: about 5-10 s, once per rig and noise in a process). A method counts as
+(:func:`stereo_uq.sweeps.sweep`: about 5-10 s, once per rig and noise in a process). A method counts as
 trusted at ``d / sigma_d >= threshold_high``, the cautious end of its threshold's interval; where a
 method was trusted over the whole swept range, down to the smallest ``d / sigma_d`` swept.
 """
@@ -66,7 +66,7 @@ def trusted_from(thresholds: pd.DataFrame, method: str, d_over_sigma_d) -> np.nd
 def _quick_thresholds(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float):
     import logging
 
-    from .advise import sweep
+    from .sweeps import sweep
     from .regime import DEFAULT_LIMITS, trust_thresholds
 
     t0 = time.perf_counter()
@@ -82,7 +82,7 @@ def _quick_thresholds(focal_px: float, baseline_m: float, sigma_px: float, corr_
 
 
 def _pixel_cov(pixel_cov, N: int) -> np.ndarray:
-    from .scenes import pixel_covariance
+    from .noise import pixel_covariance
 
     c = np.asarray(pixel_cov, dtype=float)
     if c.ndim == 0:

@@ -74,6 +74,25 @@ def scenario_samples(wildcards):
     return config["scenarios"][wildcards.scenario].get("samples", config["montecarlo"]["samples"])
 
 
+def mc_settings(*drop):
+    """Input function: the scenario's Monte Carlo settings (stereo_uq.settings.MonteCarloSettings) as a
+    dict, without the fields in ``drop`` (those the rule's stage does not use, so that changing them
+    does not rerun it)."""
+
+    def settings(wildcards):
+        values = {
+            "seed": config["seed"],
+            "samples": scenario_samples(wildcards),
+            "block_size": config["montecarlo"]["block_size"],
+            "groups": config["montecarlo"]["groups"],
+            "d_min_px": config["estimand"]["d_min_px"],
+            "estimator": scenario_estimator(wildcards),
+        }
+        return canonical({k: v for k, v in values.items() if k not in drop})
+
+    return settings
+
+
 def scenario_estimator(wildcards):
     """montecarlo.estimator where it applies (rectified scenarios), plain elsewhere."""
     sc = config["scenarios"][wildcards.scenario]

@@ -15,12 +15,9 @@ rule metrics:
         mem_mb=2000,
         runtime=20,
     params:
-        seed=config["seed"],
-        samples=scenario_samples,
-        block_size=config["montecarlo"]["block_size"],
+        mc=mc_settings("groups", "estimator"),
         coverage_samples=coverage_samples,
         coverage_level=config["metrics"]["coverage_level"],
-        d_min_px=config["estimand"]["d_min_px"],
     script:
         "../../scripts/metrics.py"
 

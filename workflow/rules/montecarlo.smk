@@ -12,12 +12,8 @@ rule montecarlo_shard:
         mem_mb=1000,
         runtime=60,
     params:
-        seed=config["seed"],
-        samples=scenario_samples,
-        block_size=config["montecarlo"]["block_size"],
+        mc=mc_settings("groups"),
         shards=config["montecarlo"]["shards"],
-        d_min_px=config["estimand"]["d_min_px"],
-        estimator=scenario_estimator,
         # fault injection for tests: True only for the chosen shard, so that clearing it
         # changes the params of that shard alone
         fail=lambda w: int(w.shard) == config["testing"]["fail_shard"],
@@ -41,11 +37,7 @@ rule montecarlo_merge:
         mem_mb=1000,
         runtime=10,
     params:
-        samples=scenario_samples,
-        block_size=config["montecarlo"]["block_size"],
-        groups=config["montecarlo"]["groups"],
+        mc=mc_settings(),
         unstable_rel_se=config["metrics"]["unstable_rel_se"],
-        estimator=scenario_estimator,
-        d_min_px=config["estimand"]["d_min_px"],
     script:
         "../../scripts/montecarlo_merge.py"

@@ -1,0 +1,93 @@
+"""The settings of one Monte Carlo run, as one frozen object.
+
+Layer: ground truth. The seed, the samples per point, the block layout, the jackknife groups,
+the declared estimand and the estimator decide every sample and every standard error: the
+pipeline's stages (:mod:`stereo_uq.pipeline`), the rule scripts and the provenance of their
+tables all take them from one :class:`MonteCarloSettings`, built from the config by the
+workflow (``workflow/rules/common.smk``: ``mc_settings``), validated once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+
+import numpy as np
+
+from . import montecarlo as mc
+from .estimand import DEFAULT_D_MIN_PX, check_d_min
+from .variance_reduction import ESTIMATORS
+
+__all__ = ["MonteCarloSettings"]
+
+
+@dataclass(frozen=True)
+class MonteCarloSettings:
+    """Everything that fixes a Monte Carlo run's samples and its jackknife.
+
+    Attributes
+    ----------
+    seed : int
+        Root seed (config ``seed``); a scenario's key is added by :func:`stereo_uq.scenes.scenario_seed`.
+    samples : int
+        Samples per point, accepted + rejected (``montecarlo.samples`` or the scenario's ``samples``).
+    block_size : int
+        Samples per seeded block (``montecarlo.block_size``).
+    groups : int
+        Jackknife groups of blocks (``montecarlo.groups``).
+    d_min_px : float
+        The declared estimand ``d > d_min_px`` (``estimand.d_min_px``).
+    estimator : str
+        ``plain`` or ``control_variate`` (the estimator the scenario runs with).
+    """
+
+    seed: int
+    samples: int
+    block_size: int = mc.DEFAULT_BLOCK_SIZE
+    groups: int = mc.DEFAULT_GROUPS
+    d_min_px: float = DEFAULT_D_MIN_PX
+    estimator: str = "plain"
+
+    def __post_init__(self):
+        for name in ("seed", "samples", "block_size", "groups"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+                raise ValueError(f"montecarlo settings: {name} must be an integer, got {v!r}")
+            object.__setattr__(self, name, int(v))
+        if self.seed < 0:
+            raise ValueError(f"montecarlo settings: seed must be >= 0, got {self.seed}")
+        mc.block_sizes(self.samples, self.block_size)  # samples >= 1, block_size >= 2
+        if self.groups < 2:
+            raise ValueError(f"montecarlo settings: groups must be >= 2, got {self.groups}")
+        object.__setattr__(self, "d_min_px", check_d_min(self.d_min_px))
+        if self.estimator not in ESTIMATORS:
+            raise ValueError(f"montecarlo settings: estimator must be one of {ESTIMATORS}, got {self.estimator!r}")
+
+    @classmethod
+    def from_dict(cls, values: dict) -> MonteCarloSettings:
+        """From a mapping with the field names (a rule's ``params.mc``); an unknown key is an error naming it."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValueError(f"montecarlo settings: unknown key(s) {unknown}; known: {sorted(known)}")
+        return cls(**values)
+
+    def as_dict(self) -> dict:
+        """The fields as plain values (for provenance and for a rule's params)."""
+        return asdict(self)
+
+    @property
+    def n_blocks(self) -> int:
+        return int(mc.block_sizes(self.samples, self.block_size).size)
+
+    def shard_blocks(self, shards: int, shard: int) -> np.ndarray:
+        """The blocks of shard ``shard`` of ``shards`` (:func:`stereo_uq.montecarlo.shard_blocks`)."""
+        return mc.shard_blocks(self.samples, self.block_size, shards, shard)
+
+    def first_blocks(self, max_samples: int) -> np.ndarray:
+        """The run's first whole blocks holding at least ``max_samples`` samples (all blocks if fewer)."""
+        return np.arange(min(self.n_blocks, -(-int(max_samples) // self.block_size)))
+
+    def plan(self, mean, cov, key, point_ids=None, blocks=None) -> mc.BlockPlan:
+        """The run's blocks of these points (:func:`stereo_uq.montecarlo.iter_blocks`); ``key`` is the
+        scenario's seed tuple."""
+        return mc.iter_blocks(mean, cov, self.samples, key, self.block_size, blocks=blocks, point_ids=point_ids)
