@@ -8,6 +8,7 @@ Outputs: report/figures/regime_map.pdf/.png.
 import numpy as np
 from matplotlib.lines import Line2D
 
+from stereo_uq.regime import CROSSED
 from stereo_uq import io, plotting
 
 SWEEP_NAMES = {"depth_m": "depth", "sigma_px": "noise", "baseline_m": "baseline", "focal_px": "focal length",
@@ -40,7 +41,7 @@ def main(metrics_paths, thresholds_path, pdf, png, coverage_min, hellinger_max, 
                 ax.errorbar(gs["d_over_sigma_d"], y, yerr=e, ls="none", marker=MARKERS.get(sweep, "x"),
                             ms=3, color=c, alpha=0.8)
             t = thr[(thr["method"] == method) & (thr["variant"] == variant) & (thr["criterion"] == crit)].iloc[0]
-            if t["status"].startswith("crossed"):
+            if t["status"].startswith(CROSSED):
                 ax.axvspan(t["threshold_low"], t["threshold_high"], color=c, alpha=0.15, lw=0)
                 ax.axvline(t["threshold"], color=c, lw=1.0, ls=plotting.method_linestyle(method))
             if crit == "coverage":

@@ -35,3 +35,44 @@ def test_every_schema_key_is_documented():
 
     assert schema["additionalProperties"] is False
     walk(schema, "")
+
+
+def _schema_default(*path):
+    node = yaml.safe_load(SCHEMA.read_text())
+    for key in path:
+        node = node["properties"][key] if key != "*" else node["additionalProperties"]
+    return node["default"]
+
+
+def test_every_library_default_is_the_schema_default():
+    """The schema is the home of every default: the library's DEFAULT_* constants (used where no config
+    is at hand: a notebook, advise, the in-memory sweeps) must say the same."""
+    from stereo_uq import blockstats, estimand, models, montecarlo, plotting, regime
+
+    pairs = {
+        "estimand.DEFAULT_D_MIN_PX": (estimand.DEFAULT_D_MIN_PX, ("estimand", "d_min_px")),
+        "montecarlo.DEFAULT_BLOCK_SIZE": (montecarlo.DEFAULT_BLOCK_SIZE, ("montecarlo", "block_size")),
+        "blockstats.DEFAULT_GROUPS": (blockstats.DEFAULT_GROUPS, ("montecarlo", "groups")),
+        "blockstats.DEFAULT_UNSTABLE_REL_SE": (blockstats.DEFAULT_UNSTABLE_REL_SE, ("metrics", "unstable_rel_se")),
+        "regime.DEFAULT_LIMITS[coverage]": (regime.DEFAULT_LIMITS["coverage"], ("metrics", "trust_coverage_min")),
+        "regime.DEFAULT_LIMITS[hellinger]": (regime.DEFAULT_LIMITS["hellinger"], ("metrics", "trust_hellinger_max")),
+        "regime.DEFAULT_LIMITS[kl]": (regime.DEFAULT_LIMITS["kl"], ("metrics", "trust_kl_max")),
+        "plotting.DEFAULT_PAGE[text_width_pt]": (plotting.DEFAULT_PAGE["text_width_pt"], ("report", "text_width_pt")),
+        "plotting.DEFAULT_PAGE[font_size_pt]": (plotting.DEFAULT_PAGE["font_size_pt"], ("report", "font_size_pt")),
+        "models.DEFAULT_GEOMETRY": (models.DEFAULT_GEOMETRY, ("scenarios", "*", "geometry")),
+    }
+    for name, (value, path) in pairs.items():
+        assert value == _schema_default(*path), name
+    # and no DEFAULT_* constant of the library escapes this list
+    found = set()
+    for p in (ROOT / "src" / "stereo_uq").glob("*.py"):
+        for line in p.read_text().splitlines():
+            if line.startswith("DEFAULT_") and "=" in line:
+                found.add(f"{p.stem}.{line.split('=')[0].strip()}")
+    assert found == {n.split("[")[0] for n in pairs}, found
+
+
+def test_validate_fills_the_geometry_default():
+    cfg = yaml.safe_load((ROOT / "config" / "ci.yaml").read_text())
+    validate(cfg, str(SCHEMA))
+    assert all("geometry" in sc for sc in cfg["scenarios"].values())

@@ -26,7 +26,7 @@ import numpy as np
 import pandas as pd
 
 from .estimand import DEFAULT_D_MIN_PX, check_d_min, sigma_disparity_px
-from .regime import CRITERIA, DEFAULT_LIMITS, TRUST_CRITERIA, trust_thresholds
+from .regime import CRITERIA, CROSSED, DEFAULT_LIMITS, NOWHERE, TRUST_CRITERIA, WHOLE_RANGE, trust_thresholds
 from .sweeps import SWEEP_BLOCK as _BLOCK
 from .sweeps import SWEEP_GROUPS as _GROUPS
 from .sweeps import sweep
@@ -49,10 +49,10 @@ def _check(row: pd.Series, limits: dict, binding: str | None, status: str) -> tu
         col, se, bad, _ = CRITERIA[crit]
         v, s, lim = float(row[col]), float(row[se]), limits[crit]
         tol = 3 * np.sqrt(2) * s  # the sweep's point and the check have the same sample size
-        if crit == binding and status == "crossed":
+        if crit == binding and status == CROSSED:
             good = abs(v - lim) <= tol
             notes.append(f"{crit} {v:.3g} at its limit {lim:g} (+- {tol:.2g})")
-        elif status == "not trusted anywhere in the range":
+        elif status == NOWHERE:
             good = (v < lim + tol) if bad == "below" else (v > lim - tol)
             notes.append(f"{crit} {v:.3g} fails its limit {lim:g} (+- {tol:.2g})")
         else:
@@ -181,9 +181,9 @@ def main(argv=None) -> int:
           f"(Z < {args.focal_px * args.baseline_m / args.d_min_px:.4g} m)")
     print(f"trusted while coverage >= {args.coverage_min} and Hellinger <= {args.hellinger_max}")
     for r in df.itertuples():
-        if r.status == "trusted over the whole range":
+        if r.status == WHOLE_RANGE:
             text = f"trusted over the whole range tested (to {r.max_depth_m:.1f} m, d/sigma_d = {r.d_over_sigma_d_min:.2g})"
-        elif r.status == "not trusted anywhere in the range":
+        elif r.status == NOWHERE:
             text = f"not trusted even at {r.max_depth_m:.1f} m (d/sigma_d = {r.d_over_sigma_d_min:.2g})"
         else:
             text = (f"trusted up to {r.max_depth_m:.1f} m [{r.max_depth_low_m:.1f}, {r.max_depth_high_m:.1f}] "

@@ -13,6 +13,7 @@ import re
 import numpy as np
 import pandas as pd
 
+from .regime import CROSSED, WHOLE_RANGE
 from .numfmt import latex_escape, number, value_se
 
 __all__ = ["key_numbers", "results_fragment", "rst_to_text", "render_caption", "rst_to_latex", "standalone_document",
@@ -103,11 +104,11 @@ def key_numbers(thresholds: pd.DataFrame, depth_metrics: pd.DataFrame, depth_mc:
     for r in thresholds.itertuples():
         base = f"SUQ{METHOD_MACRO.get(r.method, r.method.title())}{CRITERION_MACRO[r.criterion]}"
         out[base + "Dsd"] = _fmt(r.threshold)
-        if r.status.startswith("crossed"):
+        if r.status.startswith(CROSSED):
             out[base + "DepthM"] = _fmt(r.depth_m)
             out[base + "DepthRangeM"] = f"{_fmt(r.depth_high_m)}--{_fmt(r.depth_low_m)}"
             out[base + "Phrase"] = f"up to {_fmt(r.depth_m)}~m ($d/\\sigma_d \\geq {_fmt(r.threshold)}$)"
-        elif r.status == "trusted over the whole range":
+        elif r.status == WHOLE_RANGE:
             out[base + "DepthM"] = f"beyond {_fmt(r.depth_m)}"
             out[base + "DepthRangeM"] = f"beyond {_fmt(r.depth_m)}"
             out[base + "Phrase"] = (f"over the whole swept range, to {_fmt(r.depth_m)}~m "

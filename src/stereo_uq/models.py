@@ -34,9 +34,11 @@ from .numdiff import central_jacobian
 from .stereo import RectifiedStereo
 from .twoview import TwoViewRig, rectify
 
-__all__ = ["Model", "build_model", "GEOMETRIES", "numerical_hessian"]
+__all__ = ["Model", "build_model", "GEOMETRIES", "DEFAULT_GEOMETRY", "numerical_hessian"]
 
 GEOMETRIES = ("rectified", "distorted", "verged_dlt", "verged_midpoint", "verged_rectified")
+#: A scenario's geometry when its config names none (the schema's default of ``scenarios.*.geometry``).
+DEFAULT_GEOMETRY = "rectified"
 
 
 def numerical_hessian(jacobian: Callable, x) -> np.ndarray:

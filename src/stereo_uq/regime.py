@@ -36,6 +36,7 @@ import numpy as np
 import pandas as pd
 
 __all__ = ["crossing", "trust_thresholds", "regime_table", "CRITERIA", "TRUST_CRITERIA", "INTERVAL_Z", "STATUSES",
+           "CROSSED", "CROSSED_UNDEFINED", "WHOLE_RANGE", "NOWHERE",
            "DEFAULT_LIMITS"]
 
 #: criterion -> (metric column, s.e. column, "below"/"above": which side of the limit is a violation, role)
@@ -49,8 +50,9 @@ TRUST_CRITERIA = tuple(k for k, v in CRITERIA.items() if v[3] == "trust")
 DEFAULT_LIMITS = {"coverage": 0.9, "hellinger": 0.1, "kl": 0.05}
 #: Half-width of the threshold interval in standard errors of the metric.
 INTERVAL_Z = 2.0
-STATUSES = ("crossed", "crossed (method undefined beyond)", "trusted over the whole range",
-            "not trusted anywhere in the range")
+#: The status of a threshold: the one home of these strings (compare with the names, never with literals).
+CROSSED, CROSSED_UNDEFINED, WHOLE_RANGE, NOWHERE = STATUSES = (
+    "crossed", "crossed (method undefined beyond)", "trusted over the whole range", "not trusted anywhere in the range")
 
 
 def crossing(x, y, limit: float, bad: str) -> float:
@@ -81,12 +83,12 @@ def crossing(x, y, limit: float, bad: str) -> float:
 def _status(x, y, valid, lim, bad) -> str:
     viol = (y < lim) if bad == "below" else (y > lim)
     if not viol.any():
-        return "trusted over the whole range"
+        return WHOLE_RANGE
     order = np.argsort(x)[::-1]
     if viol[order[0]]:
-        return "not trusted anywhere in the range"
+        return NOWHERE
     first = order[np.argmax(viol[order])]
-    return "crossed (method undefined beyond)" if not valid[first] else "crossed"
+    return CROSSED_UNDEFINED if not valid[first] else CROSSED
 
 
 def trust_thresholds(metrics: pd.DataFrame, limits: dict, z: float = INTERVAL_Z) -> pd.DataFrame:

@@ -21,7 +21,7 @@ import hashlib
 import numpy as np
 import pandas as pd
 
-from .models import GEOMETRIES, build_model
+from .models import DEFAULT_GEOMETRY, GEOMETRIES, build_model
 from .noise import pixel_covariance
 from .stereo import RectifiedStereo
 
@@ -104,7 +104,7 @@ def build_scene(name: str, config: dict) -> pd.DataFrame:
     """
     scenario = config["scenarios"][name]
     rig = config["rig"]
-    geometry = scenario.get("geometry", "rectified")
+    geometry = scenario.get("geometry", DEFAULT_GEOMETRY)
     if geometry not in GEOMETRIES:
         raise ValueError(f"scenarios.{name}.geometry must be one of {GEOMETRIES}, got {geometry!r}")
     pts = resolve_points(name, scenario, config)

@@ -15,6 +15,7 @@ from collections.abc import Callable
 import numpy as np
 import pandas as pd
 
+from .regime import CROSSED, CROSSED_UNDEFINED, NOWHERE, WHOLE_RANGE
 from .io import atomic_path, config_hash
 from .labels import METHOD_LABELS, METHOD_SHORT, method_label
 from .numfmt import interval, latex_escape, number, value_se
@@ -41,35 +42,58 @@ def machine_description() -> str:
 DEPTH_BANDS = ((50.0, np.inf), (20.0, 50.0), (8.0, 20.0), (5.0, 8.0), (0.0, 5.0))
 
 
+def _deepest_point_m(config: dict) -> float:
+    """The largest depth any scenario places a point at (its swept or set depth, or the default)."""
+    from .scenes import sweep_values
+
+    depths = [config["defaults"]["depth_m"]]
+    for sc in config["scenarios"].values():
+        depths.append(sc.get("set", {}).get("depth_m", config["defaults"]["depth_m"]))
+        if sc["sweep"] == "depth_m":
+            depths.extend(sweep_values(sc["values"]).tolist())
+    return float(max(depths))
+
+
 def setup_table(config: dict) -> pd.DataFrame:
     """Every assumed setting with its value, unit and reason (all are assumptions: the chapter's
-    experiment sections are not available)."""
+    experiment sections are not available). Every number in the prose is computed from ``config``."""
+    from .models import DEFAULT_GEOMETRY
+    from .propagate import unscented_weights
+
     r, n, d, m = config["rig"], config["noise"], config["defaults"], config["montecarlo"]
     ut = config["methods"]["unscented"]
+    rig_why = (f"read from {r['calibration']}" if r.get("calibration")
+               else "assumed: a KITTI-like rectified rig (Geiger et al. 2012, seq. 00)")
+    d_min = config["estimand"]["d_min_px"]
+    z_max = r["focal_px"] * r["baseline_m"] / d_min
+    wm0 = unscented_weights(4, ut["alpha"], ut["beta"], ut["kappa"])[1][0]
+    level = config["metrics"]["coverage_level"]
+    h_max, kl_max = config["metrics"]["trust_hellinger_max"], config["metrics"]["trust_kl_max"]
     rows = [
-        ("rig", "focal length", r["focal_px"], "px", "KITTI-like rectified rig (Geiger et al. 2012, seq. 00)"),
-        ("rig", "baseline", r["baseline_m"], "m", "KITTI-like rectified rig"),
-        ("rig", "principal point cx", r["cx"], "px", "KITTI-like rectified rig"),
-        ("rig", "principal point cy", r["cy"], "px", "KITTI-like rectified rig"),
+        ("rig", "focal length", r["focal_px"], "px", rig_why),
+        ("rig", "baseline", r["baseline_m"], "m", rig_why),
+        ("rig", "principal point cx", r["cx"], "px", rig_why),
+        ("rig", "principal point cy", r["cy"], "px", rig_why),
         ("rig", "image size", f"{r['image_width_px']} x {r['image_height_px']}", "px",
-         "KITTI image size; points must project inside"),
+         "points must project inside"),
         ("rig", "lens distortion (k1,k2,p1,p2,k3)", ", ".join(f"{v:g}" for v in r["distortion"]), "-",
-         "used only by the distorted and verged geometries (KITTI raw camera 00 lens); rectified images are "
-         "distortion-free"),
+         "used only by the distorted and verged geometries; rectified images are distortion-free"),
         ("rig", "vergence (total toe-in)", r["vergence_deg"], "deg", "used only by the verged geometries"),
         ("noise", "pixel noise std", n["sigma_px"], "px",
          "typical sub-pixel matcher error; image noise only (chapter footnote 1)"),
-        ("noise", "uL-uR correlation", n["corr_u"], "-", "independent matching errors"),
-        ("noise", "vL-vR correlation", n["corr_v"], "-", "independent matching errors"),
-        ("point", "default depth", d["depth_m"], "m", "mid-range of a driving scene"),
-        ("point", "default lateral X", d["lateral_m"], "m", "slightly off the optical axis"),
-        ("point", "default height Y", d["height_m"], "m", "slightly below the optical axis"),
-        ("estimand", "smallest valid disparity d_min", config["estimand"]["d_min_px"], "px",
+        ("noise", "uL-uR correlation", n["corr_u"], "-", "independent matching errors" if n["corr_u"] == 0
+         else "correlated matching errors"),
+        ("noise", "vL-vR correlation", n["corr_v"], "-", "independent matching errors" if n["corr_v"] == 0
+         else "correlated matching errors"),
+        ("point", "default depth", d["depth_m"], "m", "depth of points a sweep does not move"),
+        ("point", "default lateral X", d["lateral_m"], "m", "off the optical axis" if d["lateral_m"] else "on axis"),
+        ("point", "default height Y", d["height_m"], "m", "off the optical axis" if d["height_m"] else "on axis"),
+        ("estimand", "smallest valid disparity d_min", d_min, "px",
          "no moment of Z exists for Gaussian disparity (its density at d = 0 is positive), so every moment is of the "
-         "point conditioned on d > d_min, a matcher's valid range; a quarter pixel keeps Z below "
-         f"f b / d_min = {r['focal_px'] * r['baseline_m'] / config['estimand']['d_min_px']:.4g} m (about ten times "
-         "the deepest point swept), removes a small counted fraction of samples (rejected_fraction per point) and "
-         "bounds every moment so that the Monte Carlo standard errors are honest at the trust boundary"),
+         f"point conditioned on d > d_min, a matcher's valid range; d_min = {d_min:g} px keeps Z below "
+         f"f b / d_min = {z_max:.4g} m ({z_max / _deepest_point_m(config):.2g} times the deepest point swept), "
+         "removes a counted fraction of samples (rejected_fraction per point) and bounds every moment so that the "
+         "Monte Carlo standard errors are honest at the trust boundary"),
         ("estimand", "d_min values of the sensitivity table",
          ", ".join(f"{v:g}" for v in config["estimand"]["sensitivity_d_min_px"]),
          "px", "how far the thresholds move with the estimand"),
@@ -78,20 +102,21 @@ def setup_table(config: dict) -> pd.DataFrame:
         ("Monte Carlo", "shards per scenario", m["shards"], "-", "parallelism only; results do not depend on it"),
         ("Monte Carlo", "jackknife groups", m["groups"], "-", "MC uncertainty of every metric"),
         ("Monte Carlo", "estimator", m["estimator"], "-",
-         "control_variate: antithetic pairs and the second-order Taylor polynomial as a control variate; at the same "
-         "samples its variance of the depth variance is 10-8000 times lower for d/sigma_d >= 8 at about 1.3 times the "
-         "CPU time (benchmarks/README.md), so the same run has a far lower noise floor; each point falls back to plain "
-         "where that is more precise (near the trust boundary), and non-rectified geometries use plain"),
-        ("UT", "alpha", ut["alpha"], "-", "Julier (2002) scaled UT; alpha = 1 keeps W_m0 = lambda/(n+lambda) = 0"),
-        ("UT", "beta", ut["beta"], "-", "optimal for Gaussian priors"),
-        ("UT", "kappa", ut["kappa"], "-", "common default (n + kappa = 4)"),
-        ("metrics", "coverage level", config["metrics"]["coverage_level"], "-", "95 % ellipsoid"),
+         "control_variate: antithetic pairs and the second-order Taylor polynomial as a control variate, far more "
+         "precise per CPU second away from the trust boundary (benchmarks/README.md); each point falls back to plain "
+         "where that is more precise, and non-rectified geometries use plain"),
+        ("UT", "alpha", ut["alpha"], "-", f"Julier (2002) scaled UT; with n = 4 this gives W_m0 = lambda/(n+lambda) "
+         f"= {wm0:.4g}"),
+        ("UT", "beta", ut["beta"], "-", "beta = 2 is optimal for Gaussian priors" if ut["beta"] == 2
+         else "beta = 2 would be optimal for Gaussian priors"),
+        ("UT", "kappa", ut["kappa"], "-", f"n + kappa = {4 + ut['kappa']:g}"),
+        ("metrics", "coverage level", level, "-", f"{100 * level:g} % ellipsoid"),
         ("metrics", "coverage samples", config["metrics"]["coverage_samples"], "-", "first blocks of the MC run"),
         ("metrics", "trust: min coverage", config["metrics"]["trust_coverage_min"], "-", "chosen threshold"),
-        ("metrics", "trust: max Hellinger distance to the exact distribution", config["metrics"]["trust_hellinger_max"],
+        ("metrics", "trust: max Hellinger distance to the exact distribution", h_max,
          "-", "a moment-free divergence that exists at every point; for nearly Gaussian pairs H^2 is about KL / 4, "
-         "so 0.1 matches the KL limit below"),
-        ("metrics", "reported: max KL(MC || method)", config["metrics"]["trust_kl_max"], "nats",
+         f"so H = {h_max:g} corresponds to a KL of about {4 * h_max ** 2:.2g} nats"),
+        ("metrics", "reported: max KL(MC || method)", kl_max, "nats",
          "moment criterion on the declared estimand; reported, not used for trust"),
     ]
     for name, sc in config["scenarios"].items():
@@ -101,7 +126,7 @@ def setup_table(config: dict) -> pd.DataFrame:
         extra = ", ".join(f"{k} = {x:g}" for k, x in sc.get("set", {}).items())
         if "samples" in sc:
             extra = (extra + ", " if extra else "") + f"{sc['samples']} MC samples per point"
-        why = (extra + "; " if extra else "") + sc.get("geometry", "rectified")
+        why = (extra + "; " if extra else "") + sc.get("geometry", DEFAULT_GEOMETRY)
         rows.append((f"scenario {name}", f"sweep of {sc['sweep']}", desc, "-", why))
     return pd.DataFrame(rows, columns=["group", "parameter", "value", "unit", "why (assumption)"]).astype({"value": str})
 
@@ -253,8 +278,8 @@ def write_table_files(df: pd.DataFrame, csv_path, tex_path, html_path, columns: 
 
 # ------------------------------------------------------------------ what a reader sees of each table
 _SHORT_BY_LABEL = {METHOD_LABELS[k]: v for k, v in METHOD_SHORT.items()}
-_SHORT_STATUS = {"crossed": "crossed", "crossed (method undefined beyond)": "undefined beyond",
-                 "trusted over the whole range": "whole range", "not trusted anywhere in the range": "nowhere"}
+_SHORT_STATUS = {CROSSED: "crossed", CROSSED_UNDEFINED: "undefined beyond",
+                 WHOLE_RANGE: "whole range", NOWHERE: "nowhere"}
 _NUMBER = re.compile(r"-?\d+\.\d+(?:e[-+]?\d+)?|-?\d+e[-+]?\d+")
 
 
@@ -296,7 +321,7 @@ def accuracy_view(df: pd.DataFrame):
 
 
 #: status -> does the threshold (d/sigma_d) lie below the range's end (trusted all the way) or above its start
-_BOUND_BELOW = {"trusted over the whole range": True, "not trusted anywhere in the range": False}
+_BOUND_BELOW = {WHOLE_RANGE: True, NOWHERE: False}
 
 
 def _threshold_cells(r, latex: bool, value: str) -> str:
@@ -354,6 +379,6 @@ def sensitivity_view(df: pd.DataFrame, focal_px: float, baseline_m: float):
             Column("Binding", "Binding", _text("binding"), "l"),
             Column(r"KL $d/\sigma_d$", "KL d/sigma_d",
                    lambda r, latex: _threshold_cells({**r, "status": r["kl_status"], "threshold": r["kl_threshold"]},
-                                                     latex, "threshold") if r["kl_status"] != "crossed"
+                                                     latex, "threshold") if r["kl_status"] != CROSSED
                    else number(r["kl_threshold"], 3, latex))]
     return shown, cols, "group_tex"

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from .regime import NOWHERE, WHOLE_RANGE
 from .stereo import RectifiedStereo
 
 __all__ = ["TriangulationResult", "triangulate_with_uncertainty", "trusted_from", "COST_ORDER"]
@@ -55,9 +56,9 @@ def trusted_from(thresholds: pd.DataFrame, method: str, d_over_sigma_d) -> np.nd
         raise ValueError(f"the regime table has no verdict for method {method!r}")
     r = v.iloc[0]
     x = np.asarray(d_over_sigma_d, dtype=float)
-    if r["status"] == "trusted over the whole range":
+    if r["status"] == WHOLE_RANGE:
         return x >= r["range_min"]
-    if r["status"] == "not trusted anywhere in the range":
+    if r["status"] == NOWHERE:
         return np.zeros(x.shape, bool)
     return x >= r["threshold_high"]
 

@@ -96,7 +96,7 @@ def mc_settings(*drop):
 def scenario_estimator(wildcards):
     """montecarlo.estimator where it applies (rectified scenarios), plain elsewhere."""
     sc = config["scenarios"][wildcards.scenario]
-    return effective_estimator(config["montecarlo"]["estimator"], sc.get("geometry", "rectified"))
+    return effective_estimator(config["montecarlo"]["estimator"], sc["geometry"])
 
 
 def coverage_samples(wildcards):
@@ -129,7 +129,7 @@ def metrics_of(*sweeps):
 
 
 DEPTH = scenarios_with_sweep("depth_m")
-RECTIFIED_DEPTH = [s for s in DEPTH if config["scenarios"][s].get("geometry", "rectified") == "rectified"]
+RECTIFIED_DEPTH = [s for s in DEPTH if config["scenarios"][s]["geometry"] == "rectified"]
 
 
 def regime_inputs():
@@ -140,7 +140,7 @@ def regime_inputs():
 def rectified_metrics():
     return expand(
         "results/metrics/{scenario}.parquet",
-        scenario=[s for s in SCENARIOS if config["scenarios"][s].get("geometry", "rectified") == "rectified"],
+        scenario=[s for s in SCENARIOS if config["scenarios"][s]["geometry"] == "rectified"],
     )
 
 
