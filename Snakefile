@@ -7,8 +7,9 @@ from stereo_uq.configcheck import prepare_config
 
 min_version("9.0")
 
-# `snakemake --configfile X` runs X alone (not merged over the full config).
-if not workflow.overwrite_configfiles:
+# The full chapter experiment, unless `--configfile X` gave a complete config (one with scenarios): then
+# X runs alone instead of being merged over it. `--config key=value` applies on top either way.
+if "scenarios" not in config:
 
     configfile: "config/config.yaml"
 
@@ -32,31 +33,12 @@ include: "workflow/rules/metrics.smk"
 include: "workflow/rules/figures.smk"
 
 
-# Cheap rules run where snakemake runs, also under a cluster executor; Monte Carlo shards
-# and metrics are the cluster's work.
-localrules:
-    all,
-    data,
-    figures,
-    scenes,
-    propagate,
-    montecarlo_merge,
-    ut_parameters,
-    regime,
-    table_setup,
-    table_accuracy_summary,
-    table_regime_map,
-    table_runtime,
-    table_estimand_sensitivity,
-    chapter_results,
-    chapter,
-    provenance_config,
-
-
-workflow.localrules(*(f"figure_{name}" for name in FIGURES))
+# Cheap rules run where snakemake runs, also under a cluster executor (`localrule: True` in each);
+# Monte Carlo shards and metrics are the cluster's work.
 
 
 rule all:
     default_target: True
     input:
         all_targets(),
+    localrule: True

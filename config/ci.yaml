@@ -67,3 +67,6 @@ scenarios:
     geometry: verged_dlt
     values: [5.0, 40.0]
     samples: 65536
+
+report:
+  runtime_batch_points: 20000

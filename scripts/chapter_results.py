@@ -7,12 +7,15 @@ and table (so that the fragment is written after them). Output: report/chapter3_
 from pathlib import Path
 
 from stereo_uq import io
-from stereo_uq.chapter import key_numbers, render_caption, results_fragment, rst_to_latex
+from stereo_uq.chapter import key_numbers, results_fragment
 from stereo_uq.io import atomic_path
+from stereo_uq.joblog import setup_logging
 
 
 def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, tables, settings, all_metrics_paths=(),
-         config=None):
+         log_path=None):
+    """``captions``: figure name -> its LaTeX caption (rendered from workflow/report/NAME.rst by the rule)."""
+    log = setup_logging(log_path)
     thr, _ = io.read_table(thresholds_path, "regime")
     metrics = io.load_tables(metrics_paths, "metrics")
     mc = io.load_tables(mc_paths, "montecarlo")
@@ -42,13 +45,13 @@ def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, 
         + "The Monte Carlo depth bias is \\SUQSibleyRatio{} "
         "times Sibley's $Z\\sigma_d^2/d^2$ where $d/\\sigma_d > 10$."
     )
-    caps = [(n, rst_to_latex(render_caption(captions[n], config or {}))) for n in figures]
-    text = results_fragment(macros, caps, tables, summary)
+    text = results_fragment(macros, [(n, captions[n]) for n in figures], tables, summary)
     with atomic_path(out_path) as tmp:
         Path(tmp).write_text(text)
+    log.info("wrote %s: %d macros, %d figures, %d tables", out_path, len(macros), len(figures), len(tables))
 
 
 if "snakemake" in globals():
     p = snakemake.params
     main(snakemake.input.thresholds, list(snakemake.input.metrics), list(snakemake.input.mc), snakemake.output.tex,
-         p.figures, p.captions, p.tables, p.settings, list(snakemake.input.all_metrics), p.config)
+         p.figures, dict(p.captions), p.tables, p.settings, list(snakemake.input.all_metrics), snakemake.log[0])

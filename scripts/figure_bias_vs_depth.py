@@ -4,10 +4,12 @@ Inputs: results/metrics/{depth sweeps}.parquet. Outputs: report/figures/bias_vs_
 """
 
 
+from stereo_uq.joblog import setup_logging
 from stereo_uq import io, plotting
 
 
-def main(metrics_paths, pdf, png, page=None):
+def main(metrics_paths, pdf, png, page=None, log_path=None):
+    log = setup_logging(log_path)
     plotting.use_style(page)
     df = io.load_tables(metrics_paths, "metrics")
     df = df[df["representation"] == "cartesian"]  # the Cartesian moments of an inverse-depth Gaussian do not exist
@@ -34,7 +36,9 @@ def main(metrics_paths, pdf, png, page=None):
         ax.set_xlabel("true depth Z [m]")
     plotting.legend_below(fig, ncol=3)
     plotting.save_figure(fig, pdf, png)
+    log.info("wrote %s and %s", pdf, png)
 
 
 if "snakemake" in globals():
-    main(list(snakemake.input.metrics), snakemake.output.pdf, snakemake.output.png, page=snakemake.params.page)
+    main(list(snakemake.input.metrics), snakemake.output.pdf, snakemake.output.png, page=snakemake.params.page,
+         log_path=snakemake.log[0])

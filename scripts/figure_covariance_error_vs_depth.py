@@ -3,11 +3,13 @@
 Inputs: results/metrics/{rectified depth sweeps}.parquet. Outputs: report/figures/covariance_error_vs_depth.pdf/.png.
 """
 
+from stereo_uq.joblog import setup_logging
 from stereo_uq import io, plotting
 
 
 
-def main(metrics_paths, pdf, png, page=None):
+def main(metrics_paths, pdf, png, page=None, log_path=None):
+    log = setup_logging(log_path)
     plotting.use_style(page)
     df = io.load_tables(metrics_paths, "metrics")
     df = df[df["representation"] == "cartesian"]  # covariances in metres only
@@ -18,7 +20,9 @@ def main(metrics_paths, pdf, png, page=None):
              ylabel=r"$\|\Sigma - \Sigma_{MC}\|_F / \|\Sigma_{MC}\|_F$", yscale="log", ylim=(1e-6, 1.0)),
     ])
     plotting.save_figure(fig, pdf, png)
+    log.info("wrote %s and %s", pdf, png)
 
 
 if "snakemake" in globals():
-    main(list(snakemake.input.metrics), snakemake.output.pdf, snakemake.output.png, page=snakemake.params.page)
+    main(list(snakemake.input.metrics), snakemake.output.pdf, snakemake.output.png, page=snakemake.params.page,
+         log_path=snakemake.log[0])

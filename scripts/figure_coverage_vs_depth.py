@@ -3,10 +3,12 @@
 Inputs: results/metrics/{depth sweeps}.parquet. Outputs: report/figures/coverage_vs_depth.pdf/.png.
 """
 
+from stereo_uq.joblog import setup_logging
 from stereo_uq import io, plotting
 
 
-def main(metrics_paths, pdf, png, trust_coverage_min, page=None):
+def main(metrics_paths, pdf, png, trust_coverage_min, page=None, log_path=None):
+    log = setup_logging(log_path)
     plotting.use_style(page)
     df = io.load_tables(metrics_paths, "metrics")
     level = float(df["coverage_level"].iloc[0])
@@ -19,8 +21,10 @@ def main(metrics_paths, pdf, png, trust_coverage_min, page=None):
     axes[0].annotate(f"trust limit {trust_coverage_min:g}", (0.02, trust_coverage_min), xycoords=("axes fraction", "data"),
                      va="bottom", fontsize="small", color="0.3")
     plotting.save_figure(fig, pdf, png)
+    log.info("wrote %s and %s", pdf, png)
 
 
 if "snakemake" in globals():
     main(list(snakemake.input.metrics), snakemake.output.pdf, snakemake.output.png, snakemake.params.trust_coverage_min,
-         page=snakemake.params.page)
+         page=snakemake.params.page,
+         log_path=snakemake.log[0])

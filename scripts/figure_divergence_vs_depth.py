@@ -7,10 +7,12 @@ Inputs: results/metrics/{depth sweeps}.parquet. Outputs: report/figures/divergen
 import matplotlib.pyplot as plt
 import numpy as np
 
+from stereo_uq.joblog import setup_logging
 from stereo_uq import io, plotting
 
 
-def main(metrics_paths, pdf, png, hellinger_max, page=None):
+def main(metrics_paths, pdf, png, hellinger_max, page=None, log_path=None):
+    log = setup_logging(log_path)
     plotting.use_style(page)
     df = io.load_tables(metrics_paths, "metrics")
     kl = df.loc[df["representation"] == "cartesian", "kl_mc_method_nats"]
@@ -31,8 +33,10 @@ def main(metrics_paths, pdf, png, hellinger_max, page=None):
     labels.append("MC-moment Gaussian")
     plotting.legend_below(fig, handles, labels, ncol=3)
     plotting.save_figure(fig, pdf, png)
+    log.info("wrote %s and %s", pdf, png)
 
 
 if "snakemake" in globals():
     main(list(snakemake.input.metrics), snakemake.output.pdf, snakemake.output.png, snakemake.params.hellinger_max,
-         page=snakemake.params.page)
+         page=snakemake.params.page,
+         log_path=snakemake.log[0])

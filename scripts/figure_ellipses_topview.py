@@ -8,6 +8,7 @@ report/figures/ellipses_topview.pdf/.png.
 import numpy as np
 from scipy import stats
 
+from stereo_uq.joblog import setup_logging
 from stereo_uq import io, plotting
 from stereo_uq.montecarlo import iter_blocks
 from stereo_uq.scenes import rig_groups, scene_inputs
@@ -16,7 +17,8 @@ from stereo_uq.scenes import scenario_seed
 N_SHOW = 4000
 
 
-def main(scene_path, moments_path, propagated_paths, pdf, png, seed, samples, block_size, level, page=None):
+def main(scene_path, moments_path, propagated_paths, pdf, png, seed, samples, block_size, level, page=None, log_path=None):
+    log = setup_logging(log_path)
     plotting.use_style(page)
     scene, _ = io.read_table(scene_path, "scene")
     mcm, _ = io.read_table(moments_path, "montecarlo")
@@ -63,9 +65,11 @@ def main(scene_path, moments_path, propagated_paths, pdf, png, seed, samples, bl
     axes[0].set_ylabel("Z [m]")
     plotting.legend_below(fig, ncol=4)
     plotting.save_figure(fig, pdf, png)
+    log.info("wrote %s and %s", pdf, png)
 
 
 if "snakemake" in globals():
     p = snakemake.params
     main(snakemake.input.scene, snakemake.input.moments, list(snakemake.input.propagated), snakemake.output.pdf,
-         snakemake.output.png, p.seed, p.samples, p.block_size, p.level, page=snakemake.params.page)
+         snakemake.output.png, p.seed, p.samples, p.block_size, p.level, page=snakemake.params.page,
+         log_path=snakemake.log[0])

@@ -3,15 +3,19 @@
 Inputs: results/metrics/{sigma_px sweeps}.parquet. Outputs: report/figures/error_vs_noise.pdf/.png.
 """
 
+from stereo_uq.joblog import setup_logging
 from stereo_uq import io, plotting
 
 
-def main(metrics_paths, pdf, png, page=None):
+def main(metrics_paths, pdf, png, page=None, log_path=None):
+    log = setup_logging(log_path)
     plotting.use_style(page)
     df = io.load_tables(metrics_paths, "metrics")
     fig, _ = plotting.trust_criteria_figure(df, "sigma_px", r"pixel noise $\sigma$ [px]")
     plotting.save_figure(fig, pdf, png)
+    log.info("wrote %s and %s", pdf, png)
 
 
 if "snakemake" in globals():
-    main(list(snakemake.input.metrics), snakemake.output.pdf, snakemake.output.png, page=snakemake.params.page)
+    main(list(snakemake.input.metrics), snakemake.output.pdf, snakemake.output.png, page=snakemake.params.page,
+         log_path=snakemake.log[0])

@@ -8,6 +8,7 @@ Outputs: report/figures/regime_map.pdf/.png.
 import numpy as np
 from matplotlib.lines import Line2D
 
+from stereo_uq.joblog import setup_logging
 from stereo_uq.regime import CROSSED
 from stereo_uq import io, plotting
 
@@ -16,7 +17,8 @@ SWEEP_NAMES = {"depth_m": "depth", "sigma_px": "noise", "baseline_m": "baseline"
 MARKERS = {"depth_m": "o", "sigma_px": "s", "baseline_m": "D", "focal_px": "^", "lateral_m": "v", "corr_u": "P"}
 
 
-def main(metrics_paths, thresholds_path, pdf, png, coverage_min, hellinger_max, page=None):
+def main(metrics_paths, thresholds_path, pdf, png, coverage_min, hellinger_max, page=None, log_path=None):
+    log = setup_logging(log_path)
     plotting.use_style(page)
     m = io.load_tables(metrics_paths, "metrics")
     m = m[m["geometry"] == "rectified"]
@@ -61,9 +63,11 @@ def main(metrics_paths, thresholds_path, pdf, png, coverage_min, hellinger_max, 
     handles.append(plotting.off_scale_handle())
     plotting.legend_below(fig, handles, [h.get_label() for h in handles], ncol=4)
     plotting.save_figure(fig, pdf, png)
+    log.info("wrote %s and %s", pdf, png)
 
 
 if "snakemake" in globals():
     p = snakemake.params
     main(list(snakemake.input.metrics), snakemake.input.thresholds, snakemake.output.pdf, snakemake.output.png,
-         p.coverage_min, p.hellinger_max, page=snakemake.params.page)
+         p.coverage_min, p.hellinger_max, page=snakemake.params.page,
+         log_path=snakemake.log[0])

@@ -5,10 +5,12 @@ Inputs: results/scenes/*.parquet. Outputs: report/figures/scene_layout.pdf/.png.
 
 import numpy as np
 
+from stereo_uq.joblog import setup_logging
 from stereo_uq import io, plotting
 
 
-def main(scene_paths, pdf, png, image_width_px, page=None):
+def main(scene_paths, pdf, png, image_width_px, page=None, log_path=None):
+    log = setup_logging(log_path)
     plotting.use_style(page)
     scenes = io.load_tables(scene_paths, "scene")
     fig, ax = plotting.subplots(1, 1, aspect=0.5)
@@ -32,8 +34,10 @@ def main(scene_paths, pdf, png, image_width_px, page=None):
     ax.plot([], [], color="0.6", lw=0.6, ls="--", label="fields of view")
     fig.legend(loc="outside right center")
     plotting.save_figure(fig, pdf, png)
+    log.info("wrote %s and %s", pdf, png)
 
 
 if "snakemake" in globals():
     main(list(snakemake.input.scenes), snakemake.output.pdf, snakemake.output.png, snakemake.params.image_width_px,
-         page=snakemake.params.page)
+         page=snakemake.params.page,
+         log_path=snakemake.log[0])

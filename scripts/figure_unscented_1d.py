@@ -6,11 +6,13 @@ Right: the exact density of Z (shaded, truncated to d > 0) and the UT Gaussian
 report/figures/unscented_1d.pdf/.png.
 """
 
+from stereo_uq.joblog import setup_logging
 from stereo_uq import plotting
 from stereo_uq.illustrate import depth_illustration
 
 
-def main(pdf, png, focal_px, baseline_m, sigma_px, depth_m, alpha, beta, kappa, page=None):
+def main(pdf, png, focal_px, baseline_m, sigma_px, depth_m, alpha, beta, kappa, page=None, log_path=None):
+    log = setup_logging(log_path)
     plotting.use_style(page)
     fig, axes = plotting.subplots(1, 2, aspect=0.55)
     ill = depth_illustration(focal_px, baseline_m, sigma_px, depth_m, method="unscented",
@@ -22,9 +24,11 @@ def main(pdf, png, focal_px, baseline_m, sigma_px, depth_m, alpha, beta, kappa, 
         axes[0].plot([d, d], [axes[0].get_ylim()[0], z], color=c, lw=0.6, ls=":")
     plotting.legend_below(fig, ncol=3)
     plotting.save_figure(fig, pdf, png)
+    log.info("wrote %s and %s", pdf, png)
 
 
 if "snakemake" in globals():
     p = snakemake.params
     main(snakemake.output.pdf, snakemake.output.png, p.focal_px, p.baseline_m, p.sigma_px, p.depth_m,
-         p.alpha, p.beta, p.kappa, page=snakemake.params.page)
+         p.alpha, p.beta, p.kappa, page=snakemake.params.page,
+         log_path=snakemake.log[0])

@@ -8,10 +8,12 @@ Inputs: results/ut_parameters/{depth sweeps}.parquet. Outputs: report/figures/ut
 import numpy as np
 import matplotlib.pyplot as plt
 
+from stereo_uq.joblog import setup_logging
 from stereo_uq import io, plotting
 
 
-def main(study_paths, pdf, png, page=None):
+def main(study_paths, pdf, png, page=None, log_path=None):
+    log = setup_logging(log_path)
     plotting.use_style(page)
     df = io.load_tables(study_paths, "ut_parameters")
     # points where every combination is defined, so each average is over the same points
@@ -41,7 +43,9 @@ def main(study_paths, pdf, png, page=None):
         ax.set_xlabel(r"UT spread $\alpha$")
     plotting.legend_below(fig, ncol=3)
     plotting.save_figure(fig, pdf, png)
+    log.info("wrote %s and %s", pdf, png)
 
 
 if "snakemake" in globals():
-    main(list(snakemake.input.study), snakemake.output.pdf, snakemake.output.png, page=snakemake.params.page)
+    main(list(snakemake.input.study), snakemake.output.pdf, snakemake.output.png, page=snakemake.params.page,
+         log_path=snakemake.log[0])

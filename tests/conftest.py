@@ -25,16 +25,9 @@ def random_points(rng, n, zmin=2.0, zmax=60.0):
 
 @pytest.fixture(scope="session")
 def ci_run(tmp_path_factory):
-    """The whole workflow on the CI config, once per session, in a temporary copy of the project.
-
-    Each script job's wrapper (with its pickled ``snakemake`` object) is kept in ``wrappers/``,
-    as this run left them, for ``test_scripts.py``.
-    """
-    import shutil
-
+    """The whole workflow on the CI config, once per session, in a temporary copy of the project."""
     from workflow_helpers import make_project, snakemake
 
     project = make_project(tmp_path_factory.mktemp("ci") / "project")
-    snakemake(project, "--cores", "2", "--configfile", "config/ci.yaml", "--skip-script-cleanup")
-    shutil.move(project / ".snakemake" / "scripts", project / "wrappers")
+    snakemake(project, "--cores", "2", "--configfile", "config/ci.yaml")
     return project

@@ -3,11 +3,12 @@ import sys
 
 import pytest
 
+from conftest import KITTI
 from stereo_uq.advise import advise, main
 from stereo_uq.pipeline import METHODS
 
 
-@pytest.mark.parametrize("rig", [dict(focal_px=718.856, baseline_m=0.5372, sigma_px=0.5),
+@pytest.mark.parametrize("rig", [dict(focal_px=KITTI["focal_px"], baseline_m=KITTI["baseline_m"], sigma_px=0.5),
                                  dict(focal_px=1400.0, baseline_m=0.12, sigma_px=0.3)])
 def test_every_verdict_agrees_with_its_independent_boundary_check(rig):
     df, thr = advise(**rig)

@@ -8,6 +8,7 @@ import pandas as pd
 import pytest
 import yaml
 
+from conftest import KITTI
 from stereo_uq.calibration import read_calibration
 from stereo_uq.configcheck import apply_calibration, coerce_by_schema
 from stereo_uq.propagate import linearised, unscented
@@ -156,7 +157,7 @@ def _regime(thresholds: dict) -> pd.DataFrame:
 
 
 def test_auto_uses_the_cheapest_trusted_propagator_exactly():
-    rig = RectifiedStereo(718.856, 0.5372, 607.1928, 185.2157)
+    rig = RectifiedStereo(**KITTI)
     rng = np.random.default_rng(2)
     Z = np.geomspace(2, 400, 600)
     px = rig.project(np.column_stack([rng.uniform(-2, 2, 600), rng.uniform(-1, 1, 600), Z])) + rng.normal(0, 0.5, (600, 4))
@@ -186,7 +187,7 @@ def test_auto_uses_the_cheapest_trusted_propagator_exactly():
 
 
 def test_quick_sweep_thresholds_are_the_default():
-    rig = RectifiedStereo(718.856, 0.5372, 607.1928, 185.2157)
+    rig = RectifiedStereo(**KITTI)
     px = rig.project(np.array([[0.5, 0.2, 10.0], [0.5, 0.2, 150.0]]))
     r = triangulate_with_uncertainty(px, rig, 0.5)
     assert "quick sweep" in r.thresholds_source

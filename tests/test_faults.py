@@ -31,7 +31,7 @@ def _write(project, cfg, name):
     return f"config/{name}"
 
 
-def test_sigkill_then_unlock_and_rerun_equals_uninterrupted(ci_run, tmp_path):
+def test_sigkill_then_unlock_and_rerun_on_one_core_equals_uninterrupted(ci_run, tmp_path):
     want = {k: v for p in DATA for k, v in parquet_contents(ci_run, p).items()}
     run = make_project(tmp_path / "run")
     cf = "config/ci.yaml"
@@ -48,7 +48,8 @@ def test_sigkill_then_unlock_and_rerun_equals_uninterrupted(ci_run, tmp_path):
     for p in (run / "results").rglob("*.parquet"):  # every Parquet file that exists is complete and readable
         pd.read_parquet(p)
     snakemake(run, "--unlock", "--configfile", cf)
-    snakemake(run, "data", "--cores", "2", "--rerun-incomplete", "--configfile", cf)
+    # resumed with one core: the Parquet contents do not depend on --cores either (shard counts: test_pipeline)
+    snakemake(run, "data", "--cores", "1", "--rerun-incomplete", "--configfile", cf)
     got = {k: v for p in DATA for k, v in parquet_contents(run, p).items()}
     assert set(got) == set(want)
     for k in want:

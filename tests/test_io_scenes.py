@@ -2,13 +2,14 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from conftest import KITTI
 from stereo_uq import io
 from stereo_uq.noise import pixel_covariance
 from stereo_uq.scenes import build_scene, scenario_key, sweep_values
 
 CONFIG = {
     "seed": 1,
-    "rig": {"focal_px": 718.856, "baseline_m": 0.5372, "cx": 607.1928, "cy": 185.2157,
+    "rig": {"focal_px": KITTI["focal_px"], "baseline_m": KITTI["baseline_m"], "cx": KITTI["cx"], "cy": KITTI["cy"],
             "image_width_px": 1242, "image_height_px": 375, "distortion": [0, 0, 0, 0, 0], "vergence_deg": 0.0},
     "noise": {"sigma_px": 0.5, "corr_u": 0.0, "corr_v": 0.0},
     "defaults": {"depth_m": 20.0, "lateral_m": 0.0, "height_m": 0.0},
@@ -97,7 +98,7 @@ def test_scene_contents():
     df = build_scene("depth", CONFIG)
     assert len(df) == 5 and [c for c, _ in io.SCHEMAS["scene"]] == list(df.columns)
     np.testing.assert_allclose(df["z_true_m"], np.geomspace(2, 120, 5))
-    np.testing.assert_allclose(df["disparity_px"], 718.856 * 0.5372 / df["z_true_m"])
+    np.testing.assert_allclose(df["disparity_px"], KITTI["focal_px"] * KITTI["baseline_m"] / df["z_true_m"])
     np.testing.assert_allclose(df["d_over_sigma_d"], df["disparity_px"] / (0.5 * np.sqrt(2)))
 
 

@@ -5,6 +5,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from conftest import KITTI
 from stereo_uq import montecarlo as mc
 from stereo_uq import frames, pipeline
 from stereo_uq.diagnostics import coverage_se
@@ -19,7 +20,7 @@ MC = MonteCarloSettings(SEED, SAMPLES, BLOCK, GROUPS, D_MIN)
 MC_CV = MonteCarloSettings(SEED, SAMPLES, BLOCK, GROUPS, D_MIN, "control_variate")
 CONFIG = {
     "seed": SEED,
-    "rig": {"focal_px": 718.856, "baseline_m": 0.5372, "cx": 607.1928, "cy": 185.2157,
+    "rig": {"focal_px": KITTI["focal_px"], "baseline_m": KITTI["baseline_m"], "cx": KITTI["cx"], "cy": KITTI["cy"],
             "image_width_px": 1242, "image_height_px": 375, "distortion": [0, 0, 0, 0, 0], "vergence_deg": 0.0},
     "noise": {"sigma_px": 0.5, "corr_u": 0.0, "corr_v": 0.0},
     "defaults": {"depth_m": 20.0, "lateral_m": 1.0, "height_m": 0.5},
@@ -61,6 +62,8 @@ def test_mc_stages_equal_one_library_call(scene, merged):
 def test_control_variate_stages_keep_the_plain_samples(scene):
     cv = [pipeline.mc_shard(scene, MC_CV, 2, s) for s in range(2)]
     moments, _ = pipeline.mc_merge(cv, scene, MC_CV, 0.1)
+    one, _ = pipeline.mc_merge([pipeline.mc_shard(scene, MC_CV, 1, 0)], scene, MC_CV, 0.1)
+    pd.testing.assert_frame_equal(one, moments)  # the control variate does not depend on the shard count either
     used = moments["estimator"].to_numpy()
     assert set(used) <= {"plain", "control_variate"}
     # the estimator kept at each point is the more precise one: its variance-reduction factor is >= 1
@@ -122,7 +125,7 @@ def test_scene_metrics_equal_direct_computations(scene, merged, metric_rows):
     assert lin["method_valid"].all() and lin["hellinger_available"].all()
     assert 0 <= lin["hellinger_exact"].iloc[0] < 0.05 < lin["hellinger_exact"].iloc[2] <= 1  # Gaussian near, not far
     sd = sigma_disparity_px(0.5)
-    np.testing.assert_allclose(lin["d_over_sigma_d"], 718.856 * 0.5372 / scene["z_true_m"] / sd)
+    np.testing.assert_allclose(lin["d_over_sigma_d"], KITTI["focal_px"] * KITTI["baseline_m"] / scene["z_true_m"] / sd)
     # the far Gauss-Hermite row is undefined: NaN metrics, never a silent number
     gh = metric_rows[metric_rows["method"] == "gauss_hermite"].reset_index(drop=True)
     assert gh["method_valid"].tolist() == [True, True, False]

@@ -63,17 +63,6 @@ def batch(stereo, rng):
     return mu, S
 
 
-@pytest.mark.parametrize("alpha,beta,kappa", [p for p in UT_PARAMS if p[0] >= 0.1])
-def test_ut_matches_direct_float_implementation(stereo, batch, alpha, beta, kappa):
-    mu, S = batch
-    m, C = unscented(stereo.triangulate, mu, S, alpha, beta, kappa)
-    assert m.shape == (25, 3) and C.shape == (25, 3, 3)
-    for i in range(25):
-        m_ref, C_ref = _direct_ut(stereo.triangulate, mu[i], S[i], alpha, beta, kappa)
-        np.testing.assert_allclose(m[i], m_ref, rtol=1e-11, atol=1e-12)
-        np.testing.assert_allclose(C[i], C_ref, rtol=1e-8, atol=1e-10 * np.abs(C_ref).max())
-
-
 @pytest.mark.parametrize("alpha,beta,kappa", UT_PARAMS)
 def test_ut_matches_high_precision_direct_implementation(stereo, batch, alpha, beta, kappa):
     """Including alpha = 1e-3 (W_m0 ~ -1e6), against eqs. 3.8-3.14 evaluated in 60-digit arithmetic.
@@ -136,12 +125,22 @@ def test_linearised_is_J_S_Jt(stereo, batch):
     np.testing.assert_allclose(C3, J[:3] @ S[0] @ np.swapaxes(J[:3], 1, 2), rtol=1e-12)
 
 
-def test_cubature_equals_ut_1_0_0(stereo, batch):
+def test_cubature_equals_the_2n_point_rule_written_out(stereo, batch):
+    """cubature is computed by the UT(1, 0, 0) kernel; check it against the rule itself: the 2n points
+    mu +- sqrt(n) L e_i with weights 1 / (2n), moments taken about their weighted mean."""
     mu, S = batch
     mc, Cc = cubature(stereo.triangulate, mu, S)
-    mu_, Cu = unscented(stereo.triangulate, mu, S, 1.0, 0.0, 0.0)
-    np.testing.assert_allclose(mc, mu_, rtol=1e-10)
-    np.testing.assert_allclose(Cc, Cu, rtol=1e-10, atol=1e-14)
+    n = mu.shape[1]
+    L = np.linalg.cholesky(S)
+    cols = np.sqrt(n) * np.swapaxes(L, 1, 2)
+    Y = stereo.triangulate(np.concatenate([mu[:, None] + cols, mu[:, None] - cols], axis=1))  # (N, 2n, 3)
+    m = Y.mean(axis=1)
+    D = Y - m[:, None]
+    np.testing.assert_allclose(mc, m, rtol=1e-12)
+    np.testing.assert_allclose(Cc, np.einsum("npi,npj->nij", D, D) / (2 * n), rtol=1e-9, atol=1e-14)
+    with pytest.raises(ValueError, match="cubature points of point"):
+        far = stereo.project(np.array([[0.0, 0.0, 2000.0]]))
+        cubature(stereo.triangulate, far, np.eye(4) * 4.0)
 
 
 def test_second_order_reproduces_depth_bias(stereo, rng):

@@ -1,91 +1,214 @@
-"""Every rule script's entry point, run in-process from the exact ``snakemake`` object its rule
-passed in the CI workflow run, reproduces that rule's outputs.
+"""Every rule script's ``main()``, called in-process with explicit arguments, reproduces the outputs the
+workflow's job wrote in the CI run (``conftest.ci_run``), and writes the log its rule declares.
 
-Snakemake hands a script its ``snakemake`` object pickled into a wrapper file; the session's
-workflow run keeps those wrappers (``--skip-script-cleanup``, see ``conftest.ci_run``). Here each
-rule's object is unpickled, its outputs and log are redirected to a temporary directory, and the
-script is executed with ``runpy`` as Snakemake would: this covers each script's
-``if "snakemake" in globals()`` block and ``main()`` directly, without a Snakemake process.
+The arguments are spelled out here from the CI config and the run's files, as a reader of a script
+would pass them from a notebook: nothing of Snakemake's is unpickled or patched.
 """
 
-import ast
-import pickle
-import runpy
-import shutil
+import importlib.util
 from pathlib import Path
 
 import matplotlib.image
 import pandas as pd
 import pytest
+import yaml
+from snakemake.utils import validate
+
+from stereo_uq import io
+from stereo_uq.chapter import render_caption, rst_to_latex, rst_to_text
+from stereo_uq.configcheck import prepare_config
 
 ROOT = Path(__file__).resolve().parents[1]
-SCRIPTS = sorted(p.name for p in (ROOT / "scripts").glob("*.py"))
+SCRIPTS = sorted(p.stem for p in (ROOT / "scripts").glob("*.py"))
 #: Outputs that hold wall-clock measurements: compared for existence and shape only.
 TIMED = {"table_runtime"}
 
 pytestmark = pytest.mark.workflow
 
 
-def _snakemake_object(wrapper: Path):
-    for node in ast.walk(ast.parse(wrapper.read_text())):
-        if isinstance(node, ast.Call) and getattr(node.func, "attr", "") == "loads":
-            return pickle.loads(ast.literal_eval(node.args[0]))
-    raise AssertionError(f"{wrapper}: no pickled snakemake object")
-
-
-def _redirect(named, root: Path):
-    """Point every path of a snakemake Namedlist (output or log) into ``root``; returns the pairs."""
-    pairs = []
-    for i, p in enumerate(list(named)):
-        new = str(root / p)
-        pairs.append((Path(p), Path(new)))
-        named[i] = new
-    for name, (i, end) in named._names.items():
-        setattr(named, name, named[i] if end is None else named[i:end])
-    return pairs
-
-
 @pytest.fixture(scope="module")
-def jobs(ci_run):
-    """One recorded job per rule script: ``script file name -> snakemake object``."""
-    out = {}
-    for w in sorted((ci_run / "wrappers").glob("*.py")):
-        obj = _snakemake_object(w)
-        out.setdefault(w.name.split(".", 1)[1], obj)  # tmpXXXX.<script>.py
-    return out
+def cfg():
+    c = yaml.safe_load((ROOT / "config" / "ci.yaml").read_text())
+    prepare_config(c, ROOT / "workflow" / "schemas" / "config.schema.yaml")
+    validate(c, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))
+    return c
 
 
-def test_every_script_was_run_by_the_workflow(jobs):
-    assert sorted(jobs) == SCRIPTS
+def _load(name):
+    spec = importlib.util.spec_from_file_location(f"script_{name}", ROOT / "scripts" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)  # no `snakemake` global: only the definitions run
+    return mod
 
 
-def _same(rule: str, old: Path, new: Path):
-    assert new.exists() and new.stat().st_size > 0, f"{rule}: {new.name} not written"
-    if rule in TIMED:
+def _caption(name, cfg):
+    rst = render_caption((ROOT / "workflow" / "report" / f"{name}.rst").read_text(), io.effective_config(cfg))
+    return {"tex": rst_to_latex(rst), "text": rst_to_text(rst)}
+
+
+def _calls(cfg, R, out):
+    """script -> (call, outputs): ``call()`` runs main with explicit arguments writing under ``out``;
+    ``outputs`` are the run's paths (relative to ``R`` and to ``out``) to compare."""
+    s = "depth"
+    mc = dict(seed=cfg["seed"], samples=cfg["montecarlo"]["samples"], block_size=cfg["montecarlo"]["block_size"],
+              groups=cfg["montecarlo"]["groups"], d_min_px=cfg["estimand"]["d_min_px"],
+              estimator=cfg["montecarlo"]["estimator"])
+    no = lambda *keys: {k: v for k, v in mc.items() if k not in keys}  # noqa: E731
+    methods = cfg["methods"]["enabled"]
+    mp = lambda m: dict(cfg["methods"].get(m, {})) if m in ("unscented", "gauss_hermite") else {}  # noqa: E731
+    r = lambda *p: [str(x) for x in p]  # noqa: E731  inputs: relative to the run's folder, the working directory
+    o = lambda p: str(out / p)  # noqa: E731
+    scene, moments, groups = f"results/scenes/{s}.parquet", f"results/montecarlo/{s}.parquet", \
+        f"results/montecarlo/{s}/groups.parquet"
+    prop = [f"results/propagated/{s}/{m}.parquet" for m in methods]
+    depth_metrics = ["results/metrics/depth.parquet"]
+    all_metrics = [f"results/metrics/{n}.parquet" for n in cfg["scenarios"]]
+    rig = dict(focal_px=cfg["rig"]["focal_px"], baseline_m=cfg["rig"]["baseline_m"], sigma_px=cfg["noise"]["sigma_px"],
+               corr_u=cfg["noise"]["corr_u"])
+    limits = {"coverage": cfg["metrics"]["trust_coverage_min"], "hellinger": cfg["metrics"]["trust_hellinger_max"],
+              "kl": cfg["metrics"]["trust_kl_max"]}
+    page = {"text_width_pt": cfg["report"]["text_width_pt"], "font_size_pt": cfg["report"]["font_size_pt"]}
+    ill = dict(focal_px=cfg["rig"]["focal_px"], baseline_m=cfg["rig"]["baseline_m"], sigma_px=cfg["noise"]["sigma_px"],
+               depth_m=cfg["report"]["illustration_depth_m"])
+    fig = lambda n: [f"report/figures/{n}.pdf", f"report/figures/{n}.png"]  # noqa: E731
+    tab = lambda n: [f"report/tables/{n}.{e}" for e in ("csv", "tex", "html")]  # noqa: E731
+    ftargets = lambda n: dict(pdf=o(fig(n)[0]), png=o(fig(n)[1]), page=page, log_path=o(f"logs/{n}.log"))  # noqa: E731
+    cov_samples = min(cfg["metrics"]["coverage_samples"], cfg["montecarlo"]["samples"])
+    sc_cfg = {"scenario": cfg["scenarios"][s], "rig": cfg["rig"], "noise": cfg["noise"], "defaults": cfg["defaults"]}
+    figures = [p.stem for p in (R / "report" / "figures").glob("*.png")]
+    tables = ["setup", "runtime", "estimand_sensitivity", "accuracy_summary", "regime_map"]
+    shards = [f"results/montecarlo/{s}/shard-{k}.parquet" for k in range(cfg["montecarlo"]["shards"])]
+    prov = f"results/provenance/config-{io.config_sha256(cfg)[:16]}.json"
+    t = {
+        "scenes": (lambda m: m.main(s, sc_cfg, cfg["seed"], o(scene), o("logs/s.log")), [scene]),
+        "montecarlo_shard": (lambda m: m.main(*r(scene), o(shards[0]), 0, cfg["montecarlo"]["shards"], no("groups"),
+                                              log_path=o("logs/s.log")), [shards[0]]),
+        "montecarlo_merge": (lambda m: m.main(r(*shards), *r(scene), o(moments), o(groups), mc,
+                                              cfg["metrics"]["unstable_rel_se"], o("logs/s.log")), [moments, groups]),
+        "propagate": (lambda m: m.main(*r(scene), o(prop[1]), methods[1], mp(methods[1]), o("logs/s.log")), [prop[1]]),
+        "metrics": (lambda m: m.main(*r(scene, moments, groups), r(*prop), o("results/metrics/depth.parquet"),
+                                     no("groups", "estimator"), cov_samples, cfg["metrics"]["coverage_level"],
+                                     o("logs/s.log")), depth_metrics),
+        "ut_parameters": (lambda m: m.main(*r(scene, moments, groups), o("results/ut_parameters/depth.parquet"),
+                                           *(cfg["methods"]["ut_sweep"][k] for k in ("alpha", "beta", "kappa")),
+                                           o("logs/s.log")), ["results/ut_parameters/depth.parquet"]),
+        "regime": (lambda m: m.main(r(*depth_metrics), o("results/regime/thresholds.parquet"), limits, rig,
+                                    o("logs/s.log")), ["results/regime/thresholds.parquet"]),
+        "estimand_sensitivity": (lambda m: m.main(o("results/regime/estimand_sensitivity.parquet"),
+                                                  cfg["estimand"]["sensitivity_d_min_px"],
+                                                  cfg["estimand"]["sensitivity_samples"], cfg["seed"], limits, rig,
+                                                  methods, cfg["metrics"]["coverage_level"], o("logs/s.log")),
+                                 ["results/regime/estimand_sensitivity.parquet"]),
+        "provenance_config": (lambda m: m.main(o(prov), _canonical(io.effective_config(cfg)), io.config_sha256(cfg),
+                                               o("logs/s.log")), [prov]),
+        "table_setup": (lambda m: m.main(_canonical(io.effective_config(cfg)), *map(o, tab("setup")),
+                                         _caption("table_setup", cfg), o("logs/s.log")), tab("setup")),
+        "table_accuracy_summary": (lambda m: m.main(
+            r(*depth_metrics), *map(o, tab("accuracy_summary")),
+            {"metrics": cfg["metrics"], "montecarlo": cfg["montecarlo"], "seed": cfg["seed"]},
+            _caption("table_accuracy_summary", cfg), o("logs/s.log")), tab("accuracy_summary")),
+        "table_regime_map": (lambda m: m.main(*r("results/regime/thresholds.parquet"), *map(o, tab("regime_map")),
+                                              _caption("table_regime_map", cfg), o("logs/s.log")), tab("regime_map")),
+        "table_estimand_sensitivity": (lambda m: m.main(
+            *r("results/regime/estimand_sensitivity.parquet"), *map(o, tab("estimand_sensitivity")),
+            cfg["rig"]["focal_px"], cfg["rig"]["baseline_m"], _caption("table_estimand_sensitivity", cfg),
+            o("logs/s.log")), tab("estimand_sensitivity")),
+        "table_runtime": (lambda m: m.main(
+            *r(scene), r(*(f"results/scenes/{n}.parquet" for n in cfg["scenarios"])),
+            r(*(f"results/benchmarks/montecarlo_shard/{n}/shard-{k}.tsv" for n in cfg["scenarios"]
+                for k in range(cfg["montecarlo"]["shards"]))),
+            {n: sc.get("samples", cfg["montecarlo"]["samples"]) for n, sc in cfg["scenarios"].items()},
+            {m_: mp(m_) for m_ in methods}, 2000, *map(o, tab("runtime")), _caption("table_runtime", cfg),
+            o("logs/s.log")), tab("runtime")),
+        "figure_linearisation_1d": (lambda m: m.main(**ftargets("linearisation_1d"), **ill), fig("linearisation_1d")),
+        "figure_unscented_1d": (lambda m: m.main(**ftargets("unscented_1d"), **ill, **cfg["methods"]["unscented"]),
+                                fig("unscented_1d")),
+        "figure_scene_layout": (lambda m: m.main(r(*(f"results/scenes/{n}.parquet" for n in cfg["scenarios"])),
+                                                 image_width_px=cfg["rig"]["image_width_px"],
+                                                 **ftargets("scene_layout")), fig("scene_layout")),
+        "figure_ellipses_topview": (lambda m: m.main(*r(scene, moments), r(*prop), seed=cfg["seed"],
+                                                     samples=cfg["montecarlo"]["samples"],
+                                                     block_size=cfg["montecarlo"]["block_size"],
+                                                     level=cfg["metrics"]["coverage_level"],
+                                                     **ftargets("ellipses_topview")), fig("ellipses_topview")),
+        "figure_bias_vs_depth": (lambda m: m.main(r(*depth_metrics), **ftargets("bias_vs_depth")),
+                                 fig("bias_vs_depth")),
+        "figure_covariance_error_vs_depth": (lambda m: m.main(r(*depth_metrics),
+                                                              **ftargets("covariance_error_vs_depth")),
+                                             fig("covariance_error_vs_depth")),
+        "figure_divergence_vs_depth": (lambda m: m.main(r(*depth_metrics),
+                                                        hellinger_max=cfg["metrics"]["trust_hellinger_max"],
+                                                        **ftargets("divergence_vs_depth")), fig("divergence_vs_depth")),
+        "figure_coverage_vs_depth": (lambda m: m.main(r(*depth_metrics),
+                                                      trust_coverage_min=cfg["metrics"]["trust_coverage_min"],
+                                                      **ftargets("coverage_vs_depth")), fig("coverage_vs_depth")),
+        "figure_error_vs_noise": (lambda m: m.main(r("results/metrics/noise.parquet"), **ftargets("error_vs_noise")),
+                                  fig("error_vs_noise")),
+        "figure_error_vs_baseline": (lambda m: m.main(r("results/metrics/baseline.parquet"),
+                                                      **ftargets("error_vs_baseline")), fig("error_vs_baseline")),
+        "figure_regime_map": (lambda m: m.main(r(*(f"results/metrics/{n}.parquet" for n, sc in cfg["scenarios"].items()
+                                                   if sc["geometry"] == "rectified")),
+                                               *r("results/regime/thresholds.parquet"),
+                                               coverage_min=limits["coverage"], hellinger_max=limits["hellinger"],
+                                               **ftargets("regime_map")), fig("regime_map")),
+        "figure_ut_parameters": (lambda m: m.main(r("results/ut_parameters/depth.parquet"),
+                                                  **ftargets("ut_parameters")), fig("ut_parameters")),
+        "chapter_results": (lambda m: m.main(
+            *r("results/regime/thresholds.parquet"), r(*depth_metrics), r(moments), o("report/chapter3_results.tex"),
+            _figure_order(R), {n: _caption(n, cfg)["tex"] for n in figures}, tables,
+            dict(focal_px=cfg["rig"]["focal_px"], baseline_m=cfg["rig"]["baseline_m"], sigma_px=cfg["noise"]["sigma_px"],
+                 samples=cfg["montecarlo"]["samples"], coverage_level=cfg["metrics"]["coverage_level"],
+                 coverage_min=limits["coverage"], kl_max=limits["kl"], hellinger_max=limits["hellinger"],
+                 d_min_px=cfg["estimand"]["d_min_px"]), r(*all_metrics), o("logs/s.log")),
+            ["report/chapter3_results.tex"]),
+        "chapter": (None, []),  # compiles LaTeX: covered by test_workflow's chapter test
+    }
+    return t
+
+
+def _canonical(obj):
+    """Dicts with recursively sorted keys, as the workflow passes a config in params."""
+    if isinstance(obj, dict):
+        return {k: _canonical(obj[k]) for k in sorted(obj)}
+    return [_canonical(v) for v in obj] if isinstance(obj, list) else obj
+
+
+def _figure_order(R):
+    """The figures in the order the chapter fragment places them (its \\includegraphics lines)."""
+    import re
+
+    text = (R / "report" / "chapter3_results.tex").read_text()
+    return re.findall(r"SUQReportDir/figures/(\w+)\.pdf", text)
+
+
+def test_every_script_has_an_explicit_call(cfg, tmp_path):
+    assert sorted(_calls(cfg, tmp_path, tmp_path)) == SCRIPTS
+
+
+def _same(script: str, old: Path, new: Path):
+    assert new.exists() and new.stat().st_size > 0, f"{script}: {new.name} not written"
+    if script in TIMED:
         if new.suffix == ".csv":
-            assert pd.read_csv(new).shape == pd.read_csv(old).shape
+            assert pd.read_csv(new, comment="#").shape == pd.read_csv(old, comment="#").shape
         return
     if new.suffix == ".parquet":
         a, b = pd.read_parquet(old), pd.read_parquet(new)
         drop = [c for c in ("seconds_per_point",) if c in a.columns]
-        pd.testing.assert_frame_equal(b.drop(columns=drop), a.drop(columns=drop), obj=f"{rule}: {new.name}")
+        pd.testing.assert_frame_equal(b.drop(columns=drop), a.drop(columns=drop), obj=f"{script}: {new.name}")
     elif new.suffix == ".png":
-        assert (matplotlib.image.imread(new) == matplotlib.image.imread(old)).all(), f"{rule}: {new.name} differs"
+        assert (matplotlib.image.imread(new) == matplotlib.image.imread(old)).all(), f"{script}: {new.name} differs"
     elif new.suffix in (".csv", ".tex", ".html", ".json"):
-        assert new.read_text() == old.read_text(), f"{rule}: {new.name} differs"
+        assert new.read_text() == old.read_text(), f"{script}: {new.name} differs"
 
 
-@pytest.mark.parametrize("script", SCRIPTS)
-def test_script_reproduces_its_rule_outputs(script, jobs, ci_run, tmp_path, monkeypatch):
-    obj = jobs[script]
-    outputs = _redirect(obj.output, tmp_path / "out")
-    logs = _redirect(obj.log, tmp_path / "log")
-    for _, new in outputs + logs:  # Snakemake creates the directories of outputs and logs
-        new.parent.mkdir(parents=True, exist_ok=True)
-    for p in obj.input:  # inputs also beside the redirected outputs (the chapter's LaTeX reads its siblings)
-        (tmp_path / "out" / p).parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy2(ci_run / p, tmp_path / "out" / p)
+@pytest.mark.parametrize("script", [s for s in SCRIPTS if s != "chapter"])
+def test_script_main_reproduces_its_rule_outputs_and_logs(script, cfg, ci_run, tmp_path, monkeypatch):
+    call, outputs = _calls(cfg, ci_run, tmp_path)[script]
+    for p in outputs + ["logs/x", "results/provenance/x"] + ["report/figures/x", "report/tables/x"]:
+        (tmp_path / p).parent.mkdir(parents=True, exist_ok=True)
     monkeypatch.chdir(ci_run)
-    runpy.run_path(str(ROOT / "scripts" / script), init_globals={"snakemake": obj}, run_name="__snakemake__")
-    for old, new in outputs:
-        _same(obj.rule, ci_run / old, new)
+    call(_load(script))
+    for p in outputs:
+        _same(script, ci_run / p, tmp_path / p)
+    logs = list((tmp_path / "logs").glob("*.log"))
+    assert logs and all(p.stat().st_size > 0 for p in logs), f"{script} wrote no log"

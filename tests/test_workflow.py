@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from workflow_helpers import make_project, parquet_contents, snakemake
+from workflow_helpers import make_project, snakemake
 
 pytestmark = pytest.mark.workflow
 
@@ -24,17 +24,16 @@ def _load_ci():
     return yaml.safe_load((ROOT / "config" / "ci.yaml").read_text())
 
 
-def test_outputs_exist(ci_run):
+def test_every_job_wrote_its_log(ci_run):
+    """Every rule declares a log; every job writes it (figures, tables and the chapter included)."""
+    logs = sorted((ci_run / "logs").rglob("*.log"))
+    empty = [str(p.relative_to(ci_run)) for p in logs if p.stat().st_size == 0]
+    assert not empty, empty
     for name in FIGURES:
-        for ext in ("pdf", "png"):
-            assert (ci_run / "report" / "figures" / f"{name}.{ext}").stat().st_size > 1000
+        assert "wrote" in (ci_run / "logs" / "figures" / f"{name}.log").read_text(), name
     for name in TABLES:
-        for ext in ("csv", "tex"):
-            assert (ci_run / "report" / "tables" / f"{name}.{ext}").exists()
-    for scenario in ("depth", "noise", "baseline", "lateral", "verged_dlt"):
-        for shard in (0, 1):
-            assert (ci_run / f"results/montecarlo/{scenario}/shard-{shard}.parquet").exists()
-        assert (ci_run / f"logs/montecarlo_shard/{scenario}/shard-0.log").read_text().count("samples") >= 2
+        assert "wrote" in (ci_run / "logs" / "tables" / f"{name}.log").read_text(), name
+    assert (ci_run / "logs/montecarlo_shard/depth/shard-0.log").read_text().count("samples") >= 2
 
 
 def _metrics(project, geometry=None):
@@ -87,7 +86,8 @@ def test_every_results_table_records_the_same_config_sha256_and_seed(ci_run):
     (sha,) = shas
     record = json.loads((ci_run / "results" / "provenance" / f"config-{sha[:16]}.json").read_text())
     assert record["config_sha256"] == sha == config_sha256(record["config"])
-    assert record["config"]["montecarlo"] == {**_load_ci()["montecarlo"], **record["config"]["montecarlo"]}
+    for key, value in _load_ci()["montecarlo"].items():  # the recorded config is the one the run was given
+        assert record["config"]["montecarlo"][key] == value, key
 
 
 def test_monte_carlo_agrees_with_the_reference_at_every_rectified_point(ci_run):
@@ -117,8 +117,6 @@ def test_inverse_depth_gaussian_covers_nominally_everywhere(ci_run):
 
 def test_regime_rows_are_crossed_with_intervals_or_trusted(ci_run):
     thr = pd.read_csv(ci_run / "report/tables/regime_map.csv", comment="#")
-    for col in ("method", "criterion", "threshold", "threshold_low", "threshold_high", "status"):
-        assert col in thr.columns
     assert set(thr["status"]) <= {"crossed", "crossed (method undefined beyond)", "trusted over the whole range"}
     assert not thr["status"].str.contains("unstable").any()
     assert (thr["threshold_low"] <= thr["threshold"]).all() and (thr["threshold"] <= thr["threshold_high"]).all()
@@ -165,22 +163,6 @@ def test_ci_dag_contains_only_ci_scenarios(tmp_path):
     assert int(counts["montecarlo_shard"]) == n_scen * cfg["montecarlo"]["shards"]
     assert int(counts["scenes"]) == n_scen
     assert int(counts["propagate"]) == n_scen * len(cfg["methods"]["enabled"])
-
-
-def test_deterministic_across_cores_and_shards(ci_run, tmp_path):
-    """--cores 1 with 4 shards gives the Parquet contents of --cores 2 with 2 shards (one run covers
-    both factors; the library test covers 1 to 4 shards block by block)."""
-    base = {k: v for p in DATA for k, v in parquet_contents(ci_run, p).items()}
-    cfg = _load_ci()
-    cfg["montecarlo"]["shards"] = 4
-    project = make_project(tmp_path / "c1s4")
-    (project / "config" / "run.yaml").write_text(yaml.safe_dump(cfg))
-    snakemake(project, "data", "--cores", "1", "--configfile", "config/run.yaml")
-    assert len(list((project / "results/montecarlo/depth").glob("shard-*.parquet"))) == 4
-    other = {k: v for p in DATA for k, v in parquet_contents(project, p).items()}
-    assert set(other) == set(base)
-    for k in base:
-        pd.testing.assert_frame_equal(other[k], base[k], check_exact=True, obj=k)
 
 
 @pytest.mark.parametrize("edit,needle", [

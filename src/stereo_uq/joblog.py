@@ -24,6 +24,7 @@ def setup_logging(path=None, level=logging.INFO) -> logging.Logger:
     if path:
         handlers.append(logging.FileHandler(path, mode="w"))
     logging.basicConfig(level=level, format="%(asctime)s %(levelname)s %(message)s", handlers=handlers, force=True)
+    log.setLevel(level)  # a job logs at this level, whatever an earlier caller in the process set
     log.info("host %s, SLURM job %s, allocator tuned: %s", platform.node(), os.environ.get("SLURM_JOB_ID", "none"),
              tune_allocator())
     return log

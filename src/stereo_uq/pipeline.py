@@ -25,7 +25,7 @@ from .assess import scene_metrics
 from . import variance_reduction as vr
 
 __all__ = [
-    "mc_shard", "mc_merge", "propagate_scene", "scene_metrics", "ut_parameter_study",
+    "mc_shard", "mc_merge", "propagate_scene", "scene_metrics", "ut_parameter_study", "runtime_benchmark",
     "METHODS", "effective_estimator", "shard_table",
 ]
 
@@ -205,7 +205,7 @@ def ut_parameter_study(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.D
                 for rows, model in rig_groups(scene):
                     m[rows], C[rows], _, failure[rows] = propagate_points(
                         unscented, model.triangulate, mu[rows], cov[rows], dict(alpha=a, beta=b, kappa=k), pids[rows],
-                        f"UT(alpha={a:g}, beta={b:g}, kappa={k:g})")
+                        f"UT(alpha={a:g}, beta={b:g}, kappa={k:g})", repeats=0)
                 ok = failure == ""
                 met = metrics_where_defined(m, C, res, ok)
                 df = scene[["point_id", "z_true_m", "d_over_sigma_d"]].reset_index(drop=True).copy()
@@ -216,3 +216,41 @@ def ut_parameter_study(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.D
                     df[col] = v
                 tables.append(df)
     return pd.concat(tables, ignore_index=True)
+
+
+def runtime_benchmark(scene: pd.DataFrame, methods: dict, batch_points: int, repeats: int = 3) -> pd.DataFrame:
+    """Microseconds per point of each method, timed on one vectorised call over ``batch_points`` points.
+
+    The points are the scene's points where the method is defined, repeated in order to the batch size
+    (the per-point cost of a batch, which is what a user who propagates a frame of features pays;
+    a sweep's few points measure call overhead instead). ``methods``: name -> parameters. Best of
+    ``repeats`` calls.
+
+    Returns
+    -------
+    DataFrame with ``method, batch_points, seconds, microseconds_per_point``.
+    """
+    if batch_points < 1:
+        raise ValueError(f"batch_points must be >= 1, got {batch_points}")
+    (rows, model), *rest = list(rig_groups(scene))
+    if rest:
+        raise ValueError("the runtime benchmark needs a scene of one rig (a depth sweep)")
+    _, mu, cov = scene_inputs(scene)
+    out = []
+    for method, params in methods.items():
+        fn, func, kw, _ = method_call(model, method, params)
+        _, _, _, failure = propagate_points(fn, func, mu, cov, kw, np.arange(len(mu)), method, repeats=0)
+        ok = np.flatnonzero(failure == "")
+        if not ok.size:
+            raise ValueError(f"{method} is undefined at every point of the scene: nothing to time")
+        take = np.resize(ok, batch_points)
+        m_b, c_b = np.ascontiguousarray(mu[take]), np.ascontiguousarray(cov[take])
+        best = np.inf
+        for _ in range(max(1, repeats)):
+            t0 = time.perf_counter()
+            fn(func, m_b, c_b, **kw)
+            best = min(best, time.perf_counter() - t0)
+        out.append({"method": method, "batch_points": int(batch_points), "seconds": best,
+                    "microseconds_per_point": 1e6 * best / batch_points})
+        log.info("%s: %.3g us per point on a batch of %d", method, 1e6 * best / batch_points, batch_points)
+    return pd.DataFrame(out)

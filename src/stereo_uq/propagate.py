@@ -269,10 +269,10 @@ def unscented(func, mean, cov, alpha: float = 1.0, beta: float = 2.0, kappa: flo
     """
     mu, S = broadcast_mean_cov(mean, cov, check_values=False)  # values are checked chunk by chunk
     lam, wm, _ = unscented_weights(mu.shape[1], alpha, beta, kappa)
-    return _chunked(_unscented_kernel, mu, S, func, mu.shape[1] + lam, wm[1], beta - alpha**2)
+    return _chunked(_unscented_kernel, mu, S, func, mu.shape[1] + lam, wm[1], beta - alpha**2, "sigma points", "unscented")
 
 
-def _unscented_kernel(mu, S, offset, out, func, c, w, wc0_extra):
+def _unscented_kernel(mu, S, offset, out, func, c, w, wc0_extra, label, method):
     N = mu.shape[0]
     X = _sigma_points_cm(mu, S, c, offset, out)  # (n, P, N)
     Y = np.asarray(func(np.moveaxis(X, 0, -1)), dtype=float)  # (P, N, m)
@@ -305,8 +305,8 @@ def _unscented_kernel(mu, S, offset, out, func, c, w, wc0_extra):
                 cov_v[k, j] = G
     # a NaN or inf in any Y_i reaches the mean; finite values can still overflow in D or D D^T
     if not (np.isfinite(mean_y).all() and np.isfinite(cov_v).all()):
-        _refuse_non_finite(~np.isfinite(Yc).all(axis=(0, 1)), "sigma points", offset)
-        _refuse_overflow(mean_y, cov_v, "unscented", offset, "overflow")
+        _refuse_non_finite(~np.isfinite(Yc).all(axis=(0, 1)), label, offset)
+        _refuse_overflow(mean_y, cov_v, method, offset, "overflow")
 
 
 def _refuse_overflow(mean_cm, cov_cm, method, offset, cause):
@@ -321,21 +321,18 @@ def _refuse_overflow(mean_cm, cov_cm, method, offset, cause):
 def cubature(func, mean, cov):
     """Third-degree spherical-radial cubature rule (Arasaratnam & Haykin 2009).
 
-    ``2n`` points ``mu +- sqrt(n) L[:, i]`` with equal weights ``1/(2n)``; this
-    equals :func:`unscented` with ``alpha=1, beta=0, kappa=0``.
+    ``2n`` points ``mu +- sqrt(n) L[:, i]`` with equal weights ``1/(2n)``: exactly :func:`unscented`
+    with ``alpha = 1, beta = 0, kappa = 0`` (``lambda = 0``, so the centre point has weight 0), and
+    computed by it; ``func`` also sees the mean, where it is always defined.
 
     Returns
     -------
     mean_y : ndarray, shape (N, m)
     cov_y : ndarray, shape (N, m, m)
     """
-    mu, S = broadcast_mean_cov(mean, cov)
+    mu, S = broadcast_mean_cov(mean, cov, check_values=False)
     n = mu.shape[1]
-    L = np.moveaxis(cholesky(S), -1, 0)  # point-major view (N, n, n)
-    cols = np.sqrt(n) * np.swapaxes(L, 1, 2)
-    X = np.concatenate([mu[:, None, :] + cols, mu[:, None, :] - cols], axis=1)
-    Y = _evaluate(func, X, "cubature points")
-    return _weighted_moments(Y, np.full(2 * n, 1.0 / (2 * n)))
+    return _chunked(_unscented_kernel, mu, S, func, float(n), 1.0 / (2 * n), -1.0, "cubature points", "cubature")
 
 
 def gauss_hermite(func, mean, cov, order: int = 5):

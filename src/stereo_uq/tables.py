@@ -183,15 +183,17 @@ def mc_benchmark_rows(bench_paths, scene_sizes: dict, samples: dict) -> pd.DataF
     return bench
 
 
-def runtime_table(propagated: pd.DataFrame, mc_bench: pd.DataFrame, machine: str) -> pd.DataFrame:
-    """Microseconds per point per method (median over the pipeline's propagate jobs) and MC samples
-    per second (from the Monte Carlo jobs' benchmark files)."""
+def runtime_table(timings: pd.DataFrame, mc_bench: pd.DataFrame, machine: str) -> pd.DataFrame:
+    """Microseconds per point per method on a batch (:func:`stereo_uq.pipeline.runtime_benchmark`) and
+    MC samples per second (from the Monte Carlo jobs' benchmark files)."""
     rows = []
-    for method, g in propagated.groupby("method", sort=False):
-        rows.append({"what": method_label(method), "microseconds_per_point": 1e6 * g["seconds_per_point"].median(),
-                     "mc_samples_per_second": np.nan, "machine": machine})
+    for r in timings.itertuples():
+        rows.append({"what": method_label(r.method), "batch_points": int(r.batch_points),
+                     "microseconds_per_point": r.microseconds_per_point, "mc_samples_per_second": np.nan,
+                     "machine": machine})
     rate = mc_bench["samples"].sum() / mc_bench["s"].sum()
     rows.append({"what": "Monte Carlo, all shards (per point of its run)",
+                 "batch_points": int(round(mc_bench["points"].mean())),  # points per shard job
                  "microseconds_per_point": 1e6 * mc_bench["s"].sum() / mc_bench["points"].sum(),
                  "mc_samples_per_second": rate, "machine": machine})
     return pd.DataFrame(rows)
@@ -357,6 +359,8 @@ def regime_view(df: pd.DataFrame):
 
 def runtime_view(df: pd.DataFrame):
     cols = [Column("What", "What", _text("what"), "l"),
+            Column("Batch [points]", "batch [points]",
+                   lambda r, latex: f"{int(r['batch_points']):,}".replace(",", r"\," if latex else " ")),
             Column(r"$\mu$s per point", "microseconds per point", _num("microseconds_per_point")),
             Column("MC samples per s", "MC samples per s", _num("mc_samples_per_second"))]
     return df, cols, None

@@ -1,6 +1,7 @@
 # Helpers shared by the rules: config checks, target lists, parameter dicts.
 import json
 import sys
+from types import SimpleNamespace
 
 from snakemake.exceptions import WorkflowError
 
@@ -175,9 +176,11 @@ FIGURES = {
         ),
         {
             "seed": config["seed"],
-            "samples": config["scenarios"][RECTIFIED_DEPTH[0]].get("samples", config["montecarlo"]["samples"])
-            if RECTIFIED_DEPTH
-            else None,
+            "samples": (
+                config["scenarios"][RECTIFIED_DEPTH[0]].get("samples", config["montecarlo"]["samples"])
+                if RECTIFIED_DEPTH
+                else None
+            ),
             "block_size": config["montecarlo"]["block_size"],
             "level": config["metrics"]["coverage_level"],
         },
@@ -215,8 +218,53 @@ def figure_targets():
     return [f"report/figures/{n}.{ext}" for n in FIGURES for ext in ("pdf", "png")]
 
 
+#: name -> (named inputs or None where the config has no such results, params): one rule each,
+#: table_NAME <-> scripts/table_NAME.py <-> report/tables/NAME.csv|tex|html, caption workflow/report/table_NAME.rst.
+TABLES = {
+    "setup": ({}, {"config": canonical({k: v for k, v in config.items() if k != "testing"})}),
+    "runtime": (
+        {
+            "timing_scene": f"results/scenes/{RECTIFIED_DEPTH[0] if RECTIFIED_DEPTH else SCENARIOS[0]}.parquet",
+            "scenes": expand("results/scenes/{scenario}.parquet", scenario=SCENARIOS),
+            "bench": expand(
+                "results/benchmarks/montecarlo_shard/{scenario}/shard-{shard}.tsv", scenario=SCENARIOS, shard=SHARDS
+            ),
+        },
+        {
+            "samples": {s: config["scenarios"][s].get("samples", config["montecarlo"]["samples"]) for s in SCENARIOS},
+            "methods": {m: method_params(SimpleNamespace(method=m)) for m in METHODS},
+            "batch_points": config["report"]["runtime_batch_points"],
+        },
+    ),
+    "estimand_sensitivity": (
+        {"sensitivity": "results/regime/estimand_sensitivity.parquet"},
+        {"focal_px": config["rig"]["focal_px"], "baseline_m": config["rig"]["baseline_m"]},
+    ),
+    "accuracy_summary": (
+        {"metrics": regime_inputs()} if RECTIFIED_DEPTH else None,
+        {
+            "provenance": canonical(
+                {"metrics": config["metrics"], "montecarlo": config["montecarlo"], "seed": config["seed"]}
+            )
+        },
+    ),
+    "regime_map": ({"thresholds": "results/regime/thresholds.parquet"} if RECTIFIED_DEPTH else None, {}),
+}
+TABLES = {k: v for k, v in TABLES.items() if v[0] is not None}
+
+
+def caption_of(name):
+    """A caption (workflow/report/NAME.rst, rendered with the config as Snakemake's report renders it) as
+    LaTeX and as plain text: the one source of a table's or figure's caption."""
+    from stereo_uq.chapter import render_caption, rst_to_latex, rst_to_text
+
+    with open(workflow.source_path(f"../report/{name}.rst")) as fh:
+        rst = render_caption(fh.read(), {k: v for k, v in config.items() if k != "testing"})
+    return {"tex": rst_to_latex(rst), "text": rst_to_text(rst)}
+
+
 def table_names():
-    return ["setup", "runtime", "estimand_sensitivity"] + (["accuracy_summary", "regime_map"] if RECTIFIED_DEPTH else [])
+    return list(TABLES)
 
 
 def table_targets():

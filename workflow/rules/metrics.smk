@@ -25,6 +25,7 @@ rule metrics:
 rule data:
     input:
         data_targets(),
+    localrule: True
 
 
 rule ut_parameters:
@@ -38,6 +39,7 @@ rule ut_parameters:
         "logs/ut_parameters/{scenario}.log",
     benchmark:
         "results/benchmarks/ut_parameters/{scenario}.tsv"
+    localrule: True
     threads: 1
     resources:
         mem_mb=1000,
@@ -59,6 +61,7 @@ rule regime:
         "logs/regime.log",
     benchmark:
         "results/benchmarks/regime.tsv"
+    localrule: True
     threads: 1
     resources:
         mem_mb=500,

@@ -32,6 +32,7 @@ rule montecarlo_merge:
         "logs/montecarlo_merge/{scenario}.log",
     benchmark:
         "results/benchmarks/montecarlo_merge/{scenario}.tsv"
+    localrule: True
     threads: 1
     resources:
         mem_mb=1000,

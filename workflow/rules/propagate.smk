@@ -7,6 +7,7 @@ rule propagate:
         "logs/propagate/{scenario}/{method}.log",
     benchmark:
         "results/benchmarks/propagate/{scenario}/{method}.tsv"
+    localrule: True
     threads: 1
     resources:
         mem_mb=1000,

@@ -5,6 +5,7 @@ rule provenance_config:
         "logs/provenance_config.log",
     benchmark:
         "results/benchmarks/provenance_config.tsv"
+    localrule: True
     threads: 1
     resources:
         mem_mb=200,
@@ -23,6 +24,7 @@ rule scenes:
         "logs/scenes/{scenario}.log",
     benchmark:
         "results/benchmarks/scenes/{scenario}.tsv"
+    localrule: True
     threads: 1
     resources:
         mem_mb=500,

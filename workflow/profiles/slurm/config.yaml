@@ -3,7 +3,7 @@
 #
 #   snakemake --workflow-profile workflow/profiles/slurm
 #
-# Cheap rules run on the submit host (localrules in the Snakefile); each Monte Carlo
+# Cheap rules run on the submit host (`localrule: True`); each Monte Carlo
 # shard and each metrics job is one cluster job. Resources below were sized from the
 # rules' benchmark files on the full chapter config (1e7 samples/point, 2026-12-13):
 # montecarlo_shard max_rss 160 MB, at most 10.6 s; metrics max_rss 253 MB, at most 42 s;
