@@ -30,6 +30,7 @@ include: "workflow/rules/scenes.smk"
 include: "workflow/rules/montecarlo.smk"
 include: "workflow/rules/propagate.smk"
 include: "workflow/rules/metrics.smk"
+include: "workflow/rules/realdata.smk"
 include: "workflow/rules/figures.smk"
 
 

@@ -14,6 +14,9 @@ rig:
 
 noise:
   sigma_px: 0.5
+  dof: 3.0
+  outlier_fraction: 0.1
+  outlier_scale: 10.0
 
 defaults:
   depth_m: 20.0
@@ -67,6 +70,30 @@ scenarios:
     geometry: verged_dlt
     values: [5.0, 40.0]
     samples: 65536
+
+  depth_student_t:
+    description: Depth sweep under Student-t noise (CI size).
+    sweep: depth_m
+    values: [4.0, 40.0, 160.0]
+    noise_model: {model: student_t}
+    samples: 65536
+  depth_contaminated:
+    description: Depth sweep under contaminated Gaussian noise (CI size).
+    sweep: depth_m
+    values: [4.0, 40.0, 160.0]
+    noise_model: {model: contaminated}
+    samples: 65536
+  depth_empirical:
+    description: Depth sweep with the real pair's disparity errors (CI size).
+    sweep: depth_m
+    values: [4.0, 40.0, 160.0]
+    noise_model: {model: empirical}
+    samples: 65536
+
+realdata:
+  scales: [1, 2]
+  max_features: 400
+  mc_samples: 1024
 
 report:
   runtime_batch_points: 20000

@@ -18,6 +18,11 @@ noise:                    # sub-pixel matcher, isotropic Gaussian
   sigma_px: 0.5
   corr_u: 0.0
   corr_v: 0.0
+  model: gaussian         # the chapter's model; the noise-model sweeps below set their own
+  dof: 3.0                # ASSUMPTION: a heavy-tailed Student-t (kurtosis undefined, variance 3x the scale's)
+  outlier_fraction: 0.1   # ASSUMPTION: ~10 % of real matches are off by more than 1 px (realdata_noise)
+  outlier_scale: 10.0     # ASSUMPTION: outliers ten times the inlier sigma
+  empirical_scale: 1      # the real pair's errors at scale 1/1 for the empirical model
 
 defaults:                 # the point every sweep perturbs
   depth_m: 20.0
@@ -107,3 +112,32 @@ scenarios:
     geometry: verged_rectified
     values: {start: 3.0, stop: 120.0, num: 8, spacing: log}
     samples: 1048576
+  depth_student_t:
+    description: The depth sweep under Student-t pixel noise (noise.dof) of scale sigma_px.
+    sweep: depth_m
+    values: {start: 2.0, stop: 160.0, num: 12, spacing: log}
+    noise_model: {model: student_t}
+    samples: 1048576
+  depth_contaminated:
+    description: The depth sweep under Gaussian noise with an outlier component (noise.outlier_fraction, outlier_scale).
+    sweep: depth_m
+    values: {start: 2.0, stop: 160.0, num: 12, spacing: log}
+    noise_model: {model: contaminated}
+    samples: 1048576
+  depth_empirical:
+    description: The depth sweep with disparity errors resampled from the real pair's matches (uL, v Gaussian).
+    sweep: depth_m
+    values: {start: 2.0, stop: 160.0, num: 12, spacing: log}
+    noise_model: {model: empirical}
+    samples: 1048576
+
+realdata:                 # the noise model against a real pair (ASSUMPTION: this matcher stands for yours)
+  dataset: skimage_motorcycle
+  scales: [1, 2, 4]
+  window_px: 11
+  max_features: 1500
+  min_distance_px: 4
+  ncc_min: 0.8
+  peak_ratio_max: 0.9
+  lr_max_px: 1.0
+  mc_samples: 4096

@@ -7,19 +7,19 @@ Output: results/metrics/{scenario}.parquet (table `metrics`).
 from stereo_uq import io
 from stereo_uq.joblog import setup_logging
 from stereo_uq.pipeline import scene_metrics
-from stereo_uq.settings import MonteCarloSettings
+from stereo_uq.realdata import monte_carlo_settings
 
 
 def main(scene_path, moments_path, groups_path, propagated_paths, out_path, mc, coverage_samples, coverage_level,
-         log_path=None, run_config=None):
+         log_path=None, run_config=None, errors_path=None, empirical_scale=1):
     log = setup_logging(log_path)
     scene, _ = io.read_table(scene_path, "scene")
     moments, _ = io.read_table(moments_path, "montecarlo")
     groups, _ = io.read_table(groups_path, "mc_groups")
     prop = [io.read_table(p, "propagated")[0] for p in propagated_paths]
-    df = scene_metrics(scene, moments, groups, prop, MonteCarloSettings.from_dict(mc), coverage_samples,
-                       coverage_level)
-    params = dict(mc, coverage_samples=coverage_samples, coverage_level=coverage_level)
+    settings = monte_carlo_settings(mc, errors_path, empirical_scale)
+    df = scene_metrics(scene, moments, groups, prop, settings, coverage_samples, coverage_level)
+    params = dict(settings.as_dict(), coverage_samples=coverage_samples, coverage_level=coverage_level)
     io.write_table(df, out_path, "metrics", io.provenance(run_config=run_config, params=params))
     for (method, variant), g in df.groupby(["method", "variant"]):
         log.info("%s/%s: median KL(MC||method) %.3g nats, min coverage %.3f", method, variant,
@@ -30,4 +30,4 @@ if "snakemake" in globals():
     p = snakemake.params
     main(snakemake.input.scene, snakemake.input.moments, snakemake.input.groups, list(snakemake.input.propagated),
          snakemake.output.metrics, dict(p.mc), p.coverage_samples, p.coverage_level, snakemake.log[0],
-         run_config=snakemake.config)
+         run_config=snakemake.config, errors_path=snakemake.input.get("errors"), empirical_scale=p.empirical_scale)

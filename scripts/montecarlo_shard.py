@@ -9,21 +9,22 @@ estimand d > d_min_px (samples outside it are rejected and counted).
 from stereo_uq import io
 from stereo_uq.joblog import setup_logging
 from stereo_uq.pipeline import mc_shard, shard_table
-from stereo_uq.settings import MonteCarloSettings
+from stereo_uq.realdata import monte_carlo_settings
 
 
-def main(scene_path, out_path, shard, shards, mc, fail=False, log_path=None, run_config=None):
+def main(scene_path, out_path, shard, shards, mc, fail=False, log_path=None, run_config=None, errors_path=None,
+         empirical_scale=1):
     log = setup_logging(log_path)
-    settings = MonteCarloSettings.from_dict(mc)
+    settings = monte_carlo_settings(mc, errors_path, empirical_scale)
     scene, _ = io.read_table(scene_path, "scene")
     if fail:
         log.error("testing.fail_shard = %d: shard %d fails on purpose", shard, shard)
         raise RuntimeError(f"testing.fail_shard = {shard}: shard {shard} fails on purpose")
-    log.info("scenario %s shard %d/%d: %d points x %d samples (block %d), estimand d > %g px, %s estimator",
+    log.info("scenario %s shard %d/%d: %d points x %d samples (block %d), estimand d > %g px, %s estimator, %s noise",
              scene["scenario"].iloc[0], shard, shards, len(scene), settings.samples, settings.block_size,
-             settings.d_min_px, settings.estimator)
+             settings.d_min_px, settings.estimator, settings.noise.describe())
     df = mc_shard(scene, settings, shards, shard)
-    params = dict(mc, shards=shards, shard=shard)
+    params = dict(settings.as_dict(), shards=shards, shard=shard)
     io.write_table(df, out_path, shard_table(settings.estimator),
                    io.provenance(run_config=run_config, params=params, **params))
     log.info("wrote %s (%d rows)", out_path, len(df))
@@ -32,4 +33,5 @@ def main(scene_path, out_path, shard, shards, mc, fail=False, log_path=None, run
 if "snakemake" in globals():
     p = snakemake.params
     main(snakemake.input.scene, snakemake.output.shard, int(snakemake.wildcards.shard), p.shards, dict(p.mc), p.fail,
-         snakemake.log[0], run_config=snakemake.config)
+         snakemake.log[0], run_config=snakemake.config, errors_path=snakemake.input.get("errors"),
+         empirical_scale=p.empirical_scale)

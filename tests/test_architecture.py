@@ -13,12 +13,13 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "stereo_uq"
 #: from earlier ones.
 LAYERS = {
     "core": ["checks", "cholesky", "numdiff", "perf"],
-    "geometry and noise": ["camera", "stereo", "twoview", "models", "calibration", "noise", "estimand", "density"],
+    "geometry and noise": ["camera", "stereo", "twoview", "models", "calibration", "noise", "estimand", "density",
+                           "stereodata", "matching"],
     "propagation": ["propagate", "methods"],
-    "ground truth": ["blockstats", "montecarlo", "variance_reduction", "adaptive", "reference", "settings"],
-    "evaluation": ["metrics", "diagnostics", "regime"],
-    "pipeline": ["io", "frames", "scenes", "assess", "pipeline", "sweeps", "configcheck", "joblog"],
-    "reporting": ["labels", "numfmt", "plotting", "tables", "chapter", "illustrate"],
+    "ground truth": ["blockstats", "blocks", "montecarlo", "variance_reduction", "adaptive", "reference", "settings"],
+    "evaluation": ["metrics", "diagnostics", "regime", "realnoise"],
+    "pipeline": ["io", "frames", "scenes", "assess", "pipeline", "sweeps", "configcheck", "joblog", "realdata"],
+    "reporting": ["labels", "numfmt", "plotting", "tables", "chapter", "illustrate", "realreport"],
     "apps": ["advise", "uncertainty", "__main__"],
 }
 RANK = {m: r for r, mods in enumerate(LAYERS.values()) for m in mods}

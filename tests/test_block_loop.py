@@ -104,13 +104,14 @@ def test_jackknife_groups_has_one_home():
     assert [np.flatnonzero(~m).tolist() for m in masks] == [[0, 3, 6], [1, 4], [2, 5]]
 
 
-def test_no_module_but_montecarlo_seeds_a_block():
-    """variance_reduction, diagnostics and the scripts draw through iter_blocks, not their own seeding."""
+def test_no_module_but_blocks_seeds_a_block():
+    """montecarlo, variance_reduction, diagnostics and the scripts draw through iter_blocks, not their own
+    seeding."""
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[1]
     for p in list((root / "src" / "stereo_uq").glob("*.py")) + list((root / "scripts").glob("*.py")):
-        if p.name == "montecarlo.py":
+        if p.name == "blocks.py":
             continue
         text = p.read_text()
         for private in ("_seed_tuple", "block_generator(", "SeedSequence(", "_fill_sub_block"):

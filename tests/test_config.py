@@ -51,7 +51,7 @@ def test_every_library_default_is_the_schema_default():
 
     pairs = {
         "estimand.DEFAULT_D_MIN_PX": (estimand.DEFAULT_D_MIN_PX, ("estimand", "d_min_px")),
-        "montecarlo.DEFAULT_BLOCK_SIZE": (montecarlo.DEFAULT_BLOCK_SIZE, ("montecarlo", "block_size")),
+        "blocks.DEFAULT_BLOCK_SIZE": (montecarlo.DEFAULT_BLOCK_SIZE, ("montecarlo", "block_size")),
         "blockstats.DEFAULT_GROUPS": (blockstats.DEFAULT_GROUPS, ("montecarlo", "groups")),
         "blockstats.DEFAULT_UNSTABLE_REL_SE": (blockstats.DEFAULT_UNSTABLE_REL_SE, ("metrics", "unstable_rel_se")),
         "regime.DEFAULT_LIMITS[coverage]": (regime.DEFAULT_LIMITS["coverage"], ("metrics", "trust_coverage_min")),
@@ -61,6 +61,12 @@ def test_every_library_default_is_the_schema_default():
         "plotting.DEFAULT_PAGE[font_size_pt]": (plotting.DEFAULT_PAGE["font_size_pt"], ("report", "font_size_pt")),
         "models.DEFAULT_GEOMETRY": (models.DEFAULT_GEOMETRY, ("scenarios", "*", "geometry")),
     }
+    from stereo_uq.noise import NoiseModel
+
+    d = NoiseModel()
+    pairs.update({"NoiseModel.model": (d.model, ("noise", "model")), "NoiseModel.dof": (d.dof, ("noise", "dof")),
+                  "NoiseModel.fraction": (d.fraction, ("noise", "outlier_fraction")),
+                  "NoiseModel.outlier_scale": (d.outlier_scale, ("noise", "outlier_scale"))})
     for name, (value, path) in pairs.items():
         assert value == _schema_default(*path), name
     # and no DEFAULT_* constant of the library escapes this list
@@ -69,7 +75,7 @@ def test_every_library_default_is_the_schema_default():
         for line in p.read_text().splitlines():
             if line.startswith("DEFAULT_") and "=" in line:
                 found.add(f"{p.stem}.{line.split('=')[0].strip()}")
-    assert found == {n.split("[")[0] for n in pairs}, found
+    assert found == {n.split("[")[0] for n in pairs if not n.startswith("NoiseModel")}, found
 
 
 def test_validate_fills_the_geometry_default():

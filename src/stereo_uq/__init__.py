@@ -12,20 +12,23 @@ fails when a module imports from a later layer, or when a module is missing from
    :mod:`~stereo_uq.twoview`, :mod:`~stereo_uq.models` (every geometry as one measurement model),
    :mod:`~stereo_uq.calibration` (calibration files), :mod:`~stereo_uq.noise` (pixel noise models),
    :mod:`~stereo_uq.estimand` (the declared estimand d > d_min), :mod:`~stereo_uq.density` (the exact
-   density of a rectified point).
+   density of a rectified point), :mod:`~stereo_uq.stereodata` (real pairs with ground truth),
+   :mod:`~stereo_uq.matching` (a sparse stereo matcher).
 3. propagation: :mod:`~stereo_uq.propagate` (linearisation, UT, ...), :mod:`~stereo_uq.methods`
    (the pipeline's methods on a measurement model).
-4. ground truth: :mod:`~stereo_uq.blockstats`, :mod:`~stereo_uq.montecarlo` (the seeded block loop),
+4. ground truth: :mod:`~stereo_uq.blockstats`, :mod:`~stereo_uq.blocks` (the seeded block loop),
+   :mod:`~stereo_uq.montecarlo` (moments),
    :mod:`~stereo_uq.variance_reduction`, :mod:`~stereo_uq.adaptive`, :mod:`~stereo_uq.reference`
    (quadrature), :mod:`~stereo_uq.settings` (one run's Monte Carlo settings).
 5. evaluation: :mod:`~stereo_uq.metrics`, :mod:`~stereo_uq.diagnostics` (statistics of the samples),
-   :mod:`~stereo_uq.regime` (trust thresholds).
+   :mod:`~stereo_uq.regime` (trust thresholds), :mod:`~stereo_uq.realnoise` (real matching errors).
 6. pipeline: :mod:`~stereo_uq.io` (tables), :mod:`~stereo_uq.frames` (statistics <-> tables),
    :mod:`~stereo_uq.scenes`, :mod:`~stereo_uq.assess` (the metrics stage), :mod:`~stereo_uq.pipeline`
    (the stages), :mod:`~stereo_uq.sweeps` (in-memory sweeps), :mod:`~stereo_uq.configcheck`,
-   :mod:`~stereo_uq.joblog`.
+   :mod:`~stereo_uq.joblog`, :mod:`~stereo_uq.realdata` (the real-data stages).
 7. reporting: :mod:`~stereo_uq.labels`, :mod:`~stereo_uq.numfmt`, :mod:`~stereo_uq.plotting`,
-   :mod:`~stereo_uq.tables`, :mod:`~stereo_uq.chapter`, :mod:`~stereo_uq.illustrate`.
+   :mod:`~stereo_uq.tables`, :mod:`~stereo_uq.chapter`, :mod:`~stereo_uq.illustrate`,
+   :mod:`~stereo_uq.realreport` (the real-data tables and paragraph).
 8. apps: :mod:`~stereo_uq.advise` (``python -m stereo_uq``, :mod:`~stereo_uq.__main__`),
    :mod:`~stereo_uq.uncertainty` (:func:`triangulate_with_uncertainty`).
 """

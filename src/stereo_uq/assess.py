@@ -98,7 +98,8 @@ def scene_diagnostics(scene: pd.DataFrame, res: mc.MonteCarloMoments, gauss: Gau
             gm[bad], gc[bad] = 0.0, np.eye(3)
             g_rows[k] = (gm, gc, gauss.representation[k])
         g_rows[MC_KEY] = (res.mean[rows], res.cov[rows], "cartesian")
-        exact = model.rectified if model.geometry == "rectified" else None
+        # the exact density exists for a rectified rig and an elliptical noise model; quadrature is Gaussian's
+        exact = model.rectified if model.geometry == "rectified" and settings.noise.elliptical else None
         plan = settings.plan(mu[rows], cov[rows], key, pids[rows], blocks)
         d = sample_diagnostics(model.conditioned(settings.d_min_px), plan, g_rows, level=level, exact=exact,
                                d_min_px=settings.d_min_px)
@@ -107,7 +108,7 @@ def scene_diagnostics(scene: pd.DataFrame, res: mc.MonteCarloMoments, gauss: Gau
         if exact is not None:
             for k in keys + [MC_KEY]:
                 out.hellinger[k][rows], out.hellinger_se[k][rows] = d["hellinger"][k], d["hellinger_se"][k]
-            if reference:
+            if reference and settings.noise.is_gaussian:
                 rm, rc, kept = rectified_moments(exact, mu[rows], cov[rows], d_min=settings.d_min_px)
                 out.ref_mean_z_m[rows], out.ref_std_z_m[rows] = rm[:, 2], np.sqrt(rc[:, 2, 2])
                 out.ref_rejected_fraction[rows] = 1 - kept
@@ -120,17 +121,19 @@ def scene_diagnostics(scene: pd.DataFrame, res: mc.MonteCarloMoments, gauss: Gau
 
 
 def metrics_table(scene: pd.DataFrame, res: mc.MonteCarloMoments, unstable: np.ndarray, gauss: Gaussians,
-                  diag: SceneDiagnostics, level: float, d_min_px: float, reference: bool = True) -> pd.DataFrame:
+                  diag: SceneDiagnostics, level: float, d_min_px: float, reference: bool = True,
+                  noise=None) -> pd.DataFrame:
     """The ``metrics`` table: one row per point x ``(method, variant)``, from the Monte Carlo moments
     ``res``, the Gaussians and the diagnostics (column meanings: :func:`scene_metrics`)."""
     name = scene["scenario"].iloc[0]
     N = len(scene)
     rectified = (scene["geometry"] == "rectified").to_numpy()
+    exact = rectified & (noise is None or noise.elliptical)
     base = scene[["point_id", "sweep", "sweep_value", "geometry", "x_true_m", "z_true_m", "d_over_sigma_d",
                   "sigma_px", "baseline_m", "focal_px"]].reset_index(drop=True)
     # columns that do not depend on the method
     mc_cols = {
-        "hellinger_available": rectified,
+        "hellinger_available": exact,
         "hellinger_exact_mc_gaussian": diag.hellinger[MC_KEY],
         "hellinger_exact_mc_gaussian_se": diag.hellinger_se[MC_KEY],
     }
@@ -149,7 +152,7 @@ def metrics_table(scene: pd.DataFrame, res: mc.MonteCarloMoments, unstable: np.n
         "depth_q025_m": diag.depth_quantiles_m[:, 0],
         "depth_median_m": diag.depth_quantiles_m[:, 1],
         "depth_q975_m": diag.depth_quantiles_m[:, 2],
-        "ref_available": rectified & reference,
+        "ref_available": rectified & reference & (noise is None or noise.is_gaussian),
         "ref_mean_z_m": diag.ref_mean_z_m,
         "ref_std_z_m": diag.ref_std_z_m,
         "ref_rejected_fraction": diag.ref_rejected_fraction,
@@ -214,7 +217,7 @@ def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFr
     gauss = Gaussians.from_tables(propagated)
     diag = scene_diagnostics(scene, res, gauss, settings, coverage_samples, level, reference)
     unstable = mc_df.sort_values("point_id")["moments_unstable"].to_numpy()
-    return metrics_table(scene, res, unstable, gauss, diag, level, settings.d_min_px, reference)
+    return metrics_table(scene, res, unstable, gauss, diag, level, settings.d_min_px, reference, settings.noise)
 
 
 def _stack_moments(parts: list, index: list) -> mc.MonteCarloMoments:

@@ -92,7 +92,17 @@ def check_config(config: dict) -> dict[str, object]:
     scenario is in front of both cameras and inside both images.
     """
     m = config["montecarlo"]
+    rd = config.get("realdata", {})
     for name, sc in config["scenarios"].items():
+        model = sc.get("noise_model", {}).get("model", config["noise"].get("model", "gaussian"))
+        if model == "empirical":
+            scale = sc.get("noise_model", {}).get("empirical_scale", config["noise"].get("empirical_scale", 1))
+            if not rd.get("enabled", True):
+                raise ValueError(f"scenarios.{name}: the empirical noise model resamples the real matches, but "
+                                 "realdata.enabled is false")
+            if scale not in rd.get("scales", [1, 2, 4]):
+                raise ValueError(f"scenarios.{name}: empirical_scale = {scale} is not one of realdata.scales "
+                                 f"{rd.get('scales')}")
         key = f"scenarios.{name}.samples" if "samples" in sc else "montecarlo.samples"
         K = mc.block_sizes(sc.get("samples", m["samples"]), m["block_size"]).size
         if K < m["groups"]:

@@ -4,8 +4,9 @@ Exact density
 -------------
 For a rectified rig the output ``(X, Y, Z)`` depends on the pixels only through
 ``w = (uL, v_bar, d)``, a linear map ``w = A x`` of the Gaussian pixels, so ``w`` is
-Gaussian ``N(A mu, A S A^T)``. The map ``w -> y`` is a bijection for ``d > 0`` with
-inverse ``w = (cx + f X/Z, cy + f Y/Z, f b / Z)`` whose Jacobian is triangular with
+Gaussian ``N(A mu, A S A^T)`` (for an elliptical noise model, :class:`stereo_uq.noise.NoiseModel`,
+elliptical of the same kind with that scale, and below ``N`` is its density). The map ``w -> y`` is a
+bijection for ``d > 0`` with inverse ``w = (cx + f X/Z, cy + f Y/Z, f b / Z)`` whose Jacobian is triangular with
 ``|det dw/dy| = f^3 b / Z^4``. Hence, on the declared estimand (``d > d_min``,
 :mod:`stereo_uq.estimand`),
 
@@ -31,7 +32,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .estimand import check_d_min, kept_probability
+from .estimand import check_d_min
+from .noise import GAUSSIAN, NoiseModel
 from .stereo import RectifiedStereo
 
 __all__ = ["disparity_coordinates", "log_density", "gaussian_log_density", "hellinger_terms",
@@ -62,7 +64,7 @@ def gaussian_log_density(points, mean, cov) -> np.ndarray:
 
 
 def log_density(stereo: RectifiedStereo, mean_px, cov_px, points, d_min_px: float,
-                representation: str = "cartesian") -> np.ndarray:
+                representation: str = "cartesian", noise: NoiseModel = GAUSSIAN) -> np.ndarray:
     """Exact log density of one point's triangulated distribution on the declared estimand.
 
     Parameters
@@ -78,6 +80,9 @@ def log_density(stereo: RectifiedStereo, mean_px, cov_px, points, d_min_px: floa
     d_min_px : float
         The estimand's disparity bound (> 0).
     representation : {"cartesian", "inverse_depth"}
+    noise : NoiseModel
+        The pixel noise model (``cov_px`` its scale). For an elliptical model ``w`` is elliptical of
+        the same kind (:meth:`stereo_uq.noise.NoiseModel.log_pdf`); the empirical model has no density.
 
     Returns
     -------
@@ -103,8 +108,9 @@ def log_density(stereo: RectifiedStereo, mean_px, cov_px, points, d_min_px: floa
         inside = np.ones(len(P), bool)
         log_jac = np.full(len(P), np.log(f**3 * b))
     inside &= w[:, 2] > d_min
-    log_kept = np.log(kept_probability(m_w[2], np.sqrt(C_w[2, 2]), d_min))
-    out = gaussian_log_density(w, m_w, C_w) + log_jac - log_kept
+    log_kept = np.log(noise.kept_probability(m_w[2], np.sqrt(C_w[2, 2]), d_min))
+    log_w = gaussian_log_density(w, m_w, C_w) if noise.is_gaussian else noise.log_pdf(w, m_w, C_w)
+    out = log_w + log_jac - log_kept
     return np.where(inside, out, -np.inf)
 
 

@@ -71,6 +71,8 @@ def sample_diagnostics(func, plan: mc.BlockPlan, gaussians: dict, level: float =
             raise ValueError(f"gaussians[{name!r}] must be (mean, cov, representation in {REPRESENTATIONS})")
     if exact is not None and d_min_px is None:
         raise ValueError("the exact density needs the estimand's d_min_px")
+    if exact is not None and not plan.noise.elliptical:
+        raise ValueError(f"no exact density for {plan.noise.describe()} pixel noise")
     if plan.blocks.size and not np.array_equal(plan.blocks, np.arange(plan.blocks.size)):
         raise ValueError(f"the diagnostics use the run's first blocks 0..K-1, got blocks {plan.blocks.tolist()[:8]}")
     mu = plan.mean
@@ -105,7 +107,7 @@ def sample_diagnostics(func, plan: mc.BlockPlan, gaussians: dict, level: float =
             dev = iT - id_mean[i, k][:, None]
             id_m2[i, k] = dev @ dev.T
         if exact is not None and c:
-            log_p = {"cartesian": log_density(exact, mu[i], plan.cov[i], yT.T, d_min_px, "cartesian")}
+            log_p = {"cartesian": log_density(exact, mu[i], plan.cov[i], yT.T, d_min_px, "cartesian", plan.noise)}
             log_p["inverse_depth"] = log_p["cartesian"] + 4 * np.log(yT[2])  # |dy / d iota| = Z^4
         for name in names:
             gm, _, rep = gaussians[name]

@@ -48,7 +48,7 @@ __all__ = [
     "load_tables",
 ]
 
-SCHEMA_VERSION = "4"  # 4: every table has a schema (metrics, regime, ut_parameters, estimand_sensitivity)
+SCHEMA_VERSION = "5"  # 4: every table has a schema; 5: real-data tables (realdata_matches, realdata_coverage)
 AXES = ("x", "y", "z")
 #: Upper-triangle pairs of a 3x3 covariance, in the stored column order.
 COV_PAIRS = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
@@ -150,6 +150,12 @@ SCHEMAS: dict[str, list[tuple[str, pa.DataType]]] = {
     "estimand_sensitivity": _f(["d_min_px"]) + _THRESHOLD + _f(["removed_fraction_max"]),
     "ut_parameters": _i(["point_id"]) + _f(["z_true_m", "d_over_sigma_d", "alpha", "beta", "kappa"])
     + _b(["moments_unstable", "method_valid"]) + _MOMENT_METRICS,
+    # stereo_uq.realdata: every candidate feature of every scale (rejected ones with NaN measurements)
+    "realdata_matches": _i(["scale"]) + _f(["x_px", "y_px", "d_measured_px", "d_true_px", "z_true_m", "error_px",
+                                            "ncc", "peak_ratio"])
+    + _b(["near_occlusion", "accepted"]) + _s(["reason"]),
+    "realdata_coverage": _s(["method", "sigma_choice"]) + _i(["scale"]) + _f(["sigma_d_px", "coverage", "coverage_se"])
+    + _i(["matches"]),
 }
 
 

@@ -20,6 +20,7 @@ from .metrics import metrics_where_defined
 from .methods import METHODS, method_call, propagate_points
 from .propagate import unscented
 from .scenes import rig_groups, scenario_seed, scene_inputs
+from .noise import GAUSSIAN, NoiseModel
 from .settings import MonteCarloSettings
 from .assess import scene_metrics
 from . import variance_reduction as vr
@@ -39,12 +40,13 @@ def shard_table(estimator: str) -> str:
     return {"plain": "mc_shard", "control_variate": "mc_shard_cv"}[estimator]
 
 
-def effective_estimator(estimator: str, geometry: str) -> str:
+def effective_estimator(estimator: str, geometry: str, noise_model: str = "gaussian") -> str:
     """The estimator a scenario runs with: ``control_variate`` needs the closed-form ``P(d > d_min)`` of a
-    rectified rig (:mod:`stereo_uq.variance_reduction`); other geometries use ``plain``."""
+    rectified rig and the moments of Gaussian noise (:mod:`stereo_uq.variance_reduction`); other
+    geometries and noise models use ``plain``."""
     if estimator not in vr.ESTIMATORS:
         raise ValueError(f"montecarlo.estimator must be one of {vr.ESTIMATORS}, got {estimator!r}")
-    return estimator if geometry == "rectified" else "plain"
+    return estimator if geometry == "rectified" and noise_model == "gaussian" else "plain"
 
 
 def _taylor_inputs(scene: pd.DataFrame, d_min_px: float):
@@ -97,7 +99,8 @@ def mc_shard(scene: pd.DataFrame, settings: MonteCarloSettings, shards: int, sha
             frame = frames.block_stats_frame(pids[rows], "block", blocks, st).merge(
                 frames.cv_stats_frame(pids[rows], cv), on=["point_id", "block"], validate="1:1")
         else:
-            st = mc.block_statistics(func, *args, blocks=blocks, point_ids=pids[rows], progress=progress)
+            st = mc.block_statistics(func, *args, blocks=blocks, point_ids=pids[rows], progress=progress,
+                                     noise=settings.noise)
             frame = frames.block_stats_frame(pids[rows], "block", blocks, st)
         done[0] += rows.size
         parts.append(frame)
@@ -149,7 +152,8 @@ def mc_merge(shards: list[pd.DataFrame], scene: pd.DataFrame, settings: MonteCar
     return out, frames.loo_frame(pids, res)
 
 
-def propagate_scene(scene: pd.DataFrame, method: str, params: dict, variant: str = "default") -> pd.DataFrame:
+def propagate_scene(scene: pd.DataFrame, method: str, params: dict, variant: str = "default",
+                    noise: NoiseModel = GAUSSIAN) -> pd.DataFrame:
     """Propagate every point of a scene with one method (table ``propagated``).
 
     ``seconds_per_point`` is the wall-clock time of the vectorised call on the valid
@@ -157,6 +161,8 @@ def propagate_scene(scene: pd.DataFrame, method: str, params: dict, variant: str
     Where the method is undefined at a point (it raises ``ValueError``, e.g. a sigma
     point or quadrature node with d <= 0) the row has ``valid = False``, the reason
     in ``failure``, and NaN moments and time; the other points are unaffected.
+    Under a non-Gaussian pixel noise model the propagators get
+    :meth:`stereo_uq.noise.NoiseModel.propagation_covariance` of the scene's covariance (its scale).
     ``representation`` says what the mean and covariance columns hold:
     ``cartesian`` (X, Y, Z in metres) or ``inverse_depth`` (X/Z, Y/Z and 1/Z in
     1, 1 and 1/m, despite the columns' metre units).
@@ -164,6 +170,8 @@ def propagate_scene(scene: pd.DataFrame, method: str, params: dict, variant: str
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; known: {sorted(METHODS)}")
     pids, mu, cov = scene_inputs(scene)
+    if not noise.is_gaussian:
+        cov = noise.propagation_covariance(cov)[0]
     N = len(scene)
     mean_y, cov_y = np.full((N, 3), np.nan), np.full((N, 3, 3), np.nan)
     secs, failure = np.full(N, np.nan), np.full(N, "", dtype=object)

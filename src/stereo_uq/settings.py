@@ -15,6 +15,7 @@ import numpy as np
 
 from . import montecarlo as mc
 from .estimand import DEFAULT_D_MIN_PX, check_d_min
+from .noise import GAUSSIAN, NoiseModel, noise_model
 from .variance_reduction import ESTIMATORS
 
 __all__ = ["MonteCarloSettings"]
@@ -37,7 +38,10 @@ class MonteCarloSettings:
     d_min_px : float
         The declared estimand ``d > d_min_px`` (``estimand.d_min_px``).
     estimator : str
-        ``plain`` or ``control_variate`` (the estimator the scenario runs with).
+        ``plain`` or ``control_variate`` (the estimator the scenario runs with; the control variate
+        needs Gaussian noise).
+    noise : NoiseModel
+        The pixel noise model the samples are drawn from (:class:`stereo_uq.noise.NoiseModel`).
     """
 
     seed: int
@@ -46,6 +50,7 @@ class MonteCarloSettings:
     groups: int = mc.DEFAULT_GROUPS
     d_min_px: float = DEFAULT_D_MIN_PX
     estimator: str = "plain"
+    noise: NoiseModel = GAUSSIAN
 
     def __post_init__(self):
         for name in ("seed", "samples", "block_size", "groups"):
@@ -61,19 +66,31 @@ class MonteCarloSettings:
         object.__setattr__(self, "d_min_px", check_d_min(self.d_min_px))
         if self.estimator not in ESTIMATORS:
             raise ValueError(f"montecarlo settings: estimator must be one of {ESTIMATORS}, got {self.estimator!r}")
+        if not isinstance(self.noise, NoiseModel):
+            raise ValueError(f"montecarlo settings: noise must be a NoiseModel, got {type(self.noise).__name__}")
+        if self.estimator == "control_variate" and not self.noise.is_gaussian:
+            raise ValueError(f"montecarlo settings: the control variate needs Gaussian noise, got "
+                             f"{self.noise.describe()}")
 
     @classmethod
-    def from_dict(cls, values: dict) -> MonteCarloSettings:
-        """From a mapping with the field names (a rule's ``params.mc``); an unknown key is an error naming it."""
+    def from_dict(cls, values: dict, errors_px=None) -> MonteCarloSettings:
+        """From a mapping with the field names (a rule's ``params.mc``); ``noise`` is a config section
+        (:func:`stereo_uq.noise.noise_model`), ``errors_px`` the measured errors of an empirical model.
+        An unknown key is an error naming it."""
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(values) - known)
         if unknown:
             raise ValueError(f"montecarlo settings: unknown key(s) {unknown}; known: {sorted(known)}")
+        values = dict(values)
+        if "noise" in values:
+            values["noise"] = noise_model(values["noise"], errors_px)
         return cls(**values)
 
     def as_dict(self) -> dict:
-        """The fields as plain values (for provenance and for a rule's params)."""
-        return asdict(self)
+        """The fields as plain values (for provenance; the noise model as its description)."""
+        d = asdict(self)
+        d["noise"] = self.noise.describe()
+        return d
 
     @property
     def n_blocks(self) -> int:
@@ -90,4 +107,5 @@ class MonteCarloSettings:
     def plan(self, mean, cov, key, point_ids=None, blocks=None) -> mc.BlockPlan:
         """The run's blocks of these points (:func:`stereo_uq.montecarlo.iter_blocks`); ``key`` is the
         scenario's seed tuple."""
-        return mc.iter_blocks(mean, cov, self.samples, key, self.block_size, blocks=blocks, point_ids=point_ids)
+        return mc.iter_blocks(mean, cov, self.samples, key, self.block_size, blocks=blocks, point_ids=point_ids,
+                              noise=self.noise)

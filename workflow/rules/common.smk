@@ -7,6 +7,7 @@ from snakemake.exceptions import WorkflowError
 
 from stereo_uq.configcheck import check_config
 from stereo_uq.io import config_sha256, effective_config
+from stereo_uq.noise import describe_spec
 from stereo_uq.pipeline import effective_estimator
 
 try:
@@ -44,7 +45,7 @@ def scenario_config(wildcards):
         {
             "scenario": config["scenarios"][wildcards.scenario],
             "rig": config["rig"],
-            "noise": config["noise"],
+            "noise": {k: config["noise"][k] for k in ("sigma_px", "corr_u", "corr_v")},
             "defaults": config["defaults"],
         }
     )
@@ -75,6 +76,23 @@ def scenario_samples(wildcards):
     return config["scenarios"][wildcards.scenario].get("samples", config["montecarlo"]["samples"])
 
 
+NOISE_KEYS = ("model", "dof", "outlier_fraction", "outlier_scale", "empirical_scale")
+
+
+def scenario_noise(name):
+    """The scenario's pixel noise model: noise.* overlaid with scenarios.NAME.noise_model."""
+    merged = {k: config["noise"][k] for k in NOISE_KEYS}
+    merged.update(config["scenarios"][name].get("noise_model", {}))
+    return canonical(merged)
+
+
+def noise_inputs(wildcards):
+    """The real matches an empirical noise model resamples (nothing for the other models)."""
+    if scenario_noise(wildcards.scenario)["model"] == "empirical":
+        return {"errors": "results/realdata/matches.parquet"}
+    return {}
+
+
 def mc_settings(*drop):
     """Input function: the scenario's Monte Carlo settings (stereo_uq.settings.MonteCarloSettings) as a
     dict, without the fields in ``drop`` (those the rule's stage does not use, so that changing them
@@ -88,6 +106,7 @@ def mc_settings(*drop):
             "groups": config["montecarlo"]["groups"],
             "d_min_px": config["estimand"]["d_min_px"],
             "estimator": scenario_estimator(wildcards),
+            "noise": {k: v for k, v in scenario_noise(wildcards.scenario).items() if k != "empirical_scale"},
         }
         return canonical({k: v for k, v in values.items() if k not in drop})
 
@@ -97,7 +116,9 @@ def mc_settings(*drop):
 def scenario_estimator(wildcards):
     """montecarlo.estimator where it applies (rectified scenarios), plain elsewhere."""
     sc = config["scenarios"][wildcards.scenario]
-    return effective_estimator(config["montecarlo"]["estimator"], sc["geometry"])
+    return effective_estimator(
+        config["montecarlo"]["estimator"], sc["geometry"], scenario_noise(wildcards.scenario)["model"]
+    )
 
 
 def coverage_samples(wildcards):
@@ -121,8 +142,12 @@ def metrics_targets():
     return expand("results/metrics/{scenario}.parquet", scenario=SCENARIOS)
 
 
+def realdata_targets():
+    return ["results/realdata/matches.parquet", "results/realdata/coverage.parquet"] if REALDATA else []
+
+
 def data_targets():
-    return metrics_targets() + [PROVENANCE_CONFIG]
+    return metrics_targets() + [PROVENANCE_CONFIG] + realdata_targets()
 
 
 def metrics_of(*sweeps):
@@ -130,7 +155,11 @@ def metrics_of(*sweeps):
 
 
 DEPTH = scenarios_with_sweep("depth_m")
-RECTIFIED_DEPTH = [s for s in DEPTH if config["scenarios"][s]["geometry"] == "rectified"]
+#: Rectified depth sweeps under the chapter's Gaussian noise (the regime map's); and under every noise model.
+NOISE_DEPTH = [s for s in DEPTH if config["scenarios"][s]["geometry"] == "rectified"]
+RECTIFIED_DEPTH = [s for s in NOISE_DEPTH if scenario_noise(s)["model"] == "gaussian"]
+REALDATA = config["realdata"]["enabled"]
+NOISE_MODELS_SWEPT = {scenario_noise(s)["model"] for s in NOISE_DEPTH}
 
 
 def regime_inputs():
@@ -141,7 +170,11 @@ def regime_inputs():
 def rectified_metrics():
     return expand(
         "results/metrics/{scenario}.parquet",
-        scenario=[s for s in SCENARIOS if config["scenarios"][s]["geometry"] == "rectified"],
+        scenario=[
+            s
+            for s in SCENARIOS
+            if config["scenarios"][s]["geometry"] == "rectified" and scenario_noise(s)["model"] == "gaussian"
+        ],
     )
 
 
@@ -210,6 +243,30 @@ FIGURES = {
         {},
         "6 UT parameters",
     ),
+    "realdata_errors": ({"matches": "results/realdata/matches.parquet"} if REALDATA else None, {}, "8 Real data"),
+    "realdata_locking": ({"matches": "results/realdata/matches.parquet"} if REALDATA else None, {}, "8 Real data"),
+    "realdata_matches": (
+        {"matches": "results/realdata/matches.parquet"} if REALDATA else None,
+        {"dataset": config["realdata"]["dataset"]},
+        "8 Real data",
+    ),
+    "realdata_coverage": (
+        {"coverage": "results/realdata/coverage.parquet"} if REALDATA else None,
+        {"level": config["metrics"]["coverage_level"]},
+        "8 Real data",
+    ),
+    "noise_model_coverage": (
+        (
+            {"metrics": expand("results/metrics/{scenario}.parquet", scenario=NOISE_DEPTH)}
+            if len(NOISE_MODELS_SWEPT) > 1
+            else None
+        ),
+        {
+            "models": [describe_spec(scenario_noise(s)) for s in NOISE_DEPTH],
+            "trust_coverage_min": config["metrics"]["trust_coverage_min"],
+        },
+        "9 Noise models",
+    ),
 }
 FIGURES = {k: v for k, v in FIGURES.items() if v[0] is not None and all(v[0].values())}
 
@@ -249,6 +306,8 @@ TABLES = {
         },
     ),
     "regime_map": ({"thresholds": "results/regime/thresholds.parquet"} if RECTIFIED_DEPTH else None, {}),
+    "realdata_noise": ({"matches": "results/realdata/matches.parquet"} if REALDATA else None, {}),
+    "realdata_coverage": ({"coverage": "results/realdata/coverage.parquet"} if REALDATA else None, {}),
 }
 TABLES = {k: v for k, v in TABLES.items() if v[0] is not None}
 

@@ -1,5 +1,6 @@
 rule metrics:
     input:
+        unpack(noise_inputs),
         scene="results/scenes/{scenario}.parquet",
         moments="results/montecarlo/{scenario}.parquet",
         groups="results/montecarlo/{scenario}/groups.parquet",
@@ -16,6 +17,7 @@ rule metrics:
         runtime=20,
     params:
         mc=mc_settings("groups", "estimator"),
+        empirical_scale=lambda w: scenario_noise(w.scenario)["empirical_scale"],
         coverage_samples=coverage_samples,
         coverage_level=config["metrics"]["coverage_level"],
     script:

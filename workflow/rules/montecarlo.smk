@@ -1,5 +1,6 @@
 rule montecarlo_shard:
     input:
+        unpack(noise_inputs),
         scene="results/scenes/{scenario}.parquet",
     output:
         shard="results/montecarlo/{scenario}/shard-{shard}.parquet",
@@ -14,6 +15,7 @@ rule montecarlo_shard:
     params:
         mc=mc_settings("groups"),
         shards=config["montecarlo"]["shards"],
+        empirical_scale=lambda w: scenario_noise(w.scenario)["empirical_scale"],
         # fault injection for tests: True only for the chosen shard, so that clearing it
         # changes the params of that shard alone
         fail=lambda w: int(w.shard) == config["testing"]["fail_shard"],
@@ -38,7 +40,7 @@ rule montecarlo_merge:
         mem_mb=1000,
         runtime=10,
     params:
-        mc=mc_settings(),
+        mc=mc_settings("noise"),
         unstable_rel_se=config["metrics"]["unstable_rel_se"],
     script:
         "../../scripts/montecarlo_merge.py"

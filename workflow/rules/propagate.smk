@@ -1,5 +1,6 @@
 rule propagate:
     input:
+        unpack(noise_inputs),
         scene="results/scenes/{scenario}.parquet",
     output:
         propagated="results/propagated/{scenario}/{method}.parquet",
@@ -15,5 +16,6 @@ rule propagate:
     params:
         method=lambda w: w.method,
         method_params=method_params,
+        noise=lambda w: scenario_noise(w.scenario),
     script:
         "../../scripts/propagate.py"

@@ -69,6 +69,11 @@ properties:
       sigma_px: {type: number, exclusiveMinimum: 0, default: 0.5, description: "Standard deviation on each of uL, vL, uR, vR, pixels."}
       corr_u: {type: number, exclusiveMinimum: -1, exclusiveMaximum: 1, default: 0.0, description: "Correlation of uL and uR noise."}
       corr_v: {type: number, exclusiveMinimum: -1, exclusiveMaximum: 1, default: 0.0, description: "Correlation of vL and vR noise."}
+      model: {enum: [gaussian, student_t, contaminated, empirical], default: gaussian, description: "Distribution of the pixel noise the Monte Carlo draws (sigma_px is its scale): gaussian (the chapter's), student_t (multivariate t, dof), contaminated (a Gaussian with an outlier component, outlier_fraction and outlier_scale) or empirical (disparity errors resampled from the real-data matches at realdata scale empirical_scale). Scenarios may set their own (scenarios.NAME.noise_model). The propagators get the model's covariance where it exists, its scale otherwise."}
+      dof: {type: number, exclusiveMinimum: 0, maximum: 1000, default: 4.0, description: "Degrees of freedom of the student_t model (no covariance at or below 2)."}
+      outlier_fraction: {type: number, minimum: 0, exclusiveMaximum: 1, default: 0.1, description: "Probability of the outlier component of the contaminated model."}
+      outlier_scale: {type: number, minimum: 1, maximum: 1000, default: 10.0, description: "Standard deviation of the outlier component over sigma_px (contaminated model)."}
+      empirical_scale: {type: integer, minimum: 1, default: 1, description: "The realdata scale whose measured disparity errors the empirical model resamples (one of realdata.scales)."}
   defaults:
     type: object
     additionalProperties: false
@@ -184,6 +189,40 @@ properties:
         set: {$ref: "#/definitions/point_params"}
         geometry: {enum: [rectified, distorted, verged_dlt, verged_midpoint, verged_rectified], default: rectified, description: "Measurement model."}
         samples: {type: integer, minimum: 1000, description: "Monte Carlo samples per point for this scenario (default montecarlo.samples); for slow geometries."}
+        noise_model:
+          type: object
+          additionalProperties: false
+          description: "This scenario's pixel noise model: any of noise.model, dof, outlier_fraction, outlier_scale, empirical_scale (the rest from noise)."
+          properties:
+            model: {enum: [gaussian, student_t, contaminated, empirical], description: "As noise.model."}
+            dof: {type: number, exclusiveMinimum: 0, maximum: 1000, description: "As noise.dof."}
+            outlier_fraction: {type: number, minimum: 0, exclusiveMaximum: 1, description: "As noise.outlier_fraction."}
+            outlier_scale: {type: number, minimum: 1, maximum: 1000, description: "As noise.outlier_scale."}
+            empirical_scale: {type: integer, minimum: 1, description: "As noise.empirical_scale."}
+  realdata:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: "The noise model tested on a real stereo pair with ground truth: sparse matching, error statistics and the coverage of each method's 95 % depth interval on the real matches."
+    properties:
+      enabled: {type: boolean, default: true, description: "Run the real-data rules (tables realdata_noise, realdata_coverage and their figures)."}
+      dataset: {type: string, default: skimage_motorcycle, description: "skimage_motorcycle (the Middlebury 2014 motorcycle pair scikit-image ships, down-sampled by 4) or a Middlebury 2014 scene folder (im0.png, im1.png, disp0.pfm, calib.txt)."}
+      scales:
+        type: array
+        items: {type: integer, minimum: 1, maximum: 16}
+        minItems: 1
+        uniqueItems: true
+        default: [1, 2, 4]
+        description: "Down-sampling factors of the pair to match at (1: as read)."
+      window_px: {type: integer, minimum: 3, maximum: 31, default: 11, description: "NCC window (odd), pixels."}
+      max_features: {type: integer, minimum: 10, maximum: 100000, default: 1500, description: "Strongest Harris corners matched per scale."}
+      min_distance_px: {type: integer, minimum: 1, maximum: 100, default: 4, description: "Smallest distance between two features, pixels."}
+      ncc_min: {type: number, exclusiveMinimum: -1, exclusiveMaximum: 1, default: 0.8, description: "Reject a match whose best NCC is below this."}
+      peak_ratio_max: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.9, description: "Reject a match whose second NCC peak (outside the best +- 1 px) exceeds this fraction of the best."}
+      lr_max_px: {type: number, minimum: 0, default: 1.0, description: "Reject a match whose right-to-left match lands further than this from the feature, pixels."}
+      search_margin_px: {type: number, minimum: 0, default: 3.0, description: "The disparity search range is the scene's true range widened by this on both sides, pixels (a matcher told the depth range)."}
+      occlusion_jump_px: {type: number, exclusiveMinimum: 0, default: 1.0, description: "A feature is near_occlusion where the true disparity within its window is missing or varies by more than this, pixels."}
+      mc_samples: {type: integer, minimum: 256, maximum: 1048576, default: 4096, description: "Monte Carlo samples per real match for the Monte Carlo depth interval."}
   report:
     type: object
     additionalProperties: false

@@ -1,0 +1,29 @@
+"""Rule `realdata_matches`: match the real pair at each scale and compare with its ground truth.
+
+No inputs (the pair ships with scikit-image, or realdata.dataset names a Middlebury folder).
+Output: results/realdata/matches.parquet (table `realdata_matches`: every candidate feature).
+"""
+
+from stereo_uq import io
+from stereo_uq.joblog import setup_logging
+from stereo_uq.matching import MatcherSettings
+from stereo_uq.realdata import match_pair
+from stereo_uq.stereodata import load_pair
+
+MATCHER_KEYS = ("window_px", "max_features", "min_distance_px", "ncc_min", "peak_ratio_max", "lr_max_px")
+
+
+def main(out_path, realdata, log_path=None, run_config=None):
+    log = setup_logging(log_path)
+    pair = load_pair(realdata["dataset"])
+    log.info("pair: %s", pair.describe())
+    settings = MatcherSettings(**{k: realdata[k] for k in MATCHER_KEYS})
+    df = match_pair(pair, realdata["scales"], settings, realdata["occlusion_jump_px"], realdata["search_margin_px"],
+                    log=log)
+    io.write_table(df, out_path, "realdata_matches", io.provenance(run_config=run_config, params=realdata,
+                                                                   pair=pair.describe()))
+    log.info("wrote %s: %d candidates, %d accepted", out_path, len(df), int(df["accepted"].sum()))
+
+
+if "snakemake" in globals():
+    main(snakemake.output.matches, dict(snakemake.params.realdata), snakemake.log[0], run_config=snakemake.config)

@@ -1,0 +1,42 @@
+# The noise model against a real stereo pair with ground truth (stereo_uq.realdata).
+
+
+rule realdata_matches:
+    output:
+        matches="results/realdata/matches.parquet",
+    log:
+        "logs/realdata/matches.log",
+    benchmark:
+        "results/benchmarks/realdata/matches.tsv"
+    localrule: True
+    threads: 1
+    resources:
+        mem_mb=1500,
+        runtime=10,
+    params:
+        realdata=canonical(config["realdata"]),
+    script:
+        "../../scripts/realdata_matches.py"
+
+
+rule realdata_coverage:
+    input:
+        matches="results/realdata/matches.parquet",
+    output:
+        coverage="results/realdata/coverage.parquet",
+    log:
+        "logs/realdata/coverage.log",
+    benchmark:
+        "results/benchmarks/realdata/coverage.tsv"
+    localrule: True
+    threads: 1
+    resources:
+        mem_mb=1500,
+        runtime=10,
+    params:
+        realdata=canonical(config["realdata"]),
+        seed=config["seed"],
+        level=config["metrics"]["coverage_level"],
+        ut=canonical(config["methods"]["unscented"]),
+    script:
+        "../../scripts/realdata_coverage.py"
