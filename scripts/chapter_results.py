@@ -10,11 +10,13 @@ from stereo_uq import io
 from stereo_uq.chapter import key_numbers, results_fragment
 from stereo_uq.io import atomic_path
 from stereo_uq.joblog import setup_logging
+from stereo_uq.numfmt import latex_escape
 
 
 def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, tables, settings, all_metrics_paths=(),
-         log_path=None):
-    """``captions``: figure name -> its LaTeX caption (rendered from workflow/report/NAME.rst by the rule)."""
+         log_path=None, realdata_matches=None, realdata_coverage=None):
+    """``captions``: figure name -> its LaTeX caption (rendered from workflow/report/NAME.rst by the rule);
+    with the real-data tables, the summary gains the paragraph on the real pair."""
     log = setup_logging(log_path)
     thr, _ = io.read_table(thresholds_path, "regime")
     metrics = io.load_tables(metrics_paths, "metrics")
@@ -45,6 +47,14 @@ def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, 
         + "The Monte Carlo depth bias is \\SUQSibleyRatio{} "
         "times Sibley's $Z\\sigma_d^2/d^2$ where $d/\\sigma_d > 10$."
     )
+    if realdata_matches and realdata_coverage:
+        from stereo_uq.realdata import noise_table
+        from stereo_uq.realreport import realdata_paragraph
+
+        matches, prov = io.read_table(realdata_matches, "realdata_matches")
+        coverage, _ = io.read_table(realdata_coverage, "realdata_coverage")
+        summary += "\n\n" + realdata_paragraph(noise_table(matches), coverage, settings["coverage_level"],
+                                                 latex_escape(prov.get("pair", "").split(" at 1/")[0]))
     text = results_fragment(macros, [(n, captions[n]) for n in figures], tables, summary)
     with atomic_path(out_path) as tmp:
         Path(tmp).write_text(text)
@@ -54,4 +64,5 @@ def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, 
 if "snakemake" in globals():
     p = snakemake.params
     main(snakemake.input.thresholds, list(snakemake.input.metrics), list(snakemake.input.mc), snakemake.output.tex,
-         p.figures, dict(p.captions), p.tables, p.settings, list(snakemake.input.all_metrics), snakemake.log[0])
+         p.figures, dict(p.captions), p.tables, p.settings, list(snakemake.input.all_metrics), snakemake.log[0],
+         snakemake.input.get("realdata_matches"), snakemake.input.get("realdata_coverage"))

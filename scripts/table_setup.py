@@ -4,7 +4,8 @@ Inputs: none (config). Outputs: report/tables/setup.csv, .tex, .html; caption wo
 """
 
 from stereo_uq.joblog import setup_logging
-from stereo_uq.tables import setup_table, setup_view, write_table_files
+from stereo_uq.setuptable import setup_table
+from stereo_uq.tables import setup_view, write_table_files
 
 
 def main(config, csv_path, tex_path, html_path, caption, log_path=None):

@@ -19,8 +19,8 @@ LAYERS = {
     "ground truth": ["blockstats", "blocks", "montecarlo", "variance_reduction", "adaptive", "reference", "settings"],
     "evaluation": ["metrics", "diagnostics", "regime", "realnoise"],
     "pipeline": ["io", "frames", "scenes", "assess", "pipeline", "sweeps", "configcheck", "joblog", "realdata"],
-    "reporting": ["labels", "numfmt", "plotting", "tables", "chapter", "illustrate", "realreport"],
-    "apps": ["advise", "uncertainty", "__main__"],
+    "reporting": ["labels", "numfmt", "plotting", "tables", "setuptable", "chapter", "illustrate", "realreport"],
+    "apps": ["advise", "noisecli", "uncertainty", "__main__"],
 }
 RANK = {m: r for r, mods in enumerate(LAYERS.values()) for m in mods}
 

@@ -13,7 +13,7 @@ from stereo_uq.numdiff import central_jacobian
 from stereo_uq.propagate import linearised
 from stereo_uq.reference import rectified_moments
 from stereo_uq.montecarlo import iter_blocks
-from stereo_uq.noise import pixel_covariance
+from stereo_uq.noise import NoiseModel, pixel_covariance
 
 D_MIN = 0.25
 
@@ -153,3 +153,34 @@ def test_reference_and_monte_carlo_agree_on_the_estimand_at_the_trust_boundary(s
     assert abs(res.mean[0, 2] - rm[0, 2]) < 4 * res.mean_se[0, 2]
     assert abs(np.sqrt(res.cov[0, 2, 2]) - np.sqrt(rc[0, 2, 2])) < 4 * res.std_se[0, 2]
     assert res.std_se[0, 2] < 0.02 * np.sqrt(rc[0, 2, 2])  # and the estimand makes it precise
+
+
+@pytest.mark.parametrize("noise", [NoiseModel("student_t", dof=4.0), NoiseModel("contaminated", fraction=0.1,
+                                                                                   outlier_scale=3.0)],
+                         ids=lambda m: m.model)
+def test_exact_density_of_an_elliptical_noise_model_and_its_hellinger(stereo, noise):
+    """Under t and contaminated pixel noise the exact density integrates to one (a wider grid: the tails),
+    and the block loop's Hellinger estimate equals brute-force quadrature."""
+    mu, S = _point(stereo, 20.0, X=0.8, Y=0.3)
+    f, b = stereo.focal_px, stereo.baseline_m
+    md, sd = stereo.disparity(mu)[0], stereo.sigma_disparity(S)[0]
+    z = np.geomspace(f * b / (md + 40 * sd), f * b / D_MIN, 700)
+    su = np.sqrt(S[0, 0, 0]) / f
+    a0, b0 = (mu[0, 0] - stereo.cx) / f, (0.5 * (mu[0, 1] + mu[0, 3]) - stereo.cy) / f
+    u = np.linspace(-3.5, 3.5, 81)  # X/Z and Y/Z on a sinh grid: fine in the core, out to +-50 sigma
+    t, dt = 1.5 * np.sinh(u), 1.5 * np.cosh(u) * (u[1] - u[0])
+    Zg, Ta, Tb = np.meshgrid(z, t, t, indexing="ij")
+    _, Da, Db = np.meshgrid(z, dt, dt, indexing="ij")
+    pts = np.column_stack([((a0 + Ta * su) * Zg).ravel(), ((b0 + Tb * su) * Zg).ravel(), Zg.ravel()])
+    vol = (Zg * np.log(z[1] / z[0]) * (su * Zg) ** 2 * Da * Db).ravel()
+    lp = log_density(stereo, mu[0], S[0], pts, D_MIN, noise=noise)
+    assert np.sum(np.exp(lp) * vol) == pytest.approx(1.0, abs=5e-3)
+    C_prop, _ = noise.propagation_covariance(S)
+    m, C = linearised(stereo.triangulate, mu, C_prop, jacobian=stereo.jacobian)
+    h_quad = np.sqrt(1 - np.sum(np.exp(0.5 * (lp + gaussian_log_density(pts, m[0], C[0]))) * vol))
+    model = build_model("rectified", f, b, stereo.cx, stereo.cy)
+    d = sample_diagnostics(model.conditioned(D_MIN), iter_blocks(mu, S, 2**18, 1, 2**16, noise=noise),
+                           gaussians={"lin": (m, C, "cartesian")}, exact=stereo, d_min_px=D_MIN)
+    h, se = d["hellinger"]["lin"][0], d["hellinger_se"]["lin"][0]
+    assert abs(h - h_quad) < 4 * se + 5e-3, (h, h_quad, se)
+    assert h_quad > 0.05  # the Gaussian of the model's covariance is far from a heavy-tailed law

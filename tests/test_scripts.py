@@ -17,6 +17,7 @@ from snakemake.utils import validate
 from stereo_uq import io
 from stereo_uq.chapter import render_caption, rst_to_latex, rst_to_text
 from stereo_uq.configcheck import prepare_config
+from stereo_uq.noise import describe_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = sorted(p.stem for p in (ROOT / "scripts").glob("*.py"))
@@ -61,7 +62,7 @@ def _calls(cfg, R, out):
     scene, moments, groups = f"results/scenes/{s}.parquet", f"results/montecarlo/{s}.parquet", \
         f"results/montecarlo/{s}/groups.parquet"
     prop = [f"results/propagated/{s}/{m}.parquet" for m in methods]
-    depth_metrics = ["results/metrics/depth.parquet"]
+    depth_metrics = ["results/metrics/depth.parquet"]  # the regime's rectified Gaussian depth sweep
     all_metrics = [f"results/metrics/{n}.parquet" for n in cfg["scenarios"]]
     rig = dict(focal_px=cfg["rig"]["focal_px"], baseline_m=cfg["rig"]["baseline_m"], sigma_px=cfg["noise"]["sigma_px"],
                corr_u=cfg["noise"]["corr_u"])
@@ -76,9 +77,12 @@ def _calls(cfg, R, out):
     cov_samples = min(cfg["metrics"]["coverage_samples"], cfg["montecarlo"]["samples"])
     sc_cfg = {"scenario": cfg["scenarios"][s], "rig": cfg["rig"], "noise": cfg["noise"], "defaults": cfg["defaults"]}
     figures = [p.stem for p in (R / "report" / "figures").glob("*.png")]
-    tables = ["setup", "runtime", "estimand_sensitivity", "accuracy_summary", "regime_map"]
+    tables = ["setup", "runtime", "estimand_sensitivity", "accuracy_summary", "regime_map", "realdata_noise",
+              "realdata_coverage"]
     shards = [f"results/montecarlo/{s}/shard-{k}.parquet" for k in range(cfg["montecarlo"]["shards"])]
     prov = f"results/provenance/config-{io.config_sha256(cfg)[:16]}.json"
+    rm, rc = "results/realdata/matches.parquet", "results/realdata/coverage.parquet"
+    noise_depth = [n for n, sc in cfg["scenarios"].items() if sc["sweep"] == "depth_m" and sc["geometry"] == "rectified"]
     t = {
         "scenes": (lambda m: m.main(s, sc_cfg, cfg["seed"], o(scene), o("logs/s.log")), [scene]),
         "montecarlo_shard": (lambda m: m.main(*r(scene), o(shards[0]), 0, cfg["montecarlo"]["shards"], no("groups"),
@@ -159,11 +163,33 @@ def _calls(cfg, R, out):
             dict(focal_px=cfg["rig"]["focal_px"], baseline_m=cfg["rig"]["baseline_m"], sigma_px=cfg["noise"]["sigma_px"],
                  samples=cfg["montecarlo"]["samples"], coverage_level=cfg["metrics"]["coverage_level"],
                  coverage_min=limits["coverage"], kl_max=limits["kl"], hellinger_max=limits["hellinger"],
-                 d_min_px=cfg["estimand"]["d_min_px"]), r(*all_metrics), o("logs/s.log")),
+                 d_min_px=cfg["estimand"]["d_min_px"]), r(*all_metrics), o("logs/s.log"), rm, rc),
             ["report/chapter3_results.tex"]),
         "chapter": (None, []),  # compiles LaTeX: covered by test_workflow's chapter test
+        "realdata_matches": (lambda m: m.main(o(rm), cfg["realdata"], o("logs/s.log")), [rm]),
+        "realdata_coverage": (lambda m: m.main(rm, o(rc), cfg["realdata"], cfg["seed"], cfg["metrics"]["coverage_level"],
+                                               cfg["methods"]["unscented"], o("logs/s.log")), [rc]),
+        "table_realdata_noise": (lambda m: m.main(rm, *map(o, tab("realdata_noise")), _caption("table_realdata_noise", cfg),
+                                                  o("logs/s.log")), tab("realdata_noise")),
+        "table_realdata_coverage": (lambda m: m.main(rc, *map(o, tab("realdata_coverage")),
+                                                     _caption("table_realdata_coverage", cfg), o("logs/s.log")),
+                                    tab("realdata_coverage")),
+        "figure_realdata_errors": (lambda m: m.main(rm, **ftargets("realdata_errors")), fig("realdata_errors")),
+        "figure_realdata_locking": (lambda m: m.main(rm, **ftargets("realdata_locking")), fig("realdata_locking")),
+        "figure_realdata_matches": (lambda m: m.main(rm, dataset=cfg["realdata"]["dataset"],
+                                                     **ftargets("realdata_matches")), fig("realdata_matches")),
+        "figure_realdata_coverage": (lambda m: m.main(rc, level=cfg["metrics"]["coverage_level"],
+                                                      **ftargets("realdata_coverage")), fig("realdata_coverage")),
+        "figure_noise_model_coverage": (lambda m: m.main(
+            r(*(f"results/metrics/{n}.parquet" for n in noise_depth)), [describe_spec(_noise(cfg, n)) for n in noise_depth],
+            trust_coverage_min=limits["coverage"], **ftargets("noise_model_coverage")), fig("noise_model_coverage")),
     }
     return t
+
+
+def _noise(cfg, name):
+    spec = {k: cfg["noise"][k] for k in ("model", "dof", "outlier_fraction", "outlier_scale", "empirical_scale")}
+    return {**spec, **cfg["scenarios"][name].get("noise_model", {})}
 
 
 def _canonical(obj):

@@ -6,7 +6,8 @@ import pytest
 import yaml
 
 from stereo_uq.chapter import key_numbers, render_caption, rst_to_latex
-from stereo_uq.tables import DEPTH_BANDS, accuracy_summary, setup_table
+from stereo_uq.setuptable import setup_table
+from stereo_uq.tables import DEPTH_BANDS, accuracy_summary
 from workflow_helpers import ROOT
 
 

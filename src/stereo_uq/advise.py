@@ -30,6 +30,7 @@ from .regime import CRITERIA, CROSSED, DEFAULT_LIMITS, NOWHERE, TRUST_CRITERIA, 
 from .sweeps import SWEEP_BLOCK as _BLOCK
 from .sweeps import SWEEP_GROUPS as _GROUPS
 from .sweeps import sweep
+from . import noisecli
 
 __all__ = ["advise", "main", "CRITERIA_HELP"]
 
@@ -139,7 +140,10 @@ def main(argv=None) -> int:
                    help="the camera pair of a KITTI file (default 0 1; 2 3 for the colour pair)")
     a.add_argument("--focal-px", type=float, default=None, help="focal length, pixels")
     a.add_argument("--baseline-m", type=float, default=None, help="baseline, metres")
-    a.add_argument("--sigma-px", type=float, required=True, help="pixel noise standard deviation, pixels")
+    a.add_argument("--sigma-px", type=float, default=None, help="pixel noise standard deviation, pixels")
+    a.add_argument("--sigma-from", metavar="SOURCE", default=None,
+                   help="take --sigma-px from a measurement of a matcher's noise (python -m stereo_uq noise): the "
+                        "pipeline's results/realdata/matches.parquet, a Middlebury folder or skimage_motorcycle")
     a.add_argument("--corr-u", type=float, default=0.0, help="correlation of uL and uR noise (default 0)")
     a.add_argument("--methods", nargs="+", default=None, help=f"subset of {sorted(METHODS)}")
     a.add_argument("--samples", type=int, default=200_000, help="MC samples per point of the quick sweep")
@@ -151,7 +155,10 @@ def main(argv=None) -> int:
                    help="limit of the reported KL(MC || method), nats (default %(default)s)")
     a.add_argument("--d-min-px", type=float, default=DEFAULT_D_MIN_PX,
                    help=f"the estimand: disparities <= this are outside the matcher's range (default {DEFAULT_D_MIN_PX})")
+    noisecli.add_parser(sub)
     args = ap.parse_args(argv)
+    if args.command == "noise":
+        return noisecli.run(args)
     import logging
 
     from .perf import tune_allocator
@@ -170,6 +177,11 @@ def main(argv=None) -> int:
             print(f"rig read: {cal.describe()}", flush=True)
         elif args.focal_px is None or args.baseline_m is None:
             raise ValueError("give --calibration FILE, or both --focal-px and --baseline-m")
+        if (args.sigma_px is None) == (args.sigma_from is None):
+            raise ValueError("give either --sigma-px or --sigma-from SOURCE")
+        if args.sigma_from is not None:
+            args.sigma_px, what = noisecli.sigma_from(args.sigma_from)
+            print(f"sigma_px = {args.sigma_px:.3f} px, {what}", flush=True)
         df, _ = advise(args.focal_px, args.baseline_m, args.sigma_px, args.corr_u, args.methods, args.samples,
                        args.coverage_min, args.hellinger_max, args.kl_max, d_min_px=args.d_min_px)
     except ValueError as exc:

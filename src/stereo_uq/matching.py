@@ -147,9 +147,10 @@ def match_features(left: np.ndarray, right: np.ndarray, points: np.ndarray, d_lo
     reason = np.full(F, "", dtype=object)
     edge = (best == 0) | (best == ks.size - 1) | ~np.isfinite(c0)
     inner = np.clip(best, 1, ks.size - 2)
-    cm, cp = c_filled[rows, inner - 1], c_filled[rows, inner + 1]
-    denom = cm - 2 * c_filled[rows, inner] + cp
-    delta = np.where(np.isfinite(denom) & (denom < 0), (cm - cp) / (2 * np.where(denom < 0, denom, -1.0)), 0.0)
+    finite = lambda a: np.where(np.isfinite(a), a, 0.0)  # noqa: E731  (rejected as "edge" or "ncc" anyway)
+    cm, c_mid, cp = (finite(c_filled[rows, inner + k]) for k in (-1, 0, 1))
+    denom = cm - 2 * c_mid + cp
+    delta = np.where(denom < 0, (cm - cp) / (2 * np.where(denom < 0, denom, -1.0)), 0.0)
     disp = ks[inner] + np.clip(delta, -0.5, 0.5)
     # the second peak: the best NCC outside best +- 1
     j = np.arange(ks.size)[None, :]

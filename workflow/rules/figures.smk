@@ -83,6 +83,11 @@ rule chapter_results:
         mc=expand("results/montecarlo/{scenario}.parquet", scenario=RECTIFIED_DEPTH),
         figures=figure_targets(),
         tables=table_targets(),
+        **(
+            {"realdata_matches": "results/realdata/matches.parquet", "realdata_coverage": "results/realdata/coverage.parquet"}
+            if REALDATA
+            else {}
+        ),
     output:
         tex="report/chapter3_results.tex",
     log:
