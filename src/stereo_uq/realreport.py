@@ -20,24 +20,36 @@ SIGMA_LABELS = {"robust": "robust sigma (1.4826 MAD)", "std": "plain std",
                 "calibrated": "calibrated (held-out 95 % quantile)",
                 "synthetic_gaussian": "control: Gaussian noise of the robust sigma"}
 REAL_METHOD_LABELS = {**METHOD_SHORT, "monte_carlo": "Monte Carlo"}
+_SHORT = {"linearised": "EKF", "unscented": "UT", "inverse_depth": "inv. depth", "monte_carlo": "MC"}
 
 
 def _n(col, digits=3):
     return lambda r, latex: number(r[col], digits, latex)
 
 
+#: The rows of the LaTeX view of ``realdata_noise`` (one column per scale): column, header, digits.
+_NOISE_ROWS = (("matches", "matches", 0), ("rejected_fraction", "rejected fraction", 2),
+               ("median_error_px", r"median error [px]", 2),
+               ("robust_sigma_d_px", r"robust $\sigma_d$ (1.4826 MAD) [px]", 3),
+               ("std_d_px", r"plain std of $e$ [px]", 3), ("frac_abs_gt_1px", r"fraction $|e| > 1$ px", 2),
+               ("frac_abs_gt_3px", r"fraction $|e| > 3$ px", 2), ("excess_kurtosis", "excess kurtosis", 2),
+               ("locking_amplitude_px", "pixel-locking amplitude [px]", 2))
+
+
 def noise_view(df: pd.DataFrame):
-    cols = [Column("Scale", "scale", lambda r, latex: f"1/{int(r['scale'])}", "l"),
-            Column("Matches", "matches", lambda r, latex: str(int(r["matches"]))),
-            Column("Rejected", "rejected", _n("rejected_fraction", 2)),
-            Column(r"Median $e$ [px]", "median e [px]", _n("median_error_px", 2)),
-            Column(r"$\hat\sigma_d$ robust [px]", "robust sigma_d [px]", _n("robust_sigma_d_px", 3)),
-            Column(r"$\sigma_d$ std [px]", "std sigma_d [px]", _n("std_d_px", 3)),
-            Column(r"$|e| > 1$ px", "|e| > 1 px", _n("frac_abs_gt_1px", 2)),
-            Column(r"$|e| > 3$ px", "|e| > 3 px", _n("frac_abs_gt_3px", 2)),
-            Column("Excess kurtosis", "excess kurtosis", _n("excess_kurtosis", 2)),
-            Column("Locking [px]", "locking amplitude [px]", _n("locking_amplitude_px", 2))]
-    return df, cols, None
+    """The statistics as rows and the scales as columns (ten statistics do not fit a page across)."""
+    scales = [int(s) for s in df["scale"]]
+    rows = []
+    for col, tex, digits in _NOISE_ROWS:
+        row = {"statistic": tex, "statistic_html": col}
+        for s, v in zip(scales, df[col]):
+            row[f"s{s}"] = str(int(v)) if digits == 0 else number(v, max(digits, 2))
+            row[f"h{s}"] = str(int(v)) if digits == 0 else number(v, max(digits, 2), False)
+        rows.append(row)
+    cols = [Column("Statistic", "statistic", lambda r, latex: r["statistic"] if latex else r["statistic_html"], "l")]
+    cols += [Column(f"scale 1/{s}", f"scale 1/{s}", lambda r, latex, s=s: r[f"s{s}"] if latex else r[f"h{s}"])
+             for s in scales]
+    return pd.DataFrame(rows), cols, None
 
 
 def coverage_view(df: pd.DataFrame):
@@ -56,11 +68,11 @@ def coverage_view(df: pd.DataFrame):
     shown = pd.DataFrame(rows)
     shown["group_tex"] = [f"scale 1/{int(s)}: {int(n)} matches" for s, n in zip(shown["scale"], shown["matches"])]
     shown["group_tex_html"] = shown["group_tex"]
-    cols = [Column("Sigma given to the methods", "sigma given", lambda r, latex: r["sigma_choice"].replace("%", r"\%")
-                   if latex else r["sigma_choice"], r">{\raggedright\arraybackslash}p{3.6cm}"),
+    cols = [Column("Sigma given", "sigma given", lambda r, latex: r["sigma_choice"].replace("%", r"\%")
+                   if latex else r["sigma_choice"], r">{\raggedright\arraybackslash}p{3.4cm}"),
             Column(r"$\sigma_d$ [px]", "sigma_d [px]", _n("sigma_d_px", 3))]
     for m in methods:
-        cols.append(Column(REAL_METHOD_LABELS.get(m, m), REAL_METHOD_LABELS.get(m, m),
+        cols.append(Column(_SHORT.get(m, m), REAL_METHOD_LABELS.get(m, m),
                            lambda r, latex, m=m: value_se(r[f"c_{m}"], r[f"s_{m}"], latex)))
     return shown, cols, "group_tex"
 

@@ -103,7 +103,7 @@ def runtime_table(timings: pd.DataFrame, mc_bench: pd.DataFrame, machine: str) -
                      "microseconds_per_point": r.microseconds_per_point, "mc_samples_per_second": np.nan,
                      "machine": machine})
     rate = mc_bench["samples"].sum() / mc_bench["s"].sum()
-    rows.append({"what": "Monte Carlo, all shards (per point of its run)",
+    rows.append({"what": "Monte Carlo (a shard job)",
                  "batch_points": int(round(mc_bench["points"].mean())),  # points per shard job
                  "microseconds_per_point": 1e6 * mc_bench["s"].sum() / mc_bench["points"].sum(),
                  "mc_samples_per_second": rate, "machine": machine})
@@ -204,9 +204,12 @@ def _short_numbers(text: str) -> str:
 def setup_view(df: pd.DataFrame):
     shown = df.assign(group_tex=[latex_escape(g) for g in df["group"]], group_tex_html=df["group"],
                       value_short=[_short_numbers(v) for v in df["value"]],
+                      value_tex=[latex_escape(_short_numbers(v)).replace(r"\_", r"\_\allowbreak{}")
+                                 for v in df["value"]],
                       unit_shown=[u if u != "-" else "" for u in df["unit"]])
     cols = [Column("Parameter", "Parameter", _text("parameter"), r">{\raggedright\arraybackslash}p{3.3cm}"),
-            Column("Value", "Value", _text("value_short"), r">{\raggedright\arraybackslash}p{2.7cm}"),
+            Column("Value", "Value", lambda r, latex: r["value_tex"] if latex else html.escape(r["value_short"]),
+                   r">{\raggedright\arraybackslash}p{2.7cm}"),
             Column("Unit", "Unit", _text("unit_shown"), r">{\raggedright\arraybackslash}p{1.4cm}"),
             Column("Why (assumption)", "Why (assumption)", _text("why (assumption)"),
                    r">{\raggedright\arraybackslash}p{6.5cm}")]
