@@ -3,7 +3,7 @@
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import min_version, validate
 
-from stereo_uq.configcheck import prepare_config
+from stereo_uq.configcheck import prepare_config, validation_summary
 
 min_version("9.0")
 
@@ -19,7 +19,10 @@ try:
     prepare_config(config, "workflow/schemas/config.schema.yaml")
 except ValueError as exc:
     raise WorkflowError(f"invalid config: {exc}")
-validate(config, "workflow/schemas/config.schema.yaml")
+try:
+    validate(config, "workflow/schemas/config.schema.yaml")
+except WorkflowError as exc:  # one line naming the key, not the whole schema and config
+    raise WorkflowError(f"invalid config: {validation_summary(str(exc))}") from None
 
 
 report: "workflow/report/workflow.rst"

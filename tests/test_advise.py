@@ -47,9 +47,43 @@ def test_module_entry_point_and_help():
                           "--sigma-px", "0.5", "--methods", "unscented", "inverse_depth", "--samples", "65536"],
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
-    assert "unscented" in out.stdout and "boundary check agrees" in out.stdout and "estimand d > 0.25 px" in out.stdout
+    assert "unscented" in out.stdout and "check at each method's limit: all agree" in out.stdout
+    assert "estimand: matches with disparity d > 0.25 px" in out.stdout and "95 % ellipsoid" in out.stdout
+    assert "Z <= f b / (k sigma_d)" in out.stdout and "inverse-depth Gaussian" in out.stdout
+    assert all(len(line) < 100 for line in out.stdout.splitlines()) and "(+- 0)" not in out.stdout
     assert out.stderr == ""  # per-point warnings stay in pipeline logs
     helptext = subprocess.run([sys.executable, "-m", "stereo_uq", "advise", "--help"], capture_output=True, text=True,
                               timeout=60).stdout
     assert "Hellinger" in helptext and "covers at least" in helptext and "--d-min-px" in helptext
     assert "95 % ellipsoid" in helptext and "%%" not in helptext
+
+
+@pytest.mark.parametrize("value", ["0", "1", "1.2", "-0.1", "lots"])
+def test_limits_outside_zero_one_are_refused(capsys, value):
+    with pytest.raises(SystemExit) as exc:
+        main(["advise", "--focal-px", "700", "--baseline-m", "0.5", "--sigma-px", "0.5", "--coverage-min", value])
+    assert exc.value.code == 2 and "--coverage-min must" in capsys.readouterr().err
+
+
+def test_the_report_states_the_rule_and_the_whole_range_without_a_zero_tolerance():
+    import pandas as pd
+
+    from stereo_uq.advise import report_lines
+
+    df = pd.DataFrame([
+        dict(method="linearised", status="crossed", d_over_sigma_d_min=11.6, max_depth_m=47.4, max_depth_low_m=44.3,
+             max_depth_high_m=49.6, binding_criterion="hellinger", check_consistent=True, check_kl_nats=0.006,
+             check_note="hellinger 0.102 at its limit 0.1 (+- 0.011)"),
+        dict(method="inverse_depth", status="trusted over the whole range", d_over_sigma_d_min=3.0, max_depth_m=183.0,
+             max_depth_low_m=183.0, max_depth_high_m=183.0, binding_criterion="coverage", check_consistent=True,
+             check_kl_nats=0.0003, check_note="coverage 0.953 within its limit 0.9"),
+    ])
+    lines = report_lines(df, 718.9, 0.54, 0.5, 0.707, 0.25, 0.9, 0.1)
+    text = "\n".join(lines)
+    assert all(len(line) < 100 for line in lines)
+    row = next(line for line in lines if line.strip().startswith("linearised"))
+    # k and its interval are the depths' d / sigma_d: f b / (Z sigma_d)
+    k_lo, k_hi = 718.9 * 0.54 / (49.6 * 0.707), 718.9 * 0.54 / (44.3 * 0.707)
+    assert f"11.6 [{k_lo:.3g}, {k_hi:.3g}]" in row and "hellinger" in row
+    assert "trusted over the whole range tested: to Z = 183 m (d/sigma_d = 3)" in text
+    assert "quick sweep stops at d/sigma_d = 3" in text

@@ -164,24 +164,27 @@ def test_auto_uses_the_cheapest_trusted_propagator_exactly():
     thr = _regime({"linearised": 12.0, "unscented": 8.0, "cubature": 8.5, "second_order": 9.0, "gauss_hermite": 8.2})
     r = triangulate_with_uncertainty(px, rig, 0.5, thresholds=thr)
     cov = pixel_covariance(np.full(600, 0.5))
-    assert np.array_equal(r.d_over_sigma_d, rig.disparity(px) / rig.sigma_disparity(cov))
+    v = r.valid
+    assert np.array_equal(r.d_over_sigma_d[v], (rig.disparity(px) / rig.sigma_disparity(cov))[v])
+    assert np.isnan(r.d_over_sigma_d[~v]).all() and (rig.disparity(px)[~v] <= 0).all()
     lin, ut = r.method == "linearised", r.method == "unscented"
     assert lin.any() and ut.any() and (~r.trusted).any()
     np.testing.assert_array_equal(r.d_over_sigma_d[lin & r.trusted] >= 12.0 * 1.05, True)
     m, C = linearised(rig.triangulate, px[lin], cov[lin], jacobian=rig.jacobian)
-    assert np.array_equal(m, r.points[lin]) and np.array_equal(C, r.cov[lin])
+    assert np.array_equal(m, r.method_mean[lin]) and np.array_equal(C, r.cov[lin])
     m, C = unscented(rig.triangulate, px[ut], cov[ut])
-    assert np.array_equal(m, r.points[ut]) and np.array_equal(C, r.cov[ut])
+    assert np.array_equal(m, r.method_mean[ut]) and np.array_equal(C, r.cov[ut])
+    np.testing.assert_array_equal(r.points[v], rig.triangulate(px[v]))  # the point is the triangulated one
     # where nothing Cartesian is trusted the covariance is still there, and the inverse-depth Gaussian everywhere
     untrusted = ~r.trusted & np.isfinite(r.points).all(axis=1)
     assert untrusted.any() and np.isfinite(r.cov[untrusted]).all() and (r.d_over_sigma_d[untrusted] < 8.0 * 1.05).all()
-    np.testing.assert_allclose(r.inverse_depth_mean, rig.inverse_depth(px), rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(r.inverse_depth_mean[v], rig.inverse_depth(px[v]), rtol=1e-12, atol=1e-15)
     assert r.inverse_depth_cov.shape == (600, 3, 3) and set(r.method) <= set(COST_ORDER) | {"undefined (disparity <= 0)"}
     # a method name forces it; trusted says whether the criteria allow it
     forced = triangulate_with_uncertainty(px, rig, np.diag([0.25] * 4), method="linearised", thresholds=thr)
-    defined = forced.d_over_sigma_d > 0  # linearisation needs a positive measured disparity
+    defined = forced.valid  # linearisation needs a positive measured disparity
     assert (forced.method[defined] == "linearised").all() and (forced.method[~defined] == "undefined (disparity <= 0)").all()
-    assert np.array_equal(forced.trusted, forced.d_over_sigma_d >= 12.6)
+    assert np.array_equal(forced.trusted, np.nan_to_num(forced.d_over_sigma_d) >= 12.6)
     with pytest.raises(ValueError, match="method must be"):
         triangulate_with_uncertainty(px, rig, 0.5, method="magic", thresholds=thr)
 

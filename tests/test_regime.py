@@ -9,15 +9,34 @@ LIMITS = {"coverage": 0.9, "hellinger": 0.1, "kl": 0.01}
 
 def test_crossing_interpolates_in_log_x():
     x = np.array([100.0, 10.0, 1.0])
+    y = 0.98 - 0.02 * np.log(100 / x)  # a straight line in log x: the monotone cubic is that line
+    assert crossing(x, y, 0.9, "below") == pytest.approx(100 * np.exp(-4.0))
     y = np.array([0.95, 0.93, 0.5])
-    # between x = 10 (0.93) and 1 (0.5): 0.9 is reached at t = 0.03 / 0.43 of the way in log x
     t = crossing(x, y, 0.9, "below")
-    assert t == pytest.approx(10 ** (1 - 0.03 / 0.43))
+    assert 1.0 < t < 10.0  # inside its bracket
     assert crossing(x, np.array([0.96, 0.95, 0.94]), 0.9, "below") == 1.0  # never crossed
     assert crossing(x, np.array([0.5, 0.4, 0.3]), 0.9, "below") == 100.0  # crossed at once
-    # divergences: interpolation in log y
+    # divergences: interpolation in log y (a power law is a line there)
     t = crossing(x, np.array([1e-4, 1e-2, 1.0]), 0.1, "above")
     assert t == pytest.approx(10 ** 0.5)
+    assert crossing(x[:2], np.array([0.95, 0.5]), 0.9, "below") == pytest.approx(100 * np.exp(-np.log(10) * 0.05 / 0.45))
+
+
+def test_the_linearised_coverage_crossing_matches_exact_quadrature():
+    """Coverage is concave in log(d / sigma_d) at its crossing: on the full config's sweep spacing a straight
+    line between the bracketing points is biased high (5.13); the monotone cubic lands on the exact 5.115."""
+    from scipy import optimize
+
+    from quadrature_coverage import exact_cov
+
+    exact = optimize.brentq(lambda t: exact_cov(t) - 0.9, 3.5, 8.0, xtol=1e-6)
+    assert exact == pytest.approx(5.1153, abs=2e-3)
+    grid = np.geomspace(273.0, 3.4, 24)  # the full config's depth sweep in d / sigma_d
+    cov = np.array([exact_cov(t) for t in grid])
+    got = crossing(grid, cov, 0.9, "below")
+    k = int(np.argmax(cov < 0.9))
+    lin = np.exp(np.log(grid[k - 1]) + (0.9 - cov[k - 1]) / (cov[k] - cov[k - 1]) * np.log(grid[k] / grid[k - 1]))
+    assert abs(got - exact) < 0.004 and abs(lin - exact) > 0.01, (got, lin, exact)
 
 
 def _sweep(x, **over):

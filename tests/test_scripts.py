@@ -89,7 +89,8 @@ def _calls(cfg, R, out):
                                               log_path=o("logs/s.log")), [shards[0]]),
         "montecarlo_merge": (lambda m: m.main(r(*shards), *r(scene), o(moments), o(groups), mc,
                                               cfg["metrics"]["unstable_rel_se"], o("logs/s.log")), [moments, groups]),
-        "propagate": (lambda m: m.main(*r(scene), o(prop[1]), methods[1], mp(methods[1]), o("logs/s.log")), [prop[1]]),
+        "propagate": (lambda m: m.main(*r(scene), o(prop[1]), methods[1], mp(methods[1]), log_path=o("logs/s.log")),
+                      [prop[1]]),
         "metrics": (lambda m: m.main(*r(scene, moments, groups), r(*prop), o("results/metrics/depth.parquet"),
                                      no("groups", "estimator"), cov_samples, cfg["metrics"]["coverage_level"],
                                      o("logs/s.log")), depth_metrics),
@@ -151,7 +152,7 @@ def _calls(cfg, R, out):
         "figure_error_vs_baseline": (lambda m: m.main(r("results/metrics/baseline.parquet"),
                                                       **ftargets("error_vs_baseline")), fig("error_vs_baseline")),
         "figure_regime_map": (lambda m: m.main(r(*(f"results/metrics/{n}.parquet" for n, sc in cfg["scenarios"].items()
-                                                   if sc["geometry"] == "rectified")),
+                                                   if sc["geometry"] == "rectified" and "noise_model" not in sc)),
                                                *r("results/regime/thresholds.parquet"),
                                                coverage_min=limits["coverage"], hellinger_max=limits["hellinger"],
                                                **ftargets("regime_map")), fig("regime_map")),

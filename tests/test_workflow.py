@@ -38,9 +38,11 @@ def test_every_job_wrote_its_log(ci_run):
     assert (ci_run / "logs/montecarlo_shard/depth/shard-0.log").read_text().count("samples") >= 2
 
 
-def _metrics(project, geometry=None):
-    m = pd.concat([pd.read_parquet(p) for p in sorted((project / "results/metrics").glob("*.parquet"))],
-                  ignore_index=True)
+def _metrics(project, geometry=None, gaussian=True):
+    """Every metrics table (of the scenarios under the chapter's Gaussian noise, unless ``gaussian=False``)."""
+    other = {n for n, sc in _load_ci()["scenarios"].items() if "noise_model" in sc} if gaussian else set()
+    m = pd.concat([pd.read_parquet(p) for p in sorted((project / "results/metrics").glob("*.parquet"))
+                   if p.stem not in other], ignore_index=True)
     return m if geometry is None else m[m["geometry"] == geometry]
 
 
@@ -183,6 +185,8 @@ def test_bad_config_fails_before_any_job(tmp_path, edit, needle):
     proc = snakemake(project, "--cores", "1", "--configfile", "config/bad.yaml", check=False)
     assert proc.returncode != 0
     assert needle in proc.stdout + proc.stderr
+    # one line naming the key, not a dump of the schema and the config
+    assert len((proc.stdout + proc.stderr).strip().splitlines()) <= 6, proc.stderr
     assert not (project / "results").exists()
 
 
@@ -307,3 +311,17 @@ def test_figures_target_redraws_without_monte_carlo(ci_run, tmp_path):
     rules = set(re.findall(r"^rule (\w+):", dry, re.M)) | set(re.findall(r"^localrule (\w+):", dry, re.M))
     allowed = {"figure_bias_vs_depth", "chapter_results", "chapter", "all"}
     assert rules <= allowed and "figure_bias_vs_depth" in rules, rules
+
+
+def test_noise_model_sweeps_have_what_their_model_allows(ci_run):
+    """Elliptical models: the exact density (Hellinger) but no quadrature reference; the empirical model:
+    coverage only; all: the plain estimator, and every defined number finite."""
+    for name, hell in (("depth_student_t", True), ("depth_contaminated", True), ("depth_empirical", False)):
+        m = pd.read_parquet(ci_run / f"results/metrics/{name}.parquet")
+        assert (m["hellinger_available"] == hell).all() and not m["ref_available"].any(), name
+        ok = m[m["method_valid"]]
+        assert np.isfinite(ok["coverage"]).all() and (ok["hellinger_exact"].notna() == hell).all(), name
+        mc = pd.read_parquet(ci_run / f"results/montecarlo/{name}.parquet")
+        assert (mc["estimator"] == "plain").all()
+    t = pd.read_parquet(ci_run / "results/metrics/depth_student_t.parquet")
+    assert (t["hellinger_exact"] > 0.1).all()  # no Gaussian describes a 3-dof t, whatever its covariance

@@ -43,6 +43,11 @@ CRITERIA_HELP = (
 )
 
 
+def _tolerance(tol: float) -> str:
+    """`` (+- t)`` with two significant digits; nothing where the tolerance is 0 (an exact value)."""
+    return f" (+- {tol:.2g})" if tol > 0 else ""
+
+
 def _check(row: pd.Series, limits: dict, binding: str | None, status: str) -> tuple[bool, str]:
     """Does an independent point at the boundary agree with the verdict? ``(ok, what was compared)``."""
     notes, ok = [], True
@@ -50,15 +55,16 @@ def _check(row: pd.Series, limits: dict, binding: str | None, status: str) -> tu
         col, se, bad, _ = CRITERIA[crit]
         v, s, lim = float(row[col]), float(row[se]), limits[crit]
         tol = 3 * np.sqrt(2) * s  # the sweep's point and the check have the same sample size
+        pm = _tolerance(tol)
         if crit == binding and status == CROSSED:
             good = abs(v - lim) <= tol
-            notes.append(f"{crit} {v:.3g} at its limit {lim:g} (+- {tol:.2g})")
+            notes.append(f"{crit} {v:.3g} at its limit {lim:g}{pm}")
         elif status == NOWHERE:
             good = (v < lim + tol) if bad == "below" else (v > lim - tol)
-            notes.append(f"{crit} {v:.3g} fails its limit {lim:g} (+- {tol:.2g})")
+            notes.append(f"{crit} {v:.3g} fails its limit {lim:g}{pm}")
         else:
             good = (v >= lim - tol) if bad == "below" else (v <= lim + tol)
-            notes.append(f"{crit} {v:.3g} within its limit {lim:g} (+- {tol:.2g})")
+            notes.append(f"{crit} {v:.3g} within its limit {lim:g}{pm}")
         ok &= bool(good) and bool(row["method_valid"])
     return ok, "; ".join(notes)
 
@@ -124,10 +130,26 @@ def advise(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float = 
     return pd.DataFrame(out), thr
 
 
+def _probability_arg(flag: str):
+    """An argparse type: a number strictly between 0 and 1, else a one-line error naming ``flag``."""
+
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{flag} must be a number in (0, 1), got {text!r}") from None
+        if not 0 < v < 1:
+            raise argparse.ArgumentTypeError(f"{flag} must lie in (0, 1), got {text}")
+        return v
+
+    return parse
+
+
 def main(argv=None) -> int:
     from .pipeline import METHODS
 
     ap = argparse.ArgumentParser(prog="python -m stereo_uq", description="stereo-uq command line")
+    probability = _probability_arg
     sub = ap.add_subparsers(dest="command", required=True)
     a = sub.add_parser("advise", help="depth range in which each propagator is trustworthy for a rectified rig",
                        description="The depth range in which each propagator is trustworthy for a rectified rig. "
@@ -147,9 +169,9 @@ def main(argv=None) -> int:
     a.add_argument("--corr-u", type=float, default=0.0, help="correlation of uL and uR noise (default 0)")
     a.add_argument("--methods", nargs="+", default=None, help=f"subset of {sorted(METHODS)}")
     a.add_argument("--samples", type=int, default=200_000, help="MC samples per point of the quick sweep")
-    a.add_argument("--coverage-min", type=float, default=DEFAULT_LIMITS["coverage"],
+    a.add_argument("--coverage-min", type=probability("--coverage-min"), default=DEFAULT_LIMITS["coverage"],
                    help="trusted while coverage >= this (default %(default)s)")
-    a.add_argument("--hellinger-max", type=float, default=DEFAULT_LIMITS["hellinger"],
+    a.add_argument("--hellinger-max", type=probability("--hellinger-max"), default=DEFAULT_LIMITS["hellinger"],
                    help="... and Hellinger(exact, method) <= this (default %(default)s)")
     a.add_argument("--kl-max", type=float, default=DEFAULT_LIMITS["kl"],
                    help="limit of the reported KL(MC || method), nats (default %(default)s)")
@@ -188,18 +210,47 @@ def main(argv=None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     sd = sigma_disparity_px(args.sigma_px, args.corr_u)
-    print(f"rig f = {args.focal_px:g} px, b = {args.baseline_m:g} m, sigma = {args.sigma_px:g} px "
-          f"(sigma_d = {sd:.3g} px); estimand d > {args.d_min_px:g} px "
-          f"(Z < {args.focal_px * args.baseline_m / args.d_min_px:.4g} m)")
-    print(f"trusted while coverage >= {args.coverage_min} and Hellinger <= {args.hellinger_max}")
+    for line in report_lines(df, args.focal_px, args.baseline_m, args.sigma_px, sd, args.d_min_px,
+                             args.coverage_min, args.hellinger_max):
+        print(line)
+    return 0
+
+
+def report_lines(df: pd.DataFrame, focal_px: float, baseline_m: float, sigma_px: float, sigma_d: float,
+                 d_min_px: float, coverage_min: float, hellinger_max: float, level: float = 0.95) -> list[str]:
+    """What ``advise`` prints, for a reader who has not read the chapter: every line under 100 characters."""
+    import textwrap
+
+    fb = focal_px * baseline_m
+    out = [f"rig: f = {focal_px:g} px, b = {baseline_m:g} m; pixel noise sigma = {sigma_px:.3g} px "
+           f"(disparity sigma_d = {sigma_d:.3g} px)",
+           f"estimand: matches with disparity d > {d_min_px:g} px (depth Z < {fb / d_min_px:.4g} m)",
+           f"a method is trusted while its {100 * level:g} % ellipsoid covers at least {coverage_min:g} of the",
+           f"  Monte Carlo samples and its Hellinger distance to the exact distribution is at most {hellinger_max:g}",
+           "rule: trusted while Z <= f b / (k sigma_d), that is while d / sigma_d >= k:",
+           f"  {'method':<14} {'k [interval]':<22} {'max depth [m] [interval]':<28} limited by"]
     for r in df.itertuples():
         if r.status == WHOLE_RANGE:
-            text = f"trusted over the whole range tested (to {r.max_depth_m:.1f} m, d/sigma_d = {r.d_over_sigma_d_min:.2g})"
+            out.append(f"  {r.method:<14} trusted over the whole range tested: to Z = {r.max_depth_m:.4g} m "
+                       f"(d/sigma_d = {r.d_over_sigma_d_min:.2g})")
         elif r.status == NOWHERE:
-            text = f"not trusted even at {r.max_depth_m:.1f} m (d/sigma_d = {r.d_over_sigma_d_min:.2g})"
+            out.append(f"  {r.method:<14} not trusted even at Z = {r.max_depth_m:.4g} m "
+                       f"(d/sigma_d = {r.d_over_sigma_d_min:.3g})")
         else:
-            text = (f"trusted up to {r.max_depth_m:.1f} m [{r.max_depth_low_m:.1f}, {r.max_depth_high_m:.1f}] "
-                    f"(d/sigma_d >= {r.d_over_sigma_d_min:.2g}, limited by {r.binding_criterion})")
-        agree = "agrees" if r.check_consistent else "DISAGREES"
-        print(f"  {r.method:14s} {text}; boundary check {agree}: {r.check_note}; KL {r.check_kl_nats:.3g} nats")
-    return 0
+            k = f"{r.d_over_sigma_d_min:.3g} [{fb / (r.max_depth_high_m * sigma_d):.3g}, " \
+                f"{fb / (r.max_depth_low_m * sigma_d):.3g}]"
+            z = f"{r.max_depth_m:.4g} [{r.max_depth_low_m:.4g}, {r.max_depth_high_m:.4g}]"
+            out.append(f"  {r.method:<14} {k:<22} {z:<28} {r.binding_criterion}")
+    if (df["status"] == WHOLE_RANGE).any():
+        out.append(f"  (the quick sweep stops at d/sigma_d = {df['d_over_sigma_d_min'].min():.2g}: further out the "
+                   "estimand d > d_min")
+        out.append("   removes a growing share of the samples and every Cartesian method has failed long before)")
+    out.append("beyond a method's depth, use the inverse-depth Gaussian of (X/Z, Y/Z, 1/Z): linearised")
+    out.append("  propagation into inverse depth, exact for a rectified rig (method inverse_depth)")
+    agree = df["check_consistent"].all()
+    out.append("independent Monte Carlo check at each method's limit: " + ("all agree" if agree else "DISAGREES"))
+    for r in df.itertuples():
+        note = f"{r.method}: {'agrees' if r.check_consistent else 'DISAGREES'}; {r.check_note}; " \
+               f"KL {r.check_kl_nats:.3g} nats"
+        out += textwrap.wrap(note, 97, initial_indent="  ", subsequent_indent="    ")
+    return out

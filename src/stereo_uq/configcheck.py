@@ -10,7 +10,7 @@ from . import montecarlo as mc
 from .propagate import unscented_weights
 from .scenes import build_scene
 
-__all__ = ["check_config", "prepare_config", "coerce_by_schema", "apply_calibration"]
+__all__ = ["check_config", "prepare_config", "coerce_by_schema", "apply_calibration", "validation_summary"]
 
 _RIG_KEYS = ("focal_px", "baseline_m", "cx", "cy")
 
@@ -123,3 +123,18 @@ def check_config(config: dict) -> dict[str, object]:
     except ValueError as exc:
         raise ValueError(f"methods.unscented: {exc}") from None
     return {name: build_scene(name, config) for name in config["scenarios"]}
+
+
+def validation_summary(message: str) -> str:
+    """One line from a schema validation error (Snakemake's ``validate`` prints the whole schema and config):
+    where in the config, and what is wrong there."""
+    import re
+
+    lines = message.splitlines()
+    what = next((ln.split("ValidationError:", 1)[1].strip() for ln in lines if "ValidationError:" in ln), None)
+    where = next((ln for ln in lines if ln.startswith("On instance")), "")
+    keys = re.findall(r"\[['\"]?([^\]'\"]+)['\"]?\]", where)
+    path = ".".join(keys) if keys else "the top level"
+    if what is None:
+        return lines[0] if lines else message
+    return f"at {path}: {what}"

@@ -38,7 +38,7 @@ def method_call(model, method: str, params: dict | None = None):
     return fn, model.triangulate, kw, "cartesian"
 
 
-def propagate_points(fn, func, mu, cov, kw, pids, label: str, repeats: int = 3):
+def propagate_points(fn, func, mu, cov, kw, pids, label: str, repeats: int = 3, warn: bool = True):
     """Propagate every point with ``fn(func, mu, cov, **kw)``; isolate the points where it is undefined.
 
     Returns
@@ -50,6 +50,8 @@ def propagate_points(fn, func, mu, cov, kw, pids, label: str, repeats: int = 3):
         (NaN with ``repeats = 0``: no timing, one call).
     failure : (N,) object
         ``""`` or the reason (the ``ValueError`` of a one-point call, e.g. a sigma point with d <= 0).
+
+    With ``warn`` each undefined point is logged (pipeline jobs); callers that summarise pass False.
     """
     N = len(mu)
     failure = np.full(N, "", dtype=object)
@@ -64,7 +66,8 @@ def propagate_points(fn, func, mu, cov, kw, pids, label: str, repeats: int = 3):
                 call(np.array([r]))
             except ValueError as exc:
                 failure[r] = str(exc).replace("point(s) [0]", f"point {int(pids[r])}")
-                log.warning("%s undefined at point %d: %s", label, pids[r], failure[r])
+                if warn:
+                    log.warning("%s undefined at point %d: %s", label, pids[r], failure[r])
         ok = np.flatnonzero(failure == "")
     secs = np.full(N, np.nan)
     mean_y, cov_y = np.full((N, 3), np.nan), np.full((N, 3, 3), np.nan)

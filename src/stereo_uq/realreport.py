@@ -30,7 +30,7 @@ def _n(col, digits=3):
 #: The rows of the LaTeX view of ``realdata_noise`` (one column per scale): column, header, digits.
 _NOISE_ROWS = (("matches", "matches", 0), ("rejected_fraction", "rejected fraction", 2),
                ("median_error_px", r"median error [px]", 2),
-               ("robust_sigma_d_px", r"robust $\sigma_d$ (1.4826 MAD) [px]", 3),
+               ("robust_sigma_d_px", r"robust $\sigma_d$ [px]", 3),
                ("std_d_px", r"plain std of $e$ [px]", 3), ("frac_abs_gt_1px", r"fraction $|e| > 1$ px", 2),
                ("frac_abs_gt_3px", r"fraction $|e| > 3$ px", 2), ("excess_kurtosis", "excess kurtosis", 2),
                ("locking_amplitude_px", "pixel-locking amplitude [px]", 2))

@@ -21,9 +21,9 @@ boundary it depends on the estimand's ``d_min`` through the depth variance.
 
 Thresholds
 ----------
-The threshold of a criterion is where the metric, interpolated linearly in
-``log(d / sigma_d)`` between the points of a sweep, first crosses its limit
-coming from the near-linear end. Its interval is given by the crossings of
+The threshold of a criterion is where the metric, interpolated by a monotone
+cubic in ``log(d / sigma_d)`` through the points of a sweep (:func:`crossing`),
+first crosses its limit coming from the near-linear end. Its interval is given by the crossings of
 the metric moved by ``+- z`` standard errors (``z = 2``, about 95 %): the two
 thresholds of independent runs agree within their combined intervals.
 The row ``verdict`` combines the trust criteria: the largest of their
@@ -59,10 +59,17 @@ def crossing(x, y, limit: float, bad: str) -> float:
     """First ``x`` (scanning from the largest) at which ``y`` violates ``limit``, interpolated.
 
     ``bad`` is "below" (violation: ``y < limit``) or "above" (``y > limit``).
-    Interpolation is linear in ``log x`` (and in ``log y`` for "above", where y is a divergence).
-    Returns ``x.min()`` if no violation occurs (trusted over the whole range) and
+    Interpolation is a monotone cubic (PCHIP, Fritsch & Carlson 1980) in ``log x`` (and in ``log y`` for
+    "above", where y is a divergence) through up to two sweep points on each side of the crossing: a
+    straight line between the two bracketing points is biased where the curve bends (the linearised
+    coverage is concave in ``log(d / sigma_d)`` at its crossing: linear 5.13, exact 5.115, tested against
+    quadrature). PCHIP passes through the points and keeps each interval monotone, so the crossing stays
+    inside its bracket. Returns ``x.min()`` if no violation occurs (trusted over the whole range) and
     ``x.max()`` if the first point already violates.
     """
+    from scipy.interpolate import PchipInterpolator
+    from scipy.optimize import brentq
+
     order = np.argsort(x)[::-1]
     x, y = np.asarray(x, dtype=float)[order], np.asarray(y, dtype=float)[order]
     viol = y < limit if bad == "below" else y > limit
@@ -71,13 +78,21 @@ def crossing(x, y, limit: float, bad: str) -> float:
     k = int(np.argmax(viol))
     if k == 0:
         return float(x[0])
-    lx = np.log(x[k - 1 : k + 1])
     if bad == "above":
-        ly, ll = np.log(np.maximum(y[k - 1 : k + 1], 1e-300)), np.log(limit)
+        ly, ll = np.log(np.maximum(y, 1e-300)), np.log(limit)
     else:
-        ly, ll = y[k - 1 : k + 1], limit
-    t = (ll - ly[0]) / (ly[1] - ly[0]) if ly[1] != ly[0] else 0.0
-    return float(np.exp(lx[0] + np.clip(t, 0, 1) * (lx[1] - lx[0])))
+        ly, ll = y, limit
+    lx = np.log(x)
+    lo, hi = lx[k], lx[k - 1]  # violating, trusted
+    idx = np.arange(max(0, k - 2), min(x.size, k + 2))
+    idx = idx[np.isfinite(ly[idx]) & (np.abs(ly[idx]) < 600)]
+    if idx.size >= 3 and np.all(np.diff(lx[idx][::-1]) > 0):
+        p = PchipInterpolator(lx[idx][::-1], ly[idx][::-1])
+        g = lambda t: float(p(t)) - ll  # noqa: E731
+        if g(lo) * g(hi) < 0:
+            return float(np.exp(brentq(g, lo, hi, xtol=1e-12)))
+    t = (ll - ly[k - 1]) / (ly[k] - ly[k - 1]) if ly[k] != ly[k - 1] else 0.0
+    return float(np.exp(hi + np.clip(t, 0, 1) * (lo - hi)))
 
 
 def _status(x, y, valid, lim, bad) -> str:

@@ -26,7 +26,7 @@ import pandas as pd
 from .regime import NOWHERE, WHOLE_RANGE
 from .stereo import RectifiedStereo
 
-__all__ = ["TriangulationResult", "triangulate_with_uncertainty", "trusted_from", "COST_ORDER"]
+__all__ = ["TriangulationResult", "triangulate_with_uncertainty", "trusted_from", "COST_ORDER", "PIXEL_COLUMNS"]
 
 #: Cartesian propagators from the cheapest (benchmarks/README.md, the runtime table) to the dearest.
 COST_ORDER = ("linearised", "unscented", "cubature", "second_order", "gauss_hermite")
@@ -34,18 +34,29 @@ COST_ORDER = ("linearised", "unscented", "cubature", "second_order", "gauss_herm
 
 @dataclass
 class TriangulationResult:
-    """Per point: ``points`` (N, 3) and ``cov`` (N, 3, 3) in the rig frame (metres), the ``method`` (N,) used,
-    whether the chapter's criteria ``trusted`` (N,) it, ``d_over_sigma_d`` (N,), and the inverse-depth
-    Gaussian ``inverse_depth_mean`` (N, 3) and ``inverse_depth_cov`` (N, 3, 3) of ``(X/Z, Y/Z, 1/Z)``;
-    ``thresholds_source`` says where the thresholds came from."""
+    """Per point, in the rig frame (metres):
+
+    - ``points`` (N, 3): the triangulated point (the rig's triangulation of the measured pixels);
+    - ``method_mean`` (N, 3) and ``cov`` (N, 3, 3): the Gaussian of the ``method`` (N,) used (the mean of a
+      propagator is not the triangulated point: the UT's and second order's include the depth bias);
+    - ``trusted`` (N,): whether the chapter's criteria trust that method at the point's ``d_over_sigma_d``;
+    - ``inverse_depth_mean`` (N, 3), ``inverse_depth_cov`` (N, 3, 3): the Gaussian of ``(X/Z, Y/Z, 1/Z)``,
+      exact for a rectified rig, for every point;
+    - ``valid`` (N,): False where the pixels are not finite or the disparity is <= 0 (``method`` says
+      which; every other field is NaN there).
+
+    ``thresholds_source`` says where the thresholds came from. With ``method="inverse_depth"``,
+    ``method_mean`` and ``cov`` are the inverse-depth Gaussian's."""
 
     points: np.ndarray
+    method_mean: np.ndarray
     cov: np.ndarray
     method: np.ndarray
     trusted: np.ndarray
     d_over_sigma_d: np.ndarray
     inverse_depth_mean: np.ndarray
     inverse_depth_cov: np.ndarray
+    valid: np.ndarray
     thresholds_source: str
 
 
@@ -82,17 +93,69 @@ def _quick_thresholds(focal_px: float, baseline_m: float, sigma_px: float, corr_
     return thr, f"a quick sweep on this rig and noise ({time.perf_counter() - t0:.1f} s)"
 
 
-def _pixel_cov(pixel_cov, N: int) -> np.ndarray:
-    from .noise import pixel_covariance
+PIXEL_COLUMNS = ("uL", "vL", "uR", "vR")
 
-    c = np.asarray(pixel_cov, dtype=float)
+
+def _pixels(pixels) -> np.ndarray:
+    """``(N, 4)`` float pixels from an array or a DataFrame with columns uL, vL, uR, vR (by name)."""
+    if isinstance(pixels, pd.DataFrame):
+        missing = [c for c in PIXEL_COLUMNS if c not in pixels.columns]
+        if missing:
+            raise ValueError(f"pixels: a DataFrame needs columns {list(PIXEL_COLUMNS)} (read by name), missing "
+                             f"{missing}; it has {list(pixels.columns)}")
+        pixels = pixels[list(PIXEL_COLUMNS)].to_numpy()
+    try:
+        px = np.asarray(pixels, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError("pixels must be numbers, an (N, 4) array of (uL, vL, uR, vR)") from None
+    if px.ndim == 1 and px.size == 4:
+        px = px[None, :]
+    if px.ndim != 2 or px.shape[1] != 4:
+        raise ValueError(f"pixels must have shape (N, 4) (uL, vL, uR, vR), got {px.shape}")
+    return px
+
+
+def _pixel_cov(pixel_cov, N: int) -> np.ndarray:
+    """``(N, 4, 4)`` covariances from a sigma (px), a (4, 4) or an (N, 4, 4) array, checked, with errors
+    naming ``pixel_cov``."""
+    from .cholesky import cholesky
+
+    try:
+        c = np.asarray(pixel_cov, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError("pixel_cov must be a sigma in px, a (4, 4) or an (N, 4, 4) array of numbers") from None
     if c.ndim == 0:
-        return pixel_covariance(np.full(N, float(c)))
+        if not (np.isfinite(c) and c > 0):
+            raise ValueError(f"pixel_cov: a pixel sigma must be a finite number > 0 px, got {float(c)!r}")
+        C = np.zeros((N, 4, 4))
+        C[:, np.arange(4), np.arange(4)] = float(c) ** 2
+        return C
     if c.shape == (4, 4):
-        return np.broadcast_to(c, (N, 4, 4)).copy()
-    if c.shape == (N, 4, 4):
-        return c
-    raise ValueError(f"pixel_cov must be a sigma in px, a (4, 4) or an ({N}, 4, 4) array, got shape {c.shape}")
+        c = np.broadcast_to(c, (N, 4, 4)).copy()
+    elif c.shape != (N, 4, 4):
+        raise ValueError(f"pixel_cov must be a sigma in px, a (4, 4) or an ({N}, 4, 4) array, got shape {c.shape}")
+    if not np.isfinite(c).all():
+        raise ValueError("pixel_cov: covariances must be finite")
+    if not np.allclose(c, np.swapaxes(c, 1, 2), rtol=1e-9, atol=0):
+        raise ValueError("pixel_cov: covariances must be symmetric")
+    if N:
+        try:
+            cholesky(c)
+        except ValueError:
+            ev = np.linalg.eigvalsh(c).min(axis=1)
+            i = int(np.argmin(ev))
+            raise ValueError(f"pixel_cov is not positive definite at point {i} (smallest eigenvalue {ev[i]:.3g} px^2): "
+                             "a variance is <= 0 or the coordinates are perfectly correlated") from None
+    return c
+
+
+def _rig(rig) -> RectifiedStereo:
+    if isinstance(rig, RectifiedStereo):
+        return rig
+    if hasattr(rig, "stereo") and isinstance(rig.stereo, RectifiedStereo):  # a read_calibration() result
+        return rig.stereo
+    raise ValueError(f"rig must be a RectifiedStereo (for a calibration file: read_calibration(path).stereo), got "
+                     f"{type(rig).__name__}")
 
 
 def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method: str = "auto",
@@ -101,67 +164,100 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
 
     Parameters
     ----------
-    pixels : array_like, shape (N, 4)
-        ``(uL, vL, uR, vR)`` in pixels.
+    pixels : array_like (N, 4) or pandas.DataFrame
+        ``(uL, vL, uR, vR)`` in pixels; a DataFrame is read by its column names ``uL, vL, uR, vR``.
     rig : RectifiedStereo
+        Or the result of :func:`stereo_uq.read_calibration` (its ``.stereo`` is used).
     pixel_cov : float, (4, 4) or (N, 4, 4)
         Pixel noise: a standard deviation in pixels (isotropic, independent), or covariances (px^2).
     method : str
-        ``"auto"`` (the cheapest trusted Cartesian propagator per point) or one name of
-        :data:`COST_ORDER` to force it (``trusted`` then says whether that method is trusted).
+        ``"auto"`` (the cheapest trusted Cartesian propagator per point), one name of :data:`COST_ORDER`
+        to force it (``trusted`` then says whether that method is trusted), or ``"inverse_depth"``.
     thresholds : str, path, pandas.DataFrame or None
         A regime table (``results/regime/thresholds.parquet`` or its DataFrame); None: a quick sweep.
 
     Returns
     -------
     TriangulationResult
+        A point with non-finite pixels or a disparity <= 0 is marked (``valid = False``) instead of
+        failing the batch; N = 0 gives an empty result. Where a forced or chosen method is undefined
+        (a sigma point with d <= 0), linearisation is used there; one log line summarises such points.
     """
+    import logging
+
     from .io import read_table
-    from .models import build_model
     from .methods import method_call, propagate_points
+    from .models import build_model
     from .propagate import linearised
 
-    px = np.asarray(pixels, dtype=float)
-    if px.ndim != 2 or px.shape[1] != 4:
-        raise ValueError(f"pixels must have shape (N, 4), got {px.shape}")
+    rig = _rig(rig)
+    px = _pixels(pixels)
     N = len(px)
     cov = _pixel_cov(pixel_cov, N)
-    dsd = rig.disparity(px) / rig.sigma_disparity(cov)
-    if method != "auto" and method not in COST_ORDER:
-        raise ValueError(f"method must be 'auto' or one of {COST_ORDER}, got {method!r}")
+    if method != "auto" and method not in COST_ORDER + ("inverse_depth",):
+        raise ValueError(f"method must be 'auto', 'inverse_depth' or one of {COST_ORDER}, got {method!r}")
+    nan3, nan33 = np.full((N, 3), np.nan), np.full((N, 3, 3), np.nan)
+    finite = np.isfinite(px).all(axis=1)
+    disp = np.where(finite, px[:, 0] - px[:, 2], np.nan)
+    ok = finite & (disp > 0)
+    dsd = np.full(N, np.nan)
+    if ok.any():
+        dsd[ok] = rig.disparity(px[ok]) / rig.sigma_disparity(cov[ok])
+    if not ok.any():
+        reason = np.where(finite, "undefined (disparity <= 0)", "undefined (non-finite pixels)").astype(object)
+        return TriangulationResult(nan3, nan3.copy(), nan33, reason, np.zeros(N, bool), dsd, nan3.copy(), nan33.copy(),
+                                   ok, "none (no valid point)")
     if thresholds is None:
-        sig = float(np.median(np.sqrt(0.5 * (cov[:, 0, 0] + cov[:, 2, 2]))))
-        corr = float(np.median(cov[:, 0, 2] / np.sqrt(cov[:, 0, 0] * cov[:, 2, 2])))
+        c = cov[ok]
+        sig = float(np.median(np.sqrt(0.5 * (c[:, 0, 0] + c[:, 2, 2]))))
+        corr = float(np.median(c[:, 0, 2] / np.sqrt(c[:, 0, 0] * c[:, 2, 2])))
         thr, source = _quick_thresholds(rig.focal_px, rig.baseline_m, round(sig, 6), round(corr, 6))
     elif isinstance(thresholds, pd.DataFrame):
         thr, source = thresholds, "the regime table given"
     else:
         thr, source = read_table(thresholds, "regime")[0], f"the pipeline's regime table {thresholds}"
-    trust = {m: trusted_from(thr, m, dsd) for m in COST_ORDER}
+    idx = np.flatnonzero(ok)
+    pv, cv, t = px[ok], cov[ok], dsd[ok]
+    M = idx.size
+    trust = {m: trusted_from(thr, m, t) for m in COST_ORDER}
     if method == "auto":
-        choice = np.full(N, "", dtype=object)
+        choice = np.full(M, "", dtype=object)
         for m in reversed(COST_ORDER):  # the cheapest trusted method wins
             choice[trust[m]] = m
         trusted = choice != ""
         verdict = thr[thr["criterion"] == "verdict"].set_index("method")["threshold"]
-        robust = min(COST_ORDER, key=lambda m: verdict[m])
-        choice[~trusted] = robust
+        choice[~trusted] = min(COST_ORDER, key=lambda m: verdict[m])
+    elif method == "inverse_depth":
+        choice, trusted = np.full(M, method, dtype=object), np.ones(M, bool)
     else:
-        choice, trusted = np.full(N, method, dtype=object), trust[method]
+        choice, trusted = np.full(M, method, dtype=object), trust[method]
+    id_mean, id_cov = linearised(rig.inverse_depth, pv, cv, jacobian=rig.inverse_depth_jacobian)
     model = build_model("rectified", rig.focal_px, rig.baseline_m, rig.cx, rig.cy)
-    points, C = np.full((N, 3), np.nan), np.full((N, 3, 3), np.nan)
-    ids = np.arange(N)
+    mean, C = np.full((M, 3), np.nan), np.full((M, 3, 3), np.nan)
+    fell_back = 0
     for m in COST_ORDER:
         rows = np.flatnonzero(choice == m)
         if rows.size:
             fn, func, kw, _ = method_call(model, m)
-            points[rows], C[rows], _, failure = propagate_points(fn, func, px[rows], cov[rows], kw, ids[rows], m, 0)
+            mean[rows], C[rows], _, failure = propagate_points(fn, func, pv[rows], cv[rows], kw, idx[rows], m, 0,
+                                                               warn=False)
             bad = rows[failure != ""]
             if bad.size and m != "linearised":  # undefined there (a sigma point with d <= 0): linearisation
                 fn, func, kw, _ = method_call(model, "linearised")
-                points[bad], C[bad], _, _ = propagate_points(fn, func, px[bad], cov[bad], kw, ids[bad], "linearised", 0)
+                mean[bad], C[bad], _, _ = propagate_points(fn, func, pv[bad], cv[bad], kw, idx[bad], "linearised", 0,
+                                                           warn=False)
                 choice[bad], trusted[bad] = "linearised", trust["linearised"][bad]
-    undefined = ~np.isfinite(points).all(axis=1)
-    choice[undefined], trusted[undefined] = "undefined (disparity <= 0)", False
-    id_mean, id_cov = linearised(rig.inverse_depth, px, cov, jacobian=rig.inverse_depth_jacobian)
-    return TriangulationResult(points, C, choice, trusted, dsd, id_mean, id_cov, source)
+                fell_back += bad.size
+    inv = choice == "inverse_depth"
+    mean[inv], C[inv] = id_mean[inv], id_cov[inv]
+    if fell_back:
+        logging.getLogger("stereo_uq").warning(
+            "triangulate_with_uncertainty: the chosen method is undefined at %d of %d points (a sigma point or "
+            "node with disparity <= 0); linearisation used there", fell_back, N)
+    out_method = np.where(finite, "undefined (disparity <= 0)", "undefined (non-finite pixels)").astype(object)
+    out_method[idx] = choice
+    full = lambda a, shape: (lambda o: (o.__setitem__(idx, a), o)[1])(np.full((N,) + shape, np.nan))  # noqa: E731
+    trusted_all = np.zeros(N, bool)
+    trusted_all[idx] = trusted
+    return TriangulationResult(full(rig.triangulate(pv), (3,)), full(mean, (3,)), full(C, (3, 3)), out_method,
+                               trusted_all, dsd, full(id_mean, (3,)), full(id_cov, (3, 3)), ok, source)
