@@ -90,6 +90,11 @@ scenarios:
     noise_model: {model: empirical}
     samples: 65536
 
+regime_curves:
+  points: 8
+  dense_points: 3
+  samples: 32768
+
 realdata:
   scales: [1, 2]
   max_features: 400

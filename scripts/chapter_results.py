@@ -14,7 +14,7 @@ from stereo_uq.numfmt import latex_escape
 
 
 def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, tables, settings, all_metrics_paths=(),
-         log_path=None, realdata_matches=None, realdata_coverage=None):
+         log_path=None, realdata_matches=None, realdata_coverage=None, curves_path=None):
     """``captions``: figure name -> its LaTeX caption (rendered from workflow/report/NAME.rst by the rule);
     with the real-data tables, the summary gains the paragraph on the real pair."""
     log = setup_logging(log_path)
@@ -47,6 +47,15 @@ def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, 
         + "The Monte Carlo depth bias is \\SUQSibleyRatio{} "
         "times Sibley's $Z\\sigma_d^2/d^2$ where $d/\\sigma_d > 10$."
     )
+    if curves_path:
+        from stereo_uq.chapter import rule_sentence
+        from stereo_uq.curves import lookup_thresholds
+
+        curves, _ = io.read_table(curves_path, "regime_curves")
+        summary += " " + rule_sentence(lookup_thresholds(curves, settings["coverage_min"], settings["hellinger_max"],
+                                                         settings["coverage_level"]),
+                                       ["linearised", "unscented", "cubature", "second_order", "gauss_hermite",
+                                        "inverse_depth"])
     if realdata_matches and realdata_coverage:
         from stereo_uq.realdata import noise_table
         from stereo_uq.realreport import realdata_paragraph
@@ -65,4 +74,4 @@ if "snakemake" in globals():
     p = snakemake.params
     main(snakemake.input.thresholds, list(snakemake.input.metrics), list(snakemake.input.mc), snakemake.output.tex,
          p.figures, dict(p.captions), p.tables, p.settings, list(snakemake.input.all_metrics), snakemake.log[0],
-         snakemake.input.get("realdata_matches"), snakemake.input.get("realdata_coverage"))
+         snakemake.input.get("realdata_matches"), snakemake.input.get("realdata_coverage"), snakemake.input.curves)

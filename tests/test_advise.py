@@ -44,8 +44,8 @@ def test_impossible_inputs_exit_non_zero(capsys, args, needle):
 
 def test_module_entry_point_and_help():
     out = subprocess.run([sys.executable, "-m", "stereo_uq", "advise", "--focal-px", "718.9", "--baseline-m", "0.54",
-                          "--sigma-px", "0.5", "--methods", "unscented", "inverse_depth", "--samples", "65536"],
-                         capture_output=True, text=True, timeout=120)
+                          "--sigma-px", "0.5", "--methods", "unscented", "inverse_depth", "--samples", "65536",
+                          "--verify"], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert "unscented" in out.stdout and "check at each method's limit: all agree" in out.stdout
     assert "estimand: matches with disparity d > 0.25 px" in out.stdout and "95 % ellipsoid" in out.stdout
@@ -86,4 +86,20 @@ def test_the_report_states_the_rule_and_the_whole_range_without_a_zero_tolerance
     k_lo, k_hi = 718.9 * 0.54 / (49.6 * 0.707), 718.9 * 0.54 / (44.3 * 0.707)
     assert f"11.6 [{k_lo:.3g}, {k_hi:.3g}]" in row and "hellinger" in row
     assert "trusted over the whole range tested: to Z = 183 m (d/sigma_d = 3)" in text
-    assert "quick sweep stops at d/sigma_d = 3" in text
+    assert "range tested stops at d/sigma_d = 3" in text
+
+
+def test_the_default_answer_is_looked_up_and_agrees_with_the_sweep():
+    from stereo_uq.advise import looked_up
+
+    quick, _, _ = looked_up(718.9, 0.54, 0.5, ["linearised", "unscented", "inverse_depth"], 0.9, 0.1)
+    swept, _ = advise(718.9, 0.54, 0.5, methods=["linearised", "unscented", "inverse_depth"])
+    q, s_ = quick.set_index("method"), swept.set_index("method")
+    for m in ("linearised", "unscented"):  # the sweep's and the curves' intervals overlap
+        assert q.loc[m, "max_depth_low_m"] <= s_.loc[m, "max_depth_high_m"]
+        assert s_.loc[m, "max_depth_low_m"] <= q.loc[m, "max_depth_high_m"]
+    assert q.loc["inverse_depth", "status"] == s_.loc["inverse_depth", "status"] == "trusted over the whole range"
+    out = subprocess.run([sys.executable, "-m", "stereo_uq", "advise", "--focal-px", "718.9", "--baseline-m", "0.54",
+                          "--sigma-px", "0.5", "--corr-u", "0.3", "--methods", "linearised", "--samples", "65536"],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and "outside the shipped curves (--corr-u 0.3" in out.stdout

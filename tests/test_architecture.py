@@ -18,7 +18,8 @@ LAYERS = {
     "propagation": ["propagate", "methods"],
     "ground truth": ["blockstats", "blocks", "montecarlo", "variance_reduction", "adaptive", "reference", "settings"],
     "evaluation": ["metrics", "diagnostics", "regime", "realnoise"],
-    "pipeline": ["io", "frames", "scenes", "assess", "pipeline", "sweeps", "configcheck", "joblog", "realdata"],
+    "pipeline": ["io", "frames", "scenes", "assess", "pipeline", "sweeps", "curves", "configcheck", "joblog",
+                 "realdata"],
     "reporting": ["labels", "numfmt", "plotting", "tables", "setuptable", "chapter", "illustrate", "realreport"],
     "apps": ["advise", "noisecli", "uncertainty", "__main__"],
 }

@@ -139,7 +139,10 @@ def test_advise_reads_a_kitti_file(tmp_path):
     assert out.returncode == 0, out.stderr
     first = out.stdout.splitlines()[0]
     assert first.startswith("rig read: f = 718.856 px, b = 0.537166 m, cx = 607.193 px") and "calib.txt" in first
-    assert "linearised" in out.stdout and "trusted up to" in out.stdout
+    row = next(line for line in out.stdout.splitlines() if line.strip().startswith("linearised"))
+    fb = 718.856 * 386.1448 / 718.856
+    k, z = float(row.split()[1]), float(row.split()[4])  # method k [lo, hi] Z [lo, hi]
+    assert z == pytest.approx(fb / (k * 0.5 * np.sqrt(2)), rel=5e-3)  # the rule Z = f b / (k sigma_d)
     bad = subprocess.run([sys.executable, "-m", "stereo_uq", "advise", "--calibration", str(p), "--focal-px", "700",
                           "--sigma-px", "0.5"], capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "not both" in bad.stderr
@@ -189,11 +192,15 @@ def test_auto_uses_the_cheapest_trusted_propagator_exactly():
         triangulate_with_uncertainty(px, rig, 0.5, method="magic", thresholds=thr)
 
 
-def test_quick_sweep_thresholds_are_the_default():
+def test_shipped_curves_are_the_default_and_correlated_noise_takes_a_quick_sweep():
     rig = RectifiedStereo(**KITTI)
     px = rig.project(np.array([[0.5, 0.2, 10.0], [0.5, 0.2, 150.0]]))
     r = triangulate_with_uncertainty(px, rig, 0.5)
-    assert "quick sweep" in r.thresholds_source
+    assert "curves shipped" in r.thresholds_source
+    assert r.method[0] == "linearised" and r.trusted[0] and not r.trusted[1]
+    C = pixel_covariance(np.full(2, 0.5), 0.3)
+    r = triangulate_with_uncertainty(px, rig, C)
+    assert "quick sweep" in r.thresholds_source and "outside the shipped curves" in r.thresholds_source
     assert r.method[0] == "linearised" and r.trusted[0] and not r.trusted[1]
 
 

@@ -82,6 +82,7 @@ def _calls(cfg, R, out):
     shards = [f"results/montecarlo/{s}/shard-{k}.parquet" for k in range(cfg["montecarlo"]["shards"])]
     prov = f"results/provenance/config-{io.config_sha256(cfg)[:16]}.json"
     rm, rc = "results/realdata/matches.parquet", "results/realdata/coverage.parquet"
+    rcv = "results/regime/curves.parquet"
     noise_depth = [n for n, sc in cfg["scenarios"].items() if sc["sweep"] == "depth_m" and sc["geometry"] == "rectified"]
     t = {
         "scenes": (lambda m: m.main(s, sc_cfg, cfg["seed"], o(scene), o("logs/s.log")), [scene]),
@@ -164,10 +165,17 @@ def _calls(cfg, R, out):
             dict(focal_px=cfg["rig"]["focal_px"], baseline_m=cfg["rig"]["baseline_m"], sigma_px=cfg["noise"]["sigma_px"],
                  samples=cfg["montecarlo"]["samples"], coverage_level=cfg["metrics"]["coverage_level"],
                  coverage_min=limits["coverage"], kl_max=limits["kl"], hellinger_max=limits["hellinger"],
-                 d_min_px=cfg["estimand"]["d_min_px"]), r(*all_metrics), o("logs/s.log"), rm, rc),
+                 d_min_px=cfg["estimand"]["d_min_px"]), r(*all_metrics), o("logs/s.log"), rm, rc, rcv),
             ["report/chapter3_results.tex"]),
         "chapter": (None, []),  # compiles LaTeX: covered by test_workflow's chapter test
         "realdata_matches": (lambda m: m.main(o(rm), cfg["realdata"], o("logs/s.log")), [rm]),
+        "regime_curves": (lambda m: m.main(o(rcv), cfg["regime_curves"], cfg["seed"], cfg["estimand"]["d_min_px"],
+                                           o("logs/s.log")), [rcv]),
+        "ship_regime_curves": (lambda m: m.main(rcv, o("results/shipped.parquet"), o("logs/s.log")), []),
+        "figure_threshold_vs_limit": (lambda m: m.main(rcv, coverage_min=limits["coverage"],
+                                                       hellinger_max=limits["hellinger"],
+                                                       level=cfg["metrics"]["coverage_level"],
+                                                       **ftargets("threshold_vs_limit")), fig("threshold_vs_limit")),
         "realdata_coverage": (lambda m: m.main(rm, o(rc), cfg["realdata"], cfg["seed"], cfg["metrics"]["coverage_level"],
                                                cfg["methods"]["unscented"], o("logs/s.log")), [rc]),
         "table_realdata_noise": (lambda m: m.main(rm, *map(o, tab("realdata_noise")), _caption("table_realdata_noise", cfg),

@@ -24,7 +24,8 @@ fails when a module imports from a later layer, or when a module is missing from
    :mod:`~stereo_uq.regime` (trust thresholds), :mod:`~stereo_uq.realnoise` (real matching errors).
 6. pipeline: :mod:`~stereo_uq.io` (tables), :mod:`~stereo_uq.frames` (statistics <-> tables),
    :mod:`~stereo_uq.scenes`, :mod:`~stereo_uq.assess` (the metrics stage), :mod:`~stereo_uq.pipeline`
-   (the stages), :mod:`~stereo_uq.sweeps` (in-memory sweeps), :mod:`~stereo_uq.configcheck`,
+   (the stages), :mod:`~stereo_uq.sweeps` (in-memory sweeps), :mod:`~stereo_uq.curves` (the shipped
+   trust curves and their lookup), :mod:`~stereo_uq.configcheck`,
    :mod:`~stereo_uq.joblog`, :mod:`~stereo_uq.realdata` (the real-data stages).
 7. reporting: :mod:`~stereo_uq.labels`, :mod:`~stereo_uq.numfmt`, :mod:`~stereo_uq.plotting`,
    :mod:`~stereo_uq.tables`, :mod:`~stereo_uq.setuptable`, :mod:`~stereo_uq.chapter`, :mod:`~stereo_uq.illustrate`,

@@ -32,7 +32,7 @@ from .sweeps import SWEEP_GROUPS as _GROUPS
 from .sweeps import sweep
 from . import noisecli
 
-__all__ = ["advise", "main", "CRITERIA_HELP"]
+__all__ = ["advise", "looked_up", "lookup_applies", "report_lines", "main", "CRITERIA_HELP"]
 
 CRITERIA_HELP = (
     "A method is trusted at a depth while (1) its 95 % ellipsoid covers at least --coverage-min of the Monte Carlo "
@@ -67,6 +67,40 @@ def _check(row: pd.Series, limits: dict, binding: str | None, status: str) -> tu
             notes.append(f"{crit} {v:.3g} within its limit {lim:g}{pm}")
         ok &= bool(good) and bool(row["method_valid"])
     return ok, "; ".join(notes)
+
+
+def lookup_applies(corr_u: float, level: float, d_min_px: float, sigma_d: float) -> str:
+    """Why the shipped curves cannot answer (an empty string where they can)."""
+    from .regime import CURVE_LEVELS
+
+    if corr_u != 0:
+        return f"--corr-u {corr_u:g}: the curves are for independent uL and uR"
+    if not any(abs(level - v) < 1e-9 for v in CURVE_LEVELS):
+        return f"level {level:g}: the curves hold the levels {list(CURVE_LEVELS)}"
+    if d_min_px / sigma_d > 1:
+        return (f"d_min / sigma_d = {d_min_px / sigma_d:.3g} > 1: the estimand then removes mass near the "
+                "thresholds, and the curves are for d_min well below them")
+    return ""
+
+
+def looked_up(focal_px: float, baseline_m: float, sigma_px: float, methods, coverage_min: float,
+              hellinger_max: float, level: float = 0.95) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
+    """:func:`advise`'s table from the shipped curves (:mod:`stereo_uq.curves`), without a Monte Carlo run:
+    ``(verdict, thresholds, provenance)``; the ``check_*`` columns are empty (``advise --verify`` fills them)."""
+    from .curves import lookup_thresholds, shipped_curves
+
+    curves, prov = shipped_curves()
+    thr = lookup_thresholds(curves[curves["method"].isin(methods)], coverage_min, hellinger_max, level)
+    sd = sigma_disparity_px(sigma_px)
+    fb = focal_px * baseline_m
+    v = thr[thr["criterion"] == "verdict"].set_index("method")
+    out = [{"method": m, "max_depth_m": fb / (v.loc[m, "threshold"] * sd),
+            "max_depth_low_m": fb / (v.loc[m, "threshold_high"] * sd),
+            "max_depth_high_m": fb / (v.loc[m, "threshold_low"] * sd), "d_over_sigma_d_min": v.loc[m, "threshold"],
+            "binding_criterion": v.loc[m, "role"].split(": ", 1)[1], "status": v.loc[m, "status"],
+            "check_coverage": np.nan, "check_hellinger": np.nan, "check_kl_nats": np.nan, "check_consistent": None,
+            "check_note": ""} for m in methods]
+    return pd.DataFrame(out), thr, prov
 
 
 def advise(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float = 0.0, methods=None,
@@ -175,6 +209,9 @@ def main(argv=None) -> int:
                    help="... and Hellinger(exact, method) <= this (default %(default)s)")
     a.add_argument("--kl-max", type=float, default=DEFAULT_LIMITS["kl"],
                    help="limit of the reported KL(MC || method), nats (default %(default)s)")
+    a.add_argument("--verify", action="store_true",
+                   help="run the quick Monte Carlo sweep on this rig and check each boundary independently, instead "
+                        "of looking the answer up in the curves shipped with stereo_uq")
     a.add_argument("--d-min-px", type=float, default=DEFAULT_D_MIN_PX,
                    help=f"the estimand: disparities <= this are outside the matcher's range (default {DEFAULT_D_MIN_PX})")
     noisecli.add_parser(sub)
@@ -204,8 +241,27 @@ def main(argv=None) -> int:
         if args.sigma_from is not None:
             args.sigma_px, what = noisecli.sigma_from(args.sigma_from)
             print(f"sigma_px = {args.sigma_px:.3f} px, {what}", flush=True)
-        df, _ = advise(args.focal_px, args.baseline_m, args.sigma_px, args.corr_u, args.methods, args.samples,
-                       args.coverage_min, args.hellinger_max, args.kl_max, d_min_px=args.d_min_px)
+        for flag, v in (("--focal-px", args.focal_px), ("--baseline-m", args.baseline_m), ("--sigma-px", args.sigma_px)):
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"{flag} must be a finite number > 0, got {v!r}")
+        if not -1 < args.corr_u < 1:
+            raise ValueError(f"--corr-u must lie in (-1, 1), got {args.corr_u!r}")
+        d_min = check_d_min(args.d_min_px, "--d-min-px")
+        why = lookup_applies(args.corr_u, 0.95, d_min, sigma_disparity_px(args.sigma_px, args.corr_u))
+        if args.verify or why:
+            if why and not args.verify:
+                print(f"outside the shipped curves ({why}): a quick Monte Carlo sweep on this rig instead", flush=True)
+            df, _ = advise(args.focal_px, args.baseline_m, args.sigma_px, args.corr_u, args.methods, args.samples,
+                           args.coverage_min, args.hellinger_max, args.kl_max, d_min_px=d_min)
+        else:
+            from .pipeline import METHODS
+
+            methods = list(args.methods or METHODS)
+            unknown = [m for m in methods if m not in METHODS]
+            if unknown:
+                raise ValueError(f"unknown method(s) {unknown}; known: {sorted(METHODS)}")
+            df, _, _ = looked_up(args.focal_px, args.baseline_m, args.sigma_px, methods, args.coverage_min,
+                                 args.hellinger_max)
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -242,11 +298,15 @@ def report_lines(df: pd.DataFrame, focal_px: float, baseline_m: float, sigma_px:
             z = f"{r.max_depth_m:.4g} [{r.max_depth_low_m:.4g}, {r.max_depth_high_m:.4g}]"
             out.append(f"  {r.method:<14} {k:<22} {z:<28} {r.binding_criterion}")
     if (df["status"] == WHOLE_RANGE).any():
-        out.append(f"  (the quick sweep stops at d/sigma_d = {df['d_over_sigma_d_min'].min():.2g}: further out the "
+        out.append(f"  (the range tested stops at d/sigma_d = {df['d_over_sigma_d_min'].min():.2g}: further out the "
                    "estimand d > d_min")
         out.append("   removes a growing share of the samples and every Cartesian method has failed long before)")
     out.append("beyond a method's depth, use the inverse-depth Gaussian of (X/Z, Y/Z, 1/Z): linearised")
     out.append("  propagation into inverse depth, exact for a rectified rig (method inverse_depth)")
+    if df["check_consistent"].isna().all():
+        out.append("looked up in the curves shipped with stereo_uq (no Monte Carlo run); --verify adds an")
+        out.append("  independent Monte Carlo check at each method's limit (about 10 s)")
+        return out
     agree = df["check_consistent"].all()
     out.append("independent Monte Carlo check at each method's limit: " + ("all agree" if agree else "DISAGREES"))
     for r in df.itertuples():

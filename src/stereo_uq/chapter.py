@@ -162,3 +162,27 @@ def results_fragment(macros: dict, figures: list[tuple[str, str]], tables: list[
     for name in tables:
         lines += [f"\\input{{\\SUQReportDir/tables/{name}.tex}}", ""]
     return "\n".join(lines) + "\n"
+
+
+def rule_sentence(thresholds: pd.DataFrame, methods_order=None) -> str:
+    """The chapter's verdict as a rule (LaTeX): ``Z <= f b / (k sigma_d)`` with the ``k`` of each method
+    (the ``verdict`` rows of :func:`stereo_uq.curves.lookup_thresholds`)."""
+    from .labels import METHOD_LABELS
+
+    v = thresholds[thresholds["criterion"] == "verdict"].set_index("method")
+    parts, whole = [], []
+    for m in methods_order or list(v.index):
+        if m not in v.index:
+            continue
+        r = v.loc[m]
+        if r["status"] == WHOLE_RANGE:
+            whole.append(METHOD_LABELS.get(m, m))
+        elif str(r["status"]).startswith(CROSSED):
+            parts.append(f"$k = {number(r['threshold'], 3)[1:-1]}$ for {METHOD_LABELS.get(m, m)}")
+    text = ("The verdict is a rule for any rectified rig: a method is trusted while "
+            "$Z \\leq f b / (k \\, \\sigma_d)$, with " + ", ".join(parts) + " (from the curves of every method "
+            "against $d/\\sigma_d$ on on-axis points, which a lateral or vertical offset and the baseline leave "
+            "exactly unchanged)")
+    if whole:
+        text += "; " + " and ".join(whole) + " is trusted over the whole range"
+    return text + "."

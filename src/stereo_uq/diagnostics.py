@@ -35,7 +35,8 @@ def coverage_se(coverage, n) -> np.ndarray:
 
 @one_blas_thread
 def sample_diagnostics(func, plan: mc.BlockPlan, gaussians: dict, level: float = 0.95,
-                       quantiles=(0.025, 0.5, 0.975), exact=None, d_min_px: float | None = None) -> dict:
+                       quantiles=(0.025, 0.5, 0.975), exact=None, d_min_px: float | None = None,
+                       levels=()) -> dict:
     """Coverage, exact Hellinger distance, depth quantiles and inverse-depth block statistics.
 
     Parameters
@@ -54,12 +55,15 @@ def sample_diagnostics(func, plan: mc.BlockPlan, gaussians: dict, level: float =
     exact : RectifiedStereo, optional
         For a rectified rig: the exact density (:mod:`stereo_uq.density`) gives the
         Hellinger distance of every Gaussian; ``d_min_px`` is then required.
+    levels : sequence of float
+        More ellipsoid levels whose coverage is counted from the same samples (``coverage_at``).
 
     Returns
     -------
     dict with
         ``n`` (N,) accepted samples used; ``n_drawn`` (N,);
         ``coverage``: name -> (N,) fraction inside the ellipsoid;
+        ``coverage_at``: name -> (N, len(levels)) the same for each of ``levels``;
         ``hellinger``, ``hellinger_se``: name -> (N,) (only with ``exact``);
         ``depth_quantiles_m``: (N, len(quantiles));
         ``inverse_depth``: :class:`~stereo_uq.montecarlo.BlockStats` of ``(X/Z, Y/Z, 1/Z)`` per block.
@@ -79,12 +83,14 @@ def sample_diagnostics(func, plan: mc.BlockPlan, gaussians: dict, level: float =
     N, n = mu.shape
     K = plan.blocks.size
     thr = chi2_threshold(level, 3)
+    thr_at = np.array([chi2_threshold(v, 3) for v in levels])
     names = list(gaussians)
     chol = {k: np.linalg.cholesky(np.asarray(g[1], dtype=float)) for k, g in gaussians.items()}
     # log N(y; m, L L^T) = -|L^-1 (y - m)|^2 / 2 - sum log diag L - (3/2) log 2 pi: the solve serves coverage too
     log_norm = {k: -np.log(np.diagonal(c, axis1=-2, axis2=-1)).sum(axis=-1) - 1.5 * np.log(2 * np.pi)
                 for k, c in chol.items()}
     inside = {k: np.zeros(N, np.int64) for k in names}
+    inside_at = {k: np.zeros((N, thr_at.size), np.int64) for k in names}
     sums = {k: np.zeros((N, 2)) for k in names}
     out = {"n": np.zeros(N, np.int64), "n_drawn": np.zeros(N, np.int64),
            "depth_quantiles_m": np.zeros((N, len(quantiles)))}
@@ -115,6 +121,8 @@ def sample_diagnostics(func, plan: mc.BlockPlan, gaussians: dict, level: float =
             w = solve_triangular(chol[name][i], pts - np.asarray(gm[i], dtype=float)[:, None], lower=True)
             maha = np.einsum("ij,ij->j", w, w)
             inside[name][i] += int(np.count_nonzero(maha <= thr))
+            if thr_at.size:
+                inside_at[name][i] += np.count_nonzero(maha[None, :] <= thr_at[:, None], axis=1)
             if exact is not None and c:
                 e = hellinger_terms(log_norm[name][i] - 0.5 * maha, log_p[rep])
                 sums[name][i] += (e.sum(), np.dot(e, e))
@@ -125,6 +133,7 @@ def sample_diagnostics(func, plan: mc.BlockPlan, gaussians: dict, level: float =
                 raise ValueError(f"point {blk.point_id}: fewer than 2 accepted samples for diagnostics")
             out["depth_quantiles_m"][i] = np.quantile(z, quantiles)
     out["coverage"] = {k: inside[k] / out["n"] for k in names}
+    out["coverage_at"] = {k: inside_at[k] / out["n"][:, None] for k in names}
     if exact is not None:
         hs = {k: hellinger_from_sums(out["n"], sums[k][:, 0], sums[k][:, 1]) for k in names}
         out["hellinger"] = {k: v[0] for k, v in hs.items()}

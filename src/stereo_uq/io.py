@@ -26,6 +26,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from .metrics import METRIC_COLUMNS
+from .regime import CURVE_LEVELS, level_column
 
 __all__ = [
     "CorruptTableError",
@@ -48,7 +49,7 @@ __all__ = [
     "load_tables",
 ]
 
-SCHEMA_VERSION = "5"  # 4: every table has a schema; 5: real-data tables (realdata_matches, realdata_coverage)
+SCHEMA_VERSION = "6"  # 4: every table has a schema; 5: real-data tables; 6: regime_curves
 AXES = ("x", "y", "z")
 #: Upper-triangle pairs of a 3x3 covariance, in the stored column order.
 COV_PAIRS = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
@@ -154,6 +155,10 @@ SCHEMAS: dict[str, list[tuple[str, pa.DataType]]] = {
     "realdata_matches": _i(["scale"]) + _f(["x_px", "y_px", "d_measured_px", "d_true_px", "z_true_m", "error_px",
                                             "ncc", "peak_ratio"])
     + _b(["near_occlusion", "accepted"]) + _s(["reason"]),
+    # stereo_uq.curves: coverage at every tabulated level and the exact Hellinger distance against d / sigma_d
+    "regime_curves": _s(["method", "variant"]) + _f(["d_over_sigma_d"]) + _b(["method_valid"]) + _i(["samples"])
+    + _f([c for v in CURVE_LEVELS for c in (level_column(v), level_column(v, True))])
+    + _f(["hellinger_exact", "hellinger_exact_se", "d_min_over_sigma_d"]),
     "realdata_coverage": _s(["method", "sigma_choice"]) + _i(["scale"]) + _f(["sigma_d_px", "coverage", "coverage_se"])
     + _i(["matches"]),
 }

@@ -36,7 +36,7 @@ import numpy as np
 import pandas as pd
 
 __all__ = ["crossing", "trust_thresholds", "regime_table", "CRITERIA", "TRUST_CRITERIA", "INTERVAL_Z", "STATUSES",
-           "CROSSED", "CROSSED_UNDEFINED", "WHOLE_RANGE", "NOWHERE",
+           "CROSSED", "CROSSED_UNDEFINED", "WHOLE_RANGE", "NOWHERE", "CURVE_LEVELS", "level_column",
            "DEFAULT_LIMITS"]
 
 #: criterion -> (metric column, s.e. column, "below"/"above": which side of the limit is a violation, role)
@@ -53,6 +53,15 @@ INTERVAL_Z = 2.0
 #: The status of a threshold: the one home of these strings (compare with the names, never with literals).
 CROSSED, CROSSED_UNDEFINED, WHOLE_RANGE, NOWHERE = STATUSES = (
     "crossed", "crossed (method undefined beyond)", "trusted over the whole range", "not trusted anywhere in the range")
+
+
+#: Ellipsoid levels whose coverage the shipped curves hold (:mod:`stereo_uq.curves`).
+CURVE_LEVELS = (0.5, 0.68, 0.8, 0.9, 0.95, 0.99)
+
+
+def level_column(level: float, se: bool = False) -> str:
+    """``coverage_950`` for level 0.95 (and ``coverage_950_se``): a column of the curves table."""
+    return f"coverage_{int(round(1000 * level)):03d}" + ("_se" if se else "")
 
 
 def crossing(x, y, limit: float, bad: str) -> float:
@@ -106,7 +115,7 @@ def _status(x, y, valid, lim, bad) -> str:
     return CROSSED_UNDEFINED if not valid[first] else CROSSED
 
 
-def trust_thresholds(metrics: pd.DataFrame, limits: dict, z: float = INTERVAL_Z) -> pd.DataFrame:
+def trust_thresholds(metrics: pd.DataFrame, limits: dict, z: float = INTERVAL_Z, criteria=None) -> pd.DataFrame:
     """Threshold d / sigma_d per method and criterion, with its interval, and the combined verdict.
 
     Parameters
@@ -118,6 +127,9 @@ def trust_thresholds(metrics: pd.DataFrame, limits: dict, z: float = INTERVAL_Z)
         ``criterion -> limit`` for every key of :data:`CRITERIA`.
     z : float
         Interval half-width in standard errors.
+    criteria : sequence of str, optional
+        The criteria to evaluate (default every key of :data:`CRITERIA`; the trust criteria are always
+        needed for the verdict).
 
     Returns
     -------
@@ -132,7 +144,8 @@ def trust_thresholds(metrics: pd.DataFrame, limits: dict, z: float = INTERVAL_Z)
         If a metric is missing (NaN) at a point where the method is defined: an
         undefined criterion must never pass as trusted silently.
     """
-    missing = [k for k in CRITERIA if k not in limits]
+    crits = {k: CRITERIA[k] for k in (criteria or CRITERIA)}
+    missing = [k for k in crits if k not in limits]
     if missing:
         raise ValueError(f"limits lack criteria {missing}")
     rows = []
@@ -140,7 +153,7 @@ def trust_thresholds(metrics: pd.DataFrame, limits: dict, z: float = INTERVAL_Z)
         x = g["d_over_sigma_d"].to_numpy()
         valid = g["method_valid"].to_numpy() if "method_valid" in g else np.ones(len(g), bool)
         crit_rows = {}
-        for crit, (col, se, bad, role) in CRITERIA.items():
+        for crit, (col, se, bad, role) in crits.items():
             y, s, lim = g[col].to_numpy(dtype=float), g[se].to_numpy(dtype=float), float(limits[crit])
             if np.any(valid & ~(np.isfinite(y) & np.isfinite(s))):
                 i = int(np.argmax(valid & ~(np.isfinite(y) & np.isfinite(s))))

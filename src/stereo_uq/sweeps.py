@@ -17,11 +17,29 @@ from .regime import regime_table
 from .scenes import build_scene
 from .settings import MonteCarloSettings
 
-__all__ = ["sweep", "estimand_sensitivity", "SWEEP_BLOCK", "SWEEP_GROUPS"]
+__all__ = ["sweep", "sweep_scene", "estimand_sensitivity", "SWEEP_BLOCK", "SWEEP_GROUPS"]
 
 #: Block size and jackknife groups of a sweep's Monte Carlo.
 SWEEP_BLOCK = 8192
 SWEEP_GROUPS = 8
+
+
+def sweep_scene(focal_px: float, baseline_m: float, sigma_px: float, ratios, corr_u: float = 0.0,
+                lateral_m: float = 0.0, height_m: float = 0.0) -> pd.DataFrame:
+    """A scene of points at the given ``d / sigma_d`` (on the optical axis unless offset) on a rig wide
+    enough for every one of them."""
+    sd = sigma_disparity_px(sigma_px, corr_u)
+    depths = depth_at_ratio(focal_px, baseline_m, np.asarray(ratios, dtype=float), sd)
+    half = float(np.ceil(focal_px * baseline_m / depths.min())) + 10.0 + focal_px * abs(lateral_m) / depths.min()
+    tall = 50.0 + focal_px * abs(height_m) / depths.min()
+    config = {
+        "rig": {"focal_px": focal_px, "baseline_m": baseline_m, "cx": half, "cy": tall,
+                "image_width_px": int(2 * half) + 1, "image_height_px": int(2 * tall) + 1},
+        "noise": {"sigma_px": sigma_px, "corr_u": corr_u, "corr_v": 0.0},
+        "defaults": {"depth_m": float(depths[0]), "lateral_m": lateral_m, "height_m": height_m},
+        "scenarios": {"advise": {"sweep": "depth_m", "values": [float(z) for z in depths]}},
+    }
+    return build_scene("advise", config)
 
 
 def sweep(focal_px: float, baseline_m: float, sigma_px: float, ratios, corr_u: float = 0.0, methods=None,
@@ -29,17 +47,7 @@ def sweep(focal_px: float, baseline_m: float, sigma_px: float, ratios, corr_u: f
           unstable_rel_se: float = 0.1) -> pd.DataFrame:
     """The metrics table (:func:`stereo_uq.pipeline.scene_metrics`) of on-axis points at the given d / sigma_d."""
     methods = list(methods or METHODS)
-    sd = sigma_disparity_px(sigma_px, corr_u)
-    depths = depth_at_ratio(focal_px, baseline_m, np.asarray(ratios, dtype=float), sd)
-    half = float(np.ceil(focal_px * baseline_m / depths.min())) + 10.0  # keeps both images wide enough
-    config = {
-        "rig": {"focal_px": focal_px, "baseline_m": baseline_m, "cx": half, "cy": 50.0,
-                "image_width_px": int(2 * half), "image_height_px": 100},
-        "noise": {"sigma_px": sigma_px, "corr_u": corr_u, "corr_v": 0.0},
-        "defaults": {"depth_m": float(depths[0]), "lateral_m": 0.0, "height_m": 0.0},
-        "scenarios": {"advise": {"sweep": "depth_m", "values": [float(z) for z in depths]}},
-    }
-    scene = build_scene("advise", config)
+    scene = sweep_scene(focal_px, baseline_m, sigma_px, ratios, corr_u)
     settings = MonteCarloSettings(seed, samples, SWEEP_BLOCK, SWEEP_GROUPS, d_min_px)
     mc_df, groups_df = mc_merge([mc_shard(scene, settings, 1, 0)], scene, settings, unstable_rel_se)
     prop = [propagate_scene(scene, m, {}) for m in methods]

@@ -8,8 +8,10 @@ coverage of the ellipsoid and the Hellinger distance to the exact distribution) 
 inverse-depth Gaussian, exact for a rectified rig, is returned for every point and is the one to use there.
 
 The thresholds come from a regime table, either the pipeline's own ``results/regime/thresholds.parquet``
-(``thresholds=PATH`` or a DataFrame), or, by default, from a quick sweep on the rig and noise given
-(:func:`stereo_uq.sweeps.sweep`: about 5-10 s, once per rig and noise in a process). A method counts as
+(``thresholds=PATH`` or a DataFrame), or, by default, from the curves shipped with the library
+(:mod:`stereo_uq.curves`: a lookup, for independent uL and uR noise), and where those do not apply
+(correlated noise) from a quick sweep on the rig and noise given (:func:`stereo_uq.sweeps.sweep`: about
+5-10 s, once per rig and noise in a process). A method counts as
 trusted at ``d / sigma_d >= threshold_high``, the cautious end of its threshold's interval; where a
 method was trusted over the whole swept range, down to the smallest ``d / sigma_d`` swept.
 """
@@ -72,6 +74,14 @@ def trusted_from(thresholds: pd.DataFrame, method: str, d_over_sigma_d) -> np.nd
     if r["status"] == NOWHERE:
         return np.zeros(x.shape, bool)
     return x >= r["threshold_high"]
+
+
+@functools.lru_cache(maxsize=1)
+def _shipped_thresholds() -> pd.DataFrame:
+    from .curves import lookup_thresholds, shipped_curves
+    from .regime import DEFAULT_LIMITS
+
+    return lookup_thresholds(shipped_curves()[0], DEFAULT_LIMITS["coverage"], DEFAULT_LIMITS["hellinger"])
 
 
 @functools.lru_cache(maxsize=16)
@@ -208,10 +218,18 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
         return TriangulationResult(nan3, nan3.copy(), nan33, reason, np.zeros(N, bool), dsd, nan3.copy(), nan33.copy(),
                                    ok, "none (no valid point)")
     if thresholds is None:
+        from .advise import lookup_applies
+        from .estimand import DEFAULT_D_MIN_PX
+
         c = cov[ok]
         sig = float(np.median(np.sqrt(0.5 * (c[:, 0, 0] + c[:, 2, 2]))))
         corr = float(np.median(c[:, 0, 2] / np.sqrt(c[:, 0, 0] * c[:, 2, 2])))
-        thr, source = _quick_thresholds(rig.focal_px, rig.baseline_m, round(sig, 6), round(corr, 6))
+        why = lookup_applies(round(corr, 6), 0.95, DEFAULT_D_MIN_PX, float(np.median(rig.sigma_disparity(c))))
+        if not why:
+            thr, source = _shipped_thresholds(), "the curves shipped with stereo_uq (looked up)"
+        else:
+            thr, source = _quick_thresholds(rig.focal_px, rig.baseline_m, round(sig, 6), round(corr, 6))
+            source += f"; outside the shipped curves: {why}"
     elif isinstance(thresholds, pd.DataFrame):
         thr, source = thresholds, "the regime table given"
     else:

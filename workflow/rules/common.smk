@@ -147,7 +147,7 @@ def realdata_targets():
 
 
 def data_targets():
-    return metrics_targets() + [PROVENANCE_CONFIG] + realdata_targets()
+    return metrics_targets() + [PROVENANCE_CONFIG] + realdata_targets() + ["results/regime/curves.parquet"]
 
 
 def metrics_of(*sweeps):
@@ -242,6 +242,15 @@ FIGURES = {
         {"study": expand("results/ut_parameters/{scenario}.parquet", scenario=RECTIFIED_DEPTH)},
         {},
         "6 UT parameters",
+    ),
+    "threshold_vs_limit": (
+        {"curves": "results/regime/curves.parquet"},
+        {
+            "coverage_min": config["metrics"]["trust_coverage_min"],
+            "hellinger_max": config["metrics"]["trust_hellinger_max"],
+            "level": config["metrics"]["coverage_level"],
+        },
+        "5 Regime map",
     ),
     "realdata_errors": ({"matches": "results/realdata/matches.parquet"} if REALDATA else None, {}, "8 Real data"),
     "realdata_locking": ({"matches": "results/realdata/matches.parquet"} if REALDATA else None, {}, "8 Real data"),

@@ -96,3 +96,40 @@ rule estimand_sensitivity:
         level=config["metrics"]["coverage_level"],
     script:
         "../../scripts/estimand_sensitivity.py"
+
+
+rule regime_curves:
+    output:
+        curves="results/regime/curves.parquet",
+    log:
+        "logs/regime_curves.log",
+    benchmark:
+        "results/benchmarks/regime_curves.tsv"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=30,
+    params:
+        curves=canonical(config["regime_curves"]),
+        seed=config["seed"],
+        d_min_px=config["estimand"]["d_min_px"],
+    script:
+        "../../scripts/regime_curves.py"
+
+
+# Not part of `all`: copies the curves into the library (src/stereo_uq/data), where advise and
+# triangulate_with_uncertainty look them up. Run `snakemake --cores 2 ship_regime_curves` on the full config.
+rule ship_regime_curves:
+    input:
+        curves="results/regime/curves.parquet",
+    output:
+        shipped="src/stereo_uq/data/regime_curves.parquet",
+    log:
+        "logs/ship_regime_curves.log",
+    localrule: True
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+    script:
+        "../../scripts/ship_regime_curves.py"

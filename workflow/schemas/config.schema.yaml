@@ -199,6 +199,22 @@ properties:
             outlier_fraction: {type: number, minimum: 0, exclusiveMaximum: 1, description: "As noise.outlier_fraction."}
             outlier_scale: {type: number, minimum: 1, maximum: 1000, description: "As noise.outlier_scale."}
             empirical_scale: {type: integer, minimum: 1, description: "As noise.empirical_scale."}
+  regime_curves:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: "The trust criteria of every method against d/sigma_d on on-axis points (coverage at several ellipsoid levels, the exact Hellinger distance): the table advise and triangulate_with_uncertainty look their answers up in (shipped with the library by the rule ship_regime_curves)."
+    properties:
+      ratio_min: {type: number, exclusiveMinimum: 1, default: 3.0, description: "Smallest d/sigma_d of the curves."}
+      ratio_max: {type: number, exclusiveMinimum: 1, default: 80.0, description: "Largest d/sigma_d of the curves."}
+      points: {type: integer, minimum: 4, maximum: 400, default: 32, description: "Log-spaced points between ratio_min and ratio_max."}
+      dense:
+        type: array
+        items: {type: array, items: {type: number, exclusiveMinimum: 1}, minItems: 2, maxItems: 2}
+        default: [[4.5, 6.5], [9.0, 14.0]]
+        description: "d/sigma_d ranges sampled densely (where the criteria cross their limits)."
+      dense_points: {type: integer, minimum: 0, maximum: 200, default: 12, description: "Extra log-spaced points in each dense range."}
+      samples: {type: integer, minimum: 4096, default: 1048576, description: "Monte Carlo samples per point (the diagnostics' samples)."}
   realdata:
     type: object
     additionalProperties: false

@@ -1,0 +1,19 @@
+"""Rule `ship_regime_curves`: copy the measured curves into the library as its package data, with their
+provenance (the config hash and the curves' settings), for advise and triangulate_with_uncertainty.
+
+Input: results/regime/curves.parquet. Output: src/stereo_uq/data/regime_curves.parquet.
+"""
+
+from stereo_uq import io
+from stereo_uq.joblog import setup_logging
+
+
+def main(curves_path, out_path, log_path=None):
+    log = setup_logging(log_path)
+    df, prov = io.read_table(curves_path, "regime_curves")
+    io.write_table(df, out_path, "regime_curves", dict(prov, shipped_from=str(curves_path)))
+    log.info("shipped %s (%d rows; config %s)", out_path, len(df), prov.get("config_sha256", "?")[:16])
+
+
+if "snakemake" in globals():
+    main(snakemake.input.curves, snakemake.output.shipped, snakemake.log[0])

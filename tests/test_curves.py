@@ -1,0 +1,76 @@
+"""The shipped curves: provenance, agreement with a fresh measurement, the exact invariances they rest on,
+and the lookup."""
+
+import numpy as np
+import pytest
+
+from stereo_uq import curves
+from stereo_uq.regime import CURVE_LEVELS, level_column
+
+
+@pytest.fixture(scope="module")
+def shipped():
+    return curves.shipped_curves()
+
+
+def test_the_shipped_table_carries_its_provenance_and_every_method_and_level(shipped):
+    df, prov = shipped
+    assert len(prov.get("config_sha256", "")) == 64 and prov["curves"]["samples"] >= 2**20
+    assert set(df["method"]) >= {"linearised", "unscented", "cubature", "second_order", "gauss_hermite",
+                                 "inverse_depth"}
+    for v in CURVE_LEVELS:
+        assert level_column(v) in df.columns
+    x = np.sort(df["d_over_sigma_d"].unique())
+    assert x.min() <= 3.01 and x.max() >= 60 and np.sum((x > 9) & (x < 14)) >= 10  # dense near the crossings
+
+
+def test_a_fresh_measurement_agrees_with_the_shipped_curves_within_their_errors(shipped):
+    df, prov = shipped
+    ratios = np.sort(df["d_over_sigma_d"].unique())
+    pick = ratios[[np.argmin(np.abs(ratios - t)) for t in (5.1, 11.5, 30.0)]]
+    fresh = curves.measure_curves(pick, 2**16, seed=prov["seed"] + 17, d_min_px=prov["curves"]["d_min_px"])
+    for col, se in ((level_column(0.95), level_column(0.95, True)), ("hellinger_exact", "hellinger_exact_se")):
+        a = df[df["d_over_sigma_d"].isin(pick)].sort_values(["method", "d_over_sigma_d"])
+        b = fresh.sort_values(["method", "d_over_sigma_d"])
+        ok = a["method_valid"].to_numpy() & b["method_valid"].to_numpy()
+        z = (a[col].to_numpy() - b[col].to_numpy())[ok] / np.hypot(a[se].to_numpy(), b[se].to_numpy())[ok]
+        assert np.all(np.abs(z) < 4.5), (col, z)
+
+
+def test_a_lateral_or_vertical_offset_changes_neither_criterion():
+    """The offset is a linear shear of the output: same samples, same membership, same Hellinger."""
+    from stereo_uq.assess import Gaussians
+    from stereo_uq.blocks import iter_blocks
+    from stereo_uq.diagnostics import sample_diagnostics
+    from stereo_uq.pipeline import propagate_scene
+    from stereo_uq.scenes import rig_groups, scene_inputs
+    from stereo_uq.sweeps import sweep_scene
+
+    out = []
+    for lat, ht in ((0.0, 0.0), (6.0, -2.0)):
+        scene = sweep_scene(718.856, 0.5372, 0.5, [5.0, 11.5], lateral_m=lat, height_m=ht)
+        (_, model), = rig_groups(scene)
+        pids, mu, cov = scene_inputs(scene)
+        g = Gaussians.from_tables([propagate_scene(scene, m, {}) for m in ("linearised", "unscented")])
+        d = sample_diagnostics(model.conditioned(0.25), iter_blocks(mu, cov, 2**15, 3, 2**15, point_ids=pids),
+                               {k: (g.mean[k], g.cov[k], "cartesian") for k in g.keys}, exact=model.rectified,
+                               d_min_px=0.25)
+        out.append(d)
+    for k in out[0]["coverage"]:
+        assert np.abs(out[0]["coverage"][k] - out[1]["coverage"][k]).max() <= 2 / 2**15
+        np.testing.assert_allclose(out[0]["hellinger"][k], out[1]["hellinger"][k], rtol=1e-6, atol=1e-9)
+
+
+def test_lookup_gives_the_sweeps_thresholds_for_any_limits(shipped):
+    df, _ = shipped
+    thr = curves.lookup_thresholds(df, 0.9, 0.1).set_index(["method", "criterion"])
+    k = thr.loc[("linearised", "verdict"), "threshold"]
+    assert 10.5 < k < 12.5 and thr.loc[("inverse_depth", "verdict"), "status"] == "trusted over the whole range"
+    assert thr.loc[("linearised", "coverage"), "threshold"] == pytest.approx(5.115, abs=0.05)
+    # a stricter limit needs a larger d / sigma_d
+    strict = curves.lookup_thresholds(df, 0.94, 0.05).set_index(["method", "criterion"])
+    assert strict.loc[("linearised", "verdict"), "threshold"] > k
+    with pytest.raises(ValueError, match="levels"):
+        curves.lookup_thresholds(df, 0.9, 0.1, level=0.93)
+    with pytest.raises(ValueError, match="coverage_min must lie in"):
+        curves.lookup_thresholds(df, 1.2, 0.1)
