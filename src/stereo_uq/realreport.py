@@ -16,7 +16,7 @@ from .tables import Column
 
 __all__ = ["noise_view", "coverage_view", "realdata_paragraph", "SIGMA_LABELS", "REAL_METHOD_LABELS"]
 
-SIGMA_LABELS = {"robust": "robust sigma (1.4826 MAD)", "std": "plain std",
+SIGMA_LABELS = {"robust": "robust sigma (scaled MAD)", "std": "plain std",
                 "calibrated": "calibrated (held-out 95 % quantile)",
                 "synthetic_gaussian": "control: Gaussian noise of the robust sigma"}
 REAL_METHOD_LABELS = {**METHOD_SHORT, "monte_carlo": "Monte Carlo"}
