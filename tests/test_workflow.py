@@ -324,4 +324,4 @@ def test_noise_model_sweeps_have_what_their_model_allows(ci_run):
         mc = pd.read_parquet(ci_run / f"results/montecarlo/{name}.parquet")
         assert (mc["estimator"] == "plain").all()
     t = pd.read_parquet(ci_run / "results/metrics/depth_student_t.parquet")
-    assert (t.loc[t["method_valid"], "hellinger_exact"] > 0.1).all()  # no Gaussian describes a 3-dof t, whatever its covariance
+    assert (t.loc[t["method_valid"], "hellinger_exact"] > 0.1).all()  # no Gaussian describes a 3-dof t
