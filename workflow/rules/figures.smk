@@ -77,17 +77,20 @@ rule figures:
 
 rule chapter_results:
     input:
+        **(
+            {
+                "realdata_matches": "results/realdata/matches.parquet",
+                "realdata_coverage": "results/realdata/coverage.parquet",
+            }
+            if REALDATA
+            else {}
+        ),
         thresholds="results/regime/thresholds.parquet",
         metrics=regime_inputs(),
         all_metrics=metrics_targets(),
         mc=expand("results/montecarlo/{scenario}.parquet", scenario=RECTIFIED_DEPTH),
         figures=figure_targets(),
         tables=table_targets(),
-        **(
-            {"realdata_matches": "results/realdata/matches.parquet", "realdata_coverage": "results/realdata/coverage.parquet"}
-            if REALDATA
-            else {}
-        ),
     output:
         tex="report/chapter3_results.tex",
     log:
