@@ -222,3 +222,91 @@ def test_config_calibration(tmp_path):
         apply_calibration({"rig": {"calibration": str(p), "baseline_m": 0.5}})
     with pytest.raises(ValueError, match="rig.calibration: .*key P1 is missing"):
         apply_calibration({"rig": {"calibration": str(_write(tmp_path, "b.txt", KITTI_00.replace("P1:", "X1:")))}})
+
+
+ROS_P_LEFT = [1400.0, 0, 640.5, 0, 0, 1400.0, 360.25, 0, 0, 0, 1, 0]
+ROS_P_RIGHT = [1400.0, 0, 640.5, -168.0, 0, 1400.0, 360.25, 0, 0, 0, 1, 0]
+
+
+@pytest.mark.parametrize("data,needle", [
+    (None, r"right.yaml: projection_matrix.data must be a list of 12 numbers, got None"),
+    ([[1400.0, 0, 640.5, -168.0]] * 3, r"right.yaml: projection_matrix.data holds a value that is not a number"),
+    ([], r"right.yaml: projection_matrix.data has 0 numbers, expected 12"),
+    (ROS_P_RIGHT[:3] + [float("nan")] + ROS_P_RIGHT[4:], r"projection_matrix \(right\) holds a value that is not finite"),
+])
+def test_bad_ros_data_is_a_one_line_error_naming_file_and_key(tmp_path, data, needle):
+    left = _write(tmp_path, "left.yaml", _ros(ROS_P_LEFT, "left"))
+    right = _write(tmp_path, "right.yaml", _ros(data, "right"))
+    with pytest.raises(ValueError, match=needle):
+        read_calibration([left, right])
+
+
+def test_files_that_are_not_calibrations_say_so(tmp_path, capsys):
+    from stereo_uq.advise import main
+
+    bad = tmp_path / "calib.txt"
+    bad.write_bytes(b"P0: \xff\xfe 1 2 3\n")
+    with pytest.raises(ValueError, match=r"calib.txt: not a text file \(byte 4 is not UTF-8\)"):
+        read_calibration(bad)
+    with pytest.raises(ValueError, match="a directory, not a calibration file"):
+        read_calibration(tmp_path)
+    assert main(["advise", "--calibration", str(bad), "--sigma-px", "0.5"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "calib.txt" in err and "Traceback" not in err
+    nan = _write(tmp_path, "nan.txt", KITTI_00.replace("-3.861448000000e+02", "nan"))
+    with pytest.raises(ValueError, match=r"nan.txt: P1 holds a value that is not finite"):
+        read_calibration(nan)
+
+
+@pytest.mark.parametrize("edit,needle", [
+    (lambda t: t.replace("7.188560000000e+02", "7.0e+300"), r"focal length P\[0, 0\] = 7e\+300 px; accepted: 1 to 1e\+06"),
+    (lambda t: t.replace("-3.861448000000e+02", "-3.6e+305"), r"baseline b = .* m; accepted: 0.0001 to 10000 m"),
+])
+def test_absurd_magnitudes_are_refused_with_the_accepted_range(tmp_path, edit, needle):
+    with pytest.raises(ValueError, match=needle):
+        read_calibration(_write(tmp_path, "calib.txt", edit(KITTI_00)))
+
+
+def test_vertical_stereo_is_named_and_a_disparity_offset_is_kept(tmp_path):
+    left = _write(tmp_path, "left.yaml", _ros(ROS_P_LEFT, "left"))
+    vertical = _write(tmp_path, "up.yaml", _ros([1400.0, 0, 640.5, 0, 0, 1400.0, 360.25, -168.0, 0, 0, 1, 0], "up"))
+    with pytest.raises(ValueError, match="a vertical stereo pair, which is not supported"):
+        read_calibration([left, vertical])
+    # stereoRectify without CALIB_ZERO_DISPARITY: the right principal point sits doffs further right
+    shifted = _write(tmp_path, "right.yaml", _ros([1400.0, 0, 660.5, -168.0, 0, 1400.0, 360.25, 0, 0, 0, 1, 0], "right"))
+    r = read_calibration([left, shifted])
+    assert r.doffs_px == pytest.approx(20.0) and r.stereo.baseline_m == pytest.approx(0.12)
+    assert "doffs = 20 px" in r.describe()
+    X = np.array([[0.3, -0.2, 15.0]])
+    measured = r.stereo.project(X)
+    measured[0, 2] += r.doffs_px  # where the right camera sees it
+    np.testing.assert_allclose(r.stereo.triangulate(r.rig_pixels(measured)), X, rtol=1e-12)
+
+
+def test_opencv_nan_in_an_unused_matrix_is_fine_and_bad_counts_name_the_key(tmp_path):
+    text = """%YAML:1.0
+---
+P1: !!opencv-matrix
+   rows: 3
+   cols: 4
+   dt: d
+   data: [ 1400., 0., 640.5, 0., 0., 1400., 360.25, 0., 0., 0., 1., 0. ]
+P2: !!opencv-matrix
+   rows: 3
+   cols: 4
+   dt: d
+   data: [ 1400., 0., 640.5, -168., 0., 1400., 360.25, 0., 0., 0., 1., 0. ]
+Q: !!opencv-matrix
+   rows: 1
+   cols: 2
+   dt: d
+   data: [ .Nan, .Inf ]
+"""
+    p = _write(tmp_path, "stereo.yaml", text)
+    assert read_calibration(p).stereo.baseline_m == pytest.approx(0.12)
+    short = _write(tmp_path, "short.yaml", text.replace("-168., 0., 1400., 360.25, 0., 0., 0., 1., 0. ]", "-168. ]"))
+    with pytest.raises(ValueError, match=r"short.yaml: P2.data has 4 numbers, expected 12"):
+        read_calibration(short)
+    word = _write(tmp_path, "word.yaml", text.replace("-168.,", "abc,"))
+    with pytest.raises(ValueError, match=r"word.yaml: P2.data holds a value that is not a number"):
+        read_calibration(word)
