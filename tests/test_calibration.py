@@ -218,8 +218,8 @@ def test_config_calibration(tmp_path):
     p = _write(tmp_path, "calib.txt", KITTI_00)
     cfg = apply_calibration({"rig": {"calibration": str(p)}})
     assert cfg["rig"]["focal_px"] == 718.856 and cfg["rig"]["baseline_m"] == pytest.approx(0.537166, abs=1e-6)
-    with pytest.raises(ValueError, match="rig.calibration is given, so rig.baseline_m must not be"):
-        apply_calibration({"rig": {"calibration": str(p), "baseline_m": 0.5}})
+    over = apply_calibration({"rig": {"calibration": str(p), "baseline_m": 0.5, "focal_px": 1000.0}})
+    assert over["rig"]["baseline_m"] == pytest.approx(0.537166, abs=1e-6) and over["rig"]["focal_px"] == 718.856
     with pytest.raises(ValueError, match="rig.calibration: .*key P1 is missing"):
         apply_calibration({"rig": {"calibration": str(_write(tmp_path, "b.txt", KITTI_00.replace("P1:", "X1:")))}})
 

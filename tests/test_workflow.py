@@ -205,10 +205,12 @@ def test_one_setting_override_and_a_calibration_file(tmp_path):
     snakemake(project, "results/scenes/depth.parquet", "--cores", "1", "--configfile", "config/cal.yaml")
     scene = pd.read_parquet(project / "results/scenes/depth.parquet")
     assert (scene["focal_px"] == 718.856).all() and np.allclose(scene["baseline_m"], 386.1448 / 718.856)
-    cfg["rig"]["baseline_m"] = 0.5
-    (project / "config" / "bad.yaml").write_text(yaml.safe_dump(cfg))
-    bad = snakemake(project, "-n", "--configfile", "config/bad.yaml", check=False)
-    assert bad.returncode != 0 and "rig.calibration is given, so rig.baseline_m must not be" in bad.stdout + bad.stderr
+    # over a shipped config, on the command line: the file's values replace focal_px and the rest
+    over = snakemake(project, "-n", "--configfile", "config/ci.yaml", "--config", "rig={calibration: kitti.txt}")
+    assert "replaces rig.focal_px, rig.baseline_m, rig.cx, rig.cy" in over.stderr
+    bad = snakemake(project, "-n", "--configfile", "config/ci.yaml", "--config", "rig={calibration: nope.txt}",
+                    check=False)
+    assert bad.returncode != 0 and "rig.calibration: nope.txt: calibration file does not exist" in bad.stdout + bad.stderr
 
 
 def test_lint_has_no_findings_but_software_deployment(tmp_path):

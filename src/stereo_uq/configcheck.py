@@ -58,20 +58,25 @@ def coerce_by_schema(value, schema: dict, root: dict | None = None):
 
 def apply_calibration(config: dict) -> dict:
     """Fill ``rig.focal_px``, ``baseline_m``, ``cx``, ``cy`` from ``rig.calibration`` (a file, or the left and
-    right ROS files; :func:`stereo_uq.calibration.read_calibration`). Giving both is an error."""
+    right ROS files; :func:`stereo_uq.calibration.read_calibration`). The file's values replace any given in
+    the config (so that ``--config rig='{calibration: FILE}'`` works over the shipped configs); the
+    replacement is reported on stderr."""
+    import sys
+
     from .calibration import read_calibration
 
     rig = config.get("rig") or {}
     if "calibration" not in rig:
         return config
     both = [k for k in _RIG_KEYS if k in rig]
-    if both:
-        raise ValueError(f"rig.calibration is given, so rig.{both[0]} must not be (it comes from the file)")
     try:
         cal = read_calibration(rig["calibration"], tuple(rig.get("calibration_cameras", (0, 1))))
     except ValueError as exc:
         raise ValueError(f"rig.calibration: {exc}") from None
     s = cal.stereo
+    if both:
+        print(f"note: rig.calibration {rig['calibration']} replaces rig.{', rig.'.join(both)} of the config",
+              file=sys.stderr)
     rig.update(focal_px=s.focal_px, baseline_m=s.baseline_m, cx=s.cx, cy=s.cy)
     return config
 
