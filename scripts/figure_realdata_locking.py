@@ -8,6 +8,7 @@ import numpy as np
 
 from stereo_uq import io, plotting
 from stereo_uq.joblog import setup_logging
+from stereo_uq.realnoise import locking_fit
 
 BINS = 8
 
@@ -30,8 +31,7 @@ def main(matches_path, pdf, png, page=None, log_path=None):
         colour = f"C{k}"
         ax.errorbar(centres + 0.01 * (k - 1), mean, yerr=se, color=colour, marker=markers[k % 5], ms=3.5, ls="none",
                     label=f"scale 1/{s} ({e.size} inliers)")
-        A = np.column_stack([np.sin(2 * np.pi * phi), np.cos(2 * np.pi * phi), np.ones_like(phi)])
-        coef, *_ = np.linalg.lstsq(A, e, rcond=None)
+        coef = locking_fit(e, g["d_true_px"].to_numpy())
         t = np.linspace(0, 1, 200)
         ax.plot(t, coef[0] * np.sin(2 * np.pi * t) + coef[1] * np.cos(2 * np.pi * t) + coef[2], color=colour, lw=0.9)
     ax.axhline(0, color="k", lw=0.6)

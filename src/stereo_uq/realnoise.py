@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["error_statistics", "robust_sigma", "locking_amplitude", "near_occlusion", "depth_interval_coverage",
+__all__ = ["error_statistics", "robust_sigma", "locking_amplitude", "locking_fit", "near_occlusion", "depth_interval_coverage",
            "calibrated_sigma_d", "REAL_METHODS", "sigma_px_of"]
 
 #: Methods whose depth intervals :func:`depth_interval_coverage` builds.
@@ -35,16 +35,22 @@ def robust_sigma(e) -> float:
     return float(1.4826 * np.median(np.abs(e - np.median(e))))
 
 
-def locking_amplitude(errors, d_true) -> float:
-    """Amplitude (px) of the first harmonic of the inliers' error in the fractional true disparity."""
+def locking_fit(errors, d_true, inlier_px: float = 1.0) -> np.ndarray:
+    """``(a, b, c)`` of the least-squares ``e = a sin(2 pi phi) + b cos(2 pi phi) + c`` over the inliers
+    (``|e| <= inlier_px``), ``phi`` the fractional part of the true disparity; NaN with fewer than 8."""
     e, d = np.asarray(errors, dtype=float), np.asarray(d_true, dtype=float)
-    inl = np.abs(e) <= 1.0
+    inl = np.abs(e) <= inlier_px
     if inl.sum() < 8:
-        return float("nan")
+        return np.full(3, np.nan)
     phi = 2 * np.pi * (d[inl] - np.floor(d[inl]))
     A = np.column_stack([np.sin(phi), np.cos(phi), np.ones(phi.size)])
-    coef, *_ = np.linalg.lstsq(A, e[inl], rcond=None)
-    return float(np.hypot(coef[0], coef[1]))
+    return np.linalg.lstsq(A, e[inl], rcond=None)[0]
+
+
+def locking_amplitude(errors, d_true) -> float:
+    """Amplitude (px) of the first harmonic of the inliers' error in the fractional true disparity."""
+    a, b, _ = locking_fit(errors, d_true)
+    return float(np.hypot(a, b))
 
 
 def error_statistics(errors, d_true=None) -> dict:
