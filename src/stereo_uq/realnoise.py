@@ -22,7 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["error_statistics", "robust_sigma", "locking_amplitude", "locking_fit", "near_occlusion", "depth_interval_coverage",
+__all__ = ["error_statistics", "robust_sigma", "locking_amplitude", "locking_fit", "near_occlusion",
+           "depth_interval_coverage",
            "calibrated_sigma_d", "REAL_METHODS", "sigma_px_of"]
 
 #: Methods whose depth intervals :func:`depth_interval_coverage` builds.
