@@ -91,6 +91,7 @@ rule chapter_results:
         mc=expand("results/montecarlo/{scenario}.parquet", scenario=RECTIFIED_DEPTH),
         figures=figure_targets(),
         tables=table_targets(),
+        curves="results/regime/curves.parquet",
     output:
         tex="report/chapter3_results.tex",
     log:
