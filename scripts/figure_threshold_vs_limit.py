@@ -32,8 +32,17 @@ def main(curves_path, pdf, png, coverage_min, hellinger_max, level, page=None, l
         ax.axvline(chosen, color="0.4", lw=0.8, ls=":", label="the chapter's limits")
         ax.set_xlabel(xlabel)
         ax.set_yscale("log")
+    from matplotlib.ticker import FixedLocator, NullFormatter, ScalarFormatter
+
     axes[1].set_xscale("log")
-    axes[0].set_ylabel(r"threshold $k$: trusted while $d/\sigma_d \geq k$")
+    axes[1].xaxis.set_major_locator(FixedLocator([0.02, 0.05, 0.1, 0.2, 0.3]))
+    axes[1].xaxis.set_minor_formatter(NullFormatter())
+    for ax in axes:
+        ax.yaxis.set_major_locator(FixedLocator([3, 4, 6, 10, 20, 40, 60]))
+        ax.yaxis.set_minor_formatter(NullFormatter())
+        ax.yaxis.set_major_formatter(ScalarFormatter())
+    axes[1].xaxis.set_major_formatter(ScalarFormatter())
+    axes[0].set_ylabel(r"threshold $k$ of $d/\sigma_d$")
     plotting.legend_below(fig, ncol=4)
     plotting.save_figure(fig, pdf, png)
     log.info("wrote %s and %s", pdf, png)
