@@ -103,3 +103,10 @@ def test_the_default_answer_is_looked_up_and_agrees_with_the_sweep():
                           "--sigma-px", "0.5", "--corr-u", "0.3", "--methods", "linearised", "--samples", "65536"],
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 0 and "outside the shipped curves (--corr-u 0.3" in out.stdout
+
+
+def test_any_tabulated_coverage_level_is_looked_up(capsys):
+    assert main(["advise", "--focal-px", "718.9", "--baseline-m", "0.54", "--sigma-px", "0.5", "--coverage-level",
+                 "0.68", "--coverage-min", "0.6", "--methods", "linearised"]) == 0
+    out = capsys.readouterr().out
+    assert "68 % ellipsoid" in out and "looked up in the curves" in out

@@ -207,6 +207,9 @@ def main(argv=None) -> int:
                    help="trusted while coverage >= this (default %(default)s)")
     a.add_argument("--hellinger-max", type=probability("--hellinger-max"), default=DEFAULT_LIMITS["hellinger"],
                    help="... and Hellinger(exact, method) <= this (default %(default)s)")
+    a.add_argument("--coverage-level", type=probability("--coverage-level"), default=0.95,
+                   help="probability of the ellipsoid whose coverage is tested (default %(default)s; the shipped "
+                        "curves hold 0.5, 0.68, 0.8, 0.9, 0.95 and 0.99)")
     a.add_argument("--kl-max", type=float, default=DEFAULT_LIMITS["kl"],
                    help="limit of the reported KL(MC || method), nats (default %(default)s)")
     a.add_argument("--verify", action="store_true",
@@ -247,12 +250,12 @@ def main(argv=None) -> int:
         if not -1 < args.corr_u < 1:
             raise ValueError(f"--corr-u must lie in (-1, 1), got {args.corr_u!r}")
         d_min = check_d_min(args.d_min_px, "--d-min-px")
-        why = lookup_applies(args.corr_u, 0.95, d_min, sigma_disparity_px(args.sigma_px, args.corr_u))
+        why = lookup_applies(args.corr_u, args.coverage_level, d_min, sigma_disparity_px(args.sigma_px, args.corr_u))
         if args.verify or why:
             if why and not args.verify:
                 print(f"outside the shipped curves ({why}): a quick Monte Carlo sweep on this rig instead", flush=True)
             df, _ = advise(args.focal_px, args.baseline_m, args.sigma_px, args.corr_u, args.methods, args.samples,
-                           args.coverage_min, args.hellinger_max, args.kl_max, d_min_px=d_min)
+                           args.coverage_min, args.hellinger_max, args.kl_max, level=args.coverage_level, d_min_px=d_min)
         else:
             from .pipeline import METHODS
 
@@ -261,13 +264,13 @@ def main(argv=None) -> int:
             if unknown:
                 raise ValueError(f"unknown method(s) {unknown}; known: {sorted(METHODS)}")
             df, _, _ = looked_up(args.focal_px, args.baseline_m, args.sigma_px, methods, args.coverage_min,
-                                 args.hellinger_max)
+                                 args.hellinger_max, args.coverage_level)
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     sd = sigma_disparity_px(args.sigma_px, args.corr_u)
     for line in report_lines(df, args.focal_px, args.baseline_m, args.sigma_px, sd, args.d_min_px,
-                             args.coverage_min, args.hellinger_max):
+                             args.coverage_min, args.hellinger_max, args.coverage_level):
         print(line)
     return 0
 
