@@ -137,9 +137,9 @@ def _pixel_cov(pixel_cov, N: int) -> np.ndarray:
     if c.ndim == 0:
         if not (np.isfinite(c) and c > 0):
             raise ValueError(f"pixel_cov: a pixel sigma must be a finite number > 0 px, got {float(c)!r}")
-        C = np.zeros((N, 4, 4))
-        C[:, np.arange(4), np.arange(4)] = float(c) ** 2
-        return C
+        from .noise import pixel_covariance
+
+        return pixel_covariance(np.full(N, float(c)))  # coordinate-major: the propagators' own layout
     if c.shape == (4, 4):
         c = np.broadcast_to(c, (N, 4, 4)).copy()
     elif c.shape != (N, 4, 4):
@@ -234,8 +234,9 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
         thr, source = thresholds, "the regime table given"
     else:
         thr, source = read_table(thresholds, "regime")[0], f"the pipeline's regime table {thresholds}"
-    idx = np.flatnonzero(ok)
-    pv, cv, t = px[ok], cov[ok], dsd[ok]
+    every = bool(ok.all())  # the common case: no copies of the inputs or the outputs
+    idx = np.arange(N) if every else np.flatnonzero(ok)
+    pv, cv, t = (px, cov, dsd) if every else (px[ok], cov[ok], dsd[ok])
     M = idx.size
     trust = {m: trusted_from(thr, m, t) for m in COST_ORDER}
     if method == "auto":
@@ -272,6 +273,8 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
         logging.getLogger("stereo_uq").warning(
             "triangulate_with_uncertainty: the chosen method is undefined at %d of %d points (a sigma point or "
             "node with disparity <= 0); linearisation used there", fell_back, N)
+    if every:
+        return TriangulationResult(rig.triangulate(pv), mean, C, choice, trusted, dsd, id_mean, id_cov, ok, source)
     out_method = np.where(finite, "undefined (disparity <= 0)", "undefined (non-finite pixels)").astype(object)
     out_method[idx] = choice
     full = lambda a, shape: (lambda o: (o.__setitem__(idx, a), o)[1])(np.full((N,) + shape, np.nan))  # noqa: E731
