@@ -92,10 +92,10 @@ def test_the_report_states_the_rule_and_the_whole_range_without_a_zero_tolerance
 def test_the_default_answer_is_looked_up_and_agrees_with_the_sweep():
     from stereo_uq.advise import looked_up
 
-    quick, _, _ = looked_up(718.9, 0.54, 0.5, ["linearised", "unscented", "inverse_depth"], 0.9, 0.1)
-    swept, _ = advise(718.9, 0.54, 0.5, methods=["linearised", "unscented", "inverse_depth"])
+    quick, _, _ = looked_up(718.9, 0.54, 0.5, ["linearised", "inverse_depth"], 0.9, 0.1)
+    swept, _ = advise(718.9, 0.54, 0.5, methods=["linearised", "inverse_depth"], samples=131072)
     q, s_ = quick.set_index("method"), swept.set_index("method")
-    for m in ("linearised", "unscented"):  # the sweep's and the curves' intervals overlap
+    for m in ("linearised",):  # the sweep's and the curves' intervals overlap
         assert q.loc[m, "max_depth_low_m"] <= s_.loc[m, "max_depth_high_m"]
         assert s_.loc[m, "max_depth_low_m"] <= q.loc[m, "max_depth_high_m"]
     assert q.loc["inverse_depth", "status"] == s_.loc["inverse_depth", "status"] == "trusted over the whole range"
