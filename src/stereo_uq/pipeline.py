@@ -226,7 +226,7 @@ def ut_parameter_study(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.D
     return pd.concat(tables, ignore_index=True)
 
 
-def runtime_benchmark(scene: pd.DataFrame, methods: dict, batch_points: int, repeats: int = 3) -> pd.DataFrame:
+def runtime_benchmark(scene: pd.DataFrame, methods: dict, batch_points: int, repeats: int = 2) -> pd.DataFrame:
     """Microseconds per point of each method, timed on one vectorised call over ``batch_points`` points.
 
     The points are the scene's points where the method is defined, repeated in order to the batch size
