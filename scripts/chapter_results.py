@@ -14,7 +14,8 @@ from stereo_uq.numfmt import latex_escape
 
 
 def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, tables, settings, all_metrics_paths=(),
-         log_path=None, realdata_matches=None, realdata_coverage=None, curves_path=None):
+         log_path=None, realdata_matches=None, realdata_coverage=None, curves_path=None, share_path=None,
+         calibration_study=None):
     """``captions``: figure name -> its LaTeX caption (rendered from workflow/report/NAME.rst by the rule);
     with the real-data tables, the summary gains the paragraph on the real pair."""
     log = setup_logging(log_path)
@@ -56,6 +57,12 @@ def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, 
                                                          settings["coverage_level"]),
                                        ["linearised", "unscented", "cubature", "second_order", "gauss_hermite",
                                         "inverse_depth"])
+    if share_path:
+        from stereo_uq.calibration_uq import share_summary
+        from stereo_uq.chapter import footnote_sentence
+
+        share, _ = io.read_table(share_path, "calibration_share")
+        summary += " " + footnote_sentence(share_summary(share), calibration_study or {})
     if realdata_matches and realdata_coverage:
         from stereo_uq.realdata import noise_table
         from stereo_uq.realreport import realdata_paragraph
@@ -74,4 +81,5 @@ if "snakemake" in globals():
     p = snakemake.params
     main(snakemake.input.thresholds, list(snakemake.input.metrics), list(snakemake.input.mc), snakemake.output.tex,
          p.figures, dict(p.captions), p.tables, p.settings, list(snakemake.input.all_metrics), snakemake.log[0],
-         snakemake.input.get("realdata_matches"), snakemake.input.get("realdata_coverage"), snakemake.input.curves)
+         snakemake.input.get("realdata_matches"), snakemake.input.get("realdata_coverage"), snakemake.input.curves,
+         snakemake.input.share, dict(p.calibration_study))

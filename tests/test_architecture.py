@@ -15,7 +15,7 @@ LAYERS = {
     "core": ["checks", "cholesky", "numdiff", "perf"],
     "geometry and noise": ["camera", "stereo", "twoview", "models", "calibration", "noise", "estimand", "density",
                            "stereodata", "matching"],
-    "propagation": ["propagate", "methods"],
+    "propagation": ["propagate", "methods", "calibration_uq"],
     "ground truth": ["blockstats", "blocks", "montecarlo", "variance_reduction", "adaptive", "reference", "settings"],
     "evaluation": ["metrics", "diagnostics", "regime", "realnoise"],
     "pipeline": ["io", "frames", "scenes", "assess", "pipeline", "sweeps", "curves", "configcheck", "joblog",

@@ -77,12 +77,12 @@ def _calls(cfg, R, out):
     cov_samples = min(cfg["metrics"]["coverage_samples"], cfg["montecarlo"]["samples"])
     sc_cfg = {"scenario": cfg["scenarios"][s], "rig": cfg["rig"], "noise": cfg["noise"], "defaults": cfg["defaults"]}
     figures = [p.stem for p in (R / "report" / "figures").glob("*.png")]
-    tables = ["setup", "runtime", "estimand_sensitivity", "accuracy_summary", "regime_map", "realdata_noise",
-              "realdata_coverage"]
+    tables = ["setup", "runtime", "estimand_sensitivity", "accuracy_summary", "regime_map", "calibration_share",
+              "realdata_noise", "realdata_coverage"]
     shards = [f"results/montecarlo/{s}/shard-{k}.parquet" for k in range(cfg["montecarlo"]["shards"])]
     prov = f"results/provenance/config-{io.config_sha256(cfg)[:16]}.json"
     rm, rc = "results/realdata/matches.parquet", "results/realdata/coverage.parquet"
-    rcv = "results/regime/curves.parquet"
+    rcv, cs = "results/regime/curves.parquet", "results/calibration/share.parquet"
     noise_depth = [n for n, sc in cfg["scenarios"].items() if sc["sweep"] == "depth_m" and sc["geometry"] == "rectified"]
     t = {
         "scenes": (lambda m: m.main(s, sc_cfg, cfg["seed"], o(scene), o("logs/s.log")), [scene]),
@@ -165,10 +165,17 @@ def _calls(cfg, R, out):
             dict(focal_px=cfg["rig"]["focal_px"], baseline_m=cfg["rig"]["baseline_m"], sigma_px=cfg["noise"]["sigma_px"],
                  samples=cfg["montecarlo"]["samples"], coverage_level=cfg["metrics"]["coverage_level"],
                  coverage_min=limits["coverage"], kl_max=limits["kl"], hellinger_max=limits["hellinger"],
-                 d_min_px=cfg["estimand"]["d_min_px"]), r(*all_metrics), o("logs/s.log"), rm, rc, rcv),
+                 d_min_px=cfg["estimand"]["d_min_px"]), r(*all_metrics), o("logs/s.log"), rm, rc, rcv, cs,
+            cfg["calibration_study"]),
             ["report/chapter3_results.tex"]),
         "chapter": (None, []),  # compiles LaTeX: covered by test_workflow's chapter test
         "realdata_matches": (lambda m: m.main(o(rm), cfg["realdata"], o("logs/s.log")), [rm]),
+        "calibration_share": (lambda m: m.main(o(cs), cfg["calibration_study"], {k: cfg["rig"][k] for k in (
+            "focal_px", "baseline_m", "cx", "cy")}, cfg["noise"]["sigma_px"], rm, o("logs/s.log")), [cs]),
+        "table_calibration_share": (lambda m: m.main(cs, *map(o, tab("calibration_share")),
+                                                     _caption("table_calibration_share", cfg), o("logs/s.log")),
+                                    tab("calibration_share")),
+        "figure_calibration_share": (lambda m: m.main(cs, **ftargets("calibration_share")), fig("calibration_share")),
         "regime_curves": (lambda m: m.main(o(rcv), cfg["regime_curves"], cfg["seed"], cfg["estimand"]["d_min_px"],
                                            o("logs/s.log")), [rcv]),
         "ship_regime_curves": (lambda m: m.main(rcv, o("results/shipped.parquet"), o("logs/s.log")), []),

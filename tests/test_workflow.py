@@ -14,9 +14,9 @@ pytestmark = pytest.mark.workflow
 FIGURES = ["linearisation_1d", "unscented_1d", "scene_layout", "ellipses_topview", "bias_vs_depth",
            "covariance_error_vs_depth", "divergence_vs_depth", "coverage_vs_depth", "error_vs_noise",
            "error_vs_baseline", "regime_map", "ut_parameters", "realdata_errors", "realdata_locking", "realdata_matches",
-           "realdata_coverage", "noise_model_coverage", "threshold_vs_limit"]
+           "realdata_coverage", "noise_model_coverage", "threshold_vs_limit", "calibration_share"]
 TABLES = ["setup", "accuracy_summary", "runtime", "regime_map", "estimand_sensitivity", "realdata_noise",
-          "realdata_coverage"]
+          "realdata_coverage", "calibration_share"]
 DATA = ["montecarlo/*.parquet", "propagated/*/*.parquet", "metrics/*.parquet", "scenes/*.parquet"]
 
 

@@ -15,7 +15,8 @@ fails when a module imports from a later layer, or when a module is missing from
    density of a rectified point), :mod:`~stereo_uq.stereodata` (real pairs with ground truth),
    :mod:`~stereo_uq.matching` (a sparse stereo matcher).
 3. propagation: :mod:`~stereo_uq.propagate` (linearisation, UT, ...), :mod:`~stereo_uq.methods`
-   (the pipeline's methods on a measurement model).
+   (the pipeline's methods on a measurement model), :mod:`~stereo_uq.calibration_uq` (calibration
+   uncertainty, linearised).
 4. ground truth: :mod:`~stereo_uq.blockstats`, :mod:`~stereo_uq.blocks` (the seeded block loop),
    :mod:`~stereo_uq.montecarlo` (moments),
    :mod:`~stereo_uq.variance_reduction`, :mod:`~stereo_uq.adaptive`, :mod:`~stereo_uq.reference`

@@ -186,3 +186,28 @@ def rule_sentence(thresholds: pd.DataFrame, methods_order=None) -> str:
     if whole:
         text += "; " + " and ".join(whole) + " is trusted over the whole range"
     return text + "."
+
+
+def footnote_sentence(summary: pd.DataFrame, sigmas: dict) -> str:
+    """The chapter's footnote 1 tested, as a sentence (LaTeX) from the ``calibration_share`` table's rows."""
+    def where(r, lev):
+        side = r[f"side_{lev}pct"]
+        if side == "no depth":
+            return "at no depth of the study"
+        if side == "every depth":
+            return "at every depth of the study"
+        z, t = number(r[f"depth_{lev}pct_m"], 2)[1:-1], number(r[f"d_over_sigma_d_{lev}pct"], 3)[1:-1]
+        return f"{'below' if side == 'below' else 'beyond'} {z}~m ($d/\\sigma_d = {t}$)"
+
+    rows = {r["sigma_choice"]: r for _, r in summary.iterrows()}
+    cal = (f"$\\sigma_f = {sigmas['sigma_focal_px']:g}$~px, $\\sigma_b = {1000 * sigmas['sigma_baseline_m']:g}$~mm, "
+           f"$\\sigma_{{c}} = {sigmas['sigma_cx_px']:g}$~px and a relative yaw of ${sigmas['sigma_yaw_deg']:g}^\\circ$")
+    parts = []
+    for key, what in (("configured", "the assumed pixel noise"), ("matcher", "a sub-pixel matcher's")):
+        if key in rows:
+            r = rows[key]
+            parts.append(f"with {what} ($\\sigma = {number(r['sigma_px'], 3)[1:-1]}$~px) calibration causes more than "
+                         f"10~\\% of $\\mathrm{{var}}(Z)$ {where(r, 10)} and more than half {where(r, 50)}")
+    return (f"Chapter footnote~1 assumes exact camera parameters. With calibration uncertainties of {cal} "
+            "(assumed; linearised), " + "; ".join(parts) + ": the assumption holds for a coarse matcher at range, "
+            "not for a sub-pixel matcher close to the rig, where focal length and baseline dominate.")

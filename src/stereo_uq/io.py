@@ -49,7 +49,7 @@ __all__ = [
     "load_tables",
 ]
 
-SCHEMA_VERSION = "6"  # 4: every table has a schema; 5: real-data tables; 6: regime_curves
+SCHEMA_VERSION = "7"  # 4: every table has a schema; 5: real-data tables; 6: regime_curves; 7: calibration_share
 AXES = ("x", "y", "z")
 #: Upper-triangle pairs of a 3x3 covariance, in the stored column order.
 COV_PAIRS = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
@@ -159,6 +159,9 @@ SCHEMAS: dict[str, list[tuple[str, pa.DataType]]] = {
     "regime_curves": _s(["method", "variant"]) + _f(["d_over_sigma_d"]) + _b(["method_valid"]) + _i(["samples"])
     + _f([c for v in CURVE_LEVELS for c in (level_column(v), level_column(v, True))])
     + _f(["hellinger_exact", "hellinger_exact_se", "d_min_over_sigma_d"]),
+    # stereo_uq.calibration_uq.share_sweep: per sigma choice and depth, the shares of var(Z)
+    "calibration_share": _s(["sigma_choice"]) + _f(["sigma_px", "depth_m", "d_over_sigma_d", "var_z_m2", "pixels",
+                                                    "focal", "baseline", "cx", "cy", "yaw", "pitch", "calibration"]),
     "realdata_coverage": _s(["method", "sigma_choice"]) + _i(["scale"]) + _f(["sigma_d_px", "coverage", "coverage_se"])
     + _i(["matches"]),
 }

@@ -96,6 +96,19 @@ def setup_table(config: dict) -> pd.DataFrame:
         ("metrics", "reported: max KL(MC || method)", kl_max, "nats",
          "moment criterion on the declared estimand; reported, not used for trust"),
     ]
+    cs = config.get("calibration_study", {})
+    if cs:
+        rows += [
+            ("calibration", "focal length, principal point (1 sigma)",
+             f"{cs.get('sigma_focal_px', 0.5):g}, {cs.get('sigma_cx_px', 0.5):g}, {cs.get('sigma_cy_px', 0.5):g}",
+             "px", "of the order of the parameter standard deviations a stereo calibration (e.g. OpenCV "
+             "stereoCalibrate's stdDeviations) reports for a well-observed rig; linearised study only"),
+            ("calibration", "baseline (1 sigma)", cs.get("sigma_baseline_m", 0.0005), "m",
+             "a fraction of a millimetre, as calibration reports for a rigid rig"),
+            ("calibration", "relative yaw, pitch (1 sigma)",
+             f"{cs.get('sigma_yaw_deg', 0.005):g}, {cs.get('sigma_pitch_deg', 0.005):g}", "deg",
+             "what is left after rectification; yaw is a disparity offset of about f tan(psi)"),
+        ]
     rd = config.get("realdata", {})
     if rd.get("enabled", True):
         rows += [

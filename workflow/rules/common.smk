@@ -147,7 +147,12 @@ def realdata_targets():
 
 
 def data_targets():
-    return metrics_targets() + [PROVENANCE_CONFIG] + realdata_targets() + ["results/regime/curves.parquet"]
+    return (
+        metrics_targets()
+        + [PROVENANCE_CONFIG]
+        + realdata_targets()
+        + ["results/regime/curves.parquet", "results/calibration/share.parquet"]
+    )
 
 
 def metrics_of(*sweeps):
@@ -252,6 +257,7 @@ FIGURES = {
         },
         "5 Regime map",
     ),
+    "calibration_share": ({"share": "results/calibration/share.parquet"}, {}, "10 Calibration"),
     "realdata_errors": ({"matches": "results/realdata/matches.parquet"} if REALDATA else None, {}, "8 Real data"),
     "realdata_locking": ({"matches": "results/realdata/matches.parquet"} if REALDATA else None, {}, "8 Real data"),
     "realdata_matches": (
@@ -315,6 +321,7 @@ TABLES = {
         },
     ),
     "regime_map": ({"thresholds": "results/regime/thresholds.parquet"} if RECTIFIED_DEPTH else None, {}),
+    "calibration_share": ({"share": "results/calibration/share.parquet"}, {}),
     "realdata_noise": ({"matches": "results/realdata/matches.parquet"} if REALDATA else None, {}),
     "realdata_coverage": ({"coverage": "results/realdata/coverage.parquet"} if REALDATA else None, {}),
 }

@@ -92,6 +92,7 @@ rule chapter_results:
         figures=figure_targets(),
         tables=table_targets(),
         curves="results/regime/curves.parquet",
+        share="results/calibration/share.parquet",
     output:
         tex="report/chapter3_results.tex",
     log:
@@ -107,6 +108,7 @@ rule chapter_results:
         figures=list(FIGURES),
         captions={n: caption_of(n)["tex"] for n in FIGURES},
         tables=table_names(),
+        calibration_study=canonical(config["calibration_study"]),
         settings=canonical(
             dict(
                 focal_px=config["rig"]["focal_px"],

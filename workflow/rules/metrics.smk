@@ -133,3 +133,25 @@ rule ship_regime_curves:
         runtime=5,
     script:
         "../../scripts/ship_regime_curves.py"
+
+
+rule calibration_share:
+    input:
+        **({"matches": "results/realdata/matches.parquet"} if REALDATA else {}),
+    output:
+        share="results/calibration/share.parquet",
+    log:
+        "logs/calibration_share.log",
+    benchmark:
+        "results/benchmarks/calibration_share.tsv"
+    localrule: True
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+    params:
+        study=canonical(config["calibration_study"]),
+        rig=canonical({k: config["rig"][k] for k in ("focal_px", "baseline_m", "cx", "cy")}),
+        sigma_px=config["noise"]["sigma_px"],
+    script:
+        "../../scripts/calibration_share.py"

@@ -215,6 +215,22 @@ properties:
         description: "d/sigma_d ranges sampled densely (where the criteria cross their limits)."
       dense_points: {type: integer, minimum: 0, maximum: 200, default: 12, description: "Extra log-spaced points in each dense range."}
       samples: {type: integer, minimum: 4096, default: 1048576, description: "Monte Carlo samples per point (the diagnostics' samples)."}
+  calibration_study:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: "The chapter's footnote 1 tested, linearised: the share of var(Z) that the uncertainty of the rectified rig's parameters causes beside the pixel noise, against depth (on-axis points). ASSUMPTIONS: one-sigma uncertainties of the order a stereo calibration reports. The Monte Carlo does not draw these parameters."
+    properties:
+      sigma_focal_px: {type: number, minimum: 0, default: 0.5, description: "One-sigma uncertainty of the focal length, pixels."}
+      sigma_baseline_m: {type: number, minimum: 0, default: 0.0005, description: "One-sigma uncertainty of the baseline, metres."}
+      sigma_cx_px: {type: number, minimum: 0, default: 0.5, description: "One-sigma uncertainty of the principal point cx, pixels."}
+      sigma_cy_px: {type: number, minimum: 0, default: 0.5, description: "One-sigma uncertainty of the principal point cy, pixels."}
+      sigma_yaw_deg: {type: number, minimum: 0, default: 0.005, description: "One-sigma relative yaw of the right camera left after rectification, degrees (a disparity offset of about f tan(psi))."}
+      sigma_pitch_deg: {type: number, minimum: 0, default: 0.005, description: "One-sigma relative pitch (vertical misalignment), degrees: it moves Y, not Z."}
+      matcher_sigma_px: {type: number, exclusiveMinimum: 0, default: 0.15, description: "Pixel sigma of a sub-pixel matcher, used where the real-data rules are off (otherwise their robust sigma / sqrt(2))."}
+      depth_min_m: {type: number, exclusiveMinimum: 0, default: 1.0, description: "Nearest depth of the study, metres."}
+      depth_max_m: {type: number, exclusiveMinimum: 0, default: 200.0, description: "Farthest depth of the study, metres."}
+      points: {type: integer, minimum: 4, maximum: 1000, default: 60, description: "Log-spaced depths."}
   realdata:
     type: object
     additionalProperties: false

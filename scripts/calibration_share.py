@@ -1,0 +1,37 @@
+"""Rule `calibration_share`: the share of var(Z) due to each calibration parameter against depth, for the
+configured pixel noise and for a sub-pixel matcher's sigma (linearised; stereo_uq.calibration_uq).
+
+Input: results/realdata/matches.parquet where the real-data rules run (the matcher's robust sigma).
+Output: results/calibration/share.parquet (table `calibration_share`).
+"""
+
+import numpy as np
+
+from stereo_uq import io
+from stereo_uq.calibration_uq import PARAMETERS, share_sweep
+from stereo_uq.joblog import setup_logging
+from stereo_uq.stereo import RectifiedStereo
+
+
+def main(out_path, study, rig, sigma_px, matches_path=None, log_path=None, run_config=None):
+    log = setup_logging(log_path)
+    matcher = study["matcher_sigma_px"]
+    if matches_path:
+        from stereo_uq.realdata import accepted_errors
+        from stereo_uq.realnoise import robust_sigma, sigma_px_of
+
+        matches, _ = io.read_table(matches_path, "realdata_matches")
+        matcher = sigma_px_of(robust_sigma(accepted_errors(matches, int(matches["scale"].min()))))
+    rs = RectifiedStereo(rig["focal_px"], rig["baseline_m"], rig["cx"], rig["cy"])
+    depths = np.geomspace(study["depth_min_m"], study["depth_max_m"], study["points"])
+    sigmas = {k: study[k] for _, k, _ in PARAMETERS}
+    df = share_sweep(rs, depths, {"configured": sigma_px, "matcher": matcher}, sigmas)
+    io.write_table(df, out_path, "calibration_share", io.provenance(run_config=run_config, params=dict(
+        study, matcher_sigma_px_used=matcher)))
+    log.info("wrote %s: pixel sigma %.3g px and matcher %.3g px", out_path, sigma_px, matcher)
+
+
+if "snakemake" in globals():
+    p = snakemake.params
+    main(snakemake.output.share, dict(p.study), dict(p.rig), p.sigma_px, snakemake.input.get("matches"),
+         snakemake.log[0], run_config=snakemake.config)
