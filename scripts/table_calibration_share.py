@@ -16,20 +16,21 @@ def _where(r, lev, latex):
     side, z, t = r[f"side_{lev}pct"], r[f"depth_{lev}pct_m"], r[f"d_over_sigma_d_{lev}pct"]
     if side in ("every depth", "no depth"):
         return side
-    return f"Z {'<' if side == 'below' else '>'} {number(z, 3, latex)} m ({number(t, 3, latex)})"
+    if latex:
+        return f"$Z {'<' if side == 'below' else '>'} {number(z, 3)[1:-1]}$ m (${number(t, 3)[1:-1]}$)"
+    return f"Z {'<' if side == 'below' else '>'} {number(z, 3, False)} m ({number(t, 3, False)})"
 
 
 def main(share_path, csv_path, tex_path, html_path, caption, log_path=None):
     log = setup_logging(log_path)
     share, prov = io.read_table(share_path, "calibration_share")
     df = share_summary(share)
-    cols = [Column("Pixel sigma", "pixel sigma",
-                   lambda r, latex: f"{r['sigma_choice']} ({number(r['sigma_px'], 3, latex)} px)", "l")]
-    cols += [Column(f"$Z$ = {z:g} m", f"Z = {z:g} m", lambda r, latex, z=z: number(r[f"share_at_{z:g}m"], 2, latex))
+    cols = [Column("Noise", "noise", lambda r, latex: r["sigma_choice"], "l"),
+            Column(r"$\sigma$ [px]", "sigma [px]", lambda r, latex: number(r["sigma_px"], 3, latex))]
+    cols += [Column(f"{z:g} m", f"Z = {z:g} m", lambda r, latex, z=z: number(r[f"share_at_{z:g}m"], 2, latex))
              for z in DEPTHS]
-    cols += [Column(r"$>10\,\%$ where [$d/\sigma_d$]", "> 10 % where [d/sigma_d]",
-                    lambda r, latex: _where(r, 10, latex), "l"),
-             Column(r"$>50\,\%$ where", "> 50 % where", lambda r, latex: _where(r, 50, latex), "l")]
+    cols += [Column(r"$>10\,\%$ ($d/\sigma_d$)", "> 10 % where (d/sigma_d)", lambda r, latex: _where(r, 10, latex), "l"),
+             Column(r"$>50\,\%$ ($d/\sigma_d$)", "> 50 % where", lambda r, latex: _where(r, 50, latex), "l")]
     write_table_files(df, csv_path, tex_path, html_path, cols, caption["tex"], "tab:stereo-uq-calibration-share", prov,
                       sources=[share_path], caption_html=caption["text"])
     log.info("wrote %s (%d rows)", csv_path, len(df))
