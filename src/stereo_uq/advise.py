@@ -69,6 +69,23 @@ def _check(row: pd.Series, limits: dict, binding: str | None, status: str) -> tu
     return ok, "; ".join(notes)
 
 
+def _checked_inputs(focal_px, baseline_m, sigma_px, corr_u, methods, d_min_px) -> tuple[list, float]:
+    """The rig, noise, methods and estimand of a question, checked with errors naming the flags;
+    ``(methods, d_min_px)``."""
+    from .pipeline import METHODS
+
+    for flag, v in (("--focal-px", focal_px), ("--baseline-m", baseline_m), ("--sigma-px", sigma_px)):
+        if not (np.isfinite(v) and v > 0):
+            raise ValueError(f"{flag} must be a finite number > 0, got {v!r}")
+    if not -1 < corr_u < 1:
+        raise ValueError(f"--corr-u must lie in (-1, 1), got {corr_u!r}")
+    methods = list(methods or METHODS)
+    unknown = [m for m in methods if m not in METHODS]
+    if unknown:
+        raise ValueError(f"unknown method(s) {unknown}; known: {sorted(METHODS)}")
+    return methods, check_d_min(d_min_px, "--d-min-px")
+
+
 def lookup_applies(corr_u: float, level: float, d_min_px: float, sigma_d: float) -> str:
     """Why the shipped curves cannot answer (an empty string where they can)."""
     from .regime import CURVE_LEVELS
@@ -125,18 +142,8 @@ def advise(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float = 
         For impossible inputs (non-positive focal length, baseline, noise or d_min; |corr_u| >= 1;
         unknown method; too few samples).
     """
-    from .pipeline import METHODS
 
-    for flag, v in (("--focal-px", focal_px), ("--baseline-m", baseline_m), ("--sigma-px", sigma_px)):
-        if not (np.isfinite(v) and v > 0):
-            raise ValueError(f"{flag} must be a finite number > 0, got {v!r}")
-    if not -1 < corr_u < 1:
-        raise ValueError(f"--corr-u must lie in (-1, 1), got {corr_u!r}")
-    d_min_px = check_d_min(d_min_px, "--d-min-px")
-    methods = list(methods or METHODS)
-    unknown = [m for m in methods if m not in METHODS]
-    if unknown:
-        raise ValueError(f"unknown method(s) {unknown}; known: {sorted(METHODS)}")
+    methods, d_min_px = _checked_inputs(focal_px, baseline_m, sigma_px, corr_u, methods, d_min_px)
     if samples < _GROUPS * _BLOCK:
         raise ValueError(f"--samples must be at least {_GROUPS * _BLOCK} ({_GROUPS} jackknife groups of {_BLOCK}), "
                          f"got {samples}")
@@ -244,25 +251,15 @@ def main(argv=None) -> int:
         if args.sigma_from is not None:
             args.sigma_px, what = noisecli.sigma_from(args.sigma_from)
             print(f"sigma_px = {args.sigma_px:.3f} px, {what}", flush=True)
-        for flag, v in (("--focal-px", args.focal_px), ("--baseline-m", args.baseline_m), ("--sigma-px", args.sigma_px)):
-            if not (np.isfinite(v) and v > 0):
-                raise ValueError(f"{flag} must be a finite number > 0, got {v!r}")
-        if not -1 < args.corr_u < 1:
-            raise ValueError(f"--corr-u must lie in (-1, 1), got {args.corr_u!r}")
-        d_min = check_d_min(args.d_min_px, "--d-min-px")
+        methods, d_min = _checked_inputs(args.focal_px, args.baseline_m, args.sigma_px, args.corr_u, args.methods,
+                                         args.d_min_px)
         why = lookup_applies(args.corr_u, args.coverage_level, d_min, sigma_disparity_px(args.sigma_px, args.corr_u))
         if args.verify or why:
             if why and not args.verify:
                 print(f"outside the shipped curves ({why}): a quick Monte Carlo sweep on this rig instead", flush=True)
-            df, _ = advise(args.focal_px, args.baseline_m, args.sigma_px, args.corr_u, args.methods, args.samples,
+            df, _ = advise(args.focal_px, args.baseline_m, args.sigma_px, args.corr_u, methods, args.samples,
                            args.coverage_min, args.hellinger_max, args.kl_max, level=args.coverage_level, d_min_px=d_min)
         else:
-            from .pipeline import METHODS
-
-            methods = list(args.methods or METHODS)
-            unknown = [m for m in methods if m not in METHODS]
-            if unknown:
-                raise ValueError(f"unknown method(s) {unknown}; known: {sorted(METHODS)}")
             df, _, _ = looked_up(args.focal_px, args.baseline_m, args.sigma_px, methods, args.coverage_min,
                                  args.hellinger_max, args.coverage_level)
     except ValueError as exc:

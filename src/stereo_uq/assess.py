@@ -53,6 +53,17 @@ class Gaussians:
     def keys(self) -> list:
         return list(self.mean)
 
+    def for_diagnostics(self, rows=slice(None)) -> dict:
+        """``key -> (mean, cov, representation)`` of these rows for :func:`stereo_uq.diagnostics.sample_diagnostics`;
+        where a method is undefined, a placeholder unit Gaussian (its values are discarded afterwards)."""
+        out = {}
+        for k in self.keys:
+            gm, gc = self.mean[k][rows].copy(), self.cov[k][rows].copy()
+            bad = ~self.valid[k][rows]
+            gm[bad], gc[bad] = 0.0, np.eye(3)
+            out[k] = (gm, gc, self.representation[k])
+        return out
+
 
 #: The key of the Gaussian of the Monte Carlo moments among the diagnostics' Gaussians.
 MC_KEY = ("__mc__", "")
@@ -91,12 +102,7 @@ def scene_diagnostics(scene: pd.DataFrame, res: mc.MonteCarloMoments, gauss: Gau
     blocks = settings.first_blocks(coverage_samples)
     key = scenario_seed(settings.seed, name)
     for rows, model in rig_groups(scene):
-        g_rows = {}
-        for k in keys:
-            gm, gc = gauss.mean[k][rows].copy(), gauss.cov[k][rows].copy()
-            bad = ~gauss.valid[k][rows]
-            gm[bad], gc[bad] = 0.0, np.eye(3)
-            g_rows[k] = (gm, gc, gauss.representation[k])
+        g_rows = gauss.for_diagnostics(rows)
         g_rows[MC_KEY] = (res.mean[rows], res.cov[rows], "cartesian")
         # the exact density exists for a rectified rig and an elliptical noise model; quadrature is Gaussian's
         exact = model.rectified if model.geometry == "rectified" and settings.noise.elliptical else None

@@ -113,6 +113,7 @@ def depth_variance_shares(rig: RectifiedStereo, pixels, cov_pixels, sigmas: dict
 def share_sweep(rig: RectifiedStereo, depths_m, sigma_px_by_choice: dict, sigmas: dict) -> pd.DataFrame:
     """Table ``calibration_share``: per sigma choice and depth (on-axis points), the linearised ``var(Z)``
     and the share of the pixel noise and of each parameter; ``calibration`` is the sum of the parameters'."""
+    from .estimand import sigma_disparity_px
     from .noise import pixel_covariance
 
     z = np.asarray(depths_m, dtype=float)
@@ -121,7 +122,7 @@ def share_sweep(rig: RectifiedStereo, depths_m, sigma_px_by_choice: dict, sigmas
     for choice, s in sigma_px_by_choice.items():
         r = depth_variance_shares(rig, x, pixel_covariance(np.full(z.size, float(s))), sigmas)
         df = pd.DataFrame({"sigma_choice": choice, "sigma_px": float(s), "depth_m": z,
-                           "d_over_sigma_d": rig.disparity(x) / (np.sqrt(2) * float(s)), "var_z_m2": r["var_z_m2"],
+                           "d_over_sigma_d": rig.disparity(x) / sigma_disparity_px(float(s)), "var_z_m2": r["var_z_m2"],
                            "pixels": r["pixels"]})
         for name, _, _ in PARAMETERS:
             df[name] = r[name]

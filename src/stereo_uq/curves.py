@@ -63,12 +63,7 @@ def measure_curves(ratios, samples: int, seed: int, methods=None, levels=CURVE_L
     (rows, model), = rig_groups(scene)
     pids, mu, cov = scene_inputs(scene)
     gauss = Gaussians.from_tables([propagate_scene(scene, m, {}) for m in methods])
-    g = {}
-    for k in gauss.keys:
-        gm, gc = gauss.mean[k].copy(), gauss.cov[k].copy()
-        bad = ~gauss.valid[k]
-        gm[bad], gc[bad] = 0.0, np.eye(3)
-        g[k] = (gm, gc, gauss.representation[k])
+    g = gauss.for_diagnostics()
     plan = blocks.iter_blocks(mu, cov, samples, scenario_seed(seed, "regime_curves"), min(block_size, samples),
                               point_ids=pids)
     d = sample_diagnostics(model.conditioned(d_min_px), plan, g, level=0.95, exact=model.rectified,

@@ -145,9 +145,7 @@ class NoiseModel:
 
     def finish(self, rng: np.random.Generator, x: np.ndarray, mean: np.ndarray) -> None:
         """After ``x = mu + L z``: the empirical model sets ``uR = uL - D - e`` (in place)."""
-        if self.model == "empirical":
-            if x.shape[0] != 4:
-                raise ValueError("the empirical noise model draws stereo pixels (uL, vL, uR, vR) only")
+        if self.model == "empirical":  # x is (uL, vL, uR, vR): iter_blocks checks it before drawing
             e = self.errors_px[rng.integers(0, self.errors_px.size, size=x.shape[1])]
             np.subtract(x[0], (mean[0, 0] - mean[2, 0]) + e, out=x[2])
 
@@ -167,6 +165,10 @@ class NoiseModel:
     def kept_probability(self, disparity_px, sigma_d_px, d_min_px: float) -> np.ndarray:
         """``P(d > d_min)`` under this model (the empirical one: the fraction of ``D + e > d_min``)."""
         D = np.asarray(disparity_px, dtype=float)
+        if self.model == "gaussian":
+            from .estimand import kept_probability
+
+            return kept_probability(D, sigma_d_px, d_min_px)
         if self.model == "empirical":
             return np.mean(D[..., None] + self.errors_px > d_min_px, axis=-1)
         return 1.0 - self.disparity_cdf((d_min_px - D) / np.asarray(sigma_d_px, dtype=float))

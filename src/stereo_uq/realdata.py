@@ -23,7 +23,7 @@ import pandas as pd
 
 from .matching import MatcherSettings, detect_features, match_features
 from .realnoise import (REAL_METHODS, calibrated_sigma_d, depth_interval_coverage, error_statistics, near_occlusion,
-                        robust_sigma)
+                        robust_sigma, sigma_px_of)
 from .scenes import scenario_seed
 from .stereo import RectifiedStereo
 from .stereodata import StereoPair, downscale
@@ -103,7 +103,7 @@ def _synthetic_disparity(a: pd.DataFrame, pair: StereoPair, sigma_d: float, seed
 
     x, y, d = a["x_px"].to_numpy(), a["y_px"].to_numpy(), a["d_true_px"].to_numpy()
     pixels = np.column_stack([x, y, x - d, y])
-    plan = iter_blocks(pixels, pixel_covariance(np.full(len(a), sigma_d / np.sqrt(2))), 2, seed, 2)
+    plan = iter_blocks(pixels, pixel_covariance(np.full(len(a), sigma_px_of(sigma_d))), 2, seed, 2)
     return np.array([(lambda s: s[0, 0] - s[2, 0])(b.samples()) for b in plan])
 
 
@@ -149,18 +149,21 @@ def monte_carlo_settings(mc: dict, errors_path=None, empirical_scale: int = 1):
     model's errors are read from ``errors_path`` (the real matches) at ``empirical_scale``."""
     from .settings import MonteCarloSettings
 
-    errors = None
-    if mc.get("noise", {}).get("model") == "empirical":
-        if errors_path is None:
-            raise ValueError("the empirical noise model needs the real matches (results/realdata/matches.parquet)")
-        errors = load_empirical_errors(errors_path, empirical_scale)
-    return MonteCarloSettings.from_dict(mc, errors)
+    values = dict(mc)
+    if "noise" in values:
+        values["noise"] = scene_noise(values["noise"], errors_path, empirical_scale)
+    return MonteCarloSettings.from_dict(values)
 
 
 def scene_noise(spec: dict | None, errors_path=None, empirical_scale: int = 1):
-    """The :class:`~stereo_uq.noise.NoiseModel` of a config noise section (``noise`` or a scenario's)."""
+    """The :class:`~stereo_uq.noise.NoiseModel` of a config noise section (``noise`` or a scenario's); an
+    empirical model's errors are read from ``errors_path`` (the real matches) at ``empirical_scale``."""
     from .noise import noise_model
 
     spec = dict(spec or {})
-    errors = load_empirical_errors(errors_path, empirical_scale) if spec.get("model") == "empirical" else None
+    errors = None
+    if spec.get("model") == "empirical":
+        if errors_path is None:
+            raise ValueError("the empirical noise model needs the real matches (results/realdata/matches.parquet)")
+        errors = load_empirical_errors(errors_path, empirical_scale)
     return noise_model(spec, errors)

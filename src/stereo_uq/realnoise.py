@@ -87,9 +87,11 @@ def near_occlusion(disparity_px: np.ndarray, xs, ys, half: int, jump_px: float =
     return missing | (spread > jump_px)
 
 
-def sigma_px_of(sigma_d_px) -> float:
-    """The isotropic pixel sigma whose disparity sigma is ``sigma_d_px`` (independent uL, uR)."""
-    return float(sigma_d_px) / np.sqrt(2.0)
+def sigma_px_of(sigma_d_px):
+    """The isotropic pixel sigma whose disparity sigma is ``sigma_d_px`` (independent uL, uR): the inverse of
+    :func:`stereo_uq.estimand.sigma_disparity_px`; a float, or an array for an array."""
+    s = np.asarray(sigma_d_px, dtype=float) / np.sqrt(2.0)
+    return float(s) if s.ndim == 0 else s
 
 
 def calibrated_sigma_d(errors, level: float = 0.95) -> float:
@@ -119,7 +121,7 @@ def depth_interval_coverage(x_px, y_px, d_measured_px, z_true_m, rig, doffs_px: 
     d, z_true = np.asarray(d_measured_px, dtype=float), np.asarray(z_true_m, dtype=float)
     M = x.size
     pixels = np.column_stack([x, y, x - d - doffs_px, y])
-    cov = pixel_covariance(np.broadcast_to(np.asarray(sigma_d_px, dtype=float) / np.sqrt(2.0), (M,)))
+    cov = pixel_covariance(np.broadcast_to(sigma_px_of(sigma_d_px), (M,)))
     k = stats.norm.ppf(0.5 + level / 2)
     if method == "linearised":
         m, C = linearised(rig.triangulate, pixels, cov, jacobian=rig.jacobian)

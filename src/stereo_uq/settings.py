@@ -74,15 +74,15 @@ class MonteCarloSettings:
 
     @classmethod
     def from_dict(cls, values: dict, errors_px=None) -> MonteCarloSettings:
-        """From a mapping with the field names (a rule's ``params.mc``); ``noise`` is a config section
-        (:func:`stereo_uq.noise.noise_model`), ``errors_px`` the measured errors of an empirical model.
+        """From a mapping with the field names (a rule's ``params.mc``); ``noise`` is a NoiseModel or a config
+        section (:func:`stereo_uq.noise.noise_model`), ``errors_px`` the measured errors of an empirical model.
         An unknown key is an error naming it."""
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(values) - known)
         if unknown:
             raise ValueError(f"montecarlo settings: unknown key(s) {unknown}; known: {sorted(known)}")
         values = dict(values)
-        if "noise" in values:
+        if "noise" in values and not isinstance(values["noise"], NoiseModel):
             values["noise"] = noise_model(values["noise"], errors_px)
         return cls(**values)
 
