@@ -17,6 +17,7 @@ noise:
   dof: 3.0
   outlier_fraction: 0.1
   outlier_scale: 10.0
+  calibration: {}         # every sigma 0: the chapter's exactly known rig
 
 defaults:
   depth_m: 20.0
@@ -71,6 +72,13 @@ scenarios:
     values: [5.0, 40.0]
     samples: 65536
 
+  depth_calibrated:
+    description: The depth sweep with the rig's parameters drawn for every sample (the ensemble view of calibration uncertainty), at a sub-pixel matcher's sigma.
+    sweep: depth_m
+    values: [4.0, 20.0, 80.0]
+    set: {sigma_px: 0.15}   # ASSUMPTION: a good sub-pixel matcher (realdata_noise measures 0.16-0.2 px)
+    calibration: {sigma_focal_px: 0.5, sigma_baseline_m: 0.0005, sigma_yaw_deg: 0.005}   # ASSUMPTION: as calibration_study
+    samples: 65536
   depth_student_t:
     description: Depth sweep under Student-t noise (CI size).
     sweep: depth_m
@@ -102,3 +110,16 @@ realdata:
 
 report:
   runtime_batch_points: 20000
+
+calibration_study:        # footnote 1 tested. ASSUMPTIONS: one-sigma parameter uncertainties of the order a stereo
+                          # calibration reports (OpenCV's stdDeviationsIntrinsics; repeated calibrations' spread)
+  sigma_focal_px: 0.5
+  sigma_baseline_m: 0.0005
+  sigma_cx_px: 0.5
+  sigma_cy_px: 0.5
+  sigma_yaw_deg: 0.005
+  sigma_pitch_deg: 0.005
+  matcher_sigma_px: 0.15  # used where the real-data rules are off
+  rigs: 24               # per-rig study: rigs drawn, each kept for every point and sample
+  rig_samples: 8192
+  rig_depths_m: [5.0, 20.0, 80.0]

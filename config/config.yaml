@@ -23,6 +23,13 @@ noise:                    # sub-pixel matcher, isotropic Gaussian
   outlier_fraction: 0.1   # ASSUMPTION: ~10 % of real matches are off by more than 1 px (realdata_noise)
   outlier_scale: 10.0     # ASSUMPTION: outliers ten times the inlier sigma
   empirical_scale: 1      # the real pair's errors at scale 1/1 for the empirical model
+  calibration:            # the chapter's footnote 1: an exactly known rig (every sigma 0 reproduces its results)
+    sigma_focal_px: 0.0
+    sigma_baseline_m: 0.0
+    sigma_cx_px: 0.0
+    sigma_cy_px: 0.0
+    sigma_yaw_deg: 0.0
+    sigma_pitch_deg: 0.0
 
 defaults:                 # the point every sweep perturbs
   depth_m: 20.0
@@ -112,6 +119,13 @@ scenarios:
     geometry: verged_rectified
     values: {start: 3.0, stop: 120.0, num: 8, spacing: log}
     samples: 1048576
+  depth_calibrated:
+    description: The depth sweep with the rig's parameters drawn for every sample (the ensemble view of calibration uncertainty), at a sub-pixel matcher's sigma.
+    sweep: depth_m
+    values: {start: 2.0, stop: 160.0, num: 12, spacing: log}
+    set: {sigma_px: 0.15}   # ASSUMPTION: a good sub-pixel matcher (realdata_noise measures 0.16-0.2 px)
+    calibration: {sigma_focal_px: 0.5, sigma_baseline_m: 0.0005, sigma_yaw_deg: 0.005}   # ASSUMPTION: as calibration_study
+    samples: 1048576
   depth_student_t:
     description: The depth sweep under Student-t pixel noise (noise.dof) of scale sigma_px.
     sweep: depth_m
@@ -141,3 +155,16 @@ realdata:                 # the noise model against a real pair (ASSUMPTION: thi
   peak_ratio_max: 0.9
   lr_max_px: 1.0
   mc_samples: 4096
+
+calibration_study:        # footnote 1 tested. ASSUMPTIONS: one-sigma parameter uncertainties of the order a stereo
+                          # calibration reports (OpenCV's stdDeviationsIntrinsics; repeated calibrations' spread)
+  sigma_focal_px: 0.5
+  sigma_baseline_m: 0.0005
+  sigma_cx_px: 0.5
+  sigma_cy_px: 0.5
+  sigma_yaw_deg: 0.005
+  sigma_pitch_deg: 0.005
+  matcher_sigma_px: 0.15  # used where the real-data rules are off
+  rigs: 200               # per-rig study: rigs drawn, each kept for every point and sample
+  rig_samples: 20000
+  rig_depths_m: [2.0, 5.0, 10.0, 20.0, 40.0, 80.0]

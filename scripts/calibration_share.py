@@ -10,18 +10,13 @@ import numpy as np
 from stereo_uq import io
 from stereo_uq.calibration_uq import PARAMETERS, share_sweep
 from stereo_uq.joblog import setup_logging
+from stereo_uq.realdata import matcher_sigma_px
 from stereo_uq.stereo import RectifiedStereo
 
 
 def main(out_path, study, rig, sigma_px, matches_path=None, log_path=None, run_config=None):
     log = setup_logging(log_path)
-    matcher = study["matcher_sigma_px"]
-    if matches_path:
-        from stereo_uq.realdata import accepted_errors
-        from stereo_uq.realnoise import robust_sigma, sigma_px_of
-
-        matches, _ = io.read_table(matches_path, "realdata_matches")
-        matcher = sigma_px_of(robust_sigma(accepted_errors(matches, int(matches["scale"].min()))))
+    matcher = matcher_sigma_px(study["matcher_sigma_px"], matches_path)
     rs = RectifiedStereo(rig["focal_px"], rig["baseline_m"], rig["cx"], rig["cy"])
     depths = np.geomspace(study["depth_min_m"], study["depth_max_m"], study["points"])
     sigmas = {k: study[k] for _, k, _ in PARAMETERS}

@@ -15,7 +15,7 @@ from stereo_uq.numfmt import latex_escape
 
 def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, tables, settings, all_metrics_paths=(),
          log_path=None, realdata_matches=None, realdata_coverage=None, curves_path=None, share_path=None,
-         calibration_study=None):
+         calibration_study=None, rigs_path=None, calibrated_paths=()):
     """``captions``: figure name -> its LaTeX caption (rendered from workflow/report/NAME.rst by the rule);
     with the real-data tables, the summary gains the paragraph on the real pair."""
     log = setup_logging(log_path)
@@ -63,6 +63,13 @@ def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, 
 
         share, _ = io.read_table(share_path, "calibration_share")
         summary += " " + footnote_sentence(share_summary(share), calibration_study or {})
+    if rigs_path:
+        from stereo_uq.chapter import rigs_sentence
+        from stereo_uq.rigstudy import rig_summary
+
+        rigs, _ = io.read_table(rigs_path, "calibration_rigs")
+        ensemble = io.load_tables(list(calibrated_paths), "metrics") if calibrated_paths else None
+        summary += " " + rigs_sentence(rig_summary(rigs), ensemble)
     if realdata_matches and realdata_coverage:
         from stereo_uq.realdata import noise_table
         from stereo_uq.realreport import realdata_paragraph
@@ -82,4 +89,4 @@ if "snakemake" in globals():
     main(snakemake.input.thresholds, list(snakemake.input.metrics), list(snakemake.input.mc), snakemake.output.tex,
          p.figures, dict(p.captions), p.tables, p.settings, list(snakemake.input.all_metrics), snakemake.log[0],
          snakemake.input.get("realdata_matches"), snakemake.input.get("realdata_coverage"), snakemake.input.curves,
-         snakemake.input.share, dict(p.calibration_study))
+         snakemake.input.share, dict(p.calibration_study), snakemake.input.rigs, list(snakemake.input.calibrated))

@@ -20,9 +20,10 @@ def main(scene_path, out_path, shard, shards, mc, fail=False, log_path=None, run
     if fail:
         log.error("testing.fail_shard = %d: shard %d fails on purpose", shard, shard)
         raise RuntimeError(f"testing.fail_shard = {shard}: shard {shard} fails on purpose")
-    log.info("scenario %s shard %d/%d: %d points x %d samples (block %d), estimand d > %g px, %s estimator, %s noise",
-             scene["scenario"].iloc[0], shard, shards, len(scene), settings.samples, settings.block_size,
-             settings.d_min_px, settings.estimator, settings.noise.describe())
+    log.info("scenario %s shard %d/%d: %d points x %d samples (block %d), estimand d > %g px, %s estimator, %s noise, "
+             "calibration uncertainty: %s", scene["scenario"].iloc[0], shard, shards, len(scene), settings.samples,
+             settings.block_size, settings.d_min_px, settings.estimator, settings.noise.describe(),
+             settings.calibration.describe())
     df = mc_shard(scene, settings, shards, shard)
     params = dict(settings.as_dict(), shards=shards, shard=shard)
     io.write_table(df, out_path, shard_table(settings.estimator),

@@ -6,25 +6,33 @@ covariance, seconds per point).
 """
 
 from stereo_uq import io
+from stereo_uq.calibration_uq import CalibrationSigmas
 from stereo_uq.joblog import setup_logging
 from stereo_uq.scenes import scene_inputs
 from stereo_uq.pipeline import propagate_scene
 from stereo_uq.realdata import scene_noise
 
 
-def main(scene_path, out_path, method, method_params, noise=None, errors_path=None, log_path=None, run_config=None):
+def main(scene_path, out_path, method, method_params, noise=None, errors_path=None, log_path=None, run_config=None,
+         calibration=None):
     log = setup_logging(log_path)
     scene, _ = io.read_table(scene_path, "scene")
     model = scene_noise(noise, errors_path, (noise or {}).get("empirical_scale", 1))
     if not model.is_gaussian:
         log.info("pixel noise %s: the propagators get its %s", model.describe(),
                  model.propagation_covariance(scene_inputs(scene)[2][:1])[1])
-    df = propagate_scene(scene, method, dict(method_params), noise=model)
-    prov = io.provenance(run_config=run_config, params={"method": method, **method_params, "noise": model.describe()})
+    cal = CalibrationSigmas.from_mapping(calibration)
+    if cal.any:
+        log.info("calibration uncertainty (%s): %s on the augmented input, n = %d", cal.describe(), method,
+                 4 + len(cal.active))
+    df = propagate_scene(scene, method, dict(method_params), noise=model, calibration=cal)
+    prov = io.provenance(run_config=run_config, params={"method": method, **method_params, "noise": model.describe(),
+                                                        "calibration": cal.as_dict()})
     io.write_table(df, out_path, "propagated", prov)
     log.info("%s on %d points: %.3g us per point", method, len(df), 1e6 * df["seconds_per_point"].mean())
 
 
 if "snakemake" in globals():
     main(snakemake.input.scene, snakemake.output.propagated, snakemake.params.method, snakemake.params.method_params,
-         dict(snakemake.params.noise), snakemake.input.get("errors"), snakemake.log[0], run_config=snakemake.config)
+         dict(snakemake.params.noise), snakemake.input.get("errors"), snakemake.log[0], run_config=snakemake.config,
+         calibration=dict(snakemake.params.calibration))

@@ -14,11 +14,13 @@ import numpy as np
 import pandas as pd
 
 from . import frames, io
+from .calibration_uq import CalibrationSigmas, calibrated
 from . import montecarlo as mc
 from .diagnostics import coverage_se, sample_diagnostics
 from .metrics import CARTESIAN_ONLY, metrics_where_defined
 from .reference import rectified_moments
 from .scenes import rig_groups, scenario_seed, scene_inputs
+from .noise import GAUSSIAN
 from .settings import MonteCarloSettings
 
 __all__ = ["scene_metrics", "scene_diagnostics", "metrics_table", "Gaussians", "SceneDiagnostics", "MC_KEY"]
@@ -84,6 +86,11 @@ class SceneDiagnostics:
     ref_rejected_fraction: np.ndarray
 
 
+def _exact_density(geometry, noise, calibration) -> bool:
+    """Whether :mod:`stereo_uq.density` gives the exact density (and the quadrature the reference moments)."""
+    return geometry == "rectified" and noise.elliptical and not calibration.any
+
+
 def scene_diagnostics(scene: pd.DataFrame, res: mc.MonteCarloMoments, gauss: Gaussians,
                       settings: MonteCarloSettings, coverage_samples: int, level: float,
                       reference: bool = True) -> SceneDiagnostics:
@@ -104,9 +111,11 @@ def scene_diagnostics(scene: pd.DataFrame, res: mc.MonteCarloMoments, gauss: Gau
     for rows, model in rig_groups(scene):
         g_rows = gauss.for_diagnostics(rows)
         g_rows[MC_KEY] = (res.mean[rows], res.cov[rows], "cartesian")
-        # the exact density exists for a rectified rig and an elliptical noise model; quadrature is Gaussian's
-        exact = model.rectified if model.geometry == "rectified" and settings.noise.elliptical else None
-        plan = settings.plan(mu[rows], cov[rows], key, pids[rows], blocks)
+        # the exact density exists for a rectified rig and an elliptical noise model (not for an ensemble of
+        # rigs, whose density is an integral over them); the quadrature reference is the Gaussian's
+        exact = model.rectified if _exact_density(model.geometry, settings.noise, settings.calibration) else None
+        model, mu_r, cov_r = calibrated(model, mu[rows], cov[rows], settings.calibration)
+        plan = settings.plan(mu_r, cov_r, key, pids[rows], blocks)
         d = sample_diagnostics(model.conditioned(settings.d_min_px), plan, g_rows, level=level, exact=exact,
                                d_min_px=settings.d_min_px)
         for k in keys:
@@ -128,13 +137,14 @@ def scene_diagnostics(scene: pd.DataFrame, res: mc.MonteCarloMoments, gauss: Gau
 
 def metrics_table(scene: pd.DataFrame, res: mc.MonteCarloMoments, unstable: np.ndarray, gauss: Gaussians,
                   diag: SceneDiagnostics, level: float, d_min_px: float, reference: bool = True,
-                  noise=None) -> pd.DataFrame:
+                  noise=None, calibration=None) -> pd.DataFrame:
     """The ``metrics`` table: one row per point x ``(method, variant)``, from the Monte Carlo moments
     ``res``, the Gaussians and the diagnostics (column meanings: :func:`scene_metrics`)."""
     name = scene["scenario"].iloc[0]
     N = len(scene)
-    rectified = (scene["geometry"] == "rectified").to_numpy()
-    exact = rectified & (noise is None or noise.elliptical)
+    noise = GAUSSIAN if noise is None else noise
+    calibration = CalibrationSigmas.from_mapping(calibration)
+    exact = np.array([_exact_density(g, noise, calibration) for g in scene["geometry"]], dtype=bool)
     base = scene[["point_id", "sweep", "sweep_value", "geometry", "x_true_m", "z_true_m", "d_over_sigma_d",
                   "sigma_px", "baseline_m", "focal_px"]].reset_index(drop=True)
     # columns that do not depend on the method
@@ -158,7 +168,7 @@ def metrics_table(scene: pd.DataFrame, res: mc.MonteCarloMoments, unstable: np.n
         "depth_q025_m": diag.depth_quantiles_m[:, 0],
         "depth_median_m": diag.depth_quantiles_m[:, 1],
         "depth_q975_m": diag.depth_quantiles_m[:, 2],
-        "ref_available": rectified & reference & (noise is None or noise.is_gaussian),
+        "ref_available": exact & reference & noise.is_gaussian,
         "ref_mean_z_m": diag.ref_mean_z_m,
         "ref_std_z_m": diag.ref_std_z_m,
         "ref_rejected_fraction": diag.ref_rejected_fraction,
@@ -223,7 +233,8 @@ def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFr
     gauss = Gaussians.from_tables(propagated)
     diag = scene_diagnostics(scene, res, gauss, settings, coverage_samples, level, reference)
     unstable = mc_df.sort_values("point_id")["moments_unstable"].to_numpy()
-    return metrics_table(scene, res, unstable, gauss, diag, level, settings.d_min_px, reference, settings.noise)
+    return metrics_table(scene, res, unstable, gauss, diag, level, settings.d_min_px, reference, settings.noise,
+                         settings.calibration)
 
 
 def _stack_moments(parts: list, index: list) -> mc.MonteCarloMoments:

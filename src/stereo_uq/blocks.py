@@ -34,7 +34,7 @@ from .checks import broadcast_mean_cov
 from .cholesky import cholesky
 from .noise import GAUSSIAN, NoiseModel
 
-__all__ = ["seed_tuple", "block_sizes", "block_generator", "input_factors", "sub_block_sizes", "iter_blocks", "Block",
+__all__ = ["seed_tuple", "block_sizes", "block_generator", "rig_draws", "input_factors", "sub_block_sizes", "iter_blocks", "Block",
            "BlockPlan", "shard_blocks", "DEFAULT_BLOCK_SIZE", "SUB_BLOCK", "BATCH"]
 
 DEFAULT_BLOCK_SIZE = 65536
@@ -68,6 +68,18 @@ def block_sizes(n_samples: int, block_size: int) -> np.ndarray:
 def block_generator(seed, point: int, block: int) -> np.random.Generator:
     """The generator of block ``block`` of point ``point`` (see module docstring)."""
     return np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed_tuple(seed) + (int(point), int(block)))))
+
+
+def rig_draws(seed, rigs: int, sigmas: np.ndarray) -> np.ndarray:
+    """Calibration errors of ``rigs`` rigs, each drawn once and shared by every point it triangulates:
+    ``(rigs, p)`` Gaussian draws with standard deviations ``sigmas (p,)``. Rig ``r``'s come from
+    ``block_generator((*seed, r), 0, 0)``, i.e. ``SeedSequence([*seed, r, 0, 0])``; its pixel noise is drawn
+    by :func:`iter_blocks` with seed ``(*seed, r, 1)``, a different stream."""
+    sigmas = np.asarray(sigmas, dtype=float).reshape(-1)
+    if int(rigs) < 1:
+        raise ValueError(f"rigs must be >= 1, got {rigs}")
+    base = seed_tuple(seed)
+    return np.stack([block_generator(base + (r,), 0, 0).standard_normal(sigmas.size) * sigmas for r in range(int(rigs))])
 
 
 def input_factors(cov: np.ndarray) -> np.ndarray:

@@ -211,3 +211,45 @@ def footnote_sentence(summary: pd.DataFrame, sigmas: dict) -> str:
     return (f"Chapter footnote~1 assumes exact camera parameters. With calibration uncertainties of {cal} "
             "(assumed; linearised), " + "; ".join(parts) + ": the assumption holds for a coarse matcher at range, "
             "not for a sub-pixel matcher close to the rig, where focal length and baseline dominate.")
+
+
+def rigs_sentence(summary: pd.DataFrame, ensemble: pd.DataFrame | None = None) -> str:
+    """One rig's systematic error as sentences (LaTeX), from :func:`stereo_uq.rigstudy.rig_summary` rows (the
+    sub-pixel matcher's where present) and, with ``ensemble`` (metrics of the depth sweeps that draw the rig's
+    parameters in the Monte Carlo), the methods' coverage of that ensemble."""
+    choice = "matcher" if "matcher" in set(summary["sigma_choice"]) else summary["sigma_choice"].iloc[0]
+    g = summary[summary["sigma_choice"] == choice].sort_values("depth_m")
+    near, far = g.iloc[0], g.iloc[-1]
+    n = lambda v, k=2: number(v, k)[1:-1]  # noqa: E731
+
+    def at(r):
+        return (f"at {n(r['depth_m'], 3)}~m the median rig's systematic depth error is "
+                f"{n(r['abs_error_over_sigma_median'])}~$\\sigma_Z$ and 5~\\% of rigs exceed "
+                f"{n(r['abs_error_over_sigma_q95'])}~$\\sigma_Z$; the ensemble ellipsoid covers "
+                f"{n(r['coverage_ensemble_mean'])} on average over rigs but "
+                f"{n(r['coverage_ensemble_q05'])}--{n(r['coverage_ensemble_q95'])} for the middle 90~\\% of them, "
+                f"the pixel-noise-only ellipsoid {n(r['coverage_pixel_mean'])} "
+                f"({n(r['coverage_pixel_q05'])}--{n(r['coverage_pixel_q95'])}) and its depth interval "
+                f"{n(r['interval_coverage_pixel_mean'])}")
+
+    text = (f"One rig's calibration error is drawn once and shared by every point it triangulates "
+            f"({int(near['rigs'])} rigs from the same sigmas, "
+            f"{'a sub-pixel matcher' if choice == 'matcher' else 'the assumed pixel noise'} with "
+            f"$\\sigma = {n(near['sigma_px'], 3)}$~px): {at(near)}; {at(far)}. "
+            + ("The pixel-noise-only ellipsoid misses mostly sideways, where the principal-point and pitch errors "
+               "shift $X$ and $Y$ by more than the pixel noise does. "
+               if near["interval_coverage_pixel_mean"] > near["coverage_pixel_mean"] + 0.1 else "")
+            + "An ensemble region is honest on average over rigs and not for a particular one: the calibration "
+            "error is a bias to calibrate away, not noise to average.")
+    if ensemble is not None and len(ensemble):
+        parts = []
+        for method in ("linearised", "unscented", "gauss_hermite"):
+            m = ensemble[(ensemble["method"] == method) & ensemble["method_valid"]]
+            if len(m):
+                parts.append(f"{method.replace('_', '-')} {n(m['coverage'].min())}--{n(m['coverage'].max())}")
+        z = ensemble["z_true_m"]
+        text += (f" With the rig's parameters drawn in the Monte Carlo as well (a new rig for every sample, "
+                 f"$\\sigma = {n(ensemble['sigma_px'].iloc[0], 3)}$~px, {n(z.min(), 3)}--{n(z.max(), 3)}~m), the "
+                 f"methods on the augmented input $(\\text{{pixels}}, \\theta)$ cover the ensemble's samples at "
+                 + ", ".join(parts) + " of the nominal 95~\\%.")
+    return text

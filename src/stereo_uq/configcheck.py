@@ -108,6 +108,15 @@ def check_config(config: dict) -> dict[str, object]:
             if scale not in rd.get("scales", [1, 2, 4]):
                 raise ValueError(f"scenarios.{name}: empirical_scale = {scale} is not one of realdata.scales "
                                  f"{rd.get('scales')}")
+        cal = dict(config["noise"].get("calibration", {}), **sc.get("calibration", {}))
+        if any(v > 0 for v in cal.values()):
+            where = f"scenarios.{name}.calibration" if sc.get("calibration") else "noise.calibration"
+            if sc.get("geometry", "rectified") != "rectified":
+                raise ValueError(f"{where}: calibration uncertainty is modelled for rectified scenarios only; "
+                                 f"scenario {name} has geometry {sc['geometry']!r}")
+            if model != "gaussian":
+                raise ValueError(f"{where}: calibration uncertainty is drawn with Gaussian pixel noise only; "
+                                 f"scenario {name} has noise model {model!r}")
         key = f"scenarios.{name}.samples" if "samples" in sc else "montecarlo.samples"
         K = mc.block_sizes(sc.get("samples", m["samples"]), m["block_size"]).size
         if K < m["groups"]:

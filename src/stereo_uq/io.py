@@ -162,6 +162,10 @@ SCHEMAS: dict[str, list[tuple[str, pa.DataType]]] = {
     # stereo_uq.calibration_uq.share_sweep: per sigma choice and depth, the shares of var(Z)
     "calibration_share": _s(["sigma_choice"]) + _f(["sigma_px", "depth_m", "d_over_sigma_d", "var_z_m2", "pixels",
                                                     "focal", "baseline", "cx", "cy", "yaw", "pitch", "calibration"]),
+    "calibration_rigs": _s(["sigma_choice"]) + _f(["sigma_px"]) + _i(["rig"]) + _f(
+        ["depth_m", "d_over_sigma_d", "systematic_error_m", "sigma_z_pixel_m", "sigma_z_ensemble_m"]) + _i(["samples"])
+    + _f(["coverage_pixel", "coverage_ensemble", "interval_coverage_pixel", "interval_coverage_ensemble", "theta_focal",
+          "theta_baseline", "theta_cx", "theta_cy", "theta_yaw", "theta_pitch", "coverage_level"]),
     "realdata_coverage": _s(["method", "sigma_choice"]) + _i(["scale"]) + _f(["sigma_d_px", "coverage", "coverage_se"])
     + _i(["matches"]),
 }

@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from . import frames, io
+from .calibration_uq import calibrated
 from . import montecarlo as mc
 from .metrics import metrics_where_defined
 from .methods import METHODS, method_call, propagate_points
@@ -40,13 +41,13 @@ def shard_table(estimator: str) -> str:
     return {"plain": "mc_shard", "control_variate": "mc_shard_cv"}[estimator]
 
 
-def effective_estimator(estimator: str, geometry: str, noise_model: str = "gaussian") -> str:
+def effective_estimator(estimator: str, geometry: str, noise_model: str = "gaussian", calibration: bool = False) -> str:
     """The estimator a scenario runs with: ``control_variate`` needs the closed-form ``P(d > d_min)`` of a
-    rectified rig and the moments of Gaussian noise (:mod:`stereo_uq.variance_reduction`); other
-    geometries and noise models use ``plain``."""
+    rectified rig and the moments of Gaussian pixel noise (:mod:`stereo_uq.variance_reduction`); other
+    geometries, noise models and scenarios with calibration uncertainty use ``plain``."""
     if estimator not in vr.ESTIMATORS:
         raise ValueError(f"montecarlo.estimator must be one of {vr.ESTIMATORS}, got {estimator!r}")
-    return estimator if geometry == "rectified" and noise_model == "gaussian" else "plain"
+    return estimator if geometry == "rectified" and noise_model == "gaussian" and not calibration else "plain"
 
 
 def _taylor_inputs(scene: pd.DataFrame, d_min_px: float):
@@ -91,8 +92,9 @@ def mc_shard(scene: pd.DataFrame, settings: MonteCarloSettings, shards: int, sha
 
     key = scenario_seed(settings.seed, name)
     for rows, model in rig_groups(scene):
+        model, mu_r, cov_r = calibrated(model, mu[rows], cov[rows], settings.calibration)
         func = model.conditioned(settings.d_min_px)
-        args = (mu[rows], cov[rows], settings.samples, key, settings.block_size)
+        args = (mu_r, cov_r, settings.samples, key, settings.block_size)
         if settings.estimator == "control_variate":
             st, cv = vr.cv_block_statistics(func, model.jacobian(mu[rows]), model.hessian(mu[rows]), *args,
                                             blocks=blocks, point_ids=pids[rows], progress=progress)
@@ -153,7 +155,7 @@ def mc_merge(shards: list[pd.DataFrame], scene: pd.DataFrame, settings: MonteCar
 
 
 def propagate_scene(scene: pd.DataFrame, method: str, params: dict, variant: str = "default",
-                    noise: NoiseModel = GAUSSIAN) -> pd.DataFrame:
+                    noise: NoiseModel = GAUSSIAN, calibration=None) -> pd.DataFrame:
     """Propagate every point of a scene with one method (table ``propagated``).
 
     ``seconds_per_point`` is the wall-clock time of the vectorised call on the valid
@@ -163,6 +165,8 @@ def propagate_scene(scene: pd.DataFrame, method: str, params: dict, variant: str
     in ``failure``, and NaN moments and time; the other points are unaffected.
     Under a non-Gaussian pixel noise model the propagators get
     :meth:`stereo_uq.noise.NoiseModel.propagation_covariance` of the scene's covariance (its scale).
+    With ``calibration`` (:class:`stereo_uq.calibration_uq.CalibrationSigmas` or its mapping) the method
+    runs on the augmented input ``(pixels, theta)``, ``n = 4 + k`` (:func:`stereo_uq.calibration_uq.calibrated`).
     ``representation`` says what the mean and covariance columns hold:
     ``cartesian`` (X, Y, Z in metres) or ``inverse_depth`` (X/Z, Y/Z and 1/Z in
     1, 1 and 1/m, despite the columns' metre units).
@@ -177,8 +181,9 @@ def propagate_scene(scene: pd.DataFrame, method: str, params: dict, variant: str
     secs, failure = np.full(N, np.nan), np.full(N, "", dtype=object)
     rep = "cartesian"
     for rows, model in rig_groups(scene):
+        model, mu_r, cov_r = calibrated(model, mu[rows], cov[rows], calibration)
         fn, func, kw, rep = method_call(model, method, params)
-        mean_y[rows], cov_y[rows], secs[rows], failure[rows] = propagate_points(fn, func, mu[rows], cov[rows], kw,
+        mean_y[rows], cov_y[rows], secs[rows], failure[rows] = propagate_points(fn, func, mu_r, cov_r, kw,
                                                                                  pids[rows], method)
     out = pd.DataFrame({"point_id": pids, "method": method, "variant": variant, "representation": rep})
     for a, c in enumerate(io.vec_columns("mean")):

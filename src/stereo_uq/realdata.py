@@ -167,3 +167,16 @@ def scene_noise(spec: dict | None, errors_path=None, empirical_scale: int = 1):
             raise ValueError("the empirical noise model needs the real matches (results/realdata/matches.parquet)")
         errors = load_empirical_errors(errors_path, empirical_scale)
     return noise_model(spec, errors)
+
+
+def matcher_sigma_px(default_px: float, matches_path=None) -> float:
+    """A sub-pixel matcher's pixel sigma: the real matches' robust disparity sigma over sqrt(2) at their finest
+    scale where the real-data rules ran (``matches_path``), else ``default_px`` (config
+    ``calibration_study.matcher_sigma_px``)."""
+    if not matches_path:
+        return float(default_px)
+    from . import io
+    from .realnoise import robust_sigma, sigma_px_of
+
+    matches, _ = io.read_table(matches_path, "realdata_matches")
+    return float(sigma_px_of(robust_sigma(accepted_errors(matches, int(matches["scale"].min())))))

@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass, fields
 import numpy as np
 
 from . import montecarlo as mc
+from .calibration_uq import NO_CALIBRATION, CalibrationSigmas
 from .estimand import DEFAULT_D_MIN_PX, check_d_min
 from .noise import GAUSSIAN, NoiseModel, noise_model
 from .variance_reduction import ESTIMATORS
@@ -42,6 +43,10 @@ class MonteCarloSettings:
         needs Gaussian noise).
     noise : NoiseModel
         The pixel noise model the samples are drawn from (:class:`stereo_uq.noise.NoiseModel`).
+    calibration : CalibrationSigmas
+        Uncertainty of the rig's parameters (``noise.calibration``, :mod:`stereo_uq.calibration_uq`): where
+        any sigma is non-zero, every sample draws a rig as well as pixels, in the same seeded blocks (the
+        augmented input ``(pixels, theta)``); Gaussian pixel noise and the plain estimator only.
     """
 
     seed: int
@@ -51,6 +56,7 @@ class MonteCarloSettings:
     d_min_px: float = DEFAULT_D_MIN_PX
     estimator: str = "plain"
     noise: NoiseModel = GAUSSIAN
+    calibration: CalibrationSigmas = NO_CALIBRATION
 
     def __post_init__(self):
         for name in ("seed", "samples", "block_size", "groups"):
@@ -71,6 +77,16 @@ class MonteCarloSettings:
         if self.estimator == "control_variate" and not self.noise.is_gaussian:
             raise ValueError(f"montecarlo settings: the control variate needs Gaussian noise, got "
                              f"{self.noise.describe()}")
+        try:
+            object.__setattr__(self, "calibration", CalibrationSigmas.from_mapping(self.calibration))
+        except ValueError as exc:
+            raise ValueError(f"montecarlo settings: {exc}") from None
+        if self.calibration.any and not self.noise.is_gaussian:
+            raise ValueError(f"montecarlo settings: calibration uncertainty is drawn with Gaussian pixel noise only, "
+                             f"got {self.noise.describe()}")
+        if self.calibration.any and self.estimator != "plain":
+            raise ValueError("montecarlo settings: calibration uncertainty needs the plain estimator (the control "
+                             "variate's closed forms are the pixel-noise-only ones)")
 
     @classmethod
     def from_dict(cls, values: dict, errors_px=None) -> MonteCarloSettings:

@@ -44,13 +44,15 @@ def sweep_scene(focal_px: float, baseline_m: float, sigma_px: float, ratios, cor
 
 def sweep(focal_px: float, baseline_m: float, sigma_px: float, ratios, corr_u: float = 0.0, methods=None,
           samples: int = 200_000, seed: int = 1, level: float = 0.95, d_min_px: float = DEFAULT_D_MIN_PX,
-          unstable_rel_se: float = 0.1) -> pd.DataFrame:
-    """The metrics table (:func:`stereo_uq.pipeline.scene_metrics`) of on-axis points at the given d / sigma_d."""
+          unstable_rel_se: float = 0.1, calibration=None) -> pd.DataFrame:
+    """The metrics table (:func:`stereo_uq.pipeline.scene_metrics`) of on-axis points at the given d / sigma_d;
+    with ``calibration`` sigmas (:class:`stereo_uq.calibration_uq.CalibrationSigmas`) the Monte Carlo draws a
+    rig for every sample and the methods propagate the augmented input."""
     methods = list(methods or METHODS)
     scene = sweep_scene(focal_px, baseline_m, sigma_px, ratios, corr_u)
-    settings = MonteCarloSettings(seed, samples, SWEEP_BLOCK, SWEEP_GROUPS, d_min_px)
+    settings = MonteCarloSettings(seed, samples, SWEEP_BLOCK, SWEEP_GROUPS, d_min_px, calibration=calibration)
     mc_df, groups_df = mc_merge([mc_shard(scene, settings, 1, 0)], scene, settings, unstable_rel_se)
-    prop = [propagate_scene(scene, m, {}) for m in methods]
+    prop = [propagate_scene(scene, m, {}, calibration=settings.calibration) for m in methods]
     # the quadrature reference is not part of the verdict: skipped here
     return scene_metrics(scene, mc_df, groups_df, prop, settings, samples, level, reference=False)
 

@@ -86,6 +86,18 @@ def scenario_noise(name):
     return canonical(merged)
 
 
+def scenario_calibration(name):
+    """The scenario's calibration sigmas: noise.calibration overlaid with scenarios.NAME.calibration."""
+    merged = dict(config["noise"].get("calibration", {}))
+    merged.update(config["scenarios"][name].get("calibration", {}))
+    return canonical(merged)
+
+
+def calibrated_scenario(name):
+    """Whether the scenario's Monte Carlo draws the rig's parameters too (any non-zero sigma)."""
+    return any(v > 0 for v in scenario_calibration(name).values())
+
+
 def noise_inputs(wildcards):
     """The real matches an empirical noise model resamples (nothing for the other models)."""
     if scenario_noise(wildcards.scenario)["model"] == "empirical":
@@ -107,6 +119,7 @@ def mc_settings(*drop):
             "d_min_px": config["estimand"]["d_min_px"],
             "estimator": scenario_estimator(wildcards),
             "noise": {k: v for k, v in scenario_noise(wildcards.scenario).items() if k != "empirical_scale"},
+            "calibration": scenario_calibration(wildcards.scenario),
         }
         return canonical({k: v for k, v in values.items() if k not in drop})
 
@@ -117,7 +130,10 @@ def scenario_estimator(wildcards):
     """montecarlo.estimator where it applies (rectified scenarios), plain elsewhere."""
     sc = config["scenarios"][wildcards.scenario]
     return effective_estimator(
-        config["montecarlo"]["estimator"], sc["geometry"], scenario_noise(wildcards.scenario)["model"]
+        config["montecarlo"]["estimator"],
+        sc["geometry"],
+        scenario_noise(wildcards.scenario)["model"],
+        calibrated_scenario(wildcards.scenario),
     )
 
 
@@ -151,7 +167,7 @@ def data_targets():
         metrics_targets()
         + [PROVENANCE_CONFIG]
         + realdata_targets()
-        + ["results/regime/curves.parquet", "results/calibration/share.parquet"]
+        + ["results/regime/curves.parquet", "results/calibration/share.parquet", "results/calibration/rigs.parquet"]
     )
 
 
@@ -160,8 +176,12 @@ def metrics_of(*sweeps):
 
 
 DEPTH = scenarios_with_sweep("depth_m")
+#: Rectified depth sweeps with calibration uncertainty drawn (the ensemble view of the calibration study).
+CALIBRATED_DEPTH = [s for s in DEPTH if calibrated_scenario(s)]
 #: Rectified depth sweeps under the chapter's Gaussian noise (the regime map's); and under every noise model.
-NOISE_DEPTH = [s for s in DEPTH if config["scenarios"][s]["geometry"] == "rectified"]
+NOISE_DEPTH = [
+    s for s in DEPTH if config["scenarios"][s]["geometry"] == "rectified" and s not in CALIBRATED_DEPTH
+]
 RECTIFIED_DEPTH = [s for s in NOISE_DEPTH if scenario_noise(s)["model"] == "gaussian"]
 REALDATA = config["realdata"]["enabled"]
 NOISE_MODELS_SWEPT = {scenario_noise(s)["model"] for s in NOISE_DEPTH}
@@ -178,7 +198,9 @@ def rectified_metrics():
         scenario=[
             s
             for s in SCENARIOS
-            if config["scenarios"][s]["geometry"] == "rectified" and scenario_noise(s)["model"] == "gaussian"
+            if config["scenarios"][s]["geometry"] == "rectified"
+            and scenario_noise(s)["model"] == "gaussian"
+            and not calibrated_scenario(s)
         ],
     )
 
@@ -258,6 +280,7 @@ FIGURES = {
         "5 Regime map",
     ),
     "calibration_share": ({"share": "results/calibration/share.parquet"}, {}, "10 Calibration"),
+    "calibration_rigs": ({"rigs": "results/calibration/rigs.parquet"}, {}, "10 Calibration"),
     "realdata_errors": ({"matches": "results/realdata/matches.parquet"} if REALDATA else None, {}, "8 Real data"),
     "realdata_locking": ({"matches": "results/realdata/matches.parquet"} if REALDATA else None, {}, "8 Real data"),
     "realdata_matches": (
@@ -322,6 +345,7 @@ TABLES = {
     ),
     "regime_map": ({"thresholds": "results/regime/thresholds.parquet"} if RECTIFIED_DEPTH else None, {}),
     "calibration_share": ({"share": "results/calibration/share.parquet"}, {}),
+    "calibration_rigs": ({"rigs": "results/calibration/rigs.parquet"}, {}),
     "realdata_noise": ({"matches": "results/realdata/matches.parquet"} if REALDATA else None, {}),
     "realdata_coverage": ({"coverage": "results/realdata/coverage.parquet"} if REALDATA else None, {}),
 }

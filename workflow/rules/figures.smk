@@ -93,6 +93,8 @@ rule chapter_results:
         tables=table_targets(),
         curves="results/regime/curves.parquet",
         share="results/calibration/share.parquet",
+        rigs="results/calibration/rigs.parquet",
+        calibrated=expand("results/metrics/{scenario}.parquet", scenario=CALIBRATED_DEPTH),
     output:
         tex="report/chapter3_results.tex",
     log:

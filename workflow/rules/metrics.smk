@@ -155,3 +155,27 @@ rule calibration_share:
         sigma_px=config["noise"]["sigma_px"],
     script:
         "../../scripts/calibration_share.py"
+
+
+rule calibration_rigs:
+    input:
+        **({"matches": "results/realdata/matches.parquet"} if REALDATA else {}),
+    output:
+        rigs="results/calibration/rigs.parquet",
+    log:
+        "logs/calibration_rigs.log",
+    benchmark:
+        "results/benchmarks/calibration_rigs.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=20,
+    params:
+        study=canonical(config["calibration_study"]),
+        rig=canonical({k: config["rig"][k] for k in ("focal_px", "baseline_m", "cx", "cy")}),
+        sigma_px=config["noise"]["sigma_px"],
+        seed=config["seed"],
+        level=config["metrics"]["coverage_level"],
+        d_min_px=config["estimand"]["d_min_px"],
+    script:
+        "../../scripts/calibration_rigs.py"

@@ -40,7 +40,7 @@ rule montecarlo_merge:
         mem_mb=1000,
         runtime=10,
     params:
-        mc=mc_settings("noise"),
+        mc=mc_settings("noise", "calibration"),
         unstable_rel_se=config["metrics"]["unstable_rel_se"],
     script:
         "../../scripts/montecarlo_merge.py"

@@ -17,5 +17,6 @@ rule propagate:
         method=lambda w: w.method,
         method_params=method_params,
         noise=lambda w: scenario_noise(w.scenario),
+        calibration=lambda w: scenario_calibration(w.scenario),
     script:
         "../../scripts/propagate.py"

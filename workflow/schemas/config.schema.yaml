@@ -74,6 +74,18 @@ properties:
       outlier_fraction: {type: number, minimum: 0, exclusiveMaximum: 1, default: 0.1, description: "Probability of the outlier component of the contaminated model."}
       outlier_scale: {type: number, minimum: 1, maximum: 1000, default: 10.0, description: "Standard deviation of the outlier component over sigma_px (contaminated model)."}
       empirical_scale: {type: integer, minimum: 1, default: 1, description: "The realdata scale whose measured disparity errors the empirical model resamples (one of realdata.scales)."}
+      calibration:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: "One-sigma uncertainties of the rectified rig's parameters (ASSUMPTION; every default 0 is the chapter's footnote 1, an exactly known rig, and reproduces its results bit for bit). Where any is non-zero the Monte Carlo draws a rig for every sample with the pixels (the ensemble view) and every method propagates the augmented input (pixels, parameters), n = 4 + k; Gaussian pixel noise and rectified scenarios only. Scenarios may set their own (scenarios.NAME.calibration). Where realistic figures come from: the parameter standard deviations a stereo calibration reports (OpenCV's calibrateCamera stdDeviationsIntrinsics, stereoCalibrate's per-view errors), or the spread of repeated calibrations."
+        properties:
+          sigma_focal_px: {type: number, minimum: 0, default: 0.0, description: "Focal length, pixels (shared by both cameras)."}
+          sigma_baseline_m: {type: number, minimum: 0, default: 0.0, description: "Baseline, metres."}
+          sigma_cx_px: {type: number, minimum: 0, default: 0.0, description: "Principal point cx, pixels (shared): shifts X, not Z."}
+          sigma_cy_px: {type: number, minimum: 0, default: 0.0, description: "Principal point cy, pixels (shared): shifts Y, not Z."}
+          sigma_yaw_deg: {type: number, minimum: 0, default: 0.0, description: "Relative yaw of the right camera left after rectification, degrees: uR* = cx + f tan(atan((uR - cx) / f) - psi), a disparity offset f tan(psi) at the image centre growing as f (1 + a^2) psi with a = (uR - cx) / f; moves Z like disparity noise."}
+          sigma_pitch_deg: {type: number, minimum: 0, default: 0.0, description: "Relative pitch (vertical misalignment), degrees: vR* = cy + f tan(atan((vR - cy) / f) - phi) moves the row mean and so Y only; Z and X do not change (a real matcher's row search would also suffer, which this model does not describe)."}
   defaults:
     type: object
     additionalProperties: false
@@ -199,6 +211,17 @@ properties:
             outlier_fraction: {type: number, minimum: 0, exclusiveMaximum: 1, description: "As noise.outlier_fraction."}
             outlier_scale: {type: number, minimum: 1, maximum: 1000, description: "As noise.outlier_scale."}
             empirical_scale: {type: integer, minimum: 1, description: "As noise.empirical_scale."}
+        calibration:
+          type: object
+          additionalProperties: false
+          description: "This scenario's calibration uncertainty: any of the keys of noise.calibration (the rest from noise.calibration)."
+          properties:
+            sigma_focal_px: {type: number, minimum: 0, description: "As noise.calibration.sigma_focal_px."}
+            sigma_baseline_m: {type: number, minimum: 0, description: "As noise.calibration.sigma_baseline_m."}
+            sigma_cx_px: {type: number, minimum: 0, description: "As noise.calibration.sigma_cx_px."}
+            sigma_cy_px: {type: number, minimum: 0, description: "As noise.calibration.sigma_cy_px."}
+            sigma_yaw_deg: {type: number, minimum: 0, description: "As noise.calibration.sigma_yaw_deg."}
+            sigma_pitch_deg: {type: number, minimum: 0, description: "As noise.calibration.sigma_pitch_deg."}
   regime_curves:
     type: object
     additionalProperties: false
@@ -219,7 +242,7 @@ properties:
     type: object
     additionalProperties: false
     default: {}
-    description: "The chapter's footnote 1 tested, linearised: the share of var(Z) that the uncertainty of the rectified rig's parameters causes beside the pixel noise, against depth (on-axis points). ASSUMPTIONS: one-sigma uncertainties of the order a stereo calibration reports. The Monte Carlo does not draw these parameters."
+    description: "The chapter's footnote 1 tested, linearised: the share of var(Z) that the uncertainty of the rectified rig's parameters causes beside the pixel noise, against depth (on-axis points). ASSUMPTIONS: one-sigma uncertainties of the order a stereo calibration reports. These sigmas serve the linearised share study and the per-rig study (rule calibration_rigs); the Monte Carlo draws the parameters in scenarios with noise.calibration or scenarios.NAME.calibration."
     properties:
       sigma_focal_px: {type: number, minimum: 0, default: 0.5, description: "One-sigma uncertainty of the focal length, pixels."}
       sigma_baseline_m: {type: number, minimum: 0, default: 0.0005, description: "One-sigma uncertainty of the baseline, metres."}
@@ -231,6 +254,14 @@ properties:
       depth_min_m: {type: number, exclusiveMinimum: 0, default: 1.0, description: "Nearest depth of the study, metres."}
       depth_max_m: {type: number, exclusiveMinimum: 0, default: 200.0, description: "Farthest depth of the study, metres."}
       points: {type: integer, minimum: 4, maximum: 1000, default: 60, description: "Log-spaced depths."}
+      rigs: {type: integer, minimum: 2, maximum: 100000, default: 200, description: "Rigs of the per-rig study (rule calibration_rigs): each draws its calibration error once and keeps it for every point and sample."}
+      rig_samples: {type: integer, minimum: 1000, default: 20000, description: "Pixel-noise samples per rig and depth of the per-rig study."}
+      rig_depths_m:
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        minItems: 1
+        default: [2.0, 5.0, 10.0, 20.0, 40.0, 80.0]
+        description: "Depths of the per-rig study (on-axis points), metres."
   realdata:
     type: object
     additionalProperties: false

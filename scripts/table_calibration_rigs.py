@@ -1,0 +1,49 @@
+"""Table `calibration_rigs`: one rig's systematic error. Per pixel sigma and depth, over rigs: the systematic
+depth error in units of the pixel-noise depth sigma, and the conditional coverage of the 95 % ellipsoid of the
+pixel-noise-only and the ensemble regions (average over rigs, and 5-95 % of rigs).
+
+Input: results/calibration/rigs.parquet. Outputs: report/tables/calibration_rigs.csv, .tex, .html;
+caption workflow/report/table_calibration_rigs.rst.
+"""
+
+from stereo_uq import io
+from stereo_uq.joblog import setup_logging
+from stereo_uq.numfmt import number
+from stereo_uq.rigstudy import rig_summary
+from stereo_uq.tables import Column, write_table_files
+
+
+def _coverage(region):
+    def cell(r, latex):
+        mean, lo, hi = (number(r[f"coverage_{region}_{k}"], 2, latex) for k in ("mean", "q05", "q95"))
+        return f"{mean} ({lo}-{hi})" if not latex else f"{mean} ({lo}--{hi})"
+
+    return cell
+
+
+def main(rigs_path, csv_path, tex_path, html_path, caption, log_path=None):
+    log = setup_logging(log_path)
+    rigs, prov = io.read_table(rigs_path, "calibration_rigs")
+    df = rig_summary(rigs)
+    what = {"configured": "the assumed pixel noise", "matcher": "a sub-pixel matcher"}
+    df["heading"] = [f"{what.get(c, c)}, $\\sigma = {number(s, 3)[1:-1]}$ px" for c, s in zip(df["sigma_choice"], df["sigma_px"])]
+    df["heading_html"] = [f"{what.get(c, c)}, sigma = {number(s, 3, False)} px" for c, s in zip(df["sigma_choice"], df["sigma_px"])]
+    cols = [Column(r"$Z$ [m]", "Z [m]", lambda r, latex: number(r["depth_m"], 3, latex)),
+            Column(r"$d/\sigma_d$", "d/sigma_d", lambda r, latex: number(r["d_over_sigma_d"], 3, latex)),
+            Column(r"$|e|/\sigma_Z$", "|error|/sigma_Z median",
+                   lambda r, latex: number(r["abs_error_over_sigma_median"], 2, latex)),
+            Column(r"95\,\%", "95 % of rigs below", lambda r, latex: number(r["abs_error_over_sigma_q95"], 2, latex)),
+            Column("ell. pixel", "ellipsoid coverage, pixel noise only: mean (5-95 %)", _coverage("pixel"), "l"),
+            Column("ell. ens.", "ellipsoid coverage, ensemble: mean (5-95 %)", _coverage("ensemble"), "l"),
+            Column("int. pixel", "depth interval coverage, pixel noise only: mean",
+                   lambda r, latex: number(r["interval_coverage_pixel_mean"], 2, latex)),
+            Column("int. ens.", "depth interval coverage, ensemble: mean",
+                   lambda r, latex: number(r["interval_coverage_ensemble_mean"], 2, latex))]
+    write_table_files(df, csv_path, tex_path, html_path, cols, caption["tex"], "tab:stereo-uq-calibration-rigs", prov,
+                      sources=[rigs_path], group="heading", caption_html=caption["text"])
+    log.info("wrote %s (%d rows)", csv_path, len(df))
+
+
+if "snakemake" in globals():
+    main(snakemake.input.rigs, snakemake.output.csv, snakemake.output.tex, snakemake.output.html,
+         snakemake.params.caption, snakemake.log[0])
