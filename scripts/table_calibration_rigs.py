@@ -26,8 +26,9 @@ def main(rigs_path, csv_path, tex_path, html_path, caption, log_path=None):
     rigs, prov = io.read_table(rigs_path, "calibration_rigs")
     df = rig_summary(rigs)
     what = {"configured": "the assumed pixel noise", "matcher": "a sub-pixel matcher"}
-    df["heading"] = [f"{what.get(c, c)}, $\\sigma = {number(s, 3)[1:-1]}$ px" for c, s in zip(df["sigma_choice"], df["sigma_px"])]
-    df["heading_html"] = [f"{what.get(c, c)}, sigma = {number(s, 3, False)} px" for c, s in zip(df["sigma_choice"], df["sigma_px"])]
+    pairs = list(zip(df["sigma_choice"], df["sigma_px"]))
+    df["heading"] = [f"{what.get(c, c)}, $\\sigma = {number(s, 3)[1:-1]}$ px" for c, s in pairs]
+    df["heading_html"] = [f"{what.get(c, c)}, sigma = {number(s, 3, False)} px" for c, s in pairs]
     cols = [Column(r"$Z$ [m]", "Z [m]", lambda r, latex: number(r["depth_m"], 3, latex)),
             Column(r"$d/\sigma_d$", "d/sigma_d", lambda r, latex: number(r["d_over_sigma_d"], 3, latex)),
             Column(r"$|e|/\sigma_Z$", "|error|/sigma_Z median",

@@ -17,7 +17,7 @@ LAYERS = {
                            "stereodata", "matching"],
     "propagation": ["propagate", "methods", "calibration_uq"],
     "ground truth": ["blockstats", "blocks", "montecarlo", "variance_reduction", "adaptive", "reference", "settings"],
-    "evaluation": ["metrics", "diagnostics", "regime", "realnoise"],
+    "evaluation": ["metrics", "diagnostics", "regime", "realnoise", "rigstudy"],
     "pipeline": ["io", "frames", "scenes", "assess", "pipeline", "sweeps", "curves", "configcheck", "joblog",
                  "realdata"],
     "reporting": ["labels", "numfmt", "plotting", "tables", "setuptable", "chapter", "illustrate", "realreport"],

@@ -217,3 +217,43 @@ def test_a_rigs_numbers_do_not_depend_on_how_many_rigs_are_drawn():
     a = rig_study(rig, [10.0], {"a": 0.5}, sig, rigs=3, samples=4096, seed=1)
     b = rig_study(rig, [10.0], {"a": 0.5}, sig, rigs=5, samples=4096, seed=1)
     pd.testing.assert_frame_equal(a, b[b["rig"] < 3].reset_index(drop=True))
+
+
+def test_triangulate_with_uncertainty_includes_the_calibration_sigmas():
+    from stereo_uq import triangulate_with_uncertainty
+    from stereo_uq.uncertainty import _shipped_thresholds
+
+    rig = RectifiedStereo(**KITTI)
+    x = rig.project(np.column_stack([np.full(4, 1.0), np.zeros(4), [5.0, 10.0, 20.0, 40.0]]))
+    sig = {"sigma_yaw_deg": 0.005, "sigma_baseline_m": 0.0005, "sigma_focal_px": 0.5}
+    thr = _shipped_thresholds()  # given, so that no sweep runs: the covariance is what is tested here
+    r = triangulate_with_uncertainty(x, rig, 0.15, method="linearised", thresholds=thr, calibration_sigma=sig)
+    r0 = triangulate_with_uncertainty(x, rig, 0.15, method="linearised", thresholds=thr)
+    want = depth_variance_shares(rig, x, pixel_covariance(np.full(4, 0.15)), sig)["var_z_m2"]
+    np.testing.assert_allclose(r.cov[:, 2, 2], want, rtol=1e-12)
+    assert np.all(r.cov[:, 2, 2] > r0.cov[:, 2, 2])
+    np.testing.assert_allclose(r.points, r0.points, rtol=0)  # the triangulated point is the nominal rig's
+    assert r.calibration == "focal 0.5 px, baseline 0.0005 m, yaw 0.005 deg" and r0.calibration == "none"
+    # the inverse-depth Gaussian includes it too: var(1/Z) gains (f sigma_psi / (f b))^2 + ... > 0
+    assert np.all(r.inverse_depth_cov[:, 2, 2] > r0.inverse_depth_cov[:, 2, 2])
+    with pytest.raises(ValueError, match=r"calibration_sigma: unknown key\(s\) \['sigma_roll_deg'\]"):
+        triangulate_with_uncertainty(x, rig, 0.15, calibration_sigma={"sigma_roll_deg": 1.0})
+    with pytest.raises(ValueError, match="calibration_sigma: sigma_yaw_deg must be a finite number >= 0"):
+        triangulate_with_uncertainty(x, rig, 0.15, calibration_sigma={"sigma_yaw_deg": -1.0})
+
+
+def test_advise_with_calibration_flags_sweeps_and_says_so(capsys):
+    from stereo_uq.advise import main
+
+    assert main(["advise", "--focal-px", "718", "--baseline-m", "0.54", "--sigma-px", "0.15", "--sigma-yaw-deg",
+                 "0.005", "--sigma-baseline-m", "0.0005", "--samples", "65536", "--methods", "linearised"]) == 0
+    out = capsys.readouterr().out
+    text = " ".join(out.split())
+    assert "outside the shipped curves (calibration uncertainty (baseline 0.0005 m, yaw 0.005 deg)" in text
+    assert "calibration uncertainty included" in text and "verdict uses coverage alone" in text
+    assert "calibration's share of var(Z) (linearised): linearised" in text
+    assert "independent Monte Carlo check at each method's limit: all agree" in out
+    assert all(len(line) < 100 for line in out.splitlines()[1:])  # the first echoes the flags
+    assert main(["advise", "--focal-px", "718", "--baseline-m", "0.54", "--sigma-px", "0.15",
+                 "--sigma-cx-px", "nan"]) == 2
+    assert "--sigma-cx-px must be a finite number >= 0, got nan" in capsys.readouterr().err

@@ -78,12 +78,16 @@ def _calls(cfg, R, out):
     sc_cfg = {"scenario": cfg["scenarios"][s], "rig": cfg["rig"], "noise": cfg["noise"], "defaults": cfg["defaults"]}
     figures = [p.stem for p in (R / "report" / "figures").glob("*.png")]
     tables = ["setup", "runtime", "estimand_sensitivity", "accuracy_summary", "regime_map", "calibration_share",
-              "realdata_noise", "realdata_coverage"]
+              "calibration_rigs", "realdata_noise", "realdata_coverage"]
     shards = [f"results/montecarlo/{s}/shard-{k}.parquet" for k in range(cfg["montecarlo"]["shards"])]
     prov = f"results/provenance/config-{io.config_sha256(cfg)[:16]}.json"
     rm, rc = "results/realdata/matches.parquet", "results/realdata/coverage.parquet"
     rcv, cs = "results/regime/curves.parquet", "results/calibration/share.parquet"
-    noise_depth = [n for n, sc in cfg["scenarios"].items() if sc["sweep"] == "depth_m" and sc["geometry"] == "rectified"]
+    crig = "results/calibration/rigs.parquet"
+    noise_depth = [n for n, sc in cfg["scenarios"].items()
+                   if sc["sweep"] == "depth_m" and sc["geometry"] == "rectified" and "calibration" not in sc]
+    calibrated = [f"results/metrics/{n}.parquet" for n, sc in cfg["scenarios"].items()
+                  if sc["sweep"] == "depth_m" and "calibration" in sc]
     t = {
         "scenes": (lambda m: m.main(s, sc_cfg, cfg["seed"], o(scene), o("logs/s.log")), [scene]),
         "montecarlo_shard": (lambda m: m.main(*r(scene), o(shards[0]), 0, cfg["montecarlo"]["shards"], no("groups"),
@@ -153,7 +157,8 @@ def _calls(cfg, R, out):
         "figure_error_vs_baseline": (lambda m: m.main(r("results/metrics/baseline.parquet"),
                                                       **ftargets("error_vs_baseline")), fig("error_vs_baseline")),
         "figure_regime_map": (lambda m: m.main(r(*(f"results/metrics/{n}.parquet" for n, sc in cfg["scenarios"].items()
-                                                   if sc["geometry"] == "rectified" and "noise_model" not in sc)),
+                                                   if sc["geometry"] == "rectified" and "noise_model" not in sc
+                                                   and "calibration" not in sc)),
                                                *r("results/regime/thresholds.parquet"),
                                                coverage_min=limits["coverage"], hellinger_max=limits["hellinger"],
                                                **ftargets("regime_map")), fig("regime_map")),
@@ -166,7 +171,7 @@ def _calls(cfg, R, out):
                  samples=cfg["montecarlo"]["samples"], coverage_level=cfg["metrics"]["coverage_level"],
                  coverage_min=limits["coverage"], kl_max=limits["kl"], hellinger_max=limits["hellinger"],
                  d_min_px=cfg["estimand"]["d_min_px"]), r(*all_metrics), o("logs/s.log"), rm, rc, rcv, cs,
-            cfg["calibration_study"]),
+            cfg["calibration_study"], crig, r(*calibrated)),
             ["report/chapter3_results.tex"]),
         "chapter": (None, []),  # compiles LaTeX: covered by test_workflow's chapter test
         "realdata_matches": (lambda m: m.main(o(rm), cfg["realdata"], o("logs/s.log")), [rm]),
@@ -176,6 +181,13 @@ def _calls(cfg, R, out):
                                                      _caption("table_calibration_share", cfg), o("logs/s.log")),
                                     tab("calibration_share")),
         "figure_calibration_share": (lambda m: m.main(cs, **ftargets("calibration_share")), fig("calibration_share")),
+        "calibration_rigs": (lambda m: m.main(o(crig), cfg["calibration_study"], {k: cfg["rig"][k] for k in (
+            "focal_px", "baseline_m", "cx", "cy")}, cfg["noise"]["sigma_px"], cfg["seed"], cfg["metrics"]["coverage_level"],
+            cfg["estimand"]["d_min_px"], rm, o("logs/s.log")), [crig]),
+        "table_calibration_rigs": (lambda m: m.main(crig, *map(o, tab("calibration_rigs")),
+                                                    _caption("table_calibration_rigs", cfg), o("logs/s.log")),
+                                   tab("calibration_rigs")),
+        "figure_calibration_rigs": (lambda m: m.main(crig, **ftargets("calibration_rigs")), fig("calibration_rigs")),
         "regime_curves": (lambda m: m.main(o(rcv), cfg["regime_curves"], cfg["seed"], cfg["estimand"]["d_min_px"],
                                            o("logs/s.log")), [rcv]),
         "ship_regime_curves": (lambda m: m.main(rcv, o("results/shipped.parquet"), o("logs/s.log")), []),

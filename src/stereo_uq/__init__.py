@@ -22,7 +22,8 @@ fails when a module imports from a later layer, or when a module is missing from
    :mod:`~stereo_uq.variance_reduction`, :mod:`~stereo_uq.adaptive`, :mod:`~stereo_uq.reference`
    (quadrature), :mod:`~stereo_uq.settings` (one run's Monte Carlo settings).
 5. evaluation: :mod:`~stereo_uq.metrics`, :mod:`~stereo_uq.diagnostics` (statistics of the samples),
-   :mod:`~stereo_uq.regime` (trust thresholds), :mod:`~stereo_uq.realnoise` (real matching errors).
+   :mod:`~stereo_uq.regime` (trust thresholds), :mod:`~stereo_uq.realnoise` (real matching errors),
+   :mod:`~stereo_uq.rigstudy` (one rig's systematic calibration error).
 6. pipeline: :mod:`~stereo_uq.io` (tables), :mod:`~stereo_uq.frames` (statistics <-> tables),
    :mod:`~stereo_uq.scenes`, :mod:`~stereo_uq.assess` (the metrics stage), :mod:`~stereo_uq.pipeline`
    (the stages), :mod:`~stereo_uq.sweeps` (in-memory sweeps), :mod:`~stereo_uq.curves` (the shipped

@@ -32,7 +32,26 @@ from .sweeps import SWEEP_GROUPS as _GROUPS
 from .sweeps import sweep
 from . import noisecli
 
-__all__ = ["advise", "looked_up", "lookup_applies", "report_lines", "main", "CRITERIA_HELP"]
+__all__ = ["advise", "looked_up", "lookup_applies", "report_lines", "main", "CRITERIA_HELP", "CALIBRATION_FLAGS"]
+
+#: advise's calibration flags: (flag, key of noise.calibration, what it is).
+CALIBRATION_FLAGS = (("--sigma-focal-px", "sigma_focal_px", "focal length, pixels"),
+                     ("--sigma-baseline-m", "sigma_baseline_m", "baseline, metres"),
+                     ("--sigma-cx-px", "sigma_cx_px", "principal point cx, pixels"),
+                     ("--sigma-cy-px", "sigma_cy_px", "principal point cy, pixels"),
+                     ("--sigma-yaw-deg", "sigma_yaw_deg", "relative yaw of the right camera, degrees"),
+                     ("--sigma-pitch-deg", "sigma_pitch_deg", "relative pitch of the right camera, degrees"))
+
+
+def _calibration_of(args):
+    """The calibration sigmas of advise's flags, each checked with an error naming its flag."""
+    from .calibration_uq import CalibrationSigmas
+
+    for flag, key, _ in CALIBRATION_FLAGS:
+        v = getattr(args, key)
+        if not (np.isfinite(v) and v >= 0):
+            raise ValueError(f"{flag} must be a finite number >= 0, got {v!r}")
+    return CalibrationSigmas(**{key: getattr(args, key) for _, key, _ in CALIBRATION_FLAGS})
 
 CRITERIA_HELP = (
     "A method is trusted at a depth while (1) its 95 % ellipsoid covers at least --coverage-min of the Monte Carlo "
@@ -48,10 +67,11 @@ def _tolerance(tol: float) -> str:
     return f" (+- {tol:.2g})" if tol > 0 else ""
 
 
-def _check(row: pd.Series, limits: dict, binding: str | None, status: str) -> tuple[bool, str]:
+def _check(row: pd.Series, limits: dict, binding: str | None, status: str,
+           criteria=TRUST_CRITERIA) -> tuple[bool, str]:
     """Does an independent point at the boundary agree with the verdict? ``(ok, what was compared)``."""
     notes, ok = [], True
-    for crit in TRUST_CRITERIA:
+    for crit in (c for c in TRUST_CRITERIA if c in criteria):
         col, se, bad, _ = CRITERIA[crit]
         v, s, lim = float(row[col]), float(row[se]), limits[crit]
         tol = 3 * np.sqrt(2) * s  # the sweep's point and the check have the same sample size
@@ -86,10 +106,14 @@ def _checked_inputs(focal_px, baseline_m, sigma_px, corr_u, methods, d_min_px) -
     return methods, check_d_min(d_min_px, "--d-min-px")
 
 
-def lookup_applies(corr_u: float, level: float, d_min_px: float, sigma_d: float) -> str:
+def lookup_applies(corr_u: float, level: float, d_min_px: float, sigma_d: float, calibration=None) -> str:
     """Why the shipped curves cannot answer (an empty string where they can)."""
+    from .calibration_uq import CalibrationSigmas
     from .regime import CURVE_LEVELS
 
+    cal = CalibrationSigmas.from_mapping(calibration)
+    if cal.any:
+        return f"calibration uncertainty ({cal.describe()}): the curves are for pixel noise alone"
     if corr_u != 0:
         return f"--corr-u {corr_u:g}: the curves are for independent uL and uR"
     if not any(abs(level - v) < 1e-9 for v in CURVE_LEVELS):
@@ -124,8 +148,13 @@ def advise(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float = 
            samples: int = 200_000, coverage_min: float = DEFAULT_LIMITS["coverage"],
            hellinger_max: float = DEFAULT_LIMITS["hellinger"], kl_max: float = DEFAULT_LIMITS["kl"],
            level: float = 0.95, seed: int = 1, d_min_px: float = DEFAULT_D_MIN_PX, n_ratios: int = 32,
-           ratio_range=(60.0, 3.0)) -> tuple[pd.DataFrame, pd.DataFrame]:
+           ratio_range=(60.0, 3.0), calibration=None) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Per method: the largest trusted depth (metres) with its interval, and an independent boundary check.
+
+    With ``calibration`` sigmas (:class:`stereo_uq.calibration_uq.CalibrationSigmas` or its mapping) the sweep
+    draws a rig for every sample and each method propagates the augmented input (pixels, parameters): the
+    covariances judged include the calibration uncertainty. The ensemble has no exact density, so the verdict
+    then binds on coverage alone (``hellinger`` columns NaN).
 
     Returns
     -------
@@ -147,28 +176,52 @@ def advise(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float = 
     if samples < _GROUPS * _BLOCK:
         raise ValueError(f"--samples must be at least {_GROUPS * _BLOCK} ({_GROUPS} jackknife groups of {_BLOCK}), "
                          f"got {samples}")
+    from .calibration_uq import CalibrationSigmas
+
+    cal = CalibrationSigmas.from_mapping(calibration)
     limits = {"coverage": coverage_min, "hellinger": hellinger_max, "kl": kl_max}
+    criteria = ("coverage", "kl") if cal.any else tuple(CRITERIA)
     sd = sigma_disparity_px(sigma_px, corr_u)
     fb = focal_px * baseline_m
     ratios = np.geomspace(*ratio_range, n_ratios)
-    metrics = sweep(focal_px, baseline_m, sigma_px, ratios, corr_u, methods, samples, seed, level, d_min_px)
-    thr = trust_thresholds(metrics, limits)
+    kw = dict(calibration=cal)
+    metrics = sweep(focal_px, baseline_m, sigma_px, ratios, corr_u, methods, samples, seed, level, d_min_px, **kw)
+    thr = trust_thresholds(metrics, limits, criteria=criteria)
     verdict = thr[thr["criterion"] == "verdict"].set_index("method")
     # the independent check: one point per method at its boundary, every method at every point, another seed
     t_star = verdict.loc[methods, "threshold"].to_numpy()
-    check = sweep(focal_px, baseline_m, sigma_px, t_star, corr_u, methods, samples, seed + 1, level, d_min_px)
+    check = sweep(focal_px, baseline_m, sigma_px, t_star, corr_u, methods, samples, seed + 1, level, d_min_px, **kw)
     out = []
     for j, name in enumerate(methods):
         v = verdict.loc[name]
         binding = v["role"].split(": ", 1)[1]
         row = check[check["method"] == name].iloc[j]
-        ok, note = _check(row, limits, binding, v["status"])
+        ok, note = _check(row, limits, binding, v["status"], criteria)
         out.append({"method": name, "max_depth_m": fb / (v["threshold"] * sd),
                     "max_depth_low_m": fb / (v["threshold_high"] * sd), "max_depth_high_m": fb / (v["threshold_low"] * sd),
                     "d_over_sigma_d_min": v["threshold"], "binding_criterion": binding, "status": v["status"],
                     "check_coverage": row["coverage"], "check_hellinger": row["hellinger_exact"],
                     "check_kl_nats": row["kl_mc_method_nats"], "check_consistent": ok, "check_note": note})
     return pd.DataFrame(out), thr
+
+
+def _calibration_lines(df, focal_px, baseline_m, sigma_px, cal) -> list[str]:
+    """The calibration's share of var(Z) at each method's depth (linearised, on axis), and one rig's warning."""
+    from .calibration_uq import depth_variance_shares
+    from .noise import pixel_covariance
+    from .stereo import RectifiedStereo
+
+    rig = RectifiedStereo(focal_px, baseline_m)
+    z = df["max_depth_m"].to_numpy(dtype=float)
+    x = rig.project(np.column_stack([np.zeros_like(z), np.zeros_like(z), z]))
+    share = 1 - depth_variance_shares(rig, x, pixel_covariance(np.full(z.size, sigma_px)), cal.as_dict())["pixels"]
+    parts = [f"{m} {100 * s:.2g} % at {d:.4g} m" for m, s, d in zip(df["method"], share, z)]
+    import textwrap
+
+    return textwrap.wrap("calibration's share of var(Z) (linearised): " + "; ".join(parts) + ". For one rig the "
+                         "calibration error is systematic, the same for every point: an ensemble region covers on "
+                         "average over rigs, not for yours (chapter: one rig's systematic error).", 97,
+                         subsequent_indent="  ")
 
 
 def _probability_arg(flag: str):
@@ -222,6 +275,11 @@ def main(argv=None) -> int:
     a.add_argument("--verify", action="store_true",
                    help="run the quick Monte Carlo sweep on this rig and check each boundary independently, instead "
                         "of looking the answer up in the curves shipped with stereo_uq")
+    for flag, key, what in CALIBRATION_FLAGS:
+        a.add_argument(flag, type=float, default=0.0, dest=key,
+                       help=f"one-sigma uncertainty of the rig's {what} (default 0: an exactly known rig); any non-zero "
+                            "value puts the calibration uncertainty into the covariances judged (a quick Monte Carlo "
+                            "sweep that draws a rig for every sample)")
     a.add_argument("--d-min-px", type=float, default=DEFAULT_D_MIN_PX,
                    help=f"the estimand: disparities <= this are outside the matcher's range (default {DEFAULT_D_MIN_PX})")
     noisecli.add_parser(sub)
@@ -253,12 +311,15 @@ def main(argv=None) -> int:
             print(f"sigma_px = {args.sigma_px:.3f} px, {what}", flush=True)
         methods, d_min = _checked_inputs(args.focal_px, args.baseline_m, args.sigma_px, args.corr_u, args.methods,
                                          args.d_min_px)
-        why = lookup_applies(args.corr_u, args.coverage_level, d_min, sigma_disparity_px(args.sigma_px, args.corr_u))
+        cal = _calibration_of(args)
+        why = lookup_applies(args.corr_u, args.coverage_level, d_min, sigma_disparity_px(args.sigma_px, args.corr_u),
+                             cal)
         if args.verify or why:
             if why and not args.verify:
                 print(f"outside the shipped curves ({why}): a quick Monte Carlo sweep on this rig instead", flush=True)
             df, _ = advise(args.focal_px, args.baseline_m, args.sigma_px, args.corr_u, methods, args.samples,
-                           args.coverage_min, args.hellinger_max, args.kl_max, level=args.coverage_level, d_min_px=d_min)
+                           args.coverage_min, args.hellinger_max, args.kl_max, level=args.coverage_level, d_min_px=d_min,
+                           calibration=cal)
         else:
             df, _, _ = looked_up(args.focal_px, args.baseline_m, args.sigma_px, methods, args.coverage_min,
                                  args.hellinger_max, args.coverage_level)
@@ -267,22 +328,36 @@ def main(argv=None) -> int:
         return 2
     sd = sigma_disparity_px(args.sigma_px, args.corr_u)
     for line in report_lines(df, args.focal_px, args.baseline_m, args.sigma_px, sd, args.d_min_px,
-                             args.coverage_min, args.hellinger_max, args.coverage_level):
+                             args.coverage_min, args.hellinger_max, args.coverage_level, cal):
         print(line)
     return 0
 
 
 def report_lines(df: pd.DataFrame, focal_px: float, baseline_m: float, sigma_px: float, sigma_d: float,
-                 d_min_px: float, coverage_min: float, hellinger_max: float, level: float = 0.95) -> list[str]:
+                 d_min_px: float, coverage_min: float, hellinger_max: float, level: float = 0.95,
+                 calibration=None) -> list[str]:
     """What ``advise`` prints, for a reader who has not read the chapter: every line under 100 characters."""
     import textwrap
 
+    from .calibration_uq import CalibrationSigmas
+
+    cal = CalibrationSigmas.from_mapping(calibration)
     fb = focal_px * baseline_m
     out = [f"rig: f = {focal_px:g} px, b = {baseline_m:g} m; pixel noise sigma = {sigma_px:.3g} px "
            f"(disparity sigma_d = {sigma_d:.3g} px)",
-           f"estimand: matches with disparity d > {d_min_px:g} px (depth Z < {fb / d_min_px:.4g} m)",
-           f"a method is trusted while its {100 * level:g} % ellipsoid covers at least {coverage_min:g} of the",
-           f"  Monte Carlo samples and its Hellinger distance to the exact distribution is at most {hellinger_max:g}",
+           f"estimand: matches with disparity d > {d_min_px:g} px (depth Z < {fb / d_min_px:.4g} m)"]
+    if cal.any:
+        out += textwrap.wrap(f"calibration uncertainty included: {cal.describe()} (one sigma). The Monte Carlo draws "
+                             "a rig for every sample and each method propagates (pixels, rig parameters), so the "
+                             "covariances judged include it; an ensemble of rigs has no exact density, so the "
+                             "verdict uses coverage alone.", 97, subsequent_indent="  ")
+        out.append(f"a method is trusted while its {100 * level:g} % ellipsoid covers at least {coverage_min:g} of "
+                   "the samples")
+    else:
+        out += [f"a method is trusted while its {100 * level:g} % ellipsoid covers at least {coverage_min:g} of the",
+                f"  Monte Carlo samples and its Hellinger distance to the exact distribution is at most "
+                f"{hellinger_max:g}"]
+    out += [
            "rule: trusted while Z <= f b / (k sigma_d), that is while d / sigma_d >= k:",
            f"  {'method':<14} {'k [interval]':<22} {'max depth [m] [interval]':<28} limited by"]
     for r in df.itertuples():
@@ -301,6 +376,8 @@ def report_lines(df: pd.DataFrame, focal_px: float, baseline_m: float, sigma_px:
         out.append(f"  (the range tested stops at d/sigma_d = {df['d_over_sigma_d_min'].min():.2g}: further out the "
                    "estimand d > d_min")
         out.append("   removes a growing share of the samples and every Cartesian method has failed long before)")
+    if cal.any:
+        out += _calibration_lines(df, focal_px, baseline_m, sigma_px, cal)
     out.append("beyond a method's depth, use the inverse-depth Gaussian of (X/Z, Y/Z, 1/Z): linearised")
     out.append("  propagation into inverse depth, exact for a rectified rig (method inverse_depth)")
     if df["check_consistent"].isna().all():

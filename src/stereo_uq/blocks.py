@@ -34,7 +34,8 @@ from .checks import broadcast_mean_cov
 from .cholesky import cholesky
 from .noise import GAUSSIAN, NoiseModel
 
-__all__ = ["seed_tuple", "block_sizes", "block_generator", "rig_draws", "input_factors", "sub_block_sizes", "iter_blocks", "Block",
+__all__ = ["seed_tuple", "block_sizes", "block_generator", "rig_draws",
+           "input_factors", "sub_block_sizes", "iter_blocks", "Block",
            "BlockPlan", "shard_blocks", "DEFAULT_BLOCK_SIZE", "SUB_BLOCK", "BATCH"]
 
 DEFAULT_BLOCK_SIZE = 65536

@@ -128,8 +128,9 @@ def trust_thresholds(metrics: pd.DataFrame, limits: dict, z: float = INTERVAL_Z,
     z : float
         Interval half-width in standard errors.
     criteria : sequence of str, optional
-        The criteria to evaluate (default every key of :data:`CRITERIA`; the trust criteria are always
-        needed for the verdict).
+        The criteria to evaluate (default every key of :data:`CRITERIA`); the verdict binds on the trust
+        criteria among them (at least one; with calibration uncertainty the exact density, and so the
+        Hellinger criterion, does not exist).
 
     Returns
     -------
@@ -170,7 +171,9 @@ def trust_thresholds(metrics: pd.DataFrame, limits: dict, z: float = INTERVAL_Z,
                                "threshold_high": max(a, b), "status": _status(x, y, valid, lim, bad),
                                "range_min": float(x.min()), "range_max": float(x.max())}
         rows += crit_rows.values()
-        trust = [crit_rows[c] for c in TRUST_CRITERIA]
+        trust = [crit_rows[c] for c in TRUST_CRITERIA if c in crit_rows]
+        if not trust:
+            raise ValueError(f"the verdict needs at least one of the trust criteria {list(TRUST_CRITERIA)}")
         binding = max(trust, key=lambda r: r["threshold"])
         rows.append(dict(binding, criterion="verdict", role=f"binding: {binding['criterion']}", limit=np.nan,
                          threshold_low=max(r["threshold_low"] for r in trust),

@@ -47,7 +47,8 @@ class TriangulationResult:
     - ``valid`` (N,): False where the pixels are not finite or the disparity is <= 0 (``method`` says
       which; every other field is NaN there).
 
-    ``thresholds_source`` says where the thresholds came from. With ``method="inverse_depth"``,
+    ``thresholds_source`` says where the thresholds came from, ``calibration`` which calibration uncertainty
+    the covariances include (``"none"``: pixel noise alone). With ``method="inverse_depth"``,
     ``method_mean`` and ``cov`` are the inverse-depth Gaussian's."""
 
     points: np.ndarray
@@ -60,6 +61,7 @@ class TriangulationResult:
     inverse_depth_cov: np.ndarray
     valid: np.ndarray
     thresholds_source: str
+    calibration: str = "none"
 
 
 def trusted_from(thresholds: pd.DataFrame, method: str, d_over_sigma_d) -> np.ndarray:
@@ -85,21 +87,27 @@ def _shipped_thresholds() -> pd.DataFrame:
 
 
 @functools.lru_cache(maxsize=16)
-def _quick_thresholds(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float):
+def _quick_thresholds(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float, calibration=()):
+    """A quick sweep's regime table; ``calibration``: the items of a calibration-sigma mapping (the sweep then
+    draws a rig for every sample, and the verdict uses coverage alone: an ensemble has no exact density)."""
     import logging
 
+    from .calibration_uq import CalibrationSigmas
     from .sweeps import sweep
     from .regime import DEFAULT_LIMITS, trust_thresholds
+
+    cal = CalibrationSigmas.from_mapping(dict(calibration))
 
     t0 = time.perf_counter()
     logger = logging.getLogger("stereo_uq")
     level = logger.level
     logger.setLevel(logging.ERROR)  # methods undefined at far sweep points are expected, and flagged in the table
     try:
-        m = sweep(focal_px, baseline_m, sigma_px, np.geomspace(60.0, 3.0, 24), corr_u, list(COST_ORDER))
+        m = sweep(focal_px, baseline_m, sigma_px, np.geomspace(60.0, 3.0, 24), corr_u, list(COST_ORDER),
+                  calibration=cal)
     finally:
         logger.setLevel(level)
-    thr = trust_thresholds(m, DEFAULT_LIMITS)
+    thr = trust_thresholds(m, DEFAULT_LIMITS, criteria=("coverage", "kl") if cal.any else None)
     return thr, f"a quick sweep on this rig and noise ({time.perf_counter() - t0:.1f} s)"
 
 
@@ -169,7 +177,7 @@ def _rig(rig) -> RectifiedStereo:
 
 
 def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method: str = "auto",
-                                 thresholds=None) -> TriangulationResult:
+                                 thresholds=None, calibration_sigma=None) -> TriangulationResult:
     """Triangulate ``pixels`` (N, 4) of a rectified ``rig`` with the Gaussian the chapter's verdict allows.
 
     Parameters
@@ -184,7 +192,15 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
         ``"auto"`` (the cheapest trusted Cartesian propagator per point), one name of :data:`COST_ORDER`
         to force it (``trusted`` then says whether that method is trusted), or ``"inverse_depth"``.
     thresholds : str, path, pandas.DataFrame or None
-        A regime table (``results/regime/thresholds.parquet`` or its DataFrame); None: a quick sweep.
+        A regime table (``results/regime/thresholds.parquet`` or its DataFrame); None: the shipped curves
+        where they apply, else a quick sweep.
+    calibration_sigma : mapping, optional
+        One-sigma uncertainties of the rig's parameters, with the keys of the config's ``noise.calibration``
+        (``sigma_focal_px``, ``sigma_baseline_m``, ``sigma_cx_px``, ``sigma_cy_px``, ``sigma_yaw_deg``,
+        ``sigma_pitch_deg``; missing keys are 0). Every covariance (the methods' and the inverse-depth one)
+        then includes them: each method propagates the augmented input (pixels, parameters). The shipped
+        curves are for pixel noise alone, so the thresholds come from a quick sweep that draws a rig for every
+        sample (coverage alone: an ensemble has no exact density). ``calibration`` in the result says so.
 
     Returns
     -------
@@ -200,10 +216,17 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
     from .models import build_model
     from .propagate import linearised
 
+    from .calibration_uq import CalibrationSigmas, augment_inputs, with_calibration
+
     rig = _rig(rig)
     px = _pixels(pixels)
     N = len(px)
     cov = _pixel_cov(pixel_cov, N)
+    try:
+        cal = CalibrationSigmas.from_mapping(calibration_sigma)
+    except ValueError as exc:
+        raise ValueError(f"calibration_sigma: {str(exc).removeprefix('calibration sigmas: ')}") from None
+    cal_text = cal.describe() if cal.any else "none"
     if method != "auto" and method not in COST_ORDER + ("inverse_depth",):
         raise ValueError(f"method must be 'auto', 'inverse_depth' or one of {COST_ORDER}, got {method!r}")
     nan3, nan33 = np.full((N, 3), np.nan), np.full((N, 3, 3), np.nan)
@@ -216,7 +239,7 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
     if not ok.any():
         reason = np.where(finite, "undefined (disparity <= 0)", "undefined (non-finite pixels)").astype(object)
         return TriangulationResult(nan3, nan3.copy(), nan33, reason, np.zeros(N, bool), dsd, nan3.copy(), nan33.copy(),
-                                   ok, "none (no valid point)")
+                                   ok, "none (no valid point)", cal_text)
     if thresholds is None:
         from .advise import lookup_applies
         from .estimand import DEFAULT_D_MIN_PX
@@ -224,11 +247,12 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
         c = cov[ok]
         sig = float(np.median(np.sqrt(0.5 * (c[:, 0, 0] + c[:, 2, 2]))))
         corr = float(np.median(c[:, 0, 2] / np.sqrt(c[:, 0, 0] * c[:, 2, 2])))
-        why = lookup_applies(round(corr, 6), 0.95, DEFAULT_D_MIN_PX, float(np.median(rig.sigma_disparity(c))))
+        why = lookup_applies(round(corr, 6), 0.95, DEFAULT_D_MIN_PX, float(np.median(rig.sigma_disparity(c))), cal)
         if not why:
             thr, source = _shipped_thresholds(), "the curves shipped with stereo_uq (looked up)"
         else:
-            thr, source = _quick_thresholds(rig.focal_px, rig.baseline_m, round(sig, 6), round(corr, 6))
+            thr, source = _quick_thresholds(rig.focal_px, rig.baseline_m, round(sig, 6), round(corr, 6),
+                                            tuple(sorted(cal.as_dict().items())))
             source += f"; outside the shipped curves: {why}"
     elif isinstance(thresholds, pd.DataFrame):
         thr, source = thresholds, "the regime table given"
@@ -250,8 +274,13 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
         choice, trusted = np.full(M, method, dtype=object), np.ones(M, bool)
     else:
         choice, trusted = np.full(M, method, dtype=object), trust[method]
-    id_mean, id_cov = linearised(rig.inverse_depth, pv, cv, jacobian=rig.inverse_depth_jacobian)
     model = build_model("rectified", rig.focal_px, rig.baseline_m, rig.cx, rig.cy)
+    if cal.any:  # every method on the augmented input (pixels, rig parameters)
+        model = with_calibration(model, cal)
+        pv, cv = augment_inputs(pv, cv, cal)
+        logging.getLogger("stereo_uq").info("triangulate_with_uncertainty: calibration uncertainty (%s) included in "
+                                            "every covariance", cal_text)
+    id_mean, id_cov = linearised(model.inverse_depth, pv, cv, jacobian=model.inverse_depth_jacobian)
     mean, C = np.full((M, 3), np.nan), np.full((M, 3, 3), np.nan)
     fell_back = 0
     for m in COST_ORDER:
@@ -274,11 +303,12 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
             "triangulate_with_uncertainty: the chosen method is undefined at %d of %d points (a sigma point or "
             "node with disparity <= 0); linearisation used there", fell_back, N)
     if every:
-        return TriangulationResult(rig.triangulate(pv), mean, C, choice, trusted, dsd, id_mean, id_cov, ok, source)
+        return TriangulationResult(rig.triangulate(px), mean, C, choice, trusted, dsd, id_mean, id_cov, ok, source,
+                                   cal_text)
     out_method = np.where(finite, "undefined (disparity <= 0)", "undefined (non-finite pixels)").astype(object)
     out_method[idx] = choice
     full = lambda a, shape: (lambda o: (o.__setitem__(idx, a), o)[1])(np.full((N,) + shape, np.nan))  # noqa: E731
     trusted_all = np.zeros(N, bool)
     trusted_all[idx] = trusted
-    return TriangulationResult(full(rig.triangulate(pv), (3,)), full(mean, (3,)), full(C, (3, 3)), out_method,
-                               trusted_all, dsd, full(id_mean, (3,)), full(id_cov, (3, 3)), ok, source)
+    return TriangulationResult(full(rig.triangulate(px[ok]), (3,)), full(mean, (3,)), full(C, (3, 3)), out_method,
+                               trusted_all, dsd, full(id_mean, (3,)), full(id_cov, (3, 3)), ok, source, cal_text)
