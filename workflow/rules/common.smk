@@ -179,9 +179,7 @@ DEPTH = scenarios_with_sweep("depth_m")
 #: Rectified depth sweeps with calibration uncertainty drawn (the ensemble view of the calibration study).
 CALIBRATED_DEPTH = [s for s in DEPTH if calibrated_scenario(s)]
 #: Rectified depth sweeps under the chapter's Gaussian noise (the regime map's); and under every noise model.
-NOISE_DEPTH = [
-    s for s in DEPTH if config["scenarios"][s]["geometry"] == "rectified" and s not in CALIBRATED_DEPTH
-]
+NOISE_DEPTH = [s for s in DEPTH if config["scenarios"][s]["geometry"] == "rectified" and s not in CALIBRATED_DEPTH]
 RECTIFIED_DEPTH = [s for s in NOISE_DEPTH if scenario_noise(s)["model"] == "gaussian"]
 REALDATA = config["realdata"]["enabled"]
 NOISE_MODELS_SWEPT = {scenario_noise(s)["model"] for s in NOISE_DEPTH}
