@@ -102,6 +102,9 @@ regime_curves:
   points: 8
   dense_points: 3
   samples: 32768
+  corr_u: [0.0, 0.5]
+  noise_models: [{model: student_t, dof: 3.0}]
+  invariance_samples: 16384
 
 realdata:
   scales: [1, 2]

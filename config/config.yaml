@@ -145,6 +145,13 @@ scenarios:
     noise_model: {model: empirical}
     samples: 1048576
 
+regime_curves:            # the table advise looks its answers up in (rule ship_regime_curves ships it)
+  corr_u: [-0.5, 0.0, 0.5, 0.9]   # ASSUMPTION: the uL-uR correlations of users' matchers (it moves the UT's k)
+  noise_models:                   # ASSUMPTION: the heavy-tailed models of the noise-model sweeps
+    - {model: student_t, dof: 3.0}
+    - {model: contaminated, outlier_fraction: 0.1, outlier_scale: 10.0}
+  invariance_samples: 262144      # the table regime_invariance: what the curves ignore, measured
+
 realdata:                 # the noise model against a real pair (ASSUMPTION: this matcher stands for yours)
   dataset: skimage_motorcycle
   scales: [1, 2, 4]

@@ -15,7 +15,7 @@ from stereo_uq.numfmt import latex_escape
 
 def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, tables, settings, all_metrics_paths=(),
          log_path=None, realdata_matches=None, realdata_coverage=None, curves_path=None, share_path=None,
-         calibration_study=None, rigs_path=None, calibrated_paths=()):
+         calibration_study=None, rigs_path=None, calibrated_paths=(), invariance_path=None):
     """``captions``: figure name -> its LaTeX caption (rendered from workflow/report/NAME.rst by the rule);
     with the real-data tables, the summary gains the paragraph on the real pair."""
     log = setup_logging(log_path)
@@ -57,6 +57,10 @@ def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, 
                                                          settings["coverage_level"]),
                                        ["linearised", "unscented", "cubature", "second_order", "gauss_hermite",
                                         "inverse_depth"])
+    if invariance_path:
+        from stereo_uq.chapter import invariance_sentence
+
+        summary += " " + invariance_sentence(io.read_table(invariance_path, "regime_invariance")[0])
     if share_path:
         from stereo_uq.calibration_uq import share_summary
         from stereo_uq.chapter import footnote_sentence
@@ -89,4 +93,5 @@ if "snakemake" in globals():
     main(snakemake.input.thresholds, list(snakemake.input.metrics), list(snakemake.input.mc), snakemake.output.tex,
          p.figures, dict(p.captions), p.tables, p.settings, list(snakemake.input.all_metrics), snakemake.log[0],
          snakemake.input.get("realdata_matches"), snakemake.input.get("realdata_coverage"), snakemake.input.curves,
-         snakemake.input.share, dict(p.calibration_study), snakemake.input.rigs, list(snakemake.input.calibrated))
+         snakemake.input.share, dict(p.calibration_study), snakemake.input.rigs, list(snakemake.input.calibrated),
+         snakemake.input.invariance)

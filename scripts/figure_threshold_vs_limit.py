@@ -7,7 +7,8 @@ Input: results/regime/curves.parquet. Outputs: report/figures/threshold_vs_limit
 
 import numpy as np
 
-from stereo_uq import io, plotting
+from stereo_uq import io
+from stereo_uq.curves import curves_at, plotting
 from stereo_uq.joblog import setup_logging
 from stereo_uq.regime import crossing, level_column
 
@@ -16,6 +17,7 @@ def main(curves_path, pdf, png, coverage_min, hellinger_max, level, page=None, l
     log = setup_logging(log_path)
     plotting.use_style(page)
     df, _ = io.read_table(curves_path, "regime_curves")
+    df = curves_at(df, 0.0, "gaussian")  # the chapter's noise; the other curve sets: table regime_invariance
     fig, axes = plotting.subplots(1, 2, aspect=0.5)
     panels = ((axes[0], level_column(level), "below", np.linspace(0.80, 0.94, 29), coverage_min,
                f"coverage limit ({100 * level:g} % ellipsoid)"),

@@ -4,7 +4,7 @@ import sys
 import pytest
 
 from conftest import KITTI
-from stereo_uq.advise import advise, main
+from stereo_uq.advise import advise, looked_up, main
 from stereo_uq.pipeline import METHODS
 
 
@@ -100,9 +100,28 @@ def test_the_default_answer_is_looked_up_and_agrees_with_the_sweep():
         assert s_.loc[m, "max_depth_low_m"] <= q.loc[m, "max_depth_high_m"]
     assert q.loc["inverse_depth", "status"] == s_.loc["inverse_depth", "status"] == "trusted over the whole range"
     out = subprocess.run([sys.executable, "-m", "stereo_uq", "advise", "--focal-px", "718.9", "--baseline-m", "0.54",
-                          "--sigma-px", "0.5", "--corr-u", "0.3", "--methods", "linearised", "--samples", "65536"],
+                          "--sigma-px", "0.5", "--corr-u", "0.95", "--methods", "linearised", "--samples", "65536"],
                          capture_output=True, text=True, timeout=120)
-    assert out.returncode == 0 and "outside the shipped curves (--corr-u 0.3" in out.stdout
+    assert out.returncode == 0 and "outside the shipped curves (--corr-u 0.95: the curves of gaussian hold" in out.stdout
+
+
+def test_a_correlated_noise_is_looked_up_and_agrees_with_the_sweep():
+    quick, _, _ = looked_up(718.9, 0.54, 0.5, ["linearised", "unscented"], 0.9, 0.1, corr_u=0.5)
+    swept, _ = advise(718.9, 0.54, 0.5, 0.5, methods=["linearised", "unscented"], samples=131072)
+    q, s_ = quick.set_index("method"), swept.set_index("method")
+    for m in ("linearised", "unscented"):  # the intervals overlap
+        assert q.loc[m, "max_depth_low_m"] <= s_.loc[m, "max_depth_high_m"], m
+        assert s_.loc[m, "max_depth_low_m"] <= q.loc[m, "max_depth_high_m"], m
+
+
+def test_a_noise_model_of_the_table_is_looked_up(capsys):
+    assert main(["advise", "--focal-px", "718.9", "--baseline-m", "0.54", "--sigma-px", "0.5", "--noise-model",
+                 "student_t", "--dof", "3", "--methods", "linearised"]) == 0
+    out = capsys.readouterr().out
+    assert "Student-t, 3 dof of scale 0.5 px" in out and "looked up in the curves" in out
+    assert main(["advise", "--focal-px", "718.9", "--baseline-m", "0.54", "--sigma-px", "0.5", "--noise-model",
+                 "student_t", "--dof", "7"]) == 2
+    assert "noise model student_t:dof=7: the curves hold" in capsys.readouterr().err
 
 
 def test_any_tabulated_coverage_level_is_looked_up(capsys):

@@ -21,7 +21,7 @@ LAYERS = {
     "pipeline": ["io", "frames", "scenes", "assess", "pipeline", "sweeps", "curves", "configcheck", "joblog",
                  "realdata"],
     "reporting": ["labels", "numfmt", "plotting", "tables", "setuptable", "chapter", "illustrate", "realreport"],
-    "apps": ["advise", "noisecli", "uncertainty", "__main__"],
+    "apps": ["advise", "advisereport", "noisecli", "uncertainty", "__main__"],
 }
 RANK = {m: r for r, mods in enumerate(LAYERS.values()) for m in mods}
 

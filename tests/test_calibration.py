@@ -198,7 +198,10 @@ def test_shipped_curves_are_the_default_and_correlated_noise_takes_a_quick_sweep
     r = triangulate_with_uncertainty(px, rig, 0.5)
     assert "curves shipped" in r.thresholds_source
     assert r.method[0] == "linearised" and r.trusted[0] and not r.trusted[1]
-    C = pixel_covariance(np.full(2, 0.5), 0.3)
+    r = triangulate_with_uncertainty(px, rig, pixel_covariance(np.full(2, 0.5), 0.3))  # inside the table: interpolated
+    assert "curves shipped" in r.thresholds_source
+    C = pixel_covariance(np.full(2, 0.5), 0.95)  # beyond the tabulated correlations; sigma_d 0.16 px
+    px = rig.project(np.array([[0.5, 0.2, 10.0], [0.5, 0.2, 600.0]]))
     r = triangulate_with_uncertainty(px, rig, C)
     assert "quick sweep" in r.thresholds_source and "outside the shipped curves" in r.thresholds_source
     assert r.method[0] == "linearised" and r.trusted[0] and not r.trusted[1]

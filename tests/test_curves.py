@@ -24,11 +24,18 @@ def test_the_shipped_table_carries_its_provenance_and_every_method_and_level(shi
     assert x.min() <= 3.01 and x.max() >= 60 and np.sum((x > 9) & (x < 14)) >= 10  # dense near the crossings
 
 
-def test_a_fresh_measurement_agrees_with_the_shipped_curves_within_their_errors(shipped):
-    df, prov = shipped
+@pytest.mark.parametrize("key", [("gaussian", 0.0), ("gaussian", 0.5), ("student_t:dof=3", 0.0)])
+def test_a_fresh_measurement_agrees_with_the_shipped_curves_within_their_errors(shipped, key):
+    from stereo_uq.noise import noise_model
+
+    all_sets, prov = shipped
+    df = curves.curves_at(all_sets, key[1], key[0])
+    assert df["corr_u"].eq(key[1]).all() and df["noise_model"].eq(key[0]).all()
     ratios = np.sort(df["d_over_sigma_d"].unique())
     pick = ratios[[np.argmin(np.abs(ratios - t)) for t in (5.1, 11.5, 30.0)]]
-    fresh = curves.measure_curves(pick, 2**16, seed=prov["seed"] + 17, d_min_px=prov["curves"]["d_min_px"])
+    noise = noise_model({"model": "student_t", "dof": 3.0}) if key[0] != "gaussian" else None
+    fresh = curves.measure_curves(pick, 2**16, seed=prov["seed"] + 17, d_min_px=prov["curves"]["d_min_px"],
+                                  corr_u=key[1], noise=noise)
     for col, se in ((level_column(0.95), level_column(0.95, True)), ("hellinger_exact", "hellinger_exact_se")):
         a = df[df["d_over_sigma_d"].isin(pick)].sort_values(["method", "d_over_sigma_d"])
         b = fresh.sort_values(["method", "d_over_sigma_d"])
@@ -74,3 +81,53 @@ def test_lookup_gives_the_sweeps_thresholds_for_any_limits(shipped):
         curves.lookup_thresholds(df, 0.9, 0.1, level=0.93)
     with pytest.raises(ValueError, match="coverage_min must lie in"):
         curves.lookup_thresholds(df, 1.2, 0.1)
+
+
+def test_anisotropic_and_v_correlated_noise_change_neither_criterion():
+    """sigma_v only scales v_bar: the same samples map by a linear output map, so coverage and Hellinger are
+    the same to rounding; corr_v changes var(v_bar) too, but not sample by sample: equal within MC error."""
+    r = [5.0, 11.5]
+    base = curves.measure_curves(r, 2**15, 5)
+    for kw, exact in (({"v_scale": 2.5}, True), ({"v_scale": 0.4}, True), ({"corr_v": 0.9}, False)):
+        other = curves.measure_curves(r, 2**15, 5, **kw)
+        for col, se in ((level_column(0.95), level_column(0.95, True)), ("hellinger_exact", "hellinger_exact_se")):
+            a, b = base[col].to_numpy(), other[col].to_numpy()
+            if exact:
+                np.testing.assert_allclose(b, a, rtol=1e-9, atol=1e-7, err_msg=f"{kw} {col}")  # H ~ sqrt(rounding)
+            else:
+                tol = 4.5 * np.hypot(base[se], other[se]).to_numpy() + 1e-7
+                assert np.all(np.abs(b - a) <= tol), (kw, col)
+
+
+def test_corr_u_moves_the_sigma_point_methods_only():
+    """At fixed d/sigma_d, corr_u is an output map for the truth, linearisation, second order and inverse
+    depth (curves docstring); the UT's Cholesky steps in d change with it, and its Hellinger distance moves by
+    many standard errors at corr_u = 0.9."""
+    r = [4.5, 6.0]
+    base = curves.measure_curves(r, 2**17, 9)
+    corr = curves.measure_curves(r, 2**17, 9, corr_u=0.9)
+    assert np.allclose(corr["d_min_over_sigma_d"], base["d_min_over_sigma_d"])  # sigma_d kept
+    for method, moves in (("linearised", False), ("second_order", False), ("unscented", True)):
+        a, b = (t[t["method"] == method] for t in (base, corr))
+        z = (b["hellinger_exact"].to_numpy() - a["hellinger_exact"].to_numpy()) / np.hypot(
+            a["hellinger_exact_se"], b["hellinger_exact_se"]).to_numpy()
+        assert (np.abs(z).max() > 6) if moves else (np.abs(z).max() < 4.5), (method, z)
+
+
+def test_curves_at_interpolates_in_corr_u_and_refuses_outside(shipped):
+    df, _ = shipped
+    lo, hi = curves.corr_u_range(df)
+    assert lo < 0 < 0.5 <= hi
+    a, b = curves.curves_at(df, 0.0), curves.curves_at(df, 0.5)
+    mid = curves.curves_at(df, 0.25)
+    col = level_column(0.95)
+    np.testing.assert_allclose(mid[col], 0.5 * (a[col].to_numpy() + b[col].to_numpy()), rtol=1e-12)
+    with pytest.raises(ValueError, match=r"outside the curves' range"):
+        curves.curves_at(df, 0.99)
+    with pytest.raises(ValueError, match="no noise model 'laplace'"):
+        curves.curves_at(df, 0.0, "laplace")
+    t = curves.lookup_thresholds(df, 0.9, 0.1, corr_u=0.25).set_index(["method", "criterion"])
+    t0 = curves.lookup_thresholds(df, 0.9, 0.1, corr_u=0.0).set_index(["method", "criterion"])
+    t5 = curves.lookup_thresholds(df, 0.9, 0.1, corr_u=0.5).set_index(["method", "criterion"])
+    k = [x.loc[("linearised", "verdict"), "threshold"] for x in (t0, t, t5)]
+    assert min(k[0], k[2]) - 0.3 <= k[1] <= max(k[0], k[2]) + 0.3

@@ -17,6 +17,7 @@ from snakemake.utils import validate
 from stereo_uq import io
 from stereo_uq.chapter import render_caption, rst_to_latex, rst_to_text
 from stereo_uq.configcheck import prepare_config
+from stereo_uq.curves import curve_sets
 from stereo_uq.noise import describe_spec
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -78,7 +79,7 @@ def _calls(cfg, R, out):
     sc_cfg = {"scenario": cfg["scenarios"][s], "rig": cfg["rig"], "noise": cfg["noise"], "defaults": cfg["defaults"]}
     figures = [p.stem for p in (R / "report" / "figures").glob("*.png")]
     tables = ["setup", "runtime", "estimand_sensitivity", "accuracy_summary", "regime_map", "calibration_share",
-              "calibration_rigs", "realdata_noise", "realdata_coverage"]
+              "calibration_rigs", "regime_invariance", "realdata_noise", "realdata_coverage"]
     shards = [f"results/montecarlo/{s}/shard-{k}.parquet" for k in range(cfg["montecarlo"]["shards"])]
     prov = f"results/provenance/config-{io.config_sha256(cfg)[:16]}.json"
     rm, rc = "results/realdata/matches.parquet", "results/realdata/coverage.parquet"
@@ -171,7 +172,7 @@ def _calls(cfg, R, out):
                  samples=cfg["montecarlo"]["samples"], coverage_level=cfg["metrics"]["coverage_level"],
                  coverage_min=limits["coverage"], kl_max=limits["kl"], hellinger_max=limits["hellinger"],
                  d_min_px=cfg["estimand"]["d_min_px"]), r(*all_metrics), o("logs/s.log"), rm, rc, rcv, cs,
-            cfg["calibration_study"], crig, r(*calibrated)),
+            cfg["calibration_study"], crig, r(*calibrated), "results/regime/invariance.parquet"),
             ["report/chapter3_results.tex"]),
         "chapter": (None, []),  # compiles LaTeX: covered by test_workflow's chapter test
         "realdata_matches": (lambda m: m.main(o(rm), cfg["realdata"], o("logs/s.log")), [rm]),
@@ -188,8 +189,19 @@ def _calls(cfg, R, out):
                                                     _caption("table_calibration_rigs", cfg), o("logs/s.log")),
                                    tab("calibration_rigs")),
         "figure_calibration_rigs": (lambda m: m.main(crig, **ftargets("calibration_rigs")), fig("calibration_rigs")),
-        "regime_curves": (lambda m: m.main(o(rcv), cfg["regime_curves"], cfg["seed"], cfg["estimand"]["d_min_px"],
-                                           o("logs/s.log")), [rcv]),
+        "regime_curves": (lambda m: m.main(o("results/regime/curves/0.parquet"), cfg["regime_curves"], cfg["seed"],
+                                           cfg["estimand"]["d_min_px"], 0, o("logs/s.log")),
+                          ["results/regime/curves/0.parquet"]),
+        "regime_curves_merge": (lambda m: m.main(r(*(f"results/regime/curves/{k}.parquet" for k in range(len(
+            curve_sets(cfg["regime_curves"]))))), o(rcv), cfg["regime_curves"], cfg["seed"], cfg["estimand"]["d_min_px"],
+            o("logs/s.log")), [rcv]),
+        "regime_invariance": (lambda m: m.main(rcv, o("results/regime/invariance.parquet"), cfg["regime_curves"],
+                                               cfg["seed"], cfg["estimand"]["d_min_px"], o("logs/s.log")),
+                              ["results/regime/invariance.parquet"]),
+        "table_regime_invariance": (lambda m: m.main("results/regime/invariance.parquet",
+                                                     *map(o, tab("regime_invariance")),
+                                                     _caption("table_regime_invariance", cfg), o("logs/s.log")),
+                                    tab("regime_invariance")),
         "ship_regime_curves": (lambda m: m.main(rcv, o("results/shipped.parquet"), o("logs/s.log")), []),
         "figure_threshold_vs_limit": (lambda m: m.main(rcv, coverage_min=limits["coverage"],
                                                        hellinger_max=limits["hellinger"],

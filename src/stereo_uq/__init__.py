@@ -33,7 +33,7 @@ fails when a module imports from a later layer, or when a module is missing from
    :mod:`~stereo_uq.tables`, :mod:`~stereo_uq.setuptable`, :mod:`~stereo_uq.chapter`, :mod:`~stereo_uq.illustrate`,
    :mod:`~stereo_uq.realreport` (the real-data tables and paragraph).
 8. apps: :mod:`~stereo_uq.advise` (``python -m stereo_uq``, :mod:`~stereo_uq.__main__`),
-   :mod:`~stereo_uq.noisecli` (``python -m stereo_uq noise``),
+   :mod:`~stereo_uq.advisereport` (what advise prints), :mod:`~stereo_uq.noisecli` (``python -m stereo_uq noise``),
    :mod:`~stereo_uq.uncertainty` (:func:`triangulate_with_uncertainty`).
 """
 

@@ -26,11 +26,12 @@ import numpy as np
 import pandas as pd
 
 from .estimand import DEFAULT_D_MIN_PX, check_d_min, sigma_disparity_px
-from .regime import CRITERIA, CROSSED, DEFAULT_LIMITS, NOWHERE, TRUST_CRITERIA, WHOLE_RANGE, trust_thresholds
+from .regime import CRITERIA, CROSSED, DEFAULT_LIMITS, NOWHERE, TRUST_CRITERIA, trust_thresholds
 from .sweeps import SWEEP_BLOCK as _BLOCK
 from .sweeps import SWEEP_GROUPS as _GROUPS
 from .sweeps import sweep
 from . import noisecli
+from .advisereport import report_lines
 
 __all__ = ["advise", "looked_up", "lookup_applies", "report_lines", "main", "CRITERIA_HELP", "CALIBRATION_FLAGS"]
 
@@ -41,6 +42,17 @@ CALIBRATION_FLAGS = (("--sigma-focal-px", "sigma_focal_px", "focal length, pixel
                      ("--sigma-cy-px", "sigma_cy_px", "principal point cy, pixels"),
                      ("--sigma-yaw-deg", "sigma_yaw_deg", "relative yaw of the right camera, degrees"),
                      ("--sigma-pitch-deg", "sigma_pitch_deg", "relative pitch of the right camera, degrees"))
+
+
+def _noise_of(args):
+    """The pixel noise model of advise's flags (errors name the flag)."""
+    from .noise import NoiseModel
+
+    try:
+        return NoiseModel(args.noise_model, args.dof, args.outlier_fraction, args.outlier_scale)
+    except ValueError as exc:
+        raise ValueError(str(exc).replace("noise.dof", "--dof").replace("noise.outlier_fraction", "--outlier-fraction")
+                         .replace("noise.outlier_scale", "--outlier-scale")) from None
 
 
 def _calibration_of(args):
@@ -106,16 +118,22 @@ def _checked_inputs(focal_px, baseline_m, sigma_px, corr_u, methods, d_min_px) -
     return methods, check_d_min(d_min_px, "--d-min-px")
 
 
-def lookup_applies(corr_u: float, level: float, d_min_px: float, sigma_d: float, calibration=None) -> str:
+def lookup_applies(corr_u: float, level: float, d_min_px: float, sigma_d: float, calibration=None,
+                   noise_model: str = "gaussian") -> str:
     """Why the shipped curves cannot answer (an empty string where they can)."""
     from .calibration_uq import CalibrationSigmas
+    from .curves import corr_u_range, shipped_curves
     from .regime import CURVE_LEVELS
 
     cal = CalibrationSigmas.from_mapping(calibration)
     if cal.any:
         return f"calibration uncertainty ({cal.describe()}): the curves are for pixel noise alone"
-    if corr_u != 0:
-        return f"--corr-u {corr_u:g}: the curves are for independent uL and uR"
+    curves = shipped_curves()[0]
+    if noise_model not in set(curves["noise_model"]):
+        return f"noise model {noise_model}: the curves hold {sorted(set(curves['noise_model']))}"
+    lo, hi = corr_u_range(curves, noise_model)
+    if not lo - 1e-12 <= corr_u <= hi + 1e-12:
+        return f"--corr-u {corr_u:g}: the curves of {noise_model} hold corr_u in [{lo:g}, {hi:g}]"
     if not any(abs(level - v) < 1e-9 for v in CURVE_LEVELS):
         return f"level {level:g}: the curves hold the levels {list(CURVE_LEVELS)}"
     if d_min_px / sigma_d > 1:
@@ -125,14 +143,18 @@ def lookup_applies(corr_u: float, level: float, d_min_px: float, sigma_d: float,
 
 
 def looked_up(focal_px: float, baseline_m: float, sigma_px: float, methods, coverage_min: float,
-              hellinger_max: float, level: float = 0.95) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
+              hellinger_max: float, level: float = 0.95, corr_u: float = 0.0,
+              noise_model: str = "gaussian") -> tuple[pd.DataFrame, pd.DataFrame, dict]:
     """:func:`advise`'s table from the shipped curves (:mod:`stereo_uq.curves`), without a Monte Carlo run:
-    ``(verdict, thresholds, provenance)``; the ``check_*`` columns are empty (``advise --verify`` fills them)."""
+    ``(verdict, thresholds, provenance)``; the ``check_*`` columns are empty (``advise --verify`` fills them).
+    ``corr_u`` is interpolated between the tabulated correlations; ``noise_model`` is a
+    :attr:`stereo_uq.noise.NoiseModel.key` of the table (``sigma_px`` is then the model's scale)."""
     from .curves import lookup_thresholds, shipped_curves
 
     curves, prov = shipped_curves()
-    thr = lookup_thresholds(curves[curves["method"].isin(methods)], coverage_min, hellinger_max, level)
-    sd = sigma_disparity_px(sigma_px)
+    thr = lookup_thresholds(curves[curves["method"].isin(methods)], coverage_min, hellinger_max, level, corr_u,
+                            noise_model)
+    sd = sigma_disparity_px(sigma_px, corr_u)
     fb = focal_px * baseline_m
     v = thr[thr["criterion"] == "verdict"].set_index("method")
     out = [{"method": m, "max_depth_m": fb / (v.loc[m, "threshold"] * sd),
@@ -205,25 +227,6 @@ def advise(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float = 
     return pd.DataFrame(out), thr
 
 
-def _calibration_lines(df, focal_px, baseline_m, sigma_px, cal) -> list[str]:
-    """The calibration's share of var(Z) at each method's depth (linearised, on axis), and one rig's warning."""
-    from .calibration_uq import depth_variance_shares
-    from .noise import pixel_covariance
-    from .stereo import RectifiedStereo
-
-    rig = RectifiedStereo(focal_px, baseline_m)
-    z = df["max_depth_m"].to_numpy(dtype=float)
-    x = rig.project(np.column_stack([np.zeros_like(z), np.zeros_like(z), z]))
-    share = 1 - depth_variance_shares(rig, x, pixel_covariance(np.full(z.size, sigma_px)), cal.as_dict())["pixels"]
-    parts = [f"{m} {100 * s:.2g} % at {d:.4g} m" for m, s, d in zip(df["method"], share, z)]
-    import textwrap
-
-    return textwrap.wrap("calibration's share of var(Z) (linearised): " + "; ".join(parts) + ". For one rig the "
-                         "calibration error is systematic, the same for every point: an ensemble region covers on "
-                         "average over rigs, not for yours (chapter: one rig's systematic error).", 97,
-                         subsequent_indent="  ")
-
-
 def _probability_arg(flag: str):
     """An argparse type: a number strictly between 0 and 1, else a one-line error naming ``flag``."""
 
@@ -261,6 +264,14 @@ def main(argv=None) -> int:
                    help="take --sigma-px from a measurement of a matcher's noise (python -m stereo_uq noise): the "
                         "pipeline's results/realdata/matches.parquet, a Middlebury folder or skimage_motorcycle")
     a.add_argument("--corr-u", type=float, default=0.0, help="correlation of uL and uR noise (default 0)")
+    a.add_argument("--noise-model", choices=["gaussian", "student_t", "contaminated"], default="gaussian",
+                   help="pixel noise distribution, --sigma-px its scale (default gaussian); the shipped curves hold "
+                        "Student-t with 3 dof and a 10 %% contamination by outliers x10; --verify is for Gaussian noise")
+    a.add_argument("--dof", type=float, default=3.0, help="degrees of freedom of student_t (default %(default)s)")
+    a.add_argument("--outlier-fraction", type=float, default=0.1,
+                   help="outlier probability of contaminated (default %(default)s)")
+    a.add_argument("--outlier-scale", type=float, default=10.0,
+                   help="outlier sigma over --sigma-px of contaminated (default %(default)s)")
     a.add_argument("--methods", nargs="+", default=None, help=f"subset of {sorted(METHODS)}")
     a.add_argument("--samples", type=int, default=200_000, help="MC samples per point of the quick sweep")
     a.add_argument("--coverage-min", type=probability("--coverage-min"), default=DEFAULT_LIMITS["coverage"],
@@ -312,8 +323,14 @@ def main(argv=None) -> int:
         methods, d_min = _checked_inputs(args.focal_px, args.baseline_m, args.sigma_px, args.corr_u, args.methods,
                                          args.d_min_px)
         cal = _calibration_of(args)
+        noise = _noise_of(args)
         why = lookup_applies(args.corr_u, args.coverage_level, d_min, sigma_disparity_px(args.sigma_px, args.corr_u),
-                             cal)
+                             cal, noise.key)
+        if not noise.is_gaussian and (why or args.verify):
+            raise ValueError(f"--noise-model {args.noise_model}: " + (why or "--verify runs Gaussian noise only") +
+                             "; the Monte Carlo check of advise draws Gaussian noise")
+        if not noise.is_gaussian:
+            print(f"pixel noise: {noise.describe()} of scale {args.sigma_px:g} px (d/sigma_d by the scale)", flush=True)
         if args.verify or why:
             if why and not args.verify:
                 print(f"outside the shipped curves ({why}): a quick Monte Carlo sweep on this rig instead", flush=True)
@@ -322,7 +339,7 @@ def main(argv=None) -> int:
                            calibration=cal)
         else:
             df, _, _ = looked_up(args.focal_px, args.baseline_m, args.sigma_px, methods, args.coverage_min,
-                                 args.hellinger_max, args.coverage_level)
+                                 args.hellinger_max, args.coverage_level, args.corr_u, noise.key)
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -331,63 +348,3 @@ def main(argv=None) -> int:
                              args.coverage_min, args.hellinger_max, args.coverage_level, cal):
         print(line)
     return 0
-
-
-def report_lines(df: pd.DataFrame, focal_px: float, baseline_m: float, sigma_px: float, sigma_d: float,
-                 d_min_px: float, coverage_min: float, hellinger_max: float, level: float = 0.95,
-                 calibration=None) -> list[str]:
-    """What ``advise`` prints, for a reader who has not read the chapter: every line under 100 characters."""
-    import textwrap
-
-    from .calibration_uq import CalibrationSigmas
-
-    cal = CalibrationSigmas.from_mapping(calibration)
-    fb = focal_px * baseline_m
-    out = [f"rig: f = {focal_px:g} px, b = {baseline_m:g} m; pixel noise sigma = {sigma_px:.3g} px "
-           f"(disparity sigma_d = {sigma_d:.3g} px)",
-           f"estimand: matches with disparity d > {d_min_px:g} px (depth Z < {fb / d_min_px:.4g} m)"]
-    if cal.any:
-        out += textwrap.wrap(f"calibration uncertainty included: {cal.describe()} (one sigma). The Monte Carlo draws "
-                             "a rig for every sample and each method propagates (pixels, rig parameters), so the "
-                             "covariances judged include it; an ensemble of rigs has no exact density, so the "
-                             "verdict uses coverage alone.", 97, subsequent_indent="  ")
-        out.append(f"a method is trusted while its {100 * level:g} % ellipsoid covers at least {coverage_min:g} of "
-                   "the samples")
-    else:
-        out += [f"a method is trusted while its {100 * level:g} % ellipsoid covers at least {coverage_min:g} of the",
-                f"  Monte Carlo samples and its Hellinger distance to the exact distribution is at most "
-                f"{hellinger_max:g}"]
-    out += [
-           "rule: trusted while Z <= f b / (k sigma_d), that is while d / sigma_d >= k:",
-           f"  {'method':<14} {'k [interval]':<22} {'max depth [m] [interval]':<28} limited by"]
-    for r in df.itertuples():
-        if r.status == WHOLE_RANGE:
-            out.append(f"  {r.method:<14} trusted over the whole range tested: to Z = {r.max_depth_m:.4g} m "
-                       f"(d/sigma_d = {r.d_over_sigma_d_min:.2g})")
-        elif r.status == NOWHERE:
-            out.append(f"  {r.method:<14} not trusted even at Z = {r.max_depth_m:.4g} m "
-                       f"(d/sigma_d = {r.d_over_sigma_d_min:.3g})")
-        else:
-            k = f"{r.d_over_sigma_d_min:.3g} [{fb / (r.max_depth_high_m * sigma_d):.3g}, " \
-                f"{fb / (r.max_depth_low_m * sigma_d):.3g}]"
-            z = f"{r.max_depth_m:.4g} [{r.max_depth_low_m:.4g}, {r.max_depth_high_m:.4g}]"
-            out.append(f"  {r.method:<14} {k:<22} {z:<28} {r.binding_criterion}")
-    if (df["status"] == WHOLE_RANGE).any():
-        out.append(f"  (the range tested stops at d/sigma_d = {df['d_over_sigma_d_min'].min():.2g}: further out the "
-                   "estimand d > d_min")
-        out.append("   removes a growing share of the samples and every Cartesian method has failed long before)")
-    if cal.any:
-        out += _calibration_lines(df, focal_px, baseline_m, sigma_px, cal)
-    out.append("beyond a method's depth, use the inverse-depth Gaussian of (X/Z, Y/Z, 1/Z): linearised")
-    out.append("  propagation into inverse depth, exact for a rectified rig (method inverse_depth)")
-    if df["check_consistent"].isna().all():
-        out.append("looked up in the curves shipped with stereo_uq (no Monte Carlo run); --verify adds an")
-        out.append("  independent Monte Carlo check at each method's limit (about 10 s)")
-        return out
-    agree = df["check_consistent"].all()
-    out.append("independent Monte Carlo check at each method's limit: " + ("all agree" if agree else "DISAGREES"))
-    for r in df.itertuples():
-        note = f"{r.method}: {'agrees' if r.check_consistent else 'DISAGREES'}; {r.check_note}; " \
-               f"KL {r.check_kl_nats:.3g} nats"
-        out += textwrap.wrap(note, 97, initial_indent="  ", subsequent_indent="    ")
-    return out

@@ -253,3 +253,34 @@ def rigs_sentence(summary: pd.DataFrame, ensemble: pd.DataFrame | None = None) -
                  f"methods on the augmented input $(\\text{{pixels}}, \\theta)$ cover the ensemble's samples at "
                  + ", ".join(parts) + " of the nominal 95~\\%.")
     return text
+
+
+def invariance_sentence(inv: pd.DataFrame) -> str:
+    """What the shipped curves ignore and tabulate, with the numbers of table ``regime_invariance`` (LaTeX)."""
+    def largest(mask, methods=None):
+        g = inv[mask & (inv["method"].isin(methods) if methods else True)]
+        v = g["shift_rel"].abs().max()
+        return f"{100 * v:.1f}~\\%" if np.isfinite(v) else "nothing (no threshold crossed)"
+
+    q = inv["quantity"]
+    sigma_points = ["unscented", "cubature", "gauss_hermite"]
+    exact = largest(q.isin(["sigma_v/sigma_u", "corr_v"]))
+    parts = [f"The shipped curves are keyed by $d/\\sigma_d$, the uL--uR correlation and the noise model. "
+             f"Anisotropic noise ($\\sigma_v \\neq \\sigma_u$) and the vL--vR correlation are exactly irrelevant "
+             f"(they only rescale $Y$; measured with common random numbers, no threshold moves by more than {exact})"]
+    dmin = q == "d_min/sigma_d"
+    if dmin.any():
+        cart = [m for m in inv["method"].unique() if m != "inverse_depth"]
+        parts.append(f"at $d_{{\\min}}/\\sigma_d = 1$, the largest the lookup accepts, the Cartesian methods' thresholds "
+                     f"move by at most {largest(dmin, cart)} and the inverse-depth Gaussian's by "
+                     f"{largest(dmin, ['inverse_depth'])}")
+    cu = q == "corr_u"
+    if cu.any():
+        top = float(inv.loc[cu, "value"].max())
+        parts.append(f"a correlation $\\rho_u = {top:g}$ moves the sigma-point methods' thresholds by up to "
+                     f"{largest(cu & (inv['value'] == top), sigma_points)} and linearisation's by "
+                     f"{largest(cu & (inv['value'] == top), ['linearised'])}, so it is tabulated")
+    seed = q == "seed"
+    if seed.any():
+        parts.append(f"between two seeds the same thresholds differ by up to {largest(seed)}, the Monte Carlo floor")
+    return "; ".join(parts) + "."

@@ -131,6 +131,14 @@ def check_config(config: dict) -> dict[str, object]:
                 f"metrics.coverage_samples = {config['metrics']['coverage_samples']} gives {k_diag} block(s) of "
                 f"montecarlo.block_size = {m['block_size']} for scenario {name}; the inverse-depth moments need at least 2"
             )
+    rc = config.get("regime_curves", {})
+    if "corr_u" in rc and not any(c == 0 for c in rc["corr_u"]):
+        raise ValueError(f"regime_curves.corr_u must include 0 (the lookup's and the invariance table's base), got "
+                         f"{rc['corr_u']}")
+    if rc:
+        from .curves import curve_sets
+
+        curve_sets(rc)  # a set listed twice is an error naming it
     ut = config["methods"]["unscented"]
     try:
         unscented_weights(4, ut["alpha"], ut["beta"], ut["kappa"])

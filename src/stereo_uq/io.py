@@ -49,7 +49,8 @@ __all__ = [
     "load_tables",
 ]
 
-SCHEMA_VERSION = "7"  # 4: every table has a schema; 5: real-data tables; 6: regime_curves; 7: calibration_share
+SCHEMA_VERSION = "8"  # 4: every table has a schema; 5: real-data tables; 6: regime_curves; 7: calibration_share;
+# 8: regime_curves keyed by noise_model and corr_u, calibration_rigs, regime_invariance
 AXES = ("x", "y", "z")
 #: Upper-triangle pairs of a 3x3 covariance, in the stored column order.
 COV_PAIRS = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
@@ -158,7 +159,10 @@ SCHEMAS: dict[str, list[tuple[str, pa.DataType]]] = {
     # stereo_uq.curves: coverage at every tabulated level and the exact Hellinger distance against d / sigma_d
     "regime_curves": _s(["method", "variant"]) + _f(["d_over_sigma_d"]) + _b(["method_valid"]) + _i(["samples"])
     + _f([c for v in CURVE_LEVELS for c in (level_column(v), level_column(v, True))])
-    + _f(["hellinger_exact", "hellinger_exact_se", "d_min_over_sigma_d"]),
+    + _f(["hellinger_exact", "hellinger_exact_se", "d_min_over_sigma_d"]) + _s(["noise_model"]) + _f(["corr_u"]),
+    # stereo_uq.curves.invariance_table: how far the thresholds move with the quantities the curves ignore
+    "regime_invariance": _s(["quantity", "treatment", "method", "criterion"]) + _f(
+        ["value", "limit", "k_base", "k", "shift_rel", "interval_rel"]),
     # stereo_uq.calibration_uq.share_sweep: per sigma choice and depth, the shares of var(Z)
     "calibration_share": _s(["sigma_choice"]) + _f(["sigma_px", "depth_m", "d_over_sigma_d", "var_z_m2", "pixels",
                                                     "focal", "baseline", "cx", "cy", "yaw", "pitch", "calibration"]),

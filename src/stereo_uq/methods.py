@@ -55,10 +55,11 @@ def propagate_points(fn, func, mu, cov, kw, pids, label: str, repeats: int = 3, 
     """
     N = len(mu)
     failure = np.full(N, "", dtype=object)
-    call = lambda r: fn(func, mu[r], cov[r], **kw)  # noqa: E731
+    shared = np.ndim(cov) == 2  # one (n, n) covariance for every point
+    call = lambda r: fn(func, mu if r is None else mu[r], cov if shared or r is None else cov[r], **kw)  # noqa: E731
     ok = np.arange(N)
     try:
-        first = call(ok)
+        first = call(None)  # every point, without copying the inputs
     except ValueError:
         first = None
         for r in range(N):
@@ -72,14 +73,18 @@ def propagate_points(fn, func, mu, cov, kw, pids, label: str, repeats: int = 3, 
     secs = np.full(N, np.nan)
     mean_y, cov_y = np.full((N, 3), np.nan), np.full((N, 3, 3), np.nan)
     if ok.size:
-        m, C = first if first is not None else call(ok)
+        every = first is not None
+        m, C = first if every else call(ok)
         best = np.inf
         for _ in range(repeats):
             t0 = time.perf_counter()
-            call(ok)
+            call(None if every else ok)
             best = min(best, time.perf_counter() - t0)
-        mean_y = np.full((N,) + m.shape[1:], np.nan)
-        cov_y = np.full((N,) + C.shape[1:], np.nan)
-        mean_y[ok], cov_y[ok] = m, C
+        if every:  # the propagator's own arrays: no copy
+            mean_y, cov_y = m, C
+        else:
+            mean_y = np.full((N,) + m.shape[1:], np.nan)
+            cov_y = np.full((N,) + C.shape[1:], np.nan)
+            mean_y[ok], cov_y[ok] = m, C
         secs[ok] = best / ok.size if repeats else np.nan
     return mean_y, cov_y, secs, failure

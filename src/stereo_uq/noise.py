@@ -104,6 +104,16 @@ class NoiseModel:
                               "outlier_scale": self.outlier_scale},
                              None if self.errors_px is None else self.errors_px.size)
 
+    @property
+    def key(self) -> str:
+        """A stable machine key of the model and its parameters (the shipped curves' ``noise_model`` column):
+        ``gaussian``, ``student_t:dof=3``, ``contaminated:fraction=0.1,scale=10``, ``empirical``."""
+        if self.model == "student_t":
+            return f"student_t:dof={self.dof:g}"
+        if self.model == "contaminated":
+            return f"contaminated:fraction={self.fraction:g},scale={self.outlier_scale:g}"
+        return self.model
+
     def variance_factor(self) -> float | None:
         """Covariance over the scale for the elliptical models (None where the covariance does not exist)."""
         if self.model == "gaussian":

@@ -9,8 +9,9 @@ inverse-depth Gaussian, exact for a rectified rig, is returned for every point a
 
 The thresholds come from a regime table, either the pipeline's own ``results/regime/thresholds.parquet``
 (``thresholds=PATH`` or a DataFrame), or, by default, from the curves shipped with the library
-(:mod:`stereo_uq.curves`: a lookup, for independent uL and uR noise), and where those do not apply
-(correlated noise) from a quick sweep on the rig and noise given (:func:`stereo_uq.sweeps.sweep`: about
+(:mod:`stereo_uq.curves`: a lookup, interpolated in the uL-uR correlation), and where those do not apply
+(a correlation outside the table, calibration uncertainty) from a quick sweep on the rig and noise given
+(:func:`stereo_uq.sweeps.sweep`: about
 5-10 s, once per rig and noise in a process). A method counts as
 trusted at ``d / sigma_d >= threshold_high``, the cautious end of its threshold's interval; where a
 method was trusted over the whole swept range, down to the smallest ``d / sigma_d`` swept.
@@ -78,12 +79,13 @@ def trusted_from(thresholds: pd.DataFrame, method: str, d_over_sigma_d) -> np.nd
     return x >= r["threshold_high"]
 
 
-@functools.lru_cache(maxsize=1)
-def _shipped_thresholds() -> pd.DataFrame:
+@functools.lru_cache(maxsize=16)
+def _shipped_thresholds(corr_u: float = 0.0) -> pd.DataFrame:
     from .curves import lookup_thresholds, shipped_curves
     from .regime import DEFAULT_LIMITS
 
-    return lookup_thresholds(shipped_curves()[0], DEFAULT_LIMITS["coverage"], DEFAULT_LIMITS["hellinger"])
+    return lookup_thresholds(shipped_curves()[0], DEFAULT_LIMITS["coverage"], DEFAULT_LIMITS["hellinger"],
+                             corr_u=corr_u)
 
 
 @functools.lru_cache(maxsize=16)
@@ -134,8 +136,8 @@ def _pixels(pixels) -> np.ndarray:
 
 
 def _pixel_cov(pixel_cov, N: int) -> np.ndarray:
-    """``(N, 4, 4)`` covariances from a sigma (px), a (4, 4) or an (N, 4, 4) array, checked, with errors
-    naming ``pixel_cov``."""
+    """Covariances from a sigma (px), a (4, 4) or an (N, 4, 4) array, checked, with errors naming
+    ``pixel_cov``: ``(4, 4)`` when every point shares one (a sigma or a (4, 4)), else ``(N, 4, 4)``."""
     from .cholesky import cholesky
 
     try:
@@ -145,25 +147,21 @@ def _pixel_cov(pixel_cov, N: int) -> np.ndarray:
     if c.ndim == 0:
         if not (np.isfinite(c) and c > 0):
             raise ValueError(f"pixel_cov: a pixel sigma must be a finite number > 0 px, got {float(c)!r}")
-        from .noise import pixel_covariance
-
-        return pixel_covariance(np.full(N, float(c)))  # coordinate-major: the propagators' own layout
-    if c.shape == (4, 4):
-        c = np.broadcast_to(c, (N, 4, 4)).copy()
-    elif c.shape != (N, 4, 4):
+        return np.eye(4) * float(c) ** 2  # shared by every point
+    if c.shape != (4, 4) and c.shape != (N, 4, 4):
         raise ValueError(f"pixel_cov must be a sigma in px, a (4, 4) or an ({N}, 4, 4) array, got shape {c.shape}")
-    if not np.isfinite(c).all():
-        raise ValueError("pixel_cov: covariances must be finite")
-    if not np.allclose(c, np.swapaxes(c, 1, 2), rtol=1e-9, atol=0):
-        raise ValueError("pixel_cov: covariances must be symmetric")
-    if N:
-        try:
-            cholesky(c)
-        except ValueError:
-            ev = np.linalg.eigvalsh(c).min(axis=1)
-            i = int(np.argmin(ev))
-            raise ValueError(f"pixel_cov is not positive definite at point {i} (smallest eigenvalue {ev[i]:.3g} px^2): "
-                             "a variance is <= 0 or the coordinates are perfectly correlated") from None
+    try:  # one factorisation checks finiteness, symmetry and positive definiteness
+        cholesky(c, "pixel_cov", rtol=1e-9)
+    except ValueError as exc:
+        text = str(exc)
+        if "non-finite" in text:
+            raise ValueError("pixel_cov: covariances must be finite") from None
+        if "not symmetric" in text:
+            raise ValueError("pixel_cov: covariances must be symmetric") from None
+        i = int(text.split("[", 1)[1].split("]", 1)[0])
+        ev = np.linalg.eigvalsh(c if c.ndim == 2 else c[i])[0]
+        raise ValueError(f"pixel_cov is not positive definite at point {i} (smallest eigenvalue {ev:.3g} px^2): "
+                         "a variance is <= 0 or the coordinates are perfectly correlated") from None
     return c
 
 
@@ -221,7 +219,8 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
     rig = _rig(rig)
     px = _pixels(pixels)
     N = len(px)
-    cov = _pixel_cov(pixel_cov, N)
+    cov = _pixel_cov(pixel_cov, N)  # (4, 4) when every point shares it: no per-point copies
+    shared = cov.ndim == 2
     try:
         cal = CalibrationSigmas.from_mapping(calibration_sigma)
     except ValueError as exc:
@@ -229,14 +228,18 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
     cal_text = cal.describe() if cal.any else "none"
     if method != "auto" and method not in COST_ORDER + ("inverse_depth",):
         raise ValueError(f"method must be 'auto', 'inverse_depth' or one of {COST_ORDER}, got {method!r}")
-    nan3, nan33 = np.full((N, 3), np.nan), np.full((N, 3, 3), np.nan)
     finite = np.isfinite(px).all(axis=1)
-    disp = np.where(finite, px[:, 0] - px[:, 2], np.nan)
-    ok = finite & (disp > 0)
-    dsd = np.full(N, np.nan)
-    if ok.any():
-        dsd[ok] = rig.disparity(px[ok]) / rig.sigma_disparity(cov[ok])
+    with np.errstate(invalid="ignore"):
+        ok = finite & (px[:, 0] - px[:, 2] > 0)
+    every = bool(ok.all())  # the common case: no copies of the inputs or the outputs
+    pv = px if every else px[ok]
+    cv = cov if shared or every else cov[ok]
+    dsd_ok = rig.disparity(pv) / rig.sigma_disparity(cv)
+    dsd = dsd_ok if every else np.full(N, np.nan)
+    if not every:
+        dsd[ok] = dsd_ok
     if not ok.any():
+        nan3, nan33 = np.full((N, 3), np.nan), np.full((N, 3, 3), np.nan)
         reason = np.where(finite, "undefined (disparity <= 0)", "undefined (non-finite pixels)").astype(object)
         return TriangulationResult(nan3, nan3.copy(), nan33, reason, np.zeros(N, bool), dsd, nan3.copy(), nan33.copy(),
                                    ok, "none (no valid point)", cal_text)
@@ -244,12 +247,12 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
         from .advise import lookup_applies
         from .estimand import DEFAULT_D_MIN_PX
 
-        c = cov[ok]
-        sig = float(np.median(np.sqrt(0.5 * (c[:, 0, 0] + c[:, 2, 2]))))
-        corr = float(np.median(c[:, 0, 2] / np.sqrt(c[:, 0, 0] * c[:, 2, 2])))
+        c = cv
+        sig = float(np.median(np.sqrt(0.5 * (c[..., 0, 0] + c[..., 2, 2]))))
+        corr = float(np.median(c[..., 0, 2] / np.sqrt(c[..., 0, 0] * c[..., 2, 2])))
         why = lookup_applies(round(corr, 6), 0.95, DEFAULT_D_MIN_PX, float(np.median(rig.sigma_disparity(c))), cal)
         if not why:
-            thr, source = _shipped_thresholds(), "the curves shipped with stereo_uq (looked up)"
+            thr, source = _shipped_thresholds(round(corr, 6)), "the curves shipped with stereo_uq (looked up)"
         else:
             thr, source = _quick_thresholds(rig.focal_px, rig.baseline_m, round(sig, 6), round(corr, 6),
                                             tuple(sorted(cal.as_dict().items())))
@@ -258,46 +261,58 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
         thr, source = thresholds, "the regime table given"
     else:
         thr, source = read_table(thresholds, "regime")[0], f"the pipeline's regime table {thresholds}"
-    every = bool(ok.all())  # the common case: no copies of the inputs or the outputs
     idx = np.arange(N) if every else np.flatnonzero(ok)
-    pv, cv, t = (px, cov, dsd) if every else (px[ok], cov[ok], dsd[ok])
     M = idx.size
-    trust = {m: trusted_from(thr, m, t) for m in COST_ORDER}
-    if method == "auto":
-        choice = np.full(M, "", dtype=object)
-        for m in reversed(COST_ORDER):  # the cheapest trusted method wins
-            choice[trust[m]] = m
-        trusted = choice != ""
+    names = COST_ORDER + ("inverse_depth",)
+    trust = {m: trusted_from(thr, m, dsd_ok) for m in COST_ORDER}
+    if method == "auto":  # small integer codes: comparing a million strings costs more than the propagators
+        code = np.full(M, -1, dtype=np.int8)
+        for j in reversed(range(len(COST_ORDER))):  # the cheapest trusted method wins
+            code[trust[COST_ORDER[j]]] = j
+        trusted = code >= 0
         verdict = thr[thr["criterion"] == "verdict"].set_index("method")["threshold"]
-        choice[~trusted] = min(COST_ORDER, key=lambda m: verdict[m])
+        code[~trusted] = COST_ORDER.index(min(COST_ORDER, key=lambda m: verdict[m]))
     elif method == "inverse_depth":
-        choice, trusted = np.full(M, method, dtype=object), np.ones(M, bool)
+        code, trusted = np.full(M, len(COST_ORDER), dtype=np.int8), np.ones(M, bool)
     else:
-        choice, trusted = np.full(M, method, dtype=object), trust[method]
+        code, trusted = np.full(M, COST_ORDER.index(method), dtype=np.int8), trust[method]
     model = build_model("rectified", rig.focal_px, rig.baseline_m, rig.cx, rig.cy)
     if cal.any:  # every method on the augmented input (pixels, rig parameters)
         model = with_calibration(model, cal)
-        pv, cv = augment_inputs(pv, cv, cal)
+        pv, cv = augment_inputs(pv, np.broadcast_to(cv, (M, 4, 4)) if shared else cv, cal)
+        shared = False
         logging.getLogger("stereo_uq").info("triangulate_with_uncertainty: calibration uncertainty (%s) included in "
                                             "every covariance", cal_text)
     id_mean, id_cov = linearised(model.inverse_depth, pv, cv, jacobian=model.inverse_depth_jacobian)
-    mean, C = np.full((M, 3), np.nan), np.full((M, 3, 3), np.nan)
+    mean = C = None
     fell_back = 0
-    for m in COST_ORDER:
-        rows = np.flatnonzero(choice == m)
-        if rows.size:
-            fn, func, kw, _ = method_call(model, m)
-            mean[rows], C[rows], _, failure = propagate_points(fn, func, pv[rows], cv[rows], kw, idx[rows], m, 0,
-                                                               warn=False)
-            bad = rows[failure != ""]
-            if bad.size and m != "linearised":  # undefined there (a sigma point with d <= 0): linearisation
-                fn, func, kw, _ = method_call(model, "linearised")
-                mean[bad], C[bad], _, _ = propagate_points(fn, func, pv[bad], cv[bad], kw, idx[bad], "linearised", 0,
-                                                           warn=False)
-                choice[bad], trusted[bad] = "linearised", trust["linearised"][bad]
-                fell_back += bad.size
-    inv = choice == "inverse_depth"
-    mean[inv], C[inv] = id_mean[inv], id_cov[inv]
+    for j, m in enumerate(COST_ORDER):
+        rows = np.flatnonzero(code == j)
+        if not rows.size:
+            continue
+        whole = rows.size == M  # one method for every point: its arrays are the result
+        p_r, c_r = (pv, cv) if whole else (pv[rows], cv if shared else cv[rows])
+        fn, func, kw, _ = method_call(model, m)
+        m_r, C_r, _, failure = propagate_points(fn, func, p_r, c_r, kw, idx[rows], m, 0, warn=False)
+        if whole:
+            mean, C = m_r, C_r
+        else:
+            if mean is None:
+                mean, C = np.empty((M, 3)), np.empty((M, 3, 3))
+            mean[rows], C[rows] = m_r, C_r
+        bad = rows[failure != ""]
+        if bad.size and m != "linearised":  # undefined there (a sigma point with d <= 0): linearisation
+            fn, func, kw, _ = method_call(model, "linearised")
+            mean[bad], C[bad], _, _ = propagate_points(fn, func, pv[bad], cv if shared else cv[bad], kw, idx[bad],
+                                                       "linearised", 0, warn=False)
+            code[bad], trusted[bad] = 0, trust["linearised"][bad]
+            fell_back += bad.size
+    inv = code == len(COST_ORDER)
+    if inv.all():
+        mean, C = id_mean, id_cov
+    elif inv.any():
+        mean[inv], C[inv] = id_mean[inv], id_cov[inv]
+    choice = np.array(names, dtype=object)[code]
     if fell_back:
         logging.getLogger("stereo_uq").warning(
             "triangulate_with_uncertainty: the chosen method is undefined at %d of %d points (a sigma point or "
@@ -310,5 +325,5 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
     full = lambda a, shape: (lambda o: (o.__setitem__(idx, a), o)[1])(np.full((N,) + shape, np.nan))  # noqa: E731
     trusted_all = np.zeros(N, bool)
     trusted_all[idx] = trusted
-    return TriangulationResult(full(rig.triangulate(px[ok]), (3,)), full(mean, (3,)), full(C, (3, 3)), out_method,
+    return TriangulationResult(full(rig.triangulate(pv), (3,)), full(mean, (3,)), full(C, (3, 3)), out_method,
                                trusted_all, dsd, full(id_mean, (3,)), full(id_cov, (3, 3)), ok, source, cal_text)

@@ -6,6 +6,7 @@ from types import SimpleNamespace
 from snakemake.exceptions import WorkflowError
 
 from stereo_uq.configcheck import check_config
+from stereo_uq.curves import curve_sets
 from stereo_uq.io import config_sha256, effective_config
 from stereo_uq.noise import describe_spec
 from stereo_uq.pipeline import effective_estimator
@@ -20,12 +21,15 @@ SCENARIOS = list(config["scenarios"])
 CONFIG_SHA256 = config_sha256(config)
 PROVENANCE_CONFIG = f"results/provenance/config-{CONFIG_SHA256[:16]}.json"
 SHARDS = list(range(config["montecarlo"]["shards"]))
+#: The curve sets of rule regime_curves_part (stereo_uq.curves.curve_sets), by index.
+CURVE_PARTS = list(range(len(curve_sets(config["regime_curves"]))))
 METHODS = list(config["methods"]["enabled"])
 
 
 wildcard_constraints:
     scenario="|".join(SCENARIOS),
     shard=r"\d+",
+    part=r"\d+",
     method="|".join(METHODS),
 
 
@@ -167,7 +171,12 @@ def data_targets():
         metrics_targets()
         + [PROVENANCE_CONFIG]
         + realdata_targets()
-        + ["results/regime/curves.parquet", "results/calibration/share.parquet", "results/calibration/rigs.parquet"]
+        + [
+            "results/regime/curves.parquet",
+            "results/regime/invariance.parquet",
+            "results/calibration/share.parquet",
+            "results/calibration/rigs.parquet",
+        ]
     )
 
 
@@ -344,6 +353,7 @@ TABLES = {
     "regime_map": ({"thresholds": "results/regime/thresholds.parquet"} if RECTIFIED_DEPTH else None, {}),
     "calibration_share": ({"share": "results/calibration/share.parquet"}, {}),
     "calibration_rigs": ({"rigs": "results/calibration/rigs.parquet"}, {}),
+    "regime_invariance": ({"invariance": "results/regime/invariance.parquet"}, {}),
     "realdata_noise": ({"matches": "results/realdata/matches.parquet"} if REALDATA else None, {}),
     "realdata_coverage": ({"coverage": "results/realdata/coverage.parquet"} if REALDATA else None, {}),
 }

@@ -94,6 +94,7 @@ rule chapter_results:
         curves="results/regime/curves.parquet",
         share="results/calibration/share.parquet",
         rigs="results/calibration/rigs.parquet",
+        invariance="results/regime/invariance.parquet",
         calibrated=expand("results/metrics/{scenario}.parquet", scenario=CALIBRATED_DEPTH),
     output:
         tex="report/chapter3_results.tex",

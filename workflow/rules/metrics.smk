@@ -98,13 +98,13 @@ rule estimand_sensitivity:
         "../../scripts/estimand_sensitivity.py"
 
 
-rule regime_curves:
+rule regime_curves_part:
     output:
-        curves="results/regime/curves.parquet",
+        curves="results/regime/curves/{part}.parquet",
     log:
-        "logs/regime_curves.log",
+        "logs/regime_curves/{part}.log",
     benchmark:
-        "results/benchmarks/regime_curves.tsv"
+        "results/benchmarks/regime_curves/{part}.tsv"
     threads: 1
     resources:
         mem_mb=2000,
@@ -115,6 +115,49 @@ rule regime_curves:
         d_min_px=config["estimand"]["d_min_px"],
     script:
         "../../scripts/regime_curves.py"
+
+
+rule regime_curves:
+    input:
+        parts=expand("results/regime/curves/{part}.parquet", part=CURVE_PARTS),
+    output:
+        curves="results/regime/curves.parquet",
+    log:
+        "logs/regime_curves.log",
+    benchmark:
+        "results/benchmarks/regime_curves.tsv"
+    localrule: True
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    params:
+        curves=canonical(config["regime_curves"]),
+        seed=config["seed"],
+        d_min_px=config["estimand"]["d_min_px"],
+    script:
+        "../../scripts/regime_curves_merge.py"
+
+
+rule regime_invariance:
+    input:
+        curves="results/regime/curves.parquet",
+    output:
+        invariance="results/regime/invariance.parquet",
+    log:
+        "logs/regime_invariance.log",
+    benchmark:
+        "results/benchmarks/regime_invariance.tsv"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=30,
+    params:
+        curves=canonical(config["regime_curves"]),
+        seed=config["seed"],
+        d_min_px=config["estimand"]["d_min_px"],
+    script:
+        "../../scripts/regime_invariance.py"
 
 
 # Not part of `all`: copies the curves into the library (src/stereo_uq/data), where advise and

@@ -238,6 +238,27 @@ properties:
         description: "d/sigma_d ranges sampled densely (where the criteria cross their limits)."
       dense_points: {type: integer, minimum: 0, maximum: 200, default: 12, description: "Extra log-spaced points in each dense range."}
       samples: {type: integer, minimum: 4096, default: 1048576, description: "Monte Carlo samples per point (the diagnostics' samples)."}
+      corr_u:
+        type: array
+        items: {type: number, exclusiveMinimum: -1, exclusiveMaximum: 1}
+        minItems: 1
+        uniqueItems: true
+        default: [-0.5, 0.0, 0.5, 0.9]
+        description: "The uL-uR noise correlations the Gaussian curves are tabulated at (ASSUMPTION: the range users' matchers have; must include 0). It moves the sigma-point methods' thresholds (stereo_uq.curves); the lookup interpolates linearly between these values and falls back to a sweep outside them."
+      noise_models:
+        type: array
+        items:
+          type: object
+          additionalProperties: false
+          required: [model]
+          properties:
+            model: {enum: [gaussian, student_t, contaminated], description: "An elliptical pixel noise model (the exact density, and so the Hellinger criterion, exists)."}
+            dof: {type: number, exclusiveMinimum: 0, maximum: 1000, description: "As noise.dof."}
+            outlier_fraction: {type: number, minimum: 0, exclusiveMaximum: 1, description: "As noise.outlier_fraction."}
+            outlier_scale: {type: number, minimum: 1, maximum: 1000, description: "As noise.outlier_scale."}
+        default: [{model: student_t, dof: 3.0}, {model: contaminated, outlier_fraction: 0.1, outlier_scale: 10.0}]
+        description: "More pixel noise models with curves of their own (at corr_u = 0; d/sigma_d by the model's scale), the table's noise_model key (ASSUMPTION: the heavy-tailed models of the noise-model sweeps)."
+      invariance_samples: {type: integer, minimum: 4096, default: 262144, description: "Monte Carlo samples per point of the invariance table (rule regime_invariance), which measures how far the thresholds move with what the table ignores."}
   calibration_study:
     type: object
     additionalProperties: false

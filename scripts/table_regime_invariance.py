@@ -1,0 +1,59 @@
+"""Table `regime_invariance`: per quantity the shipped curves ignore or tabulate, the largest shift of any trust
+threshold k (over the criteria and the limits of stereo_uq.curves.INVARIANCE_LIMITS) per method, in per cent,
+beside the Monte Carlo half-interval of the thresholds.
+
+Input: results/regime/invariance.parquet. Outputs: report/tables/regime_invariance.csv, .tex, .html;
+caption workflow/report/table_regime_invariance.rst.
+"""
+
+import numpy as np
+import pandas as pd
+
+from stereo_uq import io
+from stereo_uq.joblog import setup_logging
+from stereo_uq.numfmt import latex_escape
+from stereo_uq.tables import Column, write_table_files
+
+#: The methods and their column headings (the caption spells them out).
+METHODS = {"linearised": "Lin.", "unscented": "UT", "cubature": "Cub.", "second_order": "2nd", "gauss_hermite": "GH",
+           "inverse_depth": "Inv."}
+
+
+def summary(inv: pd.DataFrame) -> pd.DataFrame:
+    """One row per quantity and value: the largest |shift| (%) per method and the largest MC half-interval (%)."""
+    rows = []
+    for (q, v, t), g in inv.groupby(["quantity", "value", "treatment"], sort=False, dropna=False):
+        row = {"quantity": q, "value": v, "treatment": t, "mc_interval_pct": 100 * g["interval_rel"].max()}
+        for m in METHODS:
+            s = g.loc[g["method"] == m, "shift_rel"].abs()
+            row[f"shift_pct_{m}"] = 100 * s.max() if s.notna().any() else np.nan
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _pct(col):
+    return lambda r, latex: "--" if not np.isfinite(r[col]) else f"{r[col]:.1f}"
+
+
+def main(inv_path, csv_path, tex_path, html_path, caption, log_path=None):
+    log = setup_logging(log_path)
+    inv, prov = io.read_table(inv_path, "regime_invariance")
+    df = summary(inv)
+
+    def what(r, latex):
+        text = r["quantity"] + ("" if not np.isfinite(r["value"]) else f" = {r['value']:g}")
+        return latex_escape(text) if latex else text
+
+    cols = [Column("Quantity", "quantity", what, "l"),
+            Column("Treatment", "treatment", lambda r, latex: latex_escape(r["treatment"]) if latex else r["treatment"],
+                   "l")]
+    cols += [Column(h, f"{m} max |shift| %", _pct(f"shift_pct_{m}")) for m, h in METHODS.items()]
+    cols.append(Column("MC", "Monte Carlo half-interval %", _pct("mc_interval_pct")))
+    write_table_files(df, csv_path, tex_path, html_path, cols, caption["tex"], "tab:stereo-uq-regime-invariance", prov,
+                      sources=[inv_path], caption_html=caption["text"])
+    log.info("wrote %s (%d rows)", csv_path, len(df))
+
+
+if "snakemake" in globals():
+    main(snakemake.input.invariance, snakemake.output.csv, snakemake.output.tex, snakemake.output.html,
+         snakemake.params.caption, snakemake.log[0])
