@@ -60,13 +60,13 @@ def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, 
     if invariance_path:
         from stereo_uq.chapter import invariance_sentence
 
-        summary += " " + invariance_sentence(io.read_table(invariance_path, "regime_invariance")[0])
+        summary += "\n\n" + invariance_sentence(io.read_table(invariance_path, "regime_invariance")[0])
     if share_path:
         from stereo_uq.calibration_uq import share_summary
         from stereo_uq.chapter import footnote_sentence
 
         share, _ = io.read_table(share_path, "calibration_share")
-        summary += " " + footnote_sentence(share_summary(share), calibration_study or {})
+        summary += "\n\n" + footnote_sentence(share_summary(share), calibration_study or {})
     if rigs_path:
         from stereo_uq.chapter import rigs_sentence
         from stereo_uq.rigstudy import rig_summary

@@ -7,8 +7,8 @@ Input: results/regime/curves.parquet. Outputs: report/figures/threshold_vs_limit
 
 import numpy as np
 
-from stereo_uq import io
-from stereo_uq.curves import curves_at, plotting
+from stereo_uq import io, plotting
+from stereo_uq.curves import curves_at
 from stereo_uq.joblog import setup_logging
 from stereo_uq.regime import crossing, level_column
 

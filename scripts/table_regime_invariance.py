@@ -31,6 +31,32 @@ def summary(inv: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+#: What a reader sees of each quantity: LaTeX and plain text.
+SYMBOLS = {"corr_v": (r"$\rho_v$", "corr_v"), "corr_u": (r"$\rho_u$", "corr_u"),
+           "sigma_v/sigma_u": (r"$\sigma_v/\sigma_u$", "sigma_v/sigma_u"),
+           "d_min/sigma_d": (r"$d_{\min}/\sigma_d$", "d_min/sigma_d")}
+SHORT = {"exact (in distribution)": "in distribution", "Monte Carlo floor": "MC floor"}
+
+
+def _quantity(r, latex):
+    q, v = r["quantity"], r["value"]
+    if q == "seed":
+        return "another seed"
+    if q.startswith("noise_model="):
+        from stereo_uq.noise import describe_spec
+
+        key = q.split("=", 1)[1]
+        model, _, params = key.partition(":")
+        spec = {"model": model}
+        for kv in filter(None, params.split(",")):
+            k, val = kv.split("=")
+            spec[{"fraction": "outlier_fraction", "scale": "outlier_scale"}.get(k, k)] = float(val)
+        text = describe_spec(spec)
+        return latex_escape(text).replace("x10", r"$\times$10") if latex else text
+    sym = SYMBOLS.get(q, (latex_escape(q), q))[0 if latex else 1]
+    return f"{sym} = {v:g}" if np.isfinite(v) else sym
+
+
 def _pct(col):
     return lambda r, latex: "--" if not np.isfinite(r[col]) else f"{r[col]:.1f}"
 
@@ -40,13 +66,8 @@ def main(inv_path, csv_path, tex_path, html_path, caption, log_path=None):
     inv, prov = io.read_table(inv_path, "regime_invariance")
     df = summary(inv)
 
-    def what(r, latex):
-        text = r["quantity"] + ("" if not np.isfinite(r["value"]) else f" = {r['value']:g}")
-        return latex_escape(text) if latex else text
-
-    cols = [Column("Quantity", "quantity", what, "l"),
-            Column("Treatment", "treatment", lambda r, latex: latex_escape(r["treatment"]) if latex else r["treatment"],
-                   "l")]
+    cols = [Column("Quantity", "quantity", _quantity, "l"),
+            Column("Treatment", "treatment", lambda r, latex: SHORT.get(r["treatment"], r["treatment"]), "l")]
     cols += [Column(h, f"{m} max |shift| %", _pct(f"shift_pct_{m}")) for m, h in METHODS.items()]
     cols.append(Column("MC", "Monte Carlo half-interval %", _pct("mc_interval_pct")))
     write_table_files(df, csv_path, tex_path, html_path, cols, caption["tex"], "tab:stereo-uq-regime-invariance", prov,

@@ -260,14 +260,16 @@ def invariance_sentence(inv: pd.DataFrame) -> str:
     def largest(mask, methods=None):
         g = inv[mask & (inv["method"].isin(methods) if methods else True)]
         v = g["shift_rel"].abs().max()
-        return f"{100 * v:.1f}~\\%" if np.isfinite(v) else "nothing (no threshold crossed)"
+        if not np.isfinite(v):
+            return "nothing (no threshold crossed)"
+        return "less than 0.001~\\%" if 100 * v < 1e-3 else f"{100 * v:.1f}~\\%"
 
     q = inv["quantity"]
     sigma_points = ["unscented", "cubature", "gauss_hermite"]
-    exact = largest(q.isin(["sigma_v/sigma_u", "corr_v"]))
-    parts = [f"The shipped curves are keyed by $d/\\sigma_d$, the uL--uR correlation and the noise model. "
-             f"Anisotropic noise ($\\sigma_v \\neq \\sigma_u$) and the vL--vR correlation are exactly irrelevant "
-             f"(they only rescale $Y$; measured with common random numbers, no threshold moves by more than {exact})"]
+    parts = ["The shipped curves are keyed by $d/\\sigma_d$, the uL--uR correlation and the noise model. "
+             f"Anisotropic noise ($\\sigma_v \\neq \\sigma_u$) is exactly irrelevant (it only rescales $Y$; "
+             f"measured with the same samples, the thresholds move by {largest(q == 'sigma_v/sigma_u')}), and so, in "
+             f"distribution, is the vL--vR correlation (measured: {largest(q == 'corr_v')})"]
     dmin = q == "d_min/sigma_d"
     if dmin.any():
         cart = [m for m in inv["method"].unique() if m != "inverse_depth"]

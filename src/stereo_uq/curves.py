@@ -290,7 +290,7 @@ def invariance_table(curves: pd.DataFrame, ratios, samples: int, seed: int, d_mi
                 ("sigma_v/sigma_u", 0.5, "exact", dict(v_scale=0.5)),
                 ("sigma_v/sigma_u", 2.0, "exact", dict(v_scale=2.0)),
                 ("d_min/sigma_d", 1.0, "bounded", dict(sigma_px=d_min_px / 1.0 / np.sqrt(2))),
-                ("seed", seed + 1, "Monte Carlo floor", dict()))
+                ("seed", np.nan, "Monte Carlo floor", dict()))
     ref = measure_curves(ratios, samples, seed, d_min_px=d_min_px, stream="regime_invariance")
     for quantity, value, treatment, kw in measured:
         other = measure_curves(ratios, samples, seed + 1 if quantity == "seed" else seed, d_min_px=d_min_px,
