@@ -68,3 +68,32 @@ def test_captions_render_to_latex_with_config_values():
     cfg.setdefault("metrics", {}).update(coverage_level=0.95, trust_coverage_min=0.9)
     tex = rst_to_latex(render_caption(rst, cfg))
     assert "95 \\% ellipsoid" in tex and "$(X/Z, Y/Z, 1/Z)$" in tex and "{{" not in tex
+
+
+def test_the_invariance_and_one_rig_sentences_say_the_tables_numbers():
+    import pandas as pd
+
+    from stereo_uq.chapter import invariance_sentence, rigs_sentence
+
+    rows = []
+    for q, v, t, shift in (("sigma_v/sigma_u", 2.0, "exact", 1e-13), ("corr_v", 0.9, "exact (in distribution)", 0.012),
+                           ("d_min/sigma_d", 1.0, "bounded", 0.031), ("seed", float("nan"), "Monte Carlo floor", 0.045),
+                           ("corr_u", 0.9, "tabulated", 0.087)):
+        for m in ("linearised", "unscented", "inverse_depth"):
+            rows.append({"quantity": q, "value": v, "treatment": t, "method": m, "criterion": "coverage",
+                         "limit": 0.9, "k_base": 5.0, "k": 5.0 * (1 + shift), "shift_rel": shift if m != "linearised"
+                         else shift / 2, "interval_rel": 0.02})
+    text = invariance_sentence(pd.DataFrame(rows))
+    assert "move by less than 0.001~\\%" in text and "(measured: 1.2~\\%)" in text
+    assert "Cartesian methods' thresholds move by at most 3.1~\\% and the inverse-depth Gaussian's by 3.1~\\%" in text
+    assert "$\\rho_u = 0.9$ moves the sigma-point methods' thresholds by up to 8.7~\\% and linearisation's by 4.3~\\%" \
+        in text and "differ by up to 4.5~\\%" in text
+    summ = pd.DataFrame([{"sigma_choice": "matcher", "sigma_px": 0.15, "depth_m": z, "rigs": 50,
+                          "abs_error_over_sigma_median": e, "abs_error_over_sigma_q95": 2 * e,
+                          "coverage_ensemble_mean": 0.95, "coverage_ensemble_q05": 0.8, "coverage_ensemble_q95": 0.99,
+                          "coverage_pixel_mean": 0.3, "coverage_pixel_q05": 0.0, "coverage_pixel_q95": 0.8,
+                          "interval_coverage_pixel_mean": 0.9} for z, e in ((5.0, 0.45), (80.0, 0.23))])
+    text = rigs_sentence(summ)
+    assert "(50 rigs from the same sigmas, a sub-pixel matcher with $\\sigma = 0.150$~px)" in text
+    assert "at 5.00~m the median rig's systematic depth error is 0.45~$\\sigma_Z$ and 5~\\% of rigs exceed 0.90" in text
+    assert "misses mostly sideways" in text

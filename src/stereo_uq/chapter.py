@@ -243,10 +243,12 @@ def rigs_sentence(summary: pd.DataFrame, ensemble: pd.DataFrame | None = None) -
             "error is a bias to calibrate away, not noise to average.")
     if ensemble is not None and len(ensemble):
         parts = []
-        for method in ("linearised", "unscented", "gauss_hermite"):
+        for method, label in (("linearised", "linearisation"), ("unscented", "the unscented transform"),
+                              ("gauss_hermite", "Gauss-Hermite")):
             m = ensemble[(ensemble["method"] == method) & ensemble["method_valid"]]
             if len(m):
-                parts.append(f"{method.replace('_', '-')} {n(m['coverage'].min())}--{n(m['coverage'].max())}")
+                lo, hi = n(m["coverage"].min()), n(m["coverage"].max())
+                parts.append(f"{label} {lo}--{hi}" if lo != hi else f"{label} {lo} throughout")
         z = ensemble["z_true_m"]
         text += (f" With the rig's parameters drawn in the Monte Carlo as well (a new rig for every sample, "
                  f"$\\sigma = {n(ensemble['sigma_px'].iloc[0], 3)}$~px, {n(z.min(), 3)}--{n(z.max(), 3)}~m), the "
@@ -266,16 +268,20 @@ def invariance_sentence(inv: pd.DataFrame) -> str:
 
     q = inv["quantity"]
     sigma_points = ["unscented", "cubature", "gauss_hermite"]
-    parts = ["The shipped curves are keyed by $d/\\sigma_d$, the uL--uR correlation and the noise model. "
-             f"Anisotropic noise ($\\sigma_v \\neq \\sigma_u$) is exactly irrelevant (it only rescales $Y$; "
-             f"measured with the same samples, the thresholds move by {largest(q == 'sigma_v/sigma_u')}), and so, in "
-             f"distribution, is the vL--vR correlation (measured: {largest(q == 'corr_v')})"]
+    parts = ["The shipped curves are keyed by $d/\\sigma_d$, by the correlation $\\rho_u$ of the noise of $u_L$ and "
+             "$u_R$ and by the noise model. "
+             f"A vertical noise unlike the horizontal one ($\\sigma_v \\neq \\sigma_u$) is exactly irrelevant (it only "
+             f"rescales $Y$; measured with the same samples, the thresholds move by "
+             f"{largest(q == 'sigma_v/sigma_u')}), and so, in distribution, is the correlation $\\rho_v$ of $v_L$ and "
+             f"$v_R$ (measured: {largest(q == 'corr_v')})"]
     dmin = q == "d_min/sigma_d"
     if dmin.any():
         cart = [m for m in inv["method"].unique() if m != "inverse_depth"]
+        inv_d = inv.loc[dmin & (inv["method"] == "inverse_depth"), "shift_rel"]
         parts.append(f"at $d_{{\\min}}/\\sigma_d = 1$, the largest the lookup accepts, the Cartesian methods' thresholds "
-                     f"move by at most {largest(dmin, cart)} and the inverse-depth Gaussian's by "
-                     f"{largest(dmin, ['inverse_depth'])}")
+                     f"move by at most {largest(dmin, cart)}"
+                     + (f" and the inverse-depth Gaussian's by {largest(dmin, ['inverse_depth'])}" if inv_d.notna().any()
+                        else " (the inverse-depth Gaussian crosses none of these limits)"))
     cu = q == "corr_u"
     if cu.any():
         top = float(inv.loc[cu, "value"].max())

@@ -102,13 +102,37 @@ def setup_table(config: dict) -> pd.DataFrame:
             ("calibration", "focal length, principal point (1 sigma)",
              f"{cs.get('sigma_focal_px', 0.5):g}, {cs.get('sigma_cx_px', 0.5):g}, {cs.get('sigma_cy_px', 0.5):g}",
              "px", "of the order of the parameter standard deviations a stereo calibration (e.g. OpenCV "
-             "stereoCalibrate's stdDeviations) reports for a well-observed rig; linearised study only"),
+             "stereoCalibrate's stdDeviations) reports for a well-observed rig; the share and per-rig studies"),
             ("calibration", "baseline (1 sigma)", cs.get("sigma_baseline_m", 0.0005), "m",
              "a fraction of a millimetre, as calibration reports for a rigid rig"),
             ("calibration", "relative yaw, pitch (1 sigma)",
              f"{cs.get('sigma_yaw_deg', 0.005):g}, {cs.get('sigma_pitch_deg', 0.005):g}", "deg",
              "what is left after rectification; yaw is a disparity offset of about f tan(psi)"),
+            ("calibration", "rigs of the per-rig study", cs.get("rigs", 200), "-",
+             "each draws its calibration error once and keeps it for every point and sample"),
         ]
+    from .calibration_uq import CalibrationSigmas
+
+    base = CalibrationSigmas.from_mapping(config.get("noise", {}).get("calibration", {}))
+    rows.append(("calibration", "drawn by the Monte Carlo (noise.calibration)", base.describe(), "-",
+                 "none: the chapter's footnote 1, an exactly known rig" if not base.any else
+                 "every scenario draws a rig for every sample"))
+    for name, sc in config.get("scenarios", {}).items():
+        if sc.get("calibration"):
+            own = CalibrationSigmas.from_mapping(dict(config.get("noise", {}).get("calibration", {}), **sc["calibration"]))
+            rows.append(("calibration", f"drawn in scenario {name}", own.describe(), "-",
+                         "the ensemble view: a rig for every sample, every method on (pixels, parameters)"))
+    rc = config.get("regime_curves", {})
+    if rc:
+        from .noise import describe_spec
+
+        rows.append(("shipped curves", "uL-uR correlations tabulated",
+                     ", ".join(f"{c:g}" for c in rc.get("corr_u", [0.0])), "-",
+                     "the range of users' matchers; interpolated between, a sweep outside"))
+        if rc.get("noise_models"):
+            rows.append(("shipped curves", "noise models tabulated",
+                         "; ".join(describe_spec(m) for m in rc["noise_models"]), "-",
+                         "the heavy-tailed models of the noise-model sweeps, besides the Gaussian"))
     rd = config.get("realdata", {})
     if rd.get("enabled", True):
         rows += [
