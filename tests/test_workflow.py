@@ -39,8 +39,10 @@ def test_every_job_wrote_its_log(ci_run):
 
 
 def _metrics(project, geometry=None, gaussian=True):
-    """Every metrics table (of the scenarios under the chapter's Gaussian noise, unless ``gaussian=False``)."""
-    other = {n for n, sc in _load_ci()["scenarios"].items() if "noise_model" in sc} if gaussian else set()
+    """Every metrics table (of the scenarios under the chapter's Gaussian pixel noise and an exactly known rig,
+    unless ``gaussian=False``)."""
+    other = ({n for n, sc in _load_ci()["scenarios"].items() if "noise_model" in sc or "calibration" in sc}
+             if gaussian else set())
     m = pd.concat([pd.read_parquet(p) for p in sorted((project / "results/metrics").glob("*.parquet"))
                    if p.stem not in other], ignore_index=True)
     return m if geometry is None else m[m["geometry"] == geometry]
@@ -105,6 +107,19 @@ def test_monte_carlo_agrees_with_the_reference_at_every_rectified_point(ci_run):
     # the counted rejection is the closed-form mass below d_min
     np.testing.assert_allclose(m["rejected_fraction"], m["ref_rejected_fraction"],
                                atol=4 * np.sqrt(m["ref_rejected_fraction"].max() / 1e5) + 1e-12)
+
+
+def test_the_calibrated_ensemble_has_coverage_but_no_exact_density(ci_run):
+    """A rig drawn for every sample: no closed-form density (no Hellinger) and no quadrature reference, said
+    in the columns; every method propagated the augmented input and covers the ensemble near 95 %."""
+    (name,) = [n for n, sc in _load_ci()["scenarios"].items() if "calibration" in sc]
+    m = pd.read_parquet(ci_run / f"results/metrics/{name}.parquet")
+    assert not m["hellinger_available"].any() and m["hellinger_exact"].isna().all()
+    assert not m["ref_available"].any() and m["ref_mean_z_m"].isna().all()
+    lin = m[(m["method"] == "linearised") & m["method_valid"]]
+    assert len(lin) and np.all(np.abs(lin["coverage"] - 0.95) < 0.03), lin[["z_true_m", "coverage"]]
+    pixel_only = pd.read_parquet(ci_run / "results/metrics/depth.parquet")
+    assert (m["mc_std_z_m"].min() > 0) and set(m["method"]) == set(pixel_only["method"])
 
 
 def test_inverse_depth_gaussian_covers_nominally_everywhere(ci_run):
