@@ -59,13 +59,17 @@ def report_lines(df: pd.DataFrame, focal_px: float, baseline_m: float, sigma_px:
         out.append(f"  (the range tested stops at d/sigma_d = {df['d_over_sigma_d_min'].min():.2g}: further out the "
                    "estimand d > d_min")
         out.append("   removes a growing share of the samples and every Cartesian method has failed long before)")
+    if (df["status"] == NOWHERE).all():
+        out.append(f"  (no method passes both criteria even at d/sigma_d = {df['d_over_sigma_d_min'].max():.2g}: the "
+                   "point keeps the noise")
+        out.append("   model's non-Gaussian shape at every depth; --hellinger-max near 1 judges by coverage alone)")
     if cal.any:
         out += _calibration_lines(df, focal_px, baseline_m, sigma_px, cal)
     out.append("beyond a method's depth, use the inverse-depth Gaussian of (X/Z, Y/Z, 1/Z): linearised")
     out.append("  propagation into inverse depth, exact for a rectified rig (method inverse_depth)")
     if df["check_consistent"].isna().all():
         out.append("looked up in the curves shipped with stereo_uq (no Monte Carlo run); --verify adds an")
-        out.append("  independent Monte Carlo check at each method's limit (about 10 s)")
+        out.append("  independent Monte Carlo check at each method's limit (about 5 s)")
         return out
     agree = df["check_consistent"].all()
     out.append("independent Monte Carlo check at each method's limit: " + ("all agree" if agree else "DISAGREES"))
