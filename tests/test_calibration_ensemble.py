@@ -236,6 +236,12 @@ def test_triangulate_with_uncertainty_includes_the_calibration_sigmas():
     assert r.calibration == "focal 0.5 px, baseline 0.0005 m, yaw 0.005 deg" and r0.calibration == "none"
     # the inverse-depth Gaussian includes it too: var(1/Z) gains (f sigma_psi / (f b))^2 + ... > 0
     assert np.all(r.inverse_depth_cov[:, 2, 2] > r0.inverse_depth_cov[:, 2, 2])
+    bad = x.copy()
+    bad[1, 2] = np.nan  # one invalid point among them: marked, the others as before
+    rb = triangulate_with_uncertainty(bad, rig, 0.15, method="linearised", thresholds=thr, calibration_sigma=sig)
+    assert not rb.valid[1] and np.isnan(rb.cov[1]).all()
+    np.testing.assert_allclose(rb.cov[[0, 2, 3], 2, 2], want[[0, 2, 3]], rtol=1e-12)
+    np.testing.assert_allclose(rb.points[[0, 2, 3]], r.points[[0, 2, 3]], rtol=0)
     with pytest.raises(ValueError, match=r"calibration_sigma: unknown key\(s\) \['sigma_roll_deg'\]"):
         triangulate_with_uncertainty(x, rig, 0.15, calibration_sigma={"sigma_roll_deg": 1.0})
     with pytest.raises(ValueError, match="calibration_sigma: sigma_yaw_deg must be a finite number >= 0"):

@@ -232,7 +232,7 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
     with np.errstate(invalid="ignore"):
         ok = finite & (px[:, 0] - px[:, 2] > 0)
     every = bool(ok.all())  # the common case: no copies of the inputs or the outputs
-    pv = px if every else px[ok]
+    pv = px_ok = px if every else px[ok]  # pv becomes the augmented input with calibration; px_ok stays pixels
     cv = cov if shared or every else cov[ok]
     dsd_ok = rig.disparity(pv) / rig.sigma_disparity(cv)
     dsd = dsd_ok if every else np.full(N, np.nan)
@@ -325,5 +325,5 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
     full = lambda a, shape: (lambda o: (o.__setitem__(idx, a), o)[1])(np.full((N,) + shape, np.nan))  # noqa: E731
     trusted_all = np.zeros(N, bool)
     trusted_all[idx] = trusted
-    return TriangulationResult(full(rig.triangulate(pv), (3,)), full(mean, (3,)), full(C, (3, 3)), out_method,
+    return TriangulationResult(full(rig.triangulate(px_ok), (3,)), full(mean, (3,)), full(C, (3, 3)), out_method,
                                trusted_all, dsd, full(id_mean, (3,)), full(id_cov, (3, 3)), ok, source, cal_text)
