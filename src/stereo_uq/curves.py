@@ -53,6 +53,7 @@ threshold ``k`` of each method: the method is trusted while ``Z <= f b / (k sigm
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import numpy as np
@@ -145,7 +146,13 @@ def measure_curves(ratios, samples: int, seed: int, methods=None, levels=CURVE_L
 
 
 def shipped_curves() -> tuple[pd.DataFrame, dict]:
-    """The curves shipped with the library and their provenance."""
+    """The curves shipped with the library and their provenance (read once per process; a copy each call)."""
+    df, prov = _read_shipped()
+    return df.copy(), dict(prov)
+
+
+@functools.lru_cache(maxsize=1)
+def _read_shipped():
     from . import io
 
     return io.read_table(SHIPPED, "regime_curves")
