@@ -26,7 +26,7 @@ import numpy as np
 import pandas as pd
 
 from .estimand import DEFAULT_D_MIN_PX, check_d_min, sigma_disparity_px
-from .regime import CRITERIA, CROSSED, DEFAULT_LIMITS, NOWHERE, TRUST_CRITERIA, trust_thresholds
+from .regime import CRITERIA, CROSSED, DEFAULT_LIMITS, ENSEMBLE_CRITERIA, NOWHERE, TRUST_CRITERIA, trust_thresholds
 from .sweeps import SWEEP_BLOCK as _BLOCK
 from .sweeps import SWEEP_GROUPS as _GROUPS
 from .sweeps import sweep
@@ -202,7 +202,7 @@ def advise(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float = 
 
     cal = CalibrationSigmas.from_mapping(calibration)
     limits = {"coverage": coverage_min, "hellinger": hellinger_max, "kl": kl_max}
-    criteria = ("coverage", "kl") if cal.any else tuple(CRITERIA)
+    criteria = ENSEMBLE_CRITERIA if cal.any else tuple(CRITERIA)
     sd = sigma_disparity_px(sigma_px, corr_u)
     fb = focal_px * baseline_m
     ratios = np.geomspace(*ratio_range, n_ratios)

@@ -37,7 +37,7 @@ from .stereo import RectifiedStereo
 
 __all__ = ["PARAMETERS", "CalibrationSigmas", "NO_CALIBRATION", "triangulate_perturbed", "perturbed_jacobian",
            "calibration_jacobian", "parameter_covariance", "CalibratedModel", "with_calibration", "augment_inputs",
-           "calibrated", "depth_variance_shares", "share_sweep", "share_crossings", "share_summary",
+           "calibrated", "scenario_calibration", "depth_variance_shares", "share_sweep", "share_crossings", "share_summary",
            "SHARE_DEPTHS_M"]
 
 #: The parameters of ``theta`` with their config keys (``noise.calibration``-style sigmas) and units.
@@ -242,6 +242,12 @@ def with_calibration(model: Model, sigmas) -> Model:
     inv_jac = lambda xa: _inverse_depth_jacobian(tri(xa)) @ jac(xa)  # noqa: E731
     return CalibratedModel("rectified", model.project, tri, jac, lambda xa: numerical_hessian(jac, xa), rig,
                            model.rectify_pixels, inv, inv_jac, active)
+
+
+def scenario_calibration(config: dict, name: str) -> dict:
+    """A scenario's calibration sigmas: the config's ``noise.calibration`` overlaid with
+    ``scenarios.NAME.calibration`` (the keys given; the rest are 0 by :class:`CalibrationSigmas`)."""
+    return {**config.get("noise", {}).get("calibration", {}), **config["scenarios"][name].get("calibration", {})}
 
 
 def augment_inputs(mean, cov, sigmas) -> tuple[np.ndarray, np.ndarray]:

@@ -7,6 +7,7 @@ job runs; every message names the offending key and value.
 from __future__ import annotations
 
 from . import montecarlo as mc
+from .calibration_uq import CalibrationSigmas, scenario_calibration
 from .propagate import unscented_weights
 from .scenes import build_scene
 
@@ -108,8 +109,7 @@ def check_config(config: dict) -> dict[str, object]:
             if scale not in rd.get("scales", [1, 2, 4]):
                 raise ValueError(f"scenarios.{name}: empirical_scale = {scale} is not one of realdata.scales "
                                  f"{rd.get('scales')}")
-        cal = dict(config["noise"].get("calibration", {}), **sc.get("calibration", {}))
-        if any(v > 0 for v in cal.values()):
+        if CalibrationSigmas.from_mapping(scenario_calibration(config, name)).any:
             where = f"scenarios.{name}.calibration" if sc.get("calibration") else "noise.calibration"
             if sc.get("geometry", "rectified") != "rectified":
                 raise ValueError(f"{where}: calibration uncertainty is modelled for rectified scenarios only; "

@@ -111,7 +111,7 @@ def setup_table(config: dict) -> pd.DataFrame:
             ("calibration", "rigs of the per-rig study", cs.get("rigs", 200), "-",
              "each draws its calibration error once and keeps it for every point and sample"),
         ]
-    from .calibration_uq import CalibrationSigmas
+    from .calibration_uq import CalibrationSigmas, scenario_calibration
 
     base = CalibrationSigmas.from_mapping(config.get("noise", {}).get("calibration", {}))
     rows.append(("calibration", "drawn by the Monte Carlo (noise.calibration)", base.describe(), "-",
@@ -119,7 +119,7 @@ def setup_table(config: dict) -> pd.DataFrame:
                  "every scenario draws a rig for every sample"))
     for name, sc in config.get("scenarios", {}).items():
         if sc.get("calibration"):
-            own = CalibrationSigmas.from_mapping(dict(config.get("noise", {}).get("calibration", {}), **sc["calibration"]))
+            own = CalibrationSigmas.from_mapping(scenario_calibration(config, name))
             rows.append(("calibration", f"drawn in scenario {name}", own.describe(), "-",
                          "the ensemble view: a rig for every sample, every method on (pixels, parameters)"))
     rc = config.get("regime_curves", {})

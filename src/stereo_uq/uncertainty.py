@@ -96,7 +96,7 @@ def _quick_thresholds(focal_px: float, baseline_m: float, sigma_px: float, corr_
 
     from .calibration_uq import CalibrationSigmas
     from .sweeps import sweep
-    from .regime import DEFAULT_LIMITS, trust_thresholds
+    from .regime import DEFAULT_LIMITS, ENSEMBLE_CRITERIA, trust_thresholds
 
     cal = CalibrationSigmas.from_mapping(dict(calibration))
 
@@ -109,7 +109,7 @@ def _quick_thresholds(focal_px: float, baseline_m: float, sigma_px: float, corr_
                   calibration=cal)
     finally:
         logger.setLevel(level)
-    thr = trust_thresholds(m, DEFAULT_LIMITS, criteria=("coverage", "kl") if cal.any else None)
+    thr = trust_thresholds(m, DEFAULT_LIMITS, criteria=ENSEMBLE_CRITERIA if cal.any else None)
     return thr, f"a quick sweep on this rig and noise ({time.perf_counter() - t0:.1f} s)"
 
 
@@ -214,7 +214,7 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
     from .models import build_model
     from .propagate import linearised
 
-    from .calibration_uq import CalibrationSigmas, augment_inputs, with_calibration
+    from .calibration_uq import CalibrationSigmas, calibrated
 
     rig = _rig(rig)
     px = _pixels(pixels)
@@ -278,8 +278,7 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
         code, trusted = np.full(M, COST_ORDER.index(method), dtype=np.int8), trust[method]
     model = build_model("rectified", rig.focal_px, rig.baseline_m, rig.cx, rig.cy)
     if cal.any:  # every method on the augmented input (pixels, rig parameters)
-        model = with_calibration(model, cal)
-        pv, cv = augment_inputs(pv, np.broadcast_to(cv, (M, 4, 4)) if shared else cv, cal)
+        model, pv, cv = calibrated(model, pv, np.broadcast_to(cv, (M, 4, 4)) if shared else cv, cal)
         shared = False
         logging.getLogger("stereo_uq").info("triangulate_with_uncertainty: calibration uncertainty (%s) included in "
                                             "every covariance", cal_text)

@@ -5,6 +5,7 @@ from types import SimpleNamespace
 
 from snakemake.exceptions import WorkflowError
 
+from stereo_uq.calibration_uq import scenario_calibration as calibration_of
 from stereo_uq.configcheck import check_config
 from stereo_uq.curves import curve_sets
 from stereo_uq.io import config_sha256, effective_config
@@ -92,9 +93,7 @@ def scenario_noise(name):
 
 def scenario_calibration(name):
     """The scenario's calibration sigmas: noise.calibration overlaid with scenarios.NAME.calibration."""
-    merged = dict(config["noise"].get("calibration", {}))
-    merged.update(config["scenarios"][name].get("calibration", {}))
-    return canonical(merged)
+    return canonical(calibration_of(config, name))
 
 
 def calibrated_scenario(name):
