@@ -3,7 +3,7 @@
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import min_version, validate
 
-from stereo_uq.configcheck import prepare_config, validation_summary
+from stereo_uq.pipeline.configcheck import prepare_config, validation_summary
 
 min_version("9.0")
 

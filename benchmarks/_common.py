@@ -20,6 +20,6 @@ def interleaved_best(runs: dict, rounds: int = 7) -> dict:
 
 
 def machine() -> str:
-    from stereo_uq.tables import machine_description
+    from stereo_uq.report.tables import machine_description
 
     return f"{machine_description()}, OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE', 'unset')}"

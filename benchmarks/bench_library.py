@@ -8,7 +8,7 @@
    (best of 7 each). Target >= 300. Printed for covariances as the pipeline builds them
    (``pixel_covariance``, stored coordinate-major) and as a C-ordered (N, 4, 4) array.
 3. Monte Carlo peak memory (tracemalloc) for 1e8 vs 1e6 samples. Target <= 1.2.
-4. The validated batched Cholesky (``stereo_uq.cholesky.cholesky``, as the propagators call it on
+4. The validated batched Cholesky (``stereo_uq.core.cholesky.cholesky``, as the propagators call it on
    chunks of 16384 covariances) vs ``np.linalg.cholesky`` on the same (N, 4, 4) stack (which
    validates nothing and returns point-major); best of 7 interleaved.
 
@@ -19,14 +19,14 @@ import argparse
 import tracemalloc
 
 import numpy as np
-
 from _common import interleaved_best, machine
+
 import stereo_uq
-from stereo_uq import montecarlo as mc
-from stereo_uq.cholesky import CHUNK, cholesky
-from stereo_uq.propagate import linearised, unscented
-from stereo_uq.noise import pixel_covariance
-from stereo_uq.stereo import RectifiedStereo
+from stereo_uq.core.cholesky import CHUNK, cholesky
+from stereo_uq.geometry.noise import pixel_covariance
+from stereo_uq.geometry.rectified import RectifiedStereo
+from stereo_uq.groundtruth import montecarlo as mc
+from stereo_uq.propagation.propagators import linearised, unscented
 
 RIG = RectifiedStereo(718.856, 0.5372, 607.1928, 185.2157)
 
@@ -89,7 +89,7 @@ def ut_vs_filterpy(n_points, loop_points=1000, rounds=7):
 
 
 def cholesky_vs_lapack(n_points, rounds=7):
-    """Per-matrix times of :func:`stereo_uq.cholesky.cholesky` (chunked, as the propagators call it)
+    """Per-matrix times of :func:`stereo_uq.core.cholesky.cholesky` (chunked, as the propagators call it)
     and of ``np.linalg.cholesky`` on the same C-ordered ``(N, 4, 4)`` stack."""
     rng = np.random.default_rng(2)
     A = rng.normal(size=(n_points, 4, 4))

@@ -14,11 +14,11 @@ import tracemalloc
 
 import numpy as np
 import pandas as pd
-
 from _common import interleaved_best, machine
+
 from stereo_uq import linearised, tune_allocator, unscented
-from stereo_uq.noise import pixel_covariance
-from stereo_uq.stereo import RectifiedStereo
+from stereo_uq.geometry.noise import pixel_covariance
+from stereo_uq.geometry.rectified import RectifiedStereo
 from stereo_uq.uncertainty import COST_ORDER, triangulate_with_uncertainty
 
 

@@ -17,14 +17,14 @@ import argparse
 import time
 
 import numpy as np
-
 from _common import machine
-from stereo_uq import montecarlo as mc
-from stereo_uq import variance_reduction as vr
-from stereo_uq.estimand import depth_at_ratio, kept_probability, sigma_disparity_px
-from stereo_uq.models import build_model
-from stereo_uq.propagate import second_order
-from stereo_uq.noise import pixel_covariance
+
+from stereo_uq.geometry.estimand import depth_at_ratio, kept_probability, sigma_disparity_px
+from stereo_uq.geometry.models import build_model
+from stereo_uq.geometry.noise import pixel_covariance
+from stereo_uq.groundtruth import montecarlo as mc
+from stereo_uq.groundtruth import variance_reduction as vr
+from stereo_uq.propagation.propagators import second_order
 
 D_MIN = 0.25
 BLOCK = 2**16

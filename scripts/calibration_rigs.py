@@ -1,6 +1,6 @@
 """Rule `calibration_rigs`: one rig's systematic error. Rigs drawn from the calibration study's sigmas, each
 shared by every point it triangulates; per rig and depth the systematic depth error and the conditional
-coverage of the pixel-noise-only and the ensemble 95 % regions (stereo_uq.rigstudy).
+coverage of the pixel-noise-only and the ensemble 95 % regions (stereo_uq.calibration.rigs).
 
 Input: results/realdata/matches.parquet where the real-data rules run (the matcher's robust sigma).
 Output: results/calibration/rigs.parquet (table `calibration_rigs`).
@@ -8,13 +8,13 @@ Output: results/calibration/rigs.parquet (table `calibration_rigs`).
 
 import numpy as np
 
-from stereo_uq import io
-from stereo_uq.calibration_uq import PARAMETERS
-from stereo_uq.joblog import setup_logging
-from stereo_uq.realdata import matcher_sigma_px
-from stereo_uq.rigstudy import rig_study
-from stereo_uq.scenes import scenario_seed
-from stereo_uq.stereo import RectifiedStereo
+from stereo_uq.calibration.rigs import rig_study
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.geometry.rectified import RectifiedStereo
+from stereo_uq.groundtruth.seeding import scenario_seed
+from stereo_uq.pipeline import store as io
+from stereo_uq.pipeline.plan import matcher_sigma_px
+from stereo_uq.propagation.calibrated import PARAMETERS
 
 
 def main(out_path, study, rig, sigma_px, seed, level, d_min_px, matches_path=None, log_path=None, run_config=None):

@@ -1,5 +1,5 @@
 """Rule `calibration_share`: the share of var(Z) due to each calibration parameter against depth, for the
-configured pixel noise and for a sub-pixel matcher's sigma (linearised; stereo_uq.calibration_uq).
+configured pixel noise and for a sub-pixel matcher's sigma (linearised; stereo_uq.propagation.calibrated).
 
 Input: results/realdata/matches.parquet where the real-data rules run (the matcher's robust sigma).
 Output: results/calibration/share.parquet (table `calibration_share`).
@@ -7,11 +7,12 @@ Output: results/calibration/share.parquet (table `calibration_share`).
 
 import numpy as np
 
-from stereo_uq import io
-from stereo_uq.calibration_uq import PARAMETERS, share_sweep
-from stereo_uq.joblog import setup_logging
-from stereo_uq.realdata import matcher_sigma_px
-from stereo_uq.stereo import RectifiedStereo
+from stereo_uq.calibration.share import share_sweep
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.geometry.rectified import RectifiedStereo
+from stereo_uq.pipeline import store as io
+from stereo_uq.pipeline.plan import matcher_sigma_px
+from stereo_uq.propagation.calibrated import PARAMETERS
 
 
 def main(out_path, study, rig, sigma_px, matches_path=None, log_path=None, run_config=None):

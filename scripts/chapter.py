@@ -9,8 +9,8 @@ import shutil
 import subprocess
 from pathlib import Path
 
-from stereo_uq.chapter import check_latex_log, standalone_document
-from stereo_uq.io import atomic_path
+from stereo_uq.pipeline.store import atomic_path
+from stereo_uq.report.chapter import check_latex_log, standalone_document
 
 
 def main(tex_path, pdf_path, page, log_path=None):

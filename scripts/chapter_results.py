@@ -6,11 +6,11 @@ and table (so that the fragment is written after them). Output: report/chapter3_
 
 from pathlib import Path
 
-from stereo_uq import io
-from stereo_uq.chapter import key_numbers, results_fragment
-from stereo_uq.io import atomic_path
-from stereo_uq.joblog import setup_logging
-from stereo_uq.numfmt import latex_escape
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.pipeline.store import atomic_path
+from stereo_uq.report.chapter import key_numbers, results_fragment
+from stereo_uq.report.numfmt import latex_escape
 
 
 def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, tables, settings, all_metrics_paths=(),
@@ -49,8 +49,8 @@ def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, 
         "times Sibley's $Z\\sigma_d^2/d^2$ where $d/\\sigma_d > 10$."
     )
     if curves_path:
-        from stereo_uq.chapter import rule_sentence
-        from stereo_uq.curves import lookup_thresholds
+        from stereo_uq.report.chapter import rule_sentence
+        from stereo_uq.trust.curves import lookup_thresholds
 
         curves, _ = io.read_table(curves_path, "regime_curves")
         summary += " " + rule_sentence(lookup_thresholds(curves, settings["coverage_min"], settings["hellinger_max"],
@@ -58,25 +58,25 @@ def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, 
                                        ["linearised", "unscented", "cubature", "second_order", "gauss_hermite",
                                         "inverse_depth"])
     if invariance_path:
-        from stereo_uq.chapter import invariance_sentence
+        from stereo_uq.report.chapter import invariance_sentence
 
         summary += "\n\n" + invariance_sentence(io.read_table(invariance_path, "regime_invariance")[0])
     if share_path:
-        from stereo_uq.calibration_uq import share_summary
-        from stereo_uq.chapter import footnote_sentence
+        from stereo_uq.calibration.share import share_summary
+        from stereo_uq.report.chapter import footnote_sentence
 
         share, _ = io.read_table(share_path, "calibration_share")
         summary += "\n\n" + footnote_sentence(share_summary(share), calibration_study or {})
     if rigs_path:
-        from stereo_uq.chapter import rigs_sentence
-        from stereo_uq.rigstudy import rig_summary
+        from stereo_uq.calibration.rigs import rig_summary
+        from stereo_uq.report.chapter import rigs_sentence
 
         rigs, _ = io.read_table(rigs_path, "calibration_rigs")
         ensemble = io.load_tables(list(calibrated_paths), "metrics") if calibrated_paths else None
         summary += " " + rigs_sentence(rig_summary(rigs), ensemble)
     if realdata_matches and realdata_coverage:
-        from stereo_uq.realdata import noise_table
-        from stereo_uq.realreport import realdata_paragraph
+        from stereo_uq.realdata.stages import noise_table
+        from stereo_uq.report.realdata_tables import realdata_paragraph
 
         matches, prov = io.read_table(realdata_matches, "realdata_matches")
         coverage, _ = io.read_table(realdata_coverage, "realdata_coverage")

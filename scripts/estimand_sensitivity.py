@@ -1,12 +1,12 @@
 """Rule `estimand_sensitivity`: how the trust thresholds move with the estimand's d_min.
 
-No inputs (a quick on-axis sweep on the configured rig, :func:`stereo_uq.sweeps.sweep`, for each
+No inputs (a quick on-axis sweep on the configured rig, :func:`stereo_uq.trust.sweeps.sweep`, for each
 d_min). Output: results/regime/estimand_sensitivity.parquet (table `estimand_sensitivity`).
 """
 
-from stereo_uq import io
-from stereo_uq.sweeps import estimand_sensitivity
-from stereo_uq.joblog import setup_logging
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.trust.sweeps import estimand_sensitivity
 
 
 def main(out_path, d_min_px, samples, seed, limits, rig, methods, level, log_path=None, run_config=None):

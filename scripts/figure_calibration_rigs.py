@@ -8,9 +8,10 @@ Input: results/calibration/rigs.parquet. Outputs: report/figures/calibration_rig
 
 from matplotlib.ticker import NullFormatter
 
-from stereo_uq import io, plotting
-from stereo_uq.joblog import setup_logging
-from stereo_uq.rigstudy import rig_summary
+from stereo_uq.calibration.rigs import rig_summary
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.report import plotting
 
 REGIONS = {"pixel": ("pixel noise only", "C3"), "ensemble": ("with calibration (ensemble)", "C0")}
 

@@ -4,9 +4,10 @@ configured pixel noise (left) and a sub-pixel matcher's sigma (right); linearise
 Input: results/calibration/share.parquet. Outputs: report/figures/calibration_share.pdf/.png.
 """
 
-from stereo_uq import io, plotting
-from stereo_uq.calibration_uq import PARAMETERS
-from stereo_uq.joblog import setup_logging
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.propagation.calibrated import PARAMETERS
+from stereo_uq.report import plotting
 
 STYLES = {"focal": "-", "baseline": "--", "cx": ":", "cy": ":", "yaw": "-.", "pitch": (0, (1, 1))}
 

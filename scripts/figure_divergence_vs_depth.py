@@ -7,8 +7,9 @@ Inputs: results/metrics/{depth sweeps}.parquet. Outputs: report/figures/divergen
 import matplotlib.pyplot as plt
 import numpy as np
 
-from stereo_uq.joblog import setup_logging
-from stereo_uq import io, plotting
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.report import plotting
 
 
 def main(metrics_paths, pdf, png, hellinger_max, page=None, log_path=None):

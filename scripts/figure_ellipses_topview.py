@@ -8,11 +8,13 @@ report/figures/ellipses_topview.pdf/.png.
 import numpy as np
 from scipy import stats
 
-from stereo_uq.joblog import setup_logging
-from stereo_uq import io, plotting
-from stereo_uq.montecarlo import iter_blocks
-from stereo_uq.scenes import rig_groups, scene_inputs
-from stereo_uq.scenes import scenario_seed
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.groundtruth.montecarlo import iter_blocks
+from stereo_uq.groundtruth.seeding import scenario_seed
+from stereo_uq.pipeline import schemas
+from stereo_uq.pipeline import store as io
+from stereo_uq.pipeline.scenes import rig_groups, scene_inputs
+from stereo_uq.report import plotting
 
 N_SHOW = 4000
 
@@ -40,15 +42,15 @@ def main(scene_path, moments_path, propagated_paths, pdf, png, seed, samples, bl
         y = y[np.isfinite(y).all(1)]
         ax.plot(y[:, 0], y[:, 2], ".", ms=1, color="0.6", alpha=0.5, rasterized=True)
         row = mcm[mcm["point_id"] == pids[i]]
-        C = io.cov_from_columns(row, "cov")[0]
-        m = row[io.vec_columns("mean")].to_numpy()[0]
+        C = schemas.cov_from_columns(row, "cov")[0]
+        m = row[schemas.vec_columns("mean")].to_numpy()[0]
         e = plotting.ellipse_points(m[[0, 2]], C[np.ix_([0, 2], [0, 2])], r2)
         ax.plot(e[:, 0], e[:, 1], color=plotting.MC_COLOUR, ls=":", lw=1.4, label="MC moments")
         for (meth, var), g in prop.groupby(["method", "variant"], sort=False):
             g = g[(g["point_id"] == pids[i]) & g["valid"]]
             if g.empty:
                 continue
-            Cm, mm = io.cov_from_columns(g, "cov")[0], g[io.vec_columns("mean")].to_numpy()[0]
+            Cm, mm = schemas.cov_from_columns(g, "cov")[0], g[schemas.vec_columns("mean")].to_numpy()[0]
             e = plotting.ellipse_points(mm[[0, 2]], Cm[np.ix_([0, 2], [0, 2])], r2, n=400)
             if g["representation"].iloc[0] == "inverse_depth":  # (X/Z, 1/Z) region mapped to (X, Z)
                 e = e[e[:, 1] > 0]

@@ -3,8 +3,9 @@
 Inputs: results/metrics/{sigma_px sweeps}.parquet. Outputs: report/figures/error_vs_noise.pdf/.png.
 """
 
-from stereo_uq.joblog import setup_logging
-from stereo_uq import io, plotting
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.report import plotting
 
 
 def main(metrics_paths, pdf, png, page=None, log_path=None):

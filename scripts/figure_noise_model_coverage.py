@@ -5,8 +5,9 @@ Inputs: results/metrics/{rectified depth sweeps, every noise model}.parquet, wit
 Outputs: report/figures/noise_model_coverage.pdf/.png.
 """
 
-from stereo_uq import io, plotting
-from stereo_uq.joblog import setup_logging
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.report import plotting
 
 
 def main(metrics_paths, models, pdf, png, trust_coverage_min, page=None, log_path=None):

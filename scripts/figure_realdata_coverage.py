@@ -6,9 +6,10 @@ Input: results/realdata/coverage.parquet. Outputs: report/figures/realdata_cover
 
 import numpy as np
 
-from stereo_uq import io, plotting
-from stereo_uq.joblog import setup_logging
-from stereo_uq.realreport import SIGMA_LABELS
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.report import plotting
+from stereo_uq.report.realdata_tables import SIGMA_LABELS
 
 TICKS = {"linearised": "linearised", "unscented": "UT", "inverse_depth": "inverse\ndepth", "monte_carlo": "Monte\nCarlo"}
 

@@ -7,9 +7,10 @@ Input: results/realdata/matches.parquet. Outputs: report/figures/realdata_errors
 import numpy as np
 from scipy import stats
 
-from stereo_uq import io, plotting
-from stereo_uq.joblog import setup_logging
-from stereo_uq.realnoise import robust_sigma
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.realdata.errors import robust_sigma
+from stereo_uq.report import plotting
 
 LIM = 3.0  # px shown in the histogram; errors beyond are counted at the edges
 

@@ -6,9 +6,10 @@ Input: results/realdata/matches.parquet. Outputs: report/figures/realdata_lockin
 
 import numpy as np
 
-from stereo_uq import io, plotting
-from stereo_uq.joblog import setup_logging
-from stereo_uq.realnoise import locking_fit
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.realdata.errors import locking_fit
+from stereo_uq.report import plotting
 
 BINS = 8
 

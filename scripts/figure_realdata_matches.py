@@ -8,9 +8,10 @@ report/figures/realdata_matches.pdf/.png.
 import numpy as np
 from matplotlib.colors import LogNorm
 
-from stereo_uq import io, plotting
-from stereo_uq.joblog import setup_logging
-from stereo_uq.stereodata import downscale, load_pair
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.realdata.datasets import downscale, load_pair
+from stereo_uq.report import plotting
 
 
 def main(matches_path, pdf, png, dataset, page=None, log_path=None):

@@ -8,9 +8,10 @@ Outputs: report/figures/regime_map.pdf/.png.
 import numpy as np
 from matplotlib.lines import Line2D
 
-from stereo_uq.joblog import setup_logging
-from stereo_uq.regime import CROSSED
-from stereo_uq import io, plotting
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.evaluation.thresholds import CROSSED
+from stereo_uq.pipeline import store as io
+from stereo_uq.report import plotting
 
 SWEEP_NAMES = {"depth_m": "depth", "sigma_px": "noise", "baseline_m": "baseline", "focal_px": "focal length",
                "lateral_m": "lateral position", "corr_u": "correlation"}

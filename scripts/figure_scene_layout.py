@@ -5,8 +5,9 @@ Inputs: results/scenes/*.parquet. Outputs: report/figures/scene_layout.pdf/.png.
 
 import numpy as np
 
-from stereo_uq.joblog import setup_logging
-from stereo_uq import io, plotting
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.report import plotting
 
 
 def main(scene_paths, pdf, png, image_width_px, page=None, log_path=None):

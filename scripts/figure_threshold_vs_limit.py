@@ -7,10 +7,11 @@ Input: results/regime/curves.parquet. Outputs: report/figures/threshold_vs_limit
 
 import numpy as np
 
-from stereo_uq import io, plotting
-from stereo_uq.curves import curves_at
-from stereo_uq.joblog import setup_logging
-from stereo_uq.regime import crossing, level_column
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.evaluation.thresholds import crossing, level_column
+from stereo_uq.pipeline import store as io
+from stereo_uq.report import plotting
+from stereo_uq.trust.curves import curves_at
 
 
 def main(curves_path, pdf, png, coverage_min, hellinger_max, level, page=None, log_path=None):

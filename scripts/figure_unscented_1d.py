@@ -6,9 +6,9 @@ Right: the exact density of Z (shaded, truncated to d > 0) and the UT Gaussian
 report/figures/unscented_1d.pdf/.png.
 """
 
-from stereo_uq.joblog import setup_logging
-from stereo_uq import plotting
-from stereo_uq.illustrate import depth_illustration
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.report import plotting
+from stereo_uq.report.illustrate import depth_illustration
 
 
 def main(pdf, png, focal_px, baseline_m, sigma_px, depth_m, alpha, beta, kappa, page=None, log_path=None):

@@ -5,11 +5,12 @@ MC-stable range); right: the sigma_Z ratio there. Error bars: MC standard error 
 Inputs: results/ut_parameters/{depth sweeps}.parquet. Outputs: report/figures/ut_parameters.pdf/.png.
 """
 
-import numpy as np
 import matplotlib.pyplot as plt
+import numpy as np
 
-from stereo_uq.joblog import setup_logging
-from stereo_uq import io, plotting
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.report import plotting
 
 
 def main(study_paths, pdf, png, page=None, log_path=None):

@@ -4,10 +4,10 @@ Inputs: the scene, the merged MC moments and groups, the propagated tables.
 Output: results/metrics/{scenario}.parquet (table `metrics`).
 """
 
-from stereo_uq import io
-from stereo_uq.joblog import setup_logging
-from stereo_uq.pipeline import scene_metrics
-from stereo_uq.realdata import monte_carlo_settings
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.pipeline.plan import monte_carlo_settings
+from stereo_uq.pipeline.stages import scene_metrics
 
 
 def main(scene_path, moments_path, groups_path, propagated_paths, out_path, mc, coverage_samples, coverage_level,

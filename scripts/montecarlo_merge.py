@@ -7,10 +7,10 @@ standard errors, samples used and rejected, instability flag) and
 results/montecarlo/{scenario}/groups.parquet (table `mc_groups`: jackknife groups).
 """
 
-from stereo_uq import io
-from stereo_uq.joblog import setup_logging
-from stereo_uq.pipeline import mc_merge, shard_table
-from stereo_uq.settings import MonteCarloSettings
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.groundtruth.settings import MonteCarloSettings
+from stereo_uq.pipeline import store as io
+from stereo_uq.pipeline.stages import mc_merge, shard_table
 
 
 def main(shard_paths, scene_path, moments_path, groups_path, mc, unstable_rel_se, log_path=None, run_config=None):

@@ -6,10 +6,10 @@ point and block, count, rejected, mean and M2 - exactly mergeable), on the decla
 estimand d > d_min_px (samples outside it are rejected and counted).
 """
 
-from stereo_uq import io
-from stereo_uq.joblog import setup_logging
-from stereo_uq.pipeline import mc_shard, shard_table
-from stereo_uq.realdata import monte_carlo_settings
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.pipeline.plan import monte_carlo_settings
+from stereo_uq.pipeline.stages import mc_shard, shard_table
 
 
 def main(scene_path, out_path, shard, shards, mc, fail=False, log_path=None, run_config=None, errors_path=None,

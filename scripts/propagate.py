@@ -5,12 +5,12 @@ results/propagated/{scenario}/{method}.parquet (table `propagated`: mean,
 covariance, seconds per point).
 """
 
-from stereo_uq import io
-from stereo_uq.calibration_uq import CalibrationSigmas
-from stereo_uq.joblog import setup_logging
-from stereo_uq.scenes import scene_inputs
-from stereo_uq.pipeline import propagate_scene
-from stereo_uq.realdata import scene_noise
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.pipeline.plan import scene_noise
+from stereo_uq.pipeline.scenes import scene_inputs
+from stereo_uq.pipeline.stages import propagate_scene
+from stereo_uq.propagation.calibrated import CalibrationSigmas
 
 
 def main(scene_path, out_path, method, method_params, noise=None, errors_path=None, log_path=None, run_config=None,

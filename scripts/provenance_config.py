@@ -6,9 +6,9 @@ No inputs. Output: results/provenance/config-<first 16 hex digits of the SHA-256
 
 import json
 
-from stereo_uq import io
-from stereo_uq.io import atomic_path
-from stereo_uq.joblog import setup_logging
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.pipeline.store import atomic_path
 
 
 def main(out_path, config, sha256, log_path=None):

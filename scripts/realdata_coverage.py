@@ -5,10 +5,10 @@ Input: results/realdata/matches.parquet. Output: results/realdata/coverage.parqu
 `realdata_coverage`).
 """
 
-from stereo_uq import io
-from stereo_uq.joblog import setup_logging
-from stereo_uq.realdata import coverage_table
-from stereo_uq.stereodata import load_pair
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.realdata.datasets import load_pair
+from stereo_uq.realdata.stages import coverage_table
 
 
 def main(matches_path, out_path, realdata, seed, level, ut, log_path=None, run_config=None):

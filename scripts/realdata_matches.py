@@ -4,11 +4,11 @@ No inputs (the pair ships with scikit-image, or realdata.dataset names a Middleb
 Output: results/realdata/matches.parquet (table `realdata_matches`: every candidate feature).
 """
 
-from stereo_uq import io
-from stereo_uq.joblog import setup_logging
-from stereo_uq.matching import MatcherSettings
-from stereo_uq.realdata import match_pair
-from stereo_uq.stereodata import load_pair
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.realdata.datasets import load_pair
+from stereo_uq.realdata.matching import MatcherSettings
+from stereo_uq.realdata.stages import match_pair
 
 MATCHER_KEYS = ("window_px", "max_features", "min_distance_px", "ncc_min", "peak_ratio_max", "lr_max_px")
 

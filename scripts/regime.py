@@ -5,9 +5,9 @@ Inputs: results/metrics/{depth sweeps}.parquet. Output: results/regime/threshold
 depths they correspond to on the configured rig).
 """
 
-from stereo_uq import io
-from stereo_uq.joblog import setup_logging
-from stereo_uq.regime import regime_table
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.evaluation.thresholds import regime_table
+from stereo_uq.pipeline import store as io
 
 
 def main(metrics_paths, out_path, limits, rig, log_path=None, run_config=None):

@@ -6,10 +6,11 @@ No inputs. Output: results/regime/curves/{part}.parquet (table `regime_curves`);
 (scripts/regime_curves_merge.py) joins the parts.
 """
 
-from stereo_uq import io
-from stereo_uq.curves import curve_ratios, curve_sets, measure_curves
-from stereo_uq.joblog import setup_logging
-from stereo_uq.noise import noise_model
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.geometry.noise import noise_model
+from stereo_uq.pipeline import store as io
+from stereo_uq.pipeline.plan import curve_ratios, curve_sets
+from stereo_uq.trust.curve_study import measure_curves
 
 
 def main(out_path, curves, seed, d_min_px, part, log_path=None, run_config=None):

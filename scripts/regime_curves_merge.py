@@ -6,8 +6,8 @@ Inputs: results/regime/curves/{part}.parquet. Output: results/regime/curves.parq
 
 import pandas as pd
 
-from stereo_uq import io
-from stereo_uq.joblog import setup_logging
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
 
 
 def main(part_paths, out_path, curves, seed, d_min_px, log_path=None, run_config=None):

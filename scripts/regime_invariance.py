@@ -1,13 +1,14 @@
 """Rule `regime_invariance`: how far the trust thresholds move with each quantity the shipped curves ignore
 (the vL-vR correlation, anisotropic noise, d_min / sigma_d) or tabulate (corr_u, the noise models), against
-the Monte Carlo floor (the same curves from another seed); stereo_uq.curves.invariance_table.
+the Monte Carlo floor (the same curves from another seed); stereo_uq.trust.curve_study.invariance_table.
 
 Input: results/regime/curves.parquet. Output: results/regime/invariance.parquet (table `regime_invariance`).
 """
 
-from stereo_uq import io
-from stereo_uq.curves import curve_ratios, invariance_table
-from stereo_uq.joblog import setup_logging
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.pipeline.plan import curve_ratios
+from stereo_uq.trust.curve_study import invariance_table
 
 
 def main(curves_path, out_path, curves, seed, d_min_px, log_path=None, run_config=None):

@@ -4,9 +4,9 @@ Inputs: none (config only). Output: results/scenes/{scenario}.parquet
 (table `scene`: points, true 3D, clean pixels, d, d / sigma_d).
 """
 
-from stereo_uq import io
-from stereo_uq.joblog import setup_logging
-from stereo_uq.scenes import build_scene
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.pipeline.scenes import build_scene
 
 
 def main(name, config, seed, out_path, log_path=None, run_config=None):

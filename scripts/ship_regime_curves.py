@@ -4,8 +4,8 @@ provenance (the config hash and the curves' settings), for advise and triangulat
 Input: results/regime/curves.parquet. Output: src/stereo_uq/data/regime_curves.parquet.
 """
 
-from stereo_uq import io
-from stereo_uq.joblog import setup_logging
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
 
 
 def main(curves_path, out_path, log_path=None):

@@ -4,9 +4,9 @@ Inputs: results/metrics/{depth sweeps}.parquet. Outputs: report/tables/accuracy_
 caption workflow/report/table_accuracy_summary.rst.
 """
 
-from stereo_uq import io
-from stereo_uq.joblog import setup_logging
-from stereo_uq.tables import accuracy_summary, accuracy_view, write_table_files
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.report.tables import accuracy_summary, accuracy_view, write_table_files
 
 
 def main(metrics_paths, csv_path, tex_path, html_path, provenance, caption, log_path=None):

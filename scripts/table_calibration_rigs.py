@@ -6,11 +6,11 @@ Input: results/calibration/rigs.parquet. Outputs: report/tables/calibration_rigs
 caption workflow/report/table_calibration_rigs.rst.
 """
 
-from stereo_uq import io
-from stereo_uq.joblog import setup_logging
-from stereo_uq.numfmt import number
-from stereo_uq.rigstudy import rig_summary
-from stereo_uq.tables import Column, write_table_files
+from stereo_uq.calibration.rigs import rig_summary
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.report.numfmt import number
+from stereo_uq.report.tables import Column, write_table_files
 
 
 def _coverage(region):

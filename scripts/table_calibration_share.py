@@ -5,12 +5,13 @@ Input: results/calibration/share.parquet. Outputs: report/tables/calibration_sha
 caption workflow/report/table_calibration_share.rst.
 """
 
-from stereo_uq import io
-from stereo_uq.calibration_uq import SHARE_DEPTHS_M as DEPTHS
-from stereo_uq.calibration_uq import share_summary
-from stereo_uq.joblog import setup_logging
-from stereo_uq.numfmt import number
-from stereo_uq.tables import Column, write_table_files
+from stereo_uq.calibration.share import SHARE_DEPTHS_M as DEPTHS
+from stereo_uq.calibration.share import share_summary
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.report.numfmt import number
+from stereo_uq.report.tables import Column, write_table_files
+
 
 def _where(r, lev, latex):
     side, z, t = r[f"side_{lev}pct"], r[f"depth_{lev}pct_m"], r[f"d_over_sigma_d_{lev}pct"]

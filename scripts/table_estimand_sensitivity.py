@@ -4,10 +4,10 @@ Input: results/regime/estimand_sensitivity.parquet. Outputs: report/tables/estim
 .html; caption workflow/report/table_estimand_sensitivity.rst.
 """
 
-from stereo_uq import io
-from stereo_uq.joblog import setup_logging
-from stereo_uq.labels import method_label
-from stereo_uq.tables import sensitivity_view, write_table_files
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.report.labels import method_label
+from stereo_uq.report.tables import sensitivity_view, write_table_files
 
 
 def main(path, csv_path, tex_path, html_path, focal_px, baseline_m, caption, log_path=None):

@@ -4,10 +4,10 @@ Input: results/realdata/coverage.parquet. Outputs: report/tables/realdata_covera
 caption workflow/report/table_realdata_coverage.rst.
 """
 
-from stereo_uq import io
-from stereo_uq.joblog import setup_logging
-from stereo_uq.realreport import coverage_view
-from stereo_uq.tables import write_table_files
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.report.realdata_tables import coverage_view
+from stereo_uq.report.tables import write_table_files
 
 
 def main(coverage_path, csv_path, tex_path, html_path, caption, log_path=None):

@@ -4,11 +4,11 @@ Input: results/realdata/matches.parquet. Outputs: report/tables/realdata_noise.c
 caption workflow/report/table_realdata_noise.rst.
 """
 
-from stereo_uq import io
-from stereo_uq.joblog import setup_logging
-from stereo_uq.realdata import noise_table
-from stereo_uq.realreport import noise_view
-from stereo_uq.tables import write_table_files
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.realdata.stages import noise_table
+from stereo_uq.report.realdata_tables import noise_view
+from stereo_uq.report.tables import write_table_files
 
 
 def main(matches_path, csv_path, tex_path, html_path, caption, log_path=None):

@@ -1,5 +1,5 @@
 """Table `regime_invariance`: per quantity the shipped curves ignore or tabulate, the largest shift of any trust
-threshold k (over the criteria and the limits of stereo_uq.curves.INVARIANCE_LIMITS) per method, in per cent,
+threshold k (over the criteria and the limits of stereo_uq.trust.curve_study.INVARIANCE_LIMITS) per method, in per cent,
 beside the Monte Carlo half-interval of the thresholds.
 
 Input: results/regime/invariance.parquet. Outputs: report/tables/regime_invariance.csv, .tex, .html;
@@ -9,10 +9,10 @@ caption workflow/report/table_regime_invariance.rst.
 import numpy as np
 import pandas as pd
 
-from stereo_uq import io
-from stereo_uq.joblog import setup_logging
-from stereo_uq.numfmt import latex_escape
-from stereo_uq.tables import Column, write_table_files
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.report.numfmt import latex_escape
+from stereo_uq.report.tables import Column, write_table_files
 
 #: The methods and their column headings (the caption spells them out).
 METHODS = {"linearised": "Lin.", "unscented": "UT", "cubature": "Cub.", "second_order": "2nd", "gauss_hermite": "GH",
@@ -43,7 +43,7 @@ def _quantity(r, latex):
     if q == "seed":
         return "another seed"
     if q.startswith("noise_model="):
-        from stereo_uq.noise import describe_spec
+        from stereo_uq.geometry.noise import describe_spec
 
         key = q.split("=", 1)[1]
         model, _, params = key.partition(":")

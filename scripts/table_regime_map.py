@@ -5,10 +5,10 @@ Input: results/regime/thresholds.parquet. Outputs: report/tables/regime_map.csv,
 caption workflow/report/table_regime_map.rst.
 """
 
-from stereo_uq import io
-from stereo_uq.joblog import setup_logging
-from stereo_uq.labels import method_label
-from stereo_uq.tables import regime_view, write_table_files
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.report.labels import method_label
+from stereo_uq.report.tables import regime_view, write_table_files
 
 
 def main(thresholds_path, csv_path, tex_path, html_path, caption, log_path=None):

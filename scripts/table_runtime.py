@@ -6,11 +6,11 @@ Inputs: the depth sweep's scene, results/scenes/*.parquet, MC shard benchmark TS
 Outputs: report/tables/runtime.csv, .tex, .html; caption workflow/report/table_runtime.rst.
 """
 
-from stereo_uq import io
-from stereo_uq.joblog import setup_logging
-from stereo_uq.numfmt import latex_escape
-from stereo_uq.pipeline import runtime_benchmark
-from stereo_uq.tables import machine_description, mc_benchmark_rows, runtime_table, runtime_view, write_table_files
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.pipeline.stages import runtime_benchmark
+from stereo_uq.report.numfmt import latex_escape
+from stereo_uq.report.tables import machine_description, mc_benchmark_rows, runtime_table, runtime_view, write_table_files
 
 
 def main(timing_scene_path, scene_paths, bench_paths, samples, methods, batch_points, csv_path, tex_path, html_path,

@@ -3,9 +3,9 @@
 Inputs: none (config). Outputs: report/tables/setup.csv, .tex, .html; caption workflow/report/table_setup.rst.
 """
 
-from stereo_uq.joblog import setup_logging
-from stereo_uq.setuptable import setup_table
-from stereo_uq.tables import setup_view, write_table_files
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.report.setuptable import setup_table
+from stereo_uq.report.tables import setup_view, write_table_files
 
 
 def main(config, csv_path, tex_path, html_path, caption, log_path=None):

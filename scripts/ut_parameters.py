@@ -4,9 +4,9 @@ Inputs: the scene, MC moments and groups. Output: results/ut_parameters/{scenari
 (table `ut_parameters`: point x combination, moment metrics with jackknife s.e.).
 """
 
-from stereo_uq import io
-from stereo_uq.joblog import setup_logging
-from stereo_uq.pipeline import ut_parameter_study
+from stereo_uq.core.joblog import setup_logging
+from stereo_uq.pipeline import store as io
+from stereo_uq.pipeline.stages import ut_parameter_study
 
 
 def main(scene_path, moments_path, groups_path, out_path, alpha, beta, kappa, log_path=None, run_config=None):

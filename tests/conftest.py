@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from stereo_uq.stereo import RectifiedStereo
+from stereo_uq.geometry.rectified import RectifiedStereo
 
 KITTI = dict(focal_px=718.856, baseline_m=0.5372, cx=607.1928, cy=185.2157)
 

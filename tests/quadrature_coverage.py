@@ -7,8 +7,8 @@ d > d_min as the Monte Carlo is. Independent of the library (no Monte Carlo, no 
 """
 
 import numpy as np
-from scipy import stats
 from numpy.polynomial.legendre import leggauss
+from scipy import stats
 
 F, B, SIG, DMIN = 718.856, 0.5372, 0.5, 0.25
 R2 = stats.chi2.ppf(0.95, 3)

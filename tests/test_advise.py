@@ -2,10 +2,11 @@ import subprocess
 import sys
 
 import pytest
-
 from conftest import KITTI
-from stereo_uq.advise import advise, looked_up, main
-from stereo_uq.pipeline import METHODS
+
+from stereo_uq.cli.main import main
+from stereo_uq.pipeline.stages import METHODS
+from stereo_uq.trust.advice import advise, looked_up
 
 
 @pytest.mark.parametrize("rig", [dict(focal_px=KITTI["focal_px"], baseline_m=KITTI["baseline_m"], sigma_px=0.5),
@@ -68,7 +69,7 @@ def test_limits_outside_zero_one_are_refused(capsys, value):
 def test_the_report_states_the_rule_and_the_whole_range_without_a_zero_tolerance():
     import pandas as pd
 
-    from stereo_uq.advise import report_lines
+    from stereo_uq.cli.advise_report import report_lines
 
     df = pd.DataFrame([
         dict(method="linearised", status="crossed", d_over_sigma_d_min=11.6, max_depth_m=47.4, max_depth_low_m=44.3,
@@ -90,7 +91,7 @@ def test_the_report_states_the_rule_and_the_whole_range_without_a_zero_tolerance
 
 
 def test_the_default_answer_is_looked_up_and_agrees_with_the_sweep():
-    from stereo_uq.advise import looked_up
+    from stereo_uq.trust.advice import looked_up
 
     quick, _, _ = looked_up(718.9, 0.54, 0.5, ["linearised", "inverse_depth"], 0.9, 0.1)
     swept, _ = advise(718.9, 0.54, 0.5, methods=["linearised", "inverse_depth"], samples=131072)

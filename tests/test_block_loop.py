@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 from threadpoolctl import threadpool_limits
 
-from stereo_uq import montecarlo as mc
-from stereo_uq import variance_reduction as vr
-from stereo_uq.diagnostics import sample_diagnostics
-from stereo_uq.models import build_model
+from stereo_uq.evaluation.diagnostics import sample_diagnostics
+from stereo_uq.geometry.models import build_model
+from stereo_uq.groundtruth import montecarlo as mc
+from stereo_uq.groundtruth import variance_reduction as vr
 
 BEFORE = {"plain": "c0c2543d07ac77b3", "plain_sub_blocks": "091533fe36ad1495", "cv": "109d4a288bc2b52a",
           "diagnostics": "d7b488bf7c3e5600"}
@@ -94,7 +94,7 @@ def test_blocks_come_point_major_with_their_positions_and_sizes(inputs):
 
 
 def test_jackknife_groups_has_one_home():
-    from stereo_uq import blockstats
+    from stereo_uq.groundtruth import blockstats
 
     assert blockstats.jackknife_groups(10, 16) == 10
     for k, g in ((1, 16), (10, 1)):

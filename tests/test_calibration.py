@@ -7,15 +7,15 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
-
 from conftest import KITTI
-from stereo_uq.calibration import read_calibration
-from stereo_uq.configcheck import apply_calibration, coerce_by_schema
-from stereo_uq.propagate import linearised, unscented
-from stereo_uq.noise import pixel_covariance
-from stereo_uq.stereo import RectifiedStereo
-from stereo_uq.uncertainty import COST_ORDER, triangulate_with_uncertainty
 from workflow_helpers import ROOT
+
+from stereo_uq.geometry.calibration_files import read_calibration
+from stereo_uq.geometry.noise import pixel_covariance
+from stereo_uq.geometry.rectified import RectifiedStereo
+from stereo_uq.pipeline.configcheck import apply_calibration, coerce_by_schema
+from stereo_uq.propagation.propagators import linearised, unscented
+from stereo_uq.uncertainty import COST_ORDER, triangulate_with_uncertainty
 
 # KITTI odometry, sequence 00 (Geiger et al. 2012)
 KITTI_00 = """P0: 7.188560000000e+02 0.000000000000e+00 6.071928000000e+02 0.000000000000e+00 0.000000000000e+00 7.188560000000e+02 1.852157000000e+02 0.000000000000e+00 0.000000000000e+00 0.000000000000e+00 1.000000000000e+00 0.000000000000e+00
@@ -245,7 +245,7 @@ def test_bad_ros_data_is_a_one_line_error_naming_file_and_key(tmp_path, data, ne
 
 
 def test_files_that_are_not_calibrations_say_so(tmp_path, capsys):
-    from stereo_uq.advise import main
+    from stereo_uq.cli.main import main
 
     bad = tmp_path / "calib.txt"
     bad.write_bytes(b"P0: \xff\xfe 1 2 3\n")

@@ -6,20 +6,26 @@ import hashlib
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import KITTI
 from threadpoolctl import threadpool_limits
 
-from conftest import KITTI
-from stereo_uq.calibration_uq import (CalibrationSigmas, calibrated, depth_variance_shares, perturbed_jacobian,
-                                      triangulate_perturbed, with_calibration)
-from stereo_uq.models import build_model
-from stereo_uq.noise import pixel_covariance
-from stereo_uq.pipeline import METHODS, mc_merge, mc_shard, propagate_scene, scene_metrics
-from stereo_uq.propagate import PROPAGATORS
-from stereo_uq.reference import rectified_moments
-from stereo_uq.scenes import scene_inputs
-from stereo_uq.settings import MonteCarloSettings
-from stereo_uq.stereo import RectifiedStereo
-from stereo_uq.sweeps import sweep_scene
+from stereo_uq.calibration.share import depth_variance_shares
+from stereo_uq.geometry.models import build_model
+from stereo_uq.geometry.noise import pixel_covariance
+from stereo_uq.geometry.rectified import RectifiedStereo
+from stereo_uq.groundtruth.reference import rectified_moments
+from stereo_uq.groundtruth.settings import MonteCarloSettings
+from stereo_uq.pipeline.scenes import scene_inputs
+from stereo_uq.pipeline.stages import METHODS, mc_merge, mc_shard, propagate_scene, scene_metrics
+from stereo_uq.propagation.calibrated import (
+    CalibrationSigmas,
+    calibrated,
+    perturbed_jacobian,
+    triangulate_perturbed,
+    with_calibration,
+)
+from stereo_uq.propagation.propagators import PROPAGATORS
+from stereo_uq.trust.sweeps import sweep_scene
 
 F, B = KITTI["focal_px"], KITTI["baseline_m"]
 ZEROS = {k: 0.0 for k in CalibrationSigmas().as_dict()}
@@ -162,7 +168,7 @@ def test_the_monte_carlo_draws_yaw_as_disparity_noise_at_the_image_centre():
 
 
 def test_calibration_settings_refuse_what_they_cannot_draw():
-    from stereo_uq.noise import noise_model
+    from stereo_uq.geometry.noise import noise_model
 
     with pytest.raises(ValueError, match="Gaussian pixel noise only"):
         MonteCarloSettings(1, 1000, 100, 2, noise=noise_model({"model": "student_t", "dof": 4}),
@@ -183,7 +189,7 @@ def test_one_rigs_coverage_against_the_1d_closed_form():
     Phi((f b / lo - d0 - delta_r) / sigma_d) - Phi((f b / hi - d0 - delta_r) / sigma_d) (over P(d > d_min))."""
     from scipy import stats
 
-    from stereo_uq.rigstudy import rig_study, rig_summary
+    from stereo_uq.calibration.rigs import rig_study, rig_summary
 
     rig = RectifiedStereo(**KITTI)
     s_px, s_delta = 0.3, 0.5
@@ -210,7 +216,7 @@ def test_one_rigs_coverage_against_the_1d_closed_form():
 
 
 def test_a_rigs_numbers_do_not_depend_on_how_many_rigs_are_drawn():
-    from stereo_uq.rigstudy import rig_study
+    from stereo_uq.calibration.rigs import rig_study
 
     rig = RectifiedStereo(**KITTI)
     sig = {"sigma_yaw_deg": 0.01, "sigma_baseline_m": 0.001}
@@ -249,7 +255,7 @@ def test_triangulate_with_uncertainty_includes_the_calibration_sigmas():
 
 
 def test_advise_with_calibration_flags_sweeps_and_says_so(capsys):
-    from stereo_uq.advise import main
+    from stereo_uq.cli.main import main
 
     assert main(["advise", "--focal-px", "718", "--baseline-m", "0.54", "--sigma-px", "0.15", "--sigma-yaw-deg",
                  "0.005", "--sigma-baseline-m", "0.0005", "--samples", "65536", "--methods", "linearised"]) == 0

@@ -3,12 +3,12 @@ differences, and the depth variance against its closed forms."""
 
 import numpy as np
 import pytest
-
 from conftest import KITTI
-from stereo_uq.calibration_uq import (PARAMETERS, calibration_jacobian, depth_variance_shares, parameter_covariance,
-                                      triangulate_perturbed)
-from stereo_uq.noise import pixel_covariance
-from stereo_uq.stereo import RectifiedStereo
+
+from stereo_uq.calibration.share import depth_variance_shares
+from stereo_uq.geometry.noise import pixel_covariance
+from stereo_uq.geometry.rectified import RectifiedStereo
+from stereo_uq.propagation.calibrated import PARAMETERS, calibration_jacobian, parameter_covariance, triangulate_perturbed
 
 RIG = RectifiedStereo(**KITTI)
 

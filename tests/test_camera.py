@@ -2,8 +2,8 @@ import cv2
 import numpy as np
 import pytest
 
-from stereo_uq.camera import PinholeCamera, distort, distortion_jacobian, undistort
-from stereo_uq.numdiff import central_jacobian
+from stereo_uq.core.numdiff import central_jacobian
+from stereo_uq.geometry.camera import PinholeCamera, distort, distortion_jacobian, undistort
 
 DIST = (-0.28, 0.09, 1.2e-3, -6e-4, -0.015)
 

@@ -1,12 +1,12 @@
-"""The batched, validated Cholesky of stereo_uq.cholesky and the factor sandwich of the linearised
+"""The batched, validated Cholesky of stereo_uq.core.cholesky and the factor sandwich of the linearised
 propagator, against numpy/LAPACK."""
 
 import numpy as np
 import pytest
 
-from stereo_uq.cholesky import _coordinate_major as coordinate_major
-from stereo_uq.cholesky import cholesky
-from stereo_uq.propagate import _sandwich_factor_cm as sandwich_factor_cm
+from stereo_uq.core.cholesky import _coordinate_major as coordinate_major
+from stereo_uq.core.cholesky import cholesky
+from stereo_uq.propagation.propagators import _sandwich_factor_cm as sandwich_factor_cm
 
 
 def sandwich_factor(J, L):

@@ -6,7 +6,7 @@ import pytest
 import yaml
 from snakemake.utils import validate
 
-from stereo_uq.configcheck import check_config
+from stereo_uq.pipeline.configcheck import check_config
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMA = ROOT / "workflow" / "schemas" / "config.schema.yaml"
@@ -47,21 +47,24 @@ def _schema_default(*path):
 def test_every_library_default_is_the_schema_default():
     """The schema is the home of every default: the library's DEFAULT_* constants (used where no config
     is at hand: a notebook, advise, the in-memory sweeps) must say the same."""
-    from stereo_uq import blockstats, estimand, models, montecarlo, plotting, regime
+    from stereo_uq.evaluation import thresholds as regime
+    from stereo_uq.geometry import estimand, models
+    from stereo_uq.groundtruth import blockstats, montecarlo
+    from stereo_uq.report import plotting
 
     pairs = {
         "estimand.DEFAULT_D_MIN_PX": (estimand.DEFAULT_D_MIN_PX, ("estimand", "d_min_px")),
         "blocks.DEFAULT_BLOCK_SIZE": (montecarlo.DEFAULT_BLOCK_SIZE, ("montecarlo", "block_size")),
         "blockstats.DEFAULT_GROUPS": (blockstats.DEFAULT_GROUPS, ("montecarlo", "groups")),
         "blockstats.DEFAULT_UNSTABLE_REL_SE": (blockstats.DEFAULT_UNSTABLE_REL_SE, ("metrics", "unstable_rel_se")),
-        "regime.DEFAULT_LIMITS[coverage]": (regime.DEFAULT_LIMITS["coverage"], ("metrics", "trust_coverage_min")),
-        "regime.DEFAULT_LIMITS[hellinger]": (regime.DEFAULT_LIMITS["hellinger"], ("metrics", "trust_hellinger_max")),
-        "regime.DEFAULT_LIMITS[kl]": (regime.DEFAULT_LIMITS["kl"], ("metrics", "trust_kl_max")),
+        "thresholds.DEFAULT_LIMITS[coverage]": (regime.DEFAULT_LIMITS["coverage"], ("metrics", "trust_coverage_min")),
+        "thresholds.DEFAULT_LIMITS[hellinger]": (regime.DEFAULT_LIMITS["hellinger"], ("metrics", "trust_hellinger_max")),
+        "thresholds.DEFAULT_LIMITS[kl]": (regime.DEFAULT_LIMITS["kl"], ("metrics", "trust_kl_max")),
         "plotting.DEFAULT_PAGE[text_width_pt]": (plotting.DEFAULT_PAGE["text_width_pt"], ("report", "text_width_pt")),
         "plotting.DEFAULT_PAGE[font_size_pt]": (plotting.DEFAULT_PAGE["font_size_pt"], ("report", "font_size_pt")),
         "models.DEFAULT_GEOMETRY": (models.DEFAULT_GEOMETRY, ("scenarios", "*", "geometry")),
     }
-    from stereo_uq.noise import NoiseModel
+    from stereo_uq.geometry.noise import NoiseModel
 
     d = NoiseModel()
     pairs.update({"NoiseModel.model": (d.model, ("noise", "model")), "NoiseModel.dof": (d.dof, ("noise", "dof")),
@@ -71,7 +74,7 @@ def test_every_library_default_is_the_schema_default():
         assert value == _schema_default(*path), name
     # and no DEFAULT_* constant of the library escapes this list
     found = set()
-    for p in (ROOT / "src" / "stereo_uq").glob("*.py"):
+    for p in (ROOT / "src" / "stereo_uq").rglob("*.py"):
         for line in p.read_text().splitlines():
             if line.startswith("DEFAULT_") and "=" in line:
                 found.add(f"{p.stem}.{line.split('=')[0].strip()}")

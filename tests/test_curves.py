@@ -4,8 +4,8 @@ and the lookup."""
 import numpy as np
 import pytest
 
-from stereo_uq import curves
-from stereo_uq.regime import CURVE_LEVELS, level_column
+from stereo_uq.evaluation.thresholds import CURVE_LEVELS, level_column
+from stereo_uq.trust import curve_study, curves
 
 
 @pytest.fixture(scope="module")
@@ -26,7 +26,7 @@ def test_the_shipped_table_carries_its_provenance_and_every_method_and_level(shi
 
 @pytest.mark.parametrize("key", [("gaussian", 0.0), ("gaussian", 0.5), ("student_t:dof=3", 0.0)])
 def test_a_fresh_measurement_agrees_with_the_shipped_curves_within_their_errors(shipped, key):
-    from stereo_uq.noise import noise_model
+    from stereo_uq.geometry.noise import noise_model
 
     all_sets, prov = shipped
     df = curves.curves_at(all_sets, key[1], key[0])
@@ -34,7 +34,7 @@ def test_a_fresh_measurement_agrees_with_the_shipped_curves_within_their_errors(
     ratios = np.sort(df["d_over_sigma_d"].unique())
     pick = ratios[[np.argmin(np.abs(ratios - t)) for t in (5.1, 11.5, 30.0)]]
     noise = noise_model({"model": "student_t", "dof": 3.0}) if key[0] != "gaussian" else None
-    fresh = curves.measure_curves(pick, 2**16, seed=prov["seed"] + 17, d_min_px=prov["curves"]["d_min_px"],
+    fresh = curve_study.measure_curves(pick, 2**16, seed=prov["seed"] + 17, d_min_px=prov["curves"]["d_min_px"],
                                   corr_u=key[1], noise=noise)
     for col, se in ((level_column(0.95), level_column(0.95, True)), ("hellinger_exact", "hellinger_exact_se")):
         a = df[df["d_over_sigma_d"].isin(pick)].sort_values(["method", "d_over_sigma_d"])
@@ -46,12 +46,12 @@ def test_a_fresh_measurement_agrees_with_the_shipped_curves_within_their_errors(
 
 def test_a_lateral_or_vertical_offset_changes_neither_criterion():
     """The offset is a linear shear of the output: same samples, same membership, same Hellinger."""
-    from stereo_uq.assess import Gaussians
-    from stereo_uq.blocks import iter_blocks
-    from stereo_uq.diagnostics import sample_diagnostics
-    from stereo_uq.pipeline import propagate_scene
-    from stereo_uq.scenes import rig_groups, scene_inputs
-    from stereo_uq.sweeps import sweep_scene
+    from stereo_uq.evaluation.diagnostics import sample_diagnostics
+    from stereo_uq.groundtruth.blocks import iter_blocks
+    from stereo_uq.pipeline.metrics_stage import Gaussians
+    from stereo_uq.pipeline.scenes import rig_groups, scene_inputs
+    from stereo_uq.pipeline.stages import propagate_scene
+    from stereo_uq.trust.sweeps import sweep_scene
 
     out = []
     for lat, ht in ((0.0, 0.0), (6.0, -2.0)):
@@ -87,9 +87,9 @@ def test_anisotropic_and_v_correlated_noise_change_neither_criterion():
     """sigma_v only scales v_bar: the same samples map by a linear output map, so coverage and Hellinger are
     the same to rounding; corr_v changes var(v_bar) too, but not sample by sample: equal within MC error."""
     r = [5.0, 11.5]
-    base = curves.measure_curves(r, 2**15, 5)
+    base = curve_study.measure_curves(r, 2**15, 5)
     for kw, exact in (({"v_scale": 2.5}, True), ({"v_scale": 0.4}, True), ({"corr_v": 0.9}, False)):
-        other = curves.measure_curves(r, 2**15, 5, **kw)
+        other = curve_study.measure_curves(r, 2**15, 5, **kw)
         for col, se in ((level_column(0.95), level_column(0.95, True)), ("hellinger_exact", "hellinger_exact_se")):
             a, b = base[col].to_numpy(), other[col].to_numpy()
             if exact:
@@ -104,8 +104,8 @@ def test_corr_u_moves_the_sigma_point_methods_only():
     depth (curves docstring); the UT's Cholesky steps in d change with it, and its Hellinger distance moves by
     many standard errors at corr_u = 0.9."""
     r = [4.5, 6.0]
-    base = curves.measure_curves(r, 2**17, 9)
-    corr = curves.measure_curves(r, 2**17, 9, corr_u=0.9)
+    base = curve_study.measure_curves(r, 2**17, 9)
+    corr = curve_study.measure_curves(r, 2**17, 9, corr_u=0.9)
     assert np.allclose(corr["d_min_over_sigma_d"], base["d_min_over_sigma_d"])  # sigma_d kept
     for method, moves in (("linearised", False), ("second_order", False), ("unscented", True)):
         a, b = (t[t["method"] == method] for t in (base, corr))

@@ -4,16 +4,16 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from stereo_uq import montecarlo as mc
-from stereo_uq.density import gaussian_log_density, hellinger_from_sums, hellinger_terms, log_density
-from stereo_uq.diagnostics import coverage_se, sample_diagnostics
-from stereo_uq.estimand import depth_at_ratio, kept_probability, sigma_disparity_px, to_inverse_depth
-from stereo_uq.models import build_model
-from stereo_uq.numdiff import central_jacobian
-from stereo_uq.propagate import linearised
-from stereo_uq.reference import rectified_moments
-from stereo_uq.montecarlo import iter_blocks
-from stereo_uq.noise import NoiseModel, pixel_covariance
+from stereo_uq.core.numdiff import central_jacobian
+from stereo_uq.evaluation.diagnostics import coverage_se, sample_diagnostics
+from stereo_uq.geometry.estimand import depth_at_ratio, kept_probability, sigma_disparity_px, to_inverse_depth
+from stereo_uq.geometry.models import build_model
+from stereo_uq.geometry.noise import NoiseModel, pixel_covariance
+from stereo_uq.groundtruth import montecarlo as mc
+from stereo_uq.groundtruth.density import gaussian_log_density, hellinger_from_sums, hellinger_terms, log_density
+from stereo_uq.groundtruth.montecarlo import iter_blocks
+from stereo_uq.groundtruth.reference import rectified_moments
+from stereo_uq.propagation.propagators import linearised
 
 D_MIN = 0.25
 

@@ -10,9 +10,9 @@ import time
 import pandas as pd
 import pytest
 import yaml
-
-from stereo_uq import io
 from workflow_helpers import SNAKEMAKE, make_project, parquet_contents, snakemake
+
+from stereo_uq.pipeline import store as io
 
 pytestmark = pytest.mark.workflow
 DATA = ["montecarlo/*.parquet", "propagated/*/*.parquet", "metrics/*.parquet"]

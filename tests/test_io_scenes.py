@@ -1,11 +1,13 @@
 import numpy as np
 import pandas as pd
 import pytest
-
 from conftest import KITTI
-from stereo_uq import io
-from stereo_uq.noise import pixel_covariance
-from stereo_uq.scenes import build_scene, scenario_key, sweep_values
+
+from stereo_uq.geometry.noise import pixel_covariance
+from stereo_uq.groundtruth.seeding import scenario_key
+from stereo_uq.pipeline import schemas
+from stereo_uq.pipeline import store as io
+from stereo_uq.pipeline.scenes import build_scene, sweep_values
 
 CONFIG = {
     "seed": 1,
@@ -19,7 +21,7 @@ CONFIG = {
 
 
 def _mc_frame(n=3):
-    cols = {name: (np.arange(n) if t == io.pa.int64() else np.linspace(0, 1, n)) for name, t in io.SCHEMAS["mc_shard"]}
+    cols = {name: (np.arange(n) if t == io.pa.int64() else np.linspace(0, 1, n)) for name, t in schemas.SCHEMAS["mc_shard"]}
     return pd.DataFrame(cols)
 
 
@@ -75,15 +77,15 @@ def test_every_table_has_a_schema(tmp_path):
         written |= set(re.findall(r'write_table\([^)]*?"([a-z_]+)"', p.read_text(), flags=re.S))
     written |= {"mc_shard", "mc_shard_cv"}  # montecarlo_shard.py names its table through shard_table(estimator)
     assert {"metrics", "regime", "ut_parameters", "estimand_sensitivity", "scene", "propagated"} <= written
-    assert written <= set(io.SCHEMAS), written - set(io.SCHEMAS)
+    assert written <= set(schemas.SCHEMAS), written - set(schemas.SCHEMAS)
     with pytest.raises(ValueError, match="unknown table 'nonsense': every table needs a schema"):
         io.write_table(pd.DataFrame({"x": [1.0]}), tmp_path / "n.parquet", "nonsense")
     with pytest.raises(ValueError, match="unknown table 'nonsense'"):
         io.read_table(tmp_path / "n.parquet", "nonsense")
-    df = pd.DataFrame({n: ["x"] if t == io.pa.string() else [1.0] for n, t in io.SCHEMAS["regime"]})
+    df = pd.DataFrame({n: ["x"] if t == io.pa.string() else [1.0] for n, t in schemas.SCHEMAS["regime"]})
     io.write_table(df, tmp_path / "r.parquet", "regime")
     back, _ = io.read_table(tmp_path / "r.parquet", "regime")
-    assert list(back.columns) == [n for n, _ in io.SCHEMAS["regime"]]
+    assert list(back.columns) == [n for n, _ in schemas.SCHEMAS["regime"]]
     df["threshold"] = "not a number"
     with pytest.raises((ValueError, TypeError, io.pa.ArrowException)):
         io.write_table(df, tmp_path / "r2.parquet", "regime")
@@ -96,7 +98,7 @@ def test_every_table_has_a_schema(tmp_path):
 
 def test_scene_contents():
     df = build_scene("depth", CONFIG)
-    assert len(df) == 5 and [c for c, _ in io.SCHEMAS["scene"]] == list(df.columns)
+    assert len(df) == 5 and [c for c, _ in schemas.SCHEMAS["scene"]] == list(df.columns)
     np.testing.assert_allclose(df["z_true_m"], np.geomspace(2, 120, 5))
     np.testing.assert_allclose(df["disparity_px"], KITTI["focal_px"] * KITTI["baseline_m"] / df["z_true_m"])
     np.testing.assert_allclose(df["d_over_sigma_d"], df["disparity_px"] / (0.5 * np.sqrt(2)))
@@ -124,8 +126,8 @@ def test_pixel_covariance_and_helpers():
 
 
 def test_tune_allocator_changes_no_result(stereo):
-    from stereo_uq import montecarlo as mc
     from stereo_uq import tune_allocator
+    from stereo_uq.groundtruth import montecarlo as mc
 
     mu = stereo.project(np.array([[1.0, 0.0, 30.0]]))
     cov = pixel_covariance(np.array([0.5]))

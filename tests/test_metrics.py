@@ -2,12 +2,12 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from stereo_uq import metrics as M
-from stereo_uq import montecarlo as mc
-from stereo_uq.diagnostics import sample_diagnostics
-from stereo_uq.propagate import linearised, unscented
-from stereo_uq.montecarlo import iter_blocks
-from stereo_uq.noise import pixel_covariance
+from stereo_uq.evaluation import metrics as M
+from stereo_uq.evaluation.diagnostics import sample_diagnostics
+from stereo_uq.geometry.noise import pixel_covariance
+from stereo_uq.groundtruth import montecarlo as mc
+from stereo_uq.groundtruth.montecarlo import iter_blocks
+from stereo_uq.propagation.propagators import linearised, unscented
 
 
 def _rand_spd(rng, n=5):

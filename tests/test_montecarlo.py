@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from stereo_uq import montecarlo as mc
-from stereo_uq.adaptive import adaptive_moments
-from stereo_uq.noise import pixel_covariance
+from stereo_uq.geometry.noise import pixel_covariance
+from stereo_uq.groundtruth import montecarlo as mc
+from stereo_uq.groundtruth.adaptive import adaptive_moments
 
 
 def _documented_block(seed, point, block, size, mu, L):

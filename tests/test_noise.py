@@ -2,12 +2,12 @@
 
 import numpy as np
 import pytest
+from conftest import KITTI
 from scipy import stats
 
-from conftest import KITTI
-from stereo_uq import montecarlo as mc
-from stereo_uq.noise import GAUSSIAN, NoiseModel, noise_model, pixel_covariance
-from stereo_uq.stereo import RectifiedStereo
+from stereo_uq.geometry.noise import GAUSSIAN, NoiseModel, noise_model, pixel_covariance
+from stereo_uq.geometry.rectified import RectifiedStereo
+from stereo_uq.groundtruth import montecarlo as mc
 
 RIG = RectifiedStereo(**KITTI)
 MU = RIG.project(np.array([[0.5, 0.2, 30.0]]))

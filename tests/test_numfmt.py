@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from stereo_uq.numfmt import interval, latex_escape, number, value_se
+from stereo_uq.report.numfmt import interval, latex_escape, number, value_se
 
 
 @pytest.mark.parametrize("v,se,text", [

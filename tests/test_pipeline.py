@@ -1,19 +1,21 @@
-"""The stage functions of stereo_uq.pipeline, each against the library call it must equal
+"""The stage functions of stereo_uq.pipeline.stages, each against the library call it must equal
 (or an identity), on a small rectified depth sweep."""
 
 import numpy as np
 import pandas as pd
 import pytest
-
 from conftest import KITTI
-from stereo_uq import montecarlo as mc
-from stereo_uq import frames, pipeline
-from stereo_uq.diagnostics import coverage_se
-from stereo_uq.estimand import sigma_disparity_px
-from stereo_uq.metrics import gaussian_metrics
-from stereo_uq.propagate import gauss_hermite, unscented
-from stereo_uq.scenes import build_scene, rig_groups, scene_inputs, scenario_seed
-from stereo_uq.settings import MonteCarloSettings
+
+from stereo_uq.evaluation.diagnostics import coverage_se
+from stereo_uq.evaluation.metrics import gaussian_metrics
+from stereo_uq.geometry.estimand import sigma_disparity_px
+from stereo_uq.groundtruth import montecarlo as mc
+from stereo_uq.groundtruth.seeding import scenario_seed
+from stereo_uq.groundtruth.settings import MonteCarloSettings
+from stereo_uq.pipeline import frames
+from stereo_uq.pipeline import stages as pipeline
+from stereo_uq.pipeline.scenes import build_scene, rig_groups, scene_inputs
+from stereo_uq.propagation.propagators import gauss_hermite, unscented
 
 SEED, SAMPLES, BLOCK, GROUPS, D_MIN = 3, 8192, 1024, 4, 0.25
 MC = MonteCarloSettings(SEED, SAMPLES, BLOCK, GROUPS, D_MIN)
@@ -108,12 +110,12 @@ def metric_rows(scene, merged):
 
 def test_scene_metrics_equal_direct_computations(scene, merged, metric_rows):
     _, (moments, groups) = merged
-    from stereo_uq import io
+    from stereo_uq.pipeline import schemas
 
     res = frames.mc_from_tables(moments, groups)
     lin = metric_rows[metric_rows["method"] == "linearised"].reset_index(drop=True)
     prop = pipeline.propagate_scene(scene, "linearised", {})
-    direct = gaussian_metrics(prop[io.vec_columns("mean")].to_numpy(), io.cov_from_columns(prop, "cov"),
+    direct = gaussian_metrics(prop[schemas.vec_columns("mean")].to_numpy(), schemas.cov_from_columns(prop, "cov"),
                               res.mean, res.cov)
     for k in ("kl_mc_method_nats", "hellinger", "std_ratio_z", "mean_err_z_m"):
         np.testing.assert_allclose(lin[k], direct[k], rtol=1e-12, err_msg=k)

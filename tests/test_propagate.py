@@ -2,11 +2,19 @@ from decimal import Decimal, getcontext
 
 import numpy as np
 import pytest
+from conftest import random_points
 from filterpy.kalman import MerweScaledSigmaPoints, unscented_transform
 
-from conftest import random_points
-from stereo_uq.propagate import cubature, gauss_hermite, linearised, second_order, sigma_points, unscented, unscented_weights
-from stereo_uq.noise import pixel_covariance
+from stereo_uq.geometry.noise import pixel_covariance
+from stereo_uq.propagation.propagators import (
+    cubature,
+    gauss_hermite,
+    linearised,
+    second_order,
+    sigma_points,
+    unscented,
+    unscented_weights,
+)
 
 UT_PARAMS = [(1.0, 2.0, 0.0), (0.5, 2.0, 0.0), (1e-1, 2.0, 1.0), (1e-3, 2.0, 0.0), (1.0, 0.0, 3.0 - 4), (0.3, 1.0, -1.0)]
 
@@ -190,7 +198,7 @@ def test_propagator_errors(stereo, batch):
 
 
 def test_chunking_is_invisible(stereo, rng):
-    from stereo_uq.cholesky import CHUNK
+    from stereo_uq.core.cholesky import CHUNK
 
     N = CHUNK + 7
     P = random_points(rng, N, 3, 80)

@@ -6,12 +6,25 @@ import pandas as pd
 import pytest
 from scipy import ndimage, stats
 
-from stereo_uq.matching import MatcherSettings, detect_features, match_features
-from stereo_uq.realnoise import (calibrated_sigma_d, depth_interval_coverage, error_statistics, locking_amplitude,
-                                 near_occlusion, robust_sigma)
-from stereo_uq.stereodata import (MOTORCYCLE, downscale, motorcycle, read_middlebury, read_middlebury_calib, read_pfm,
-                                  write_pfm)
-from stereo_uq.stereo import RectifiedStereo
+from stereo_uq.geometry.rectified import RectifiedStereo
+from stereo_uq.realdata.datasets import (
+    MOTORCYCLE,
+    downscale,
+    motorcycle,
+    read_middlebury,
+    read_middlebury_calib,
+    read_pfm,
+    write_pfm,
+)
+from stereo_uq.realdata.errors import (
+    calibrated_sigma_d,
+    depth_interval_coverage,
+    error_statistics,
+    locking_amplitude,
+    near_occlusion,
+    robust_sigma,
+)
+from stereo_uq.realdata.matching import MatcherSettings, detect_features, match_features
 
 
 @pytest.fixture(scope="module")
@@ -191,7 +204,7 @@ def test_depth_intervals_of_every_method_cover_nominally_under_their_own_model()
 def test_the_real_pair_coverage_is_the_noise_models_not_the_propagators(pair):
     """The chapter's finding, on a small run: with the robust sigma every method under-covers the real
     errors, while the synthetic-Gaussian control of the same points covers about 0.95."""
-    from stereo_uq.realdata import coverage_table, match_pair, noise_table
+    from stereo_uq.realdata.stages import coverage_table, match_pair, noise_table
 
     m = match_pair(pair, [2], MatcherSettings(max_features=500))
     nt = noise_table(m)
@@ -205,7 +218,7 @@ def test_the_real_pair_coverage_is_the_noise_models_not_the_propagators(pair):
 
 
 def test_the_noise_command_measures_a_dense_map_against_its_truth(tmp_path, capsys):
-    from stereo_uq.advise import main
+    from stereo_uq.cli.main import main
 
     rng = np.random.default_rng(8)
     truth = rng.uniform(5, 50, (60, 80))
@@ -230,9 +243,9 @@ def test_the_noise_command_measures_a_dense_map_against_its_truth(tmp_path, caps
 
 
 def test_advise_takes_its_sigma_from_a_measurement(tmp_path, pair, capsys):
-    from stereo_uq import io
-    from stereo_uq.advise import main
-    from stereo_uq.realdata import match_pair
+    from stereo_uq.cli.main import main
+    from stereo_uq.pipeline import store as io
+    from stereo_uq.realdata.stages import match_pair
 
     m = match_pair(pair, [4], MatcherSettings(max_features=300))
     io.write_table(m, tmp_path / "matches.parquet", "realdata_matches")

@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
-from stereo_uq.propagate import gauss_hermite, second_order
-from stereo_uq.reference import rectified_moments
-from stereo_uq.noise import pixel_covariance
+from stereo_uq.geometry.noise import pixel_covariance
+from stereo_uq.groundtruth.reference import rectified_moments
+from stereo_uq.propagation.propagators import gauss_hermite, second_order
 
 
 def _at(stereo, d_over_sd, sigma=0.5, corr=0.0, X=1.5, Y=-0.7):

@@ -2,7 +2,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from stereo_uq.regime import CRITERIA, INTERVAL_Z, crossing, regime_table, trust_thresholds
+from stereo_uq.evaluation.thresholds import CRITERIA, INTERVAL_Z, crossing, regime_table, trust_thresholds
 
 LIMITS = {"coverage": 0.9, "hellinger": 0.1, "kl": 0.01}
 
@@ -25,9 +25,8 @@ def test_crossing_interpolates_in_log_x():
 def test_the_linearised_coverage_crossing_matches_exact_quadrature():
     """Coverage is concave in log(d / sigma_d) at its crossing: on the full config's sweep spacing a straight
     line between the bracketing points is biased high (5.13); the monotone cubic lands on the exact 5.115."""
-    from scipy import optimize
-
     from quadrature_coverage import exact_cov
+    from scipy import optimize
 
     exact = optimize.brentq(lambda t: exact_cov(t) - 0.9, 3.5, 8.0, xtol=1e-6)
     assert exact == pytest.approx(5.1153, abs=2e-3)

@@ -2,15 +2,15 @@
 
 import numpy as np
 import pytest
+from conftest import KITTI
 from scipy import integrate, stats
 
-from conftest import KITTI
-from stereo_uq import labels, plotting
-from stereo_uq.illustrate import depth_density, depth_illustration
-from stereo_uq.methods import METHODS, method_call, propagate_points
-from stereo_uq.models import build_model
-from stereo_uq.noise import pixel_covariance
-from stereo_uq.propagate import PROPAGATORS, linearised, unscented
+from stereo_uq.geometry.models import build_model
+from stereo_uq.geometry.noise import pixel_covariance
+from stereo_uq.propagation.methods import METHODS, method_call, propagate_points
+from stereo_uq.propagation.propagators import PROPAGATORS, linearised, unscented
+from stereo_uq.report import labels, plotting
+from stereo_uq.report.illustrate import depth_density, depth_illustration
 
 
 def test_every_method_has_a_label_a_legend_label_a_colour_a_line_style_and_a_marker():

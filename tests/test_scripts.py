@@ -14,11 +14,11 @@ import pytest
 import yaml
 from snakemake.utils import validate
 
-from stereo_uq import io
-from stereo_uq.chapter import render_caption, rst_to_latex, rst_to_text
-from stereo_uq.configcheck import prepare_config
-from stereo_uq.curves import curve_sets
-from stereo_uq.noise import describe_spec
+from stereo_uq.geometry.noise import describe_spec
+from stereo_uq.pipeline import store as io
+from stereo_uq.pipeline.configcheck import prepare_config
+from stereo_uq.pipeline.plan import curve_sets
+from stereo_uq.report.chapter import render_caption, rst_to_latex, rst_to_text
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = sorted(p.stem for p in (ROOT / "scripts").glob("*.py"))

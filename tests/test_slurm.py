@@ -7,7 +7,6 @@ import subprocess
 
 import pandas as pd
 import pytest
-
 from workflow_helpers import ROOT, make_project, parquet_contents, snakemake
 
 pytestmark = pytest.mark.workflow

@@ -1,10 +1,10 @@
 import numpy as np
 import pytest
+from conftest import random_points
 from scipy.optimize import minimize_scalar
 
-from conftest import random_points
-from stereo_uq.numdiff import central_jacobian
-from stereo_uq.stereo import RectifiedStereo
+from stereo_uq.core.numdiff import central_jacobian
+from stereo_uq.geometry.rectified import RectifiedStereo
 
 
 def test_round_trip(stereo, rng):

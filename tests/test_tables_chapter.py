@@ -4,11 +4,11 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
-
-from stereo_uq.chapter import key_numbers, render_caption, rst_to_latex
-from stereo_uq.setuptable import setup_table
-from stereo_uq.tables import DEPTH_BANDS, accuracy_summary
 from workflow_helpers import ROOT
+
+from stereo_uq.report.chapter import key_numbers, render_caption, rst_to_latex
+from stereo_uq.report.setuptable import setup_table
+from stereo_uq.report.tables import DEPTH_BANDS, accuracy_summary
 
 
 def _metrics():
@@ -73,7 +73,7 @@ def test_captions_render_to_latex_with_config_values():
 def test_the_invariance_and_one_rig_sentences_say_the_tables_numbers():
     import pandas as pd
 
-    from stereo_uq.chapter import invariance_sentence, rigs_sentence
+    from stereo_uq.report.chapter import invariance_sentence, rigs_sentence
 
     rows = []
     for q, v, t, shift in (("sigma_v/sigma_u", 2.0, "exact", 1e-13), ("corr_v", 0.9, "exact (in distribution)", 0.012),

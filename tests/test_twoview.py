@@ -1,11 +1,11 @@
 import cv2
 import numpy as np
 import pytest
-
 from conftest import random_points
-from stereo_uq.camera import PinholeCamera
-from stereo_uq.models import build_model
-from stereo_uq.twoview import TwoViewRig, rectify
+
+from stereo_uq.geometry.camera import PinholeCamera
+from stereo_uq.geometry.models import build_model
+from stereo_uq.geometry.twoview import TwoViewRig, rectify
 
 
 @pytest.fixture

@@ -6,10 +6,10 @@ import logging
 import numpy as np
 import pandas as pd
 import pytest
-
 from conftest import KITTI
-from stereo_uq.propagate import unscented
-from stereo_uq.stereo import RectifiedStereo
+
+from stereo_uq.geometry.rectified import RectifiedStereo
+from stereo_uq.propagation.propagators import unscented
 from stereo_uq.uncertainty import triangulate_with_uncertainty
 
 RIG = RectifiedStereo(**KITTI)

@@ -4,13 +4,13 @@ reference, exactly mergeable, with calibrated standard errors, and falling back 
 import numpy as np
 import pytest
 
-from stereo_uq import montecarlo as mc
-from stereo_uq import variance_reduction as vr
-from stereo_uq.estimand import depth_at_ratio, kept_probability, sigma_disparity_px
-from stereo_uq.models import build_model
-from stereo_uq.propagate import second_order
-from stereo_uq.reference import rectified_moments
-from stereo_uq.noise import pixel_covariance
+from stereo_uq.geometry.estimand import depth_at_ratio, kept_probability, sigma_disparity_px
+from stereo_uq.geometry.models import build_model
+from stereo_uq.geometry.noise import pixel_covariance
+from stereo_uq.groundtruth import montecarlo as mc
+from stereo_uq.groundtruth import variance_reduction as vr
+from stereo_uq.groundtruth.reference import rectified_moments
+from stereo_uq.propagation.propagators import second_order
 
 D_MIN = 0.25
 MODEL = build_model("rectified", 718.856, 0.5372, 607.1928, 185.2157)
@@ -34,7 +34,7 @@ def _cv(mu, cov, n, seed, block=2**13, groups=16, blocks=None):
 def test_antithetic_pairs():
     """Pairs mu +- L z with z the block generator's first ceil(size / 2) normal vectors; an odd block
     drops the last minus sample."""
-    from stereo_uq import montecarlo as mc
+    from stereo_uq.groundtruth import montecarlo as mc
 
     blk = list(mc.iter_blocks(np.arange(4.0), np.eye(4) * 4, 20, (3,), 10, blocks=[1]))[0]
     x = blk.antithetic()

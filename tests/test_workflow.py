@@ -6,7 +6,6 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
-
 from workflow_helpers import make_project, snakemake
 
 pytestmark = pytest.mark.workflow
@@ -81,7 +80,7 @@ def test_every_results_table_records_the_same_config_sha256_and_seed(ci_run):
 
     import pyarrow.parquet as pq
 
-    from stereo_uq.io import config_sha256
+    from stereo_uq.pipeline.store import config_sha256
 
     tables = sorted((ci_run / "results").rglob("*.parquet"))
     assert len(tables) > 30
@@ -263,7 +262,7 @@ def _need_pdflatex():
 
 
 def test_chapter_pdf_compiles_without_overfull_boxes_or_undefined_references(ci_run):
-    from stereo_uq.chapter import check_latex_log
+    from stereo_uq.report.chapter import check_latex_log
 
     _need_pdflatex()
     pdf = ci_run / "report" / "chapter3.pdf"
@@ -277,7 +276,7 @@ def test_chapter_pdf_compiles_without_overfull_boxes_or_undefined_references(ci_
 
 
 def test_check_latex_log_finds_what_a_thesis_must_not_have():
-    from stereo_uq.chapter import check_latex_log
+    from stereo_uq.report.chapter import check_latex_log
 
     log = ("Overfull \\hbox (3.5pt too wide) in paragraph at lines 6--48\n"
            "LaTeX Warning: Reference `fig:x' on page 2 undefined on input line 5.\n"

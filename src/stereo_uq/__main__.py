@@ -1,5 +1,7 @@
+"""``python -m stereo_uq``: the command line (:mod:`stereo_uq.cli.main`; also the ``stereo-uq`` script)."""
+
 import sys
 
-from .advise import main
+from stereo_uq.cli.main import main
 
 sys.exit(main())

@@ -1,7 +1,7 @@
 """Regime-aware covariances for a user's own points: the chapter's verdict applied point by point.
 
 :func:`triangulate_with_uncertainty` triangulates matched pixels of a rectified rig and gives each point
-the Gaussian of the cheapest Cartesian propagator that the chapter's criteria (:mod:`stereo_uq.regime`:
+the Gaussian of the cheapest Cartesian propagator that the chapter's criteria (:mod:`stereo_uq.evaluation.thresholds`:
 coverage of the ellipsoid and the Hellinger distance to the exact distribution) trust at the point's
 ``d / sigma_d``, in the order of :data:`COST_ORDER`. Where none is trusted the point is flagged
 (``trusted = False``) and still gets a covariance, from the Cartesian method trusted furthest; its
@@ -9,9 +9,9 @@ inverse-depth Gaussian, exact for a rectified rig, is returned for every point a
 
 The thresholds come from a regime table, either the pipeline's own ``results/regime/thresholds.parquet``
 (``thresholds=PATH`` or a DataFrame), or, by default, from the curves shipped with the library
-(:mod:`stereo_uq.curves`: a lookup, interpolated in the uL-uR correlation), and where those do not apply
+(:mod:`stereo_uq.trust.curves`: a lookup, interpolated in the uL-uR correlation), and where those do not apply
 (a correlation outside the table, calibration uncertainty) from a quick sweep on the rig and noise given
-(:func:`stereo_uq.sweeps.sweep`: about
+(:func:`stereo_uq.trust.sweeps.sweep`: about
 5-10 s, once per rig and noise in a process). A method counts as
 trusted at ``d / sigma_d >= threshold_high``, the cautious end of its threshold's interval; where a
 method was trusted over the whole swept range, down to the smallest ``d / sigma_d`` swept.
@@ -26,8 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .regime import NOWHERE, WHOLE_RANGE
-from .stereo import RectifiedStereo
+from stereo_uq.evaluation.thresholds import NOWHERE, WHOLE_RANGE
+from stereo_uq.geometry.rectified import RectifiedStereo
 
 __all__ = ["TriangulationResult", "triangulate_with_uncertainty", "trusted_from", "COST_ORDER", "PIXEL_COLUMNS"]
 
@@ -81,8 +81,8 @@ def trusted_from(thresholds: pd.DataFrame, method: str, d_over_sigma_d) -> np.nd
 
 @functools.lru_cache(maxsize=16)
 def _shipped_thresholds(corr_u: float = 0.0) -> pd.DataFrame:
-    from .curves import lookup_thresholds, shipped_curves
-    from .regime import DEFAULT_LIMITS
+    from stereo_uq.evaluation.thresholds import DEFAULT_LIMITS
+    from stereo_uq.trust.curves import lookup_thresholds, shipped_curves
 
     return lookup_thresholds(shipped_curves()[0], DEFAULT_LIMITS["coverage"], DEFAULT_LIMITS["hellinger"],
                              corr_u=corr_u)
@@ -94,9 +94,9 @@ def _quick_thresholds(focal_px: float, baseline_m: float, sigma_px: float, corr_
     draws a rig for every sample, and the verdict uses coverage alone: an ensemble has no exact density)."""
     import logging
 
-    from .calibration_uq import CalibrationSigmas
-    from .sweeps import sweep
-    from .regime import DEFAULT_LIMITS, ENSEMBLE_CRITERIA, trust_thresholds
+    from stereo_uq.evaluation.thresholds import DEFAULT_LIMITS, ENSEMBLE_CRITERIA, trust_thresholds
+    from stereo_uq.propagation.calibrated import CalibrationSigmas
+    from stereo_uq.trust.sweeps import sweep
 
     cal = CalibrationSigmas.from_mapping(dict(calibration))
 
@@ -138,7 +138,7 @@ def _pixels(pixels) -> np.ndarray:
 def _pixel_cov(pixel_cov, N: int) -> np.ndarray:
     """Covariances from a sigma (px), a (4, 4) or an (N, 4, 4) array, checked, with errors naming
     ``pixel_cov``: ``(4, 4)`` when every point shares one (a sigma or a (4, 4)), else ``(N, 4, 4)``."""
-    from .cholesky import cholesky
+    from stereo_uq.core.cholesky import cholesky
 
     try:
         c = np.asarray(pixel_cov, dtype=float)
@@ -209,12 +209,11 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
     """
     import logging
 
-    from .io import read_table
-    from .methods import method_call, propagate_points
-    from .models import build_model
-    from .propagate import linearised
-
-    from .calibration_uq import CalibrationSigmas, calibrated
+    from stereo_uq.geometry.models import build_model
+    from stereo_uq.pipeline.store import read_table
+    from stereo_uq.propagation.calibrated import CalibrationSigmas, calibrated
+    from stereo_uq.propagation.methods import method_call, propagate_points
+    from stereo_uq.propagation.propagators import linearised
 
     rig = _rig(rig)
     px = _pixels(pixels)
@@ -244,8 +243,8 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
         return TriangulationResult(nan3, nan3.copy(), nan33, reason, np.zeros(N, bool), dsd, nan3.copy(), nan33.copy(),
                                    ok, "none (no valid point)", cal_text)
     if thresholds is None:
-        from .advise import lookup_applies
-        from .estimand import DEFAULT_D_MIN_PX
+        from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX
+        from stereo_uq.trust.advice import lookup_applies
 
         c = cv
         sig = float(np.median(np.sqrt(0.5 * (c[..., 0, 0] + c[..., 2, 2]))))

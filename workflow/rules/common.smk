@@ -5,12 +5,12 @@ from types import SimpleNamespace
 
 from snakemake.exceptions import WorkflowError
 
-from stereo_uq.calibration_uq import scenario_calibration as calibration_of
-from stereo_uq.configcheck import check_config
-from stereo_uq.curves import curve_sets
-from stereo_uq.io import config_sha256, effective_config
-from stereo_uq.noise import describe_spec
-from stereo_uq.pipeline import effective_estimator
+from stereo_uq.pipeline.plan import scenario_calibration as calibration_of
+from stereo_uq.pipeline.configcheck import check_config
+from stereo_uq.pipeline.plan import curve_sets
+from stereo_uq.pipeline.store import config_sha256, effective_config
+from stereo_uq.geometry.noise import describe_spec
+from stereo_uq.pipeline.stages import effective_estimator
 
 try:
     check_config(config)
@@ -22,7 +22,7 @@ SCENARIOS = list(config["scenarios"])
 CONFIG_SHA256 = config_sha256(config)
 PROVENANCE_CONFIG = f"results/provenance/config-{CONFIG_SHA256[:16]}.json"
 SHARDS = list(range(config["montecarlo"]["shards"]))
-#: The curve sets of rule regime_curves_part (stereo_uq.curves.curve_sets), by index.
+#: The curve sets of rule regime_curves_part (stereo_uq.pipeline.plan.curve_sets), by index.
 CURVE_PARTS = list(range(len(curve_sets(config["regime_curves"]))))
 METHODS = list(config["methods"]["enabled"])
 
@@ -62,7 +62,7 @@ def method_params(wildcards):
 
 
 def trust_limits():
-    """criterion -> limit of stereo_uq.regime.CRITERIA, from config."""
+    """criterion -> limit of stereo_uq.evaluation.thresholds.CRITERIA, from config."""
     m = config["metrics"]
     return {"coverage": m["trust_coverage_min"], "hellinger": m["trust_hellinger_max"], "kl": m["trust_kl_max"]}
 
@@ -109,7 +109,7 @@ def noise_inputs(wildcards):
 
 
 def mc_settings(*drop):
-    """Input function: the scenario's Monte Carlo settings (stereo_uq.settings.MonteCarloSettings) as a
+    """Input function: the scenario's Monte Carlo settings (stereo_uq.groundtruth.settings.MonteCarloSettings) as a
     dict, without the fields in ``drop`` (those the rule's stage does not use, so that changing them
     does not rerun it)."""
 
@@ -362,7 +362,7 @@ TABLES = {k: v for k, v in TABLES.items() if v[0] is not None}
 def caption_of(name):
     """A caption (workflow/report/NAME.rst, rendered with the config as Snakemake's report renders it) as
     LaTeX and as plain text: the one source of a table's or figure's caption."""
-    from stereo_uq.chapter import render_caption, rst_to_latex, rst_to_text
+    from stereo_uq.report.chapter import render_caption, rst_to_latex, rst_to_text
 
     with open(workflow.source_path(f"../report/{name}.rst")) as fh:
         rst = render_caption(fh.read(), {k: v for k, v in config.items() if k != "testing"})

@@ -1,4 +1,4 @@
-# The noise model against a real stereo pair with ground truth (stereo_uq.realdata).
+# The noise model against a real stereo pair with ground truth (stereo_uq.realdata.stages).
 
 
 rule realdata_matches:

@@ -1,0 +1,191 @@
+"""``stereo-uq advise`` (``python -m stereo_uq advise``): the depth range in which each propagator is
+trustworthy for a user's rig, from the library's :mod:`stereo_uq.trust.advice`; what it prints is
+:mod:`stereo_uq.cli.advise_report`."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+
+import numpy as np
+import pandas as pd
+
+from stereo_uq.cli import noise as noisecli
+from stereo_uq.cli.advise_report import report_lines
+from stereo_uq.core.perf import tune_allocator
+from stereo_uq.evaluation.thresholds import (
+    DEFAULT_LIMITS,
+)
+from stereo_uq.geometry.calibration_files import read_calibration
+from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, sigma_disparity_px
+from stereo_uq.trust.advice import _checked_inputs, advise, looked_up, lookup_applies
+
+__all__ = ["add_parser", "run", "CRITERIA_HELP", "CALIBRATION_FLAGS"]
+
+#: advise's calibration flags: (flag, key of noise.calibration, what it is).
+CALIBRATION_FLAGS = (("--sigma-focal-px", "sigma_focal_px", "focal length, pixels"),
+                     ("--sigma-baseline-m", "sigma_baseline_m", "baseline, metres"),
+                     ("--sigma-cx-px", "sigma_cx_px", "principal point cx, pixels"),
+                     ("--sigma-cy-px", "sigma_cy_px", "principal point cy, pixels"),
+                     ("--sigma-yaw-deg", "sigma_yaw_deg", "relative yaw of the right camera, degrees"),
+                     ("--sigma-pitch-deg", "sigma_pitch_deg", "relative pitch of the right camera, degrees"))
+
+
+def _noise_of(args):
+    """The pixel noise model of advise's flags (errors name the flag)."""
+    from stereo_uq.geometry.noise import NoiseModel
+
+    try:
+        return NoiseModel(args.noise_model, args.dof, args.outlier_fraction, args.outlier_scale)
+    except ValueError as exc:
+        raise ValueError(str(exc).replace("noise.dof", "--dof").replace("noise.outlier_fraction", "--outlier-fraction")
+                         .replace("noise.outlier_scale", "--outlier-scale")) from None
+
+
+def _calibration_of(args):
+    """The calibration sigmas of advise's flags, each checked with an error naming its flag."""
+    from stereo_uq.propagation.calibrated import CalibrationSigmas
+
+    for flag, key, _ in CALIBRATION_FLAGS:
+        v = getattr(args, key)
+        if not (np.isfinite(v) and v >= 0):
+            raise ValueError(f"{flag} must be a finite number >= 0, got {v!r}")
+    return CalibrationSigmas(**{key: getattr(args, key) for _, key, _ in CALIBRATION_FLAGS})
+
+
+CRITERIA_HELP = (
+    "A method is trusted at a depth while (1) its 95 % ellipsoid covers at least --coverage-min of the Monte Carlo "
+    "samples and (2) the Hellinger distance between the exact distribution of the triangulated point and the "
+    "method's Gaussian is at most --hellinger-max. Both exist at every depth. KL(MC || method) on the declared "
+    "estimand (the point conditioned on disparity d > --d-min-px, the matcher's valid range) is reported, not used "
+    "for the verdict. inverse_depth is linearised propagation into (X/Z, Y/Z, 1/Z), exact for a rectified rig."
+)
+
+
+def _probability_arg(flag: str):
+    """An argparse type: a number strictly between 0 and 1, else a one-line error naming ``flag``."""
+
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{flag} must be a number in (0, 1), got {text!r}") from None
+        if not 0 < v < 1:
+            raise argparse.ArgumentTypeError(f"{flag} must lie in (0, 1), got {text}")
+        return v
+
+    return parse
+
+
+def add_parser(sub) -> None:
+    """The ``advise`` subcommand's arguments."""
+    from stereo_uq.propagation.methods import METHODS
+
+    probability = _probability_arg
+    a = sub.add_parser("advise", help="depth range in which each propagator is trustworthy for a rectified rig",
+                       description="The depth range in which each propagator is trustworthy for a rectified rig. "
+                       + CRITERIA_HELP)
+    a.add_argument("--calibration", nargs="+", metavar="FILE", default=None,
+                   help="read the rectified rig from a calibration file: KITTI calib.txt or calib_cam_to_cam.txt, "
+                        "OpenCV FileStorage YAML with P1 and P2, or the left and right ROS CameraInfo YAML files "
+                        "(instead of --focal-px and --baseline-m)")
+    a.add_argument("--cameras", nargs=2, type=int, default=[0, 1], metavar=("LEFT", "RIGHT"),
+                   help="the camera pair of a KITTI file (default 0 1; 2 3 for the colour pair)")
+    a.add_argument("--focal-px", type=float, default=None, help="focal length, pixels")
+    a.add_argument("--baseline-m", type=float, default=None, help="baseline, metres")
+    a.add_argument("--sigma-px", type=float, default=None, help="pixel noise standard deviation, pixels")
+    a.add_argument("--sigma-from", metavar="SOURCE", default=None,
+                   help="take --sigma-px from a measurement of a matcher's noise (python -m stereo_uq noise): the "
+                        "pipeline's results/realdata/matches.parquet, a Middlebury folder or skimage_motorcycle")
+    a.add_argument("--corr-u", type=float, default=0.0, help="correlation of uL and uR noise (default 0)")
+    a.add_argument("--noise-model", choices=["gaussian", "student_t", "contaminated"], default="gaussian",
+                   help="pixel noise distribution, --sigma-px its scale (default gaussian); the shipped curves hold "
+                        "Student-t with 3 dof and a 10 %% contamination by outliers x10; --verify is for Gaussian noise")
+    a.add_argument("--dof", type=float, default=3.0, help="degrees of freedom of student_t (default %(default)s)")
+    a.add_argument("--outlier-fraction", type=float, default=0.1,
+                   help="outlier probability of contaminated (default %(default)s)")
+    a.add_argument("--outlier-scale", type=float, default=10.0,
+                   help="outlier sigma over --sigma-px of contaminated (default %(default)s)")
+    a.add_argument("--methods", nargs="+", default=None, help=f"subset of {sorted(METHODS)}")
+    a.add_argument("--samples", type=int, default=200_000, help="MC samples per point of the quick sweep")
+    a.add_argument("--coverage-min", type=probability("--coverage-min"), default=DEFAULT_LIMITS["coverage"],
+                   help="trusted while coverage >= this (default %(default)s)")
+    a.add_argument("--hellinger-max", type=probability("--hellinger-max"), default=DEFAULT_LIMITS["hellinger"],
+                   help="... and Hellinger(exact, method) <= this (default %(default)s)")
+    a.add_argument("--coverage-level", type=probability("--coverage-level"), default=0.95,
+                   help="probability of the ellipsoid whose coverage is tested (default %(default)s; the shipped "
+                        "curves hold 0.5, 0.68, 0.8, 0.9, 0.95 and 0.99)")
+    a.add_argument("--kl-max", type=float, default=DEFAULT_LIMITS["kl"],
+                   help="limit of the reported KL(MC || method), nats (default %(default)s)")
+    a.add_argument("--verify", action="store_true",
+                   help="run the quick Monte Carlo sweep on this rig and check each boundary independently, instead "
+                        "of looking the answer up in the curves shipped with stereo_uq")
+    for flag, key, what in CALIBRATION_FLAGS:
+        a.add_argument(flag, type=float, default=0.0, dest=key,
+                       help=f"one-sigma uncertainty of the rig's {what} (default 0: an exactly known rig); any non-zero "
+                            "value puts the calibration uncertainty into the covariances judged (a quick Monte Carlo "
+                            "sweep that draws a rig for every sample)")
+    a.add_argument("--d-min-px", type=float, default=DEFAULT_D_MIN_PX,
+                   help=f"the estimand: disparities <= this are outside the matcher's range (default {DEFAULT_D_MIN_PX})")
+
+
+def _rig_and_sigma(args) -> None:
+    """Fill ``args.focal_px``, ``args.baseline_m`` (from a calibration file) and ``args.sigma_px`` (from a
+    measurement), with errors naming the flags."""
+    if args.calibration:
+        if args.focal_px is not None or args.baseline_m is not None:
+            raise ValueError("give either --calibration or --focal-px and --baseline-m, not both")
+        cal = read_calibration(args.calibration, tuple(args.cameras))
+        args.focal_px, args.baseline_m = cal.stereo.focal_px, cal.stereo.baseline_m
+        print(f"rig read: {cal.describe()}", flush=True)
+    elif args.focal_px is None or args.baseline_m is None:
+        raise ValueError("give --calibration FILE, or both --focal-px and --baseline-m")
+    if (args.sigma_px is None) == (args.sigma_from is None):
+        raise ValueError("give either --sigma-px or --sigma-from SOURCE")
+    if args.sigma_from is not None:
+        args.sigma_px, what = noisecli.sigma_from(args.sigma_from)
+        print(f"sigma_px = {args.sigma_px:.3f} px, {what}", flush=True)
+
+
+def _answer(args, cal) -> pd.DataFrame:
+    """The verdict table: looked up in the shipped curves, or from a quick sweep (``--verify``, or where the
+    curves do not apply)."""
+    methods, d_min = _checked_inputs(args.focal_px, args.baseline_m, args.sigma_px, args.corr_u, args.methods,
+                                     args.d_min_px)
+    noise = _noise_of(args)
+    why = lookup_applies(args.corr_u, args.coverage_level, d_min, sigma_disparity_px(args.sigma_px, args.corr_u),
+                         cal, noise.key)
+    if not noise.is_gaussian and (why or args.verify):
+        raise ValueError(f"--noise-model {args.noise_model}: " + (why or "--verify runs Gaussian noise only") +
+                         "; the Monte Carlo check of advise draws Gaussian noise")
+    if not noise.is_gaussian:
+        print(f"pixel noise: {noise.describe()} of scale {args.sigma_px:g} px (d/sigma_d by the scale)", flush=True)
+    if args.verify or why:
+        if why and not args.verify:
+            print(f"outside the shipped curves ({why}): a quick Monte Carlo sweep on this rig instead", flush=True)
+        df, _ = advise(args.focal_px, args.baseline_m, args.sigma_px, args.corr_u, methods, args.samples,
+                       args.coverage_min, args.hellinger_max, args.kl_max, level=args.coverage_level, d_min_px=d_min,
+                       calibration=cal)
+        return df
+    return looked_up(args.focal_px, args.baseline_m, args.sigma_px, methods, args.coverage_min, args.hellinger_max,
+                     args.coverage_level, args.corr_u, noise.key)[0]
+
+
+def run(args) -> int:
+    """``advise``: print the verdict; 2 with one line naming the flag on bad input."""
+    tune_allocator()
+    # where a method is undefined on the sweep its row says so; per-point warnings are for pipeline logs
+    logging.getLogger("stereo_uq").setLevel(logging.ERROR)
+    try:
+        _rig_and_sigma(args)
+        cal = _calibration_of(args)
+        df = _answer(args, cal)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    sd = sigma_disparity_px(args.sigma_px, args.corr_u)
+    for line in report_lines(df, args.focal_px, args.baseline_m, args.sigma_px, sd, args.d_min_px,
+                             args.coverage_min, args.hellinger_max, args.coverage_level, cal):
+        print(line)
+    return 0

@@ -1,0 +1,97 @@
+"""What ``python -m stereo_uq advise`` prints, for a reader who has not read the chapter.
+
+Layer: apps. :func:`report_lines` turns :func:`stereo_uq.trust.advice.advise`'s (or the lookup's) table into lines
+under 100 characters: the rig, the estimand, the criteria, the rule ``Z <= f b / (k sigma_d)`` with ``k``
+per method, what to use beyond it, and, with calibration uncertainty, its share of ``var(Z)`` at each
+method's depth.
+"""
+
+from __future__ import annotations
+
+import textwrap
+
+import numpy as np
+import pandas as pd
+
+from stereo_uq.evaluation.thresholds import NOWHERE, WHOLE_RANGE
+
+__all__ = ["report_lines"]
+
+
+def report_lines(df: pd.DataFrame, focal_px: float, baseline_m: float, sigma_px: float, sigma_d: float,
+                 d_min_px: float, coverage_min: float, hellinger_max: float, level: float = 0.95,
+                 calibration=None) -> list[str]:
+    """What ``advise`` prints, for a reader who has not read the chapter: every line under 100 characters."""
+    from stereo_uq.propagation.calibrated import CalibrationSigmas
+
+    cal = CalibrationSigmas.from_mapping(calibration)
+    fb = focal_px * baseline_m
+    out = [f"rig: f = {focal_px:g} px, b = {baseline_m:g} m; pixel noise sigma = {sigma_px:.3g} px "
+           f"(disparity sigma_d = {sigma_d:.3g} px)",
+           f"estimand: matches with disparity d > {d_min_px:g} px (depth Z < {fb / d_min_px:.4g} m)"]
+    if cal.any:
+        out += textwrap.wrap(f"calibration uncertainty included: {cal.describe()} (one sigma). The Monte Carlo draws "
+                             "a rig for every sample and each method propagates (pixels, rig parameters), so the "
+                             "covariances judged include it; an ensemble of rigs has no exact density, so the "
+                             "verdict uses coverage alone.", 97, subsequent_indent="  ")
+        out.append(f"a method is trusted while its {100 * level:g} % ellipsoid covers at least {coverage_min:g} of "
+                   "the samples")
+    else:
+        out += [f"a method is trusted while its {100 * level:g} % ellipsoid covers at least {coverage_min:g} of the",
+                f"  Monte Carlo samples and its Hellinger distance to the exact distribution is at most "
+                f"{hellinger_max:g}"]
+    out += [
+           "rule: trusted while Z <= f b / (k sigma_d), that is while d / sigma_d >= k:",
+           f"  {'method':<14} {'k [interval]':<22} {'max depth [m] [interval]':<28} limited by"]
+    for r in df.itertuples():
+        if r.status == WHOLE_RANGE:
+            out.append(f"  {r.method:<14} trusted over the whole range tested: to Z = {r.max_depth_m:.4g} m "
+                       f"(d/sigma_d = {r.d_over_sigma_d_min:.2g})")
+        elif r.status == NOWHERE:
+            out.append(f"  {r.method:<14} not trusted even at Z = {r.max_depth_m:.4g} m "
+                       f"(d/sigma_d = {r.d_over_sigma_d_min:.3g})")
+        else:
+            k = f"{r.d_over_sigma_d_min:.3g} [{fb / (r.max_depth_high_m * sigma_d):.3g}, " \
+                f"{fb / (r.max_depth_low_m * sigma_d):.3g}]"
+            z = f"{r.max_depth_m:.4g} [{r.max_depth_low_m:.4g}, {r.max_depth_high_m:.4g}]"
+            out.append(f"  {r.method:<14} {k:<22} {z:<28} {r.binding_criterion}")
+    if (df["status"] == WHOLE_RANGE).any():
+        out.append(f"  (the range tested stops at d/sigma_d = {df['d_over_sigma_d_min'].min():.2g}: further out the "
+                   "estimand d > d_min")
+        out.append("   removes a growing share of the samples and every Cartesian method has failed long before)")
+    if (df["status"] == NOWHERE).all():
+        out.append(f"  (no method passes both criteria even at d/sigma_d = {df['d_over_sigma_d_min'].max():.2g}: the "
+                   "point keeps the noise")
+        out.append("   model's non-Gaussian shape at every depth; --hellinger-max near 1 judges by coverage alone)")
+    if cal.any:
+        out += _calibration_lines(df, focal_px, baseline_m, sigma_px, cal)
+    out.append("beyond a method's depth, use the inverse-depth Gaussian of (X/Z, Y/Z, 1/Z): linearised")
+    out.append("  propagation into inverse depth, exact for a rectified rig (method inverse_depth)")
+    if df["check_consistent"].isna().all():
+        out.append("looked up in the curves shipped with stereo_uq (no Monte Carlo run); --verify adds an")
+        out.append("  independent Monte Carlo check at each method's limit (about 5 s)")
+        return out
+    agree = df["check_consistent"].all()
+    out.append("independent Monte Carlo check at each method's limit: " + ("all agree" if agree else "DISAGREES"))
+    for r in df.itertuples():
+        note = f"{r.method}: {'agrees' if r.check_consistent else 'DISAGREES'}; {r.check_note}; " \
+               f"KL {r.check_kl_nats:.3g} nats"
+        out += textwrap.wrap(note, 97, initial_indent="  ", subsequent_indent="    ")
+    return out
+
+
+def _calibration_lines(df, focal_px, baseline_m, sigma_px, cal) -> list[str]:
+    """The calibration's share of var(Z) at each method's depth (linearised, on axis), and one rig's warning."""
+    from stereo_uq.calibration.share import depth_variance_shares
+    from stereo_uq.geometry.noise import pixel_covariance
+    from stereo_uq.geometry.rectified import RectifiedStereo
+
+    rig = RectifiedStereo(focal_px, baseline_m)
+    z = df["max_depth_m"].to_numpy(dtype=float)
+    x = rig.project(np.column_stack([np.zeros_like(z), np.zeros_like(z), z]))
+    share = 1 - depth_variance_shares(rig, x, pixel_covariance(np.full(z.size, sigma_px)), cal.as_dict())["pixels"]
+    parts = [f"{m} {100 * s:.2g} % at {d:.4g} m" for m, s, d in zip(df["method"], share, z)]
+    return textwrap.wrap("calibration's share of var(Z) (linearised): " + "; ".join(parts) + ". For one rig the "
+                         "calibration error is systematic, the same for every point: an ensemble region covers on "
+                         "average over rigs, not for yours (chapter: one rig's systematic error).", 97,
+                         subsequent_indent="  ")

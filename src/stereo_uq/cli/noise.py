@@ -1,0 +1,111 @@
+"""``python -m stereo_uq noise``: measure a matcher's disparity noise against ground truth.
+
+Layer: apps. Two ways in:
+
+- ``--pair DIR`` (a Middlebury 2014 folder, or ``skimage_motorcycle``): this project's sparse matcher
+  (:mod:`stereo_uq.realdata.matching`) on the pair, its errors against the ground truth;
+- ``--disparity MINE.pfm --truth disp0.pfm``: your own dense disparity map (any matcher), compared
+  pixel by pixel where both are finite (``MINE`` <= 0 counts as no match).
+
+It prints the robust sigma, the tails and the pixel sigma to give a propagator so that its 95 % regions
+hold 95 % of the truth (:func:`stereo_uq.realdata.errors.calibrated_sigma_d` over sqrt(2), independent uL and
+uR), and the robust one beside it. ``advise --sigma-from`` takes the same measurement.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from stereo_uq.realdata.errors import calibrated_sigma_d, error_statistics, sigma_px_of
+
+__all__ = ["measure", "add_parser", "run", "sigma_from"]
+
+
+def _dense_errors(mine_path, truth_path) -> tuple[np.ndarray, np.ndarray]:
+    from stereo_uq.realdata.datasets import read_pfm
+
+    mine, truth = read_pfm(mine_path), read_pfm(truth_path)
+    if mine.shape != truth.shape:
+        raise ValueError(f"{mine_path} is {mine.shape[1]} x {mine.shape[0]} px but {truth_path} is "
+                         f"{truth.shape[1]} x {truth.shape[0]} px")
+    ok = np.isfinite(mine) & (mine > 0) & np.isfinite(truth)
+    if ok.sum() < 10:
+        raise ValueError(f"{mine_path}: fewer than 10 pixels with both a disparity and ground truth")
+    return (mine - truth)[ok], truth[ok]
+
+
+def measure(pair: str | None = None, disparity=None, truth=None, scales=(1,), level: float = 0.95) -> dict:
+    """The statistics of :func:`stereo_uq.realdata.errors.error_statistics` plus ``sigma_px_calibrated``,
+    ``sigma_px_robust`` and ``source``."""
+    if (pair is None) == (disparity is None):
+        raise ValueError("give either --pair DIR or --disparity MINE.pfm --truth disp0.pfm")
+    if pair is not None:
+        from stereo_uq.realdata.datasets import load_pair
+        from stereo_uq.realdata.matching import MatcherSettings
+        from stereo_uq.realdata.stages import accepted_errors, match_pair
+
+        p = load_pair(pair)
+        matches = match_pair(p, scales, MatcherSettings())
+        e = accepted_errors(matches)
+        d_true = matches.loc[matches["accepted"], "d_true_px"].to_numpy()
+        source = f"{p.describe()}; this project's sparse NCC matcher, {len(matches)} candidates"
+    else:
+        if truth is None:
+            raise ValueError("--disparity needs --truth (the ground-truth PFM)")
+        e, d_true = _dense_errors(disparity, truth)
+        source = f"{disparity} against {truth}"
+    st = error_statistics(e, d_true)
+    cal = calibrated_sigma_d(e, level)
+    return {**st, "sigma_d_calibrated_px": cal, "sigma_px_calibrated": sigma_px_of(cal),
+            "sigma_px_robust": sigma_px_of(st["robust_sigma_d_px"]), "level": level, "source": source}
+
+
+def sigma_from(spec: str, level: float = 0.95) -> tuple[float, str]:
+    """``(sigma_px, what)`` for ``advise --sigma-from``: a ``realdata_matches`` Parquet file of the pipeline
+    (``results/realdata/matches.parquet``), a Middlebury folder or ``skimage_motorcycle``."""
+    if spec.endswith(".parquet"):
+        from stereo_uq.pipeline import store as io
+        from stereo_uq.realdata.stages import accepted_errors
+
+        matches, _ = io.read_table(spec, "realdata_matches")
+        cal = calibrated_sigma_d(accepted_errors(matches, int(matches["scale"].min())), level)
+        return sigma_px_of(cal), f"calibrated on {spec}"
+    r = measure(pair=spec, level=level)
+    return r["sigma_px_calibrated"], f"calibrated on {r['source']}"
+
+
+def add_parser(sub) -> None:
+    n = sub.add_parser("noise", help="measure a matcher's disparity noise against ground truth", description=(
+        "Measure a stereo matcher's disparity errors against ground truth: either this project's sparse NCC "
+        "matcher on a rectified pair (--pair, a Middlebury 2014 folder or skimage_motorcycle), or your own dense "
+        "disparity map (--disparity MINE.pfm --truth disp0.pfm, compared where both are finite). Prints the robust "
+        "sigma (1.4826 MAD), the plain standard deviation, the tail fractions, and the pixel sigma to give a "
+        "propagator so that its 95 % regions hold 95 % of the truth (advise --sigma-from uses it)."))
+    n.add_argument("--pair", metavar="DIR", help="a Middlebury 2014 folder (im0.png, im1.png, disp0.pfm, calib.txt) "
+                   "or skimage_motorcycle")
+    n.add_argument("--disparity", metavar="MINE.pfm", help="your dense disparity map (PFM)")
+    n.add_argument("--truth", metavar="disp0.pfm", help="the ground-truth disparity (PFM)")
+    n.add_argument("--scales", type=int, nargs="+", default=[1], help="down-sampling factors for --pair (default 1)")
+    n.add_argument("--level", type=float, default=0.95, help="coverage the calibrated sigma is for (default 0.95)")
+
+
+def run(args) -> int:
+    import sys
+
+    if not 0 < args.level < 1:
+        print(f"error: --level must lie in (0, 1), got {args.level}", file=sys.stderr)
+        return 2
+    try:
+        r = measure(args.pair, args.disparity, args.truth, tuple(args.scales), args.level)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    pct = f"{100 * args.level:g}"
+    print(f"{r['source']}")
+    print(f"{r['matches']} matches with ground truth; median error {r['median_error_px']:+.3f} px")
+    print(f"disparity sigma: robust (1.4826 MAD) {r['robust_sigma_d_px']:.3f} px, plain std {r['std_d_px']:.3f} px")
+    print(f"tails: {100 * r['frac_abs_gt_1px']:.1f} % beyond 1 px, {100 * r['frac_abs_gt_3px']:.1f} % beyond 3 px; "
+          f"excess kurtosis {r['excess_kurtosis']:.3g} (0 for a Gaussian)")
+    print(f"sigma_px to use: {r['sigma_px_calibrated']:.3f} px (the {pct} % quantile of |e| over z, / sqrt(2)); "
+          f"the robust sigma_px {r['sigma_px_robust']:.3f} px covers only the core")
+    return 0

@@ -1,0 +1,142 @@
+"""Statistics that need the Monte Carlo samples themselves: coverage, the exact Hellinger distance,
+depth quantiles and inverse-depth moments.
+
+The first ``ceil(max_samples / block_size)`` blocks of each point are re-drawn
+with the run's block seeds (:func:`stereo_uq.groundtruth.montecarlo.iter_blocks`): for the plain
+estimator exactly the Monte Carlo run's samples, for the control-variate estimator
+(whose blocks are antithetic pairs) independent draws from the same generators, so
+that the samples are i.i.d. and the binomial standard error of coverage holds. They
+are on the same declared estimand (the caller passes the conditioned ``func``;
+:meth:`stereo_uq.geometry.models.Model.conditioned`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from stereo_uq.core.perf import one_blas_thread
+from stereo_uq.evaluation.metrics import chi2_threshold
+from stereo_uq.geometry.estimand import to_inverse_depth
+from stereo_uq.groundtruth import montecarlo as mc
+from stereo_uq.groundtruth.density import REPRESENTATIONS, hellinger_from_sums, hellinger_terms, log_density
+
+__all__ = ["sample_diagnostics", "coverage_se"]
+
+
+def coverage_se(coverage, n) -> np.ndarray:
+    """Binomial standard error ``sqrt(c (1 - c) / n)`` of a coverage fraction from ``n`` samples.
+
+    ``c (1 - c)`` is floored at ``1 / n`` so that a coverage of exactly 0 or 1 (no sample outside)
+    still gets the standard error of one sample's worth, not 0.
+    """
+    c, n = np.asarray(coverage, dtype=float), np.asarray(n, dtype=float)
+    return np.sqrt(np.maximum(c * (1 - c), 1.0 / n) / n)
+
+
+@one_blas_thread
+def sample_diagnostics(func, plan: mc.BlockPlan, gaussians: dict, level: float = 0.95,
+                       quantiles=(0.025, 0.5, 0.975), exact=None, d_min_px: float | None = None,
+                       levels=()) -> dict:
+    """Coverage, exact Hellinger distance, depth quantiles and inverse-depth block statistics.
+
+    Parameters
+    ----------
+    func : callable, ``(B, 4) -> (B, 3)``
+        The conditioned triangulation (non-finite rows are the rejected samples).
+    plan : BlockPlan
+        The blocks to draw (:func:`stereo_uq.groundtruth.montecarlo.iter_blocks`; the pipeline passes the
+        run's first blocks, :meth:`stereo_uq.groundtruth.settings.MonteCarloSettings.first_blocks`), with the
+        pixel means ``(N, 4)`` and covariances ``(N, 4, 4)``.
+    gaussians : dict
+        ``name -> (mu (N, 3), S (N, 3, 3), representation)`` with representation
+        ``"cartesian"`` (X, Y, Z) or ``"inverse_depth"`` (X/Z, Y/Z, 1/Z).
+    level : float
+        Probability of the ellipsoid ``(y - mu)^T S^-1 (y - mu) <= chi2.ppf(level, 3)``.
+    exact : RectifiedStereo, optional
+        For a rectified rig: the exact density (:mod:`stereo_uq.groundtruth.density`) gives the
+        Hellinger distance of every Gaussian; ``d_min_px`` is then required.
+    levels : sequence of float
+        More ellipsoid levels whose coverage is counted from the same samples (``coverage_at``).
+
+    Returns
+    -------
+    dict with
+        ``n`` (N,) accepted samples used; ``n_drawn`` (N,);
+        ``coverage``: name -> (N,) fraction inside the ellipsoid;
+        ``coverage_at``: name -> (N, len(levels)) the same for each of ``levels``;
+        ``hellinger``, ``hellinger_se``: name -> (N,) (only with ``exact``);
+        ``depth_quantiles_m``: (N, len(quantiles));
+        ``inverse_depth``: :class:`~stereo_uq.groundtruth.montecarlo.BlockStats` of ``(X/Z, Y/Z, 1/Z)`` per block.
+    """
+    from scipy.linalg import solve_triangular
+
+    for name, g in gaussians.items():
+        if len(g) != 3 or g[2] not in REPRESENTATIONS:
+            raise ValueError(f"gaussians[{name!r}] must be (mean, cov, representation in {REPRESENTATIONS})")
+    if exact is not None and d_min_px is None:
+        raise ValueError("the exact density needs the estimand's d_min_px")
+    if exact is not None and not plan.noise.elliptical:
+        raise ValueError(f"no exact density for {plan.noise.describe()} pixel noise")
+    if plan.blocks.size and not np.array_equal(plan.blocks, np.arange(plan.blocks.size)):
+        raise ValueError(f"the diagnostics use the run's first blocks 0..K-1, got blocks {plan.blocks.tolist()[:8]}")
+    mu = plan.mean
+    N, n = mu.shape
+    K = plan.blocks.size
+    thr = chi2_threshold(level, 3)
+    thr_at = np.array([chi2_threshold(v, 3) for v in levels])
+    names = list(gaussians)
+    chol = {k: np.linalg.cholesky(np.asarray(g[1], dtype=float)) for k, g in gaussians.items()}
+    # log N(y; m, L L^T) = -|L^-1 (y - m)|^2 / 2 - sum log diag L - (3/2) log 2 pi: the solve serves coverage too
+    log_norm = {k: -np.log(np.diagonal(c, axis1=-2, axis2=-1)).sum(axis=-1) - 1.5 * np.log(2 * np.pi)
+                for k, c in chol.items()}
+    inside = {k: np.zeros(N, np.int64) for k in names}
+    inside_at = {k: np.zeros((N, thr_at.size), np.int64) for k in names}
+    sums = {k: np.zeros((N, 2)) for k in names}
+    out = {"n": np.zeros(N, np.int64), "n_drawn": np.zeros(N, np.int64),
+           "depth_quantiles_m": np.zeros((N, len(quantiles)))}
+    id_count, id_rej = np.zeros((N, K), np.int64), np.zeros((N, K), np.int64)
+    id_mean, id_m2 = np.zeros((N, K, 3)), np.zeros((N, K, 3, 3))
+    buf = np.empty(n * plan.largest)
+    for blk in plan:
+        i, k, size = blk.i, blk.k, blk.size
+        if blk.first_of_point:
+            depths = []
+        yT = np.asarray(func(blk.samples(out=buf).T)).T
+        yT = yT[:, np.isfinite(yT).all(axis=0)]  # (3, s) accepted samples
+        iT = to_inverse_depth(yT, axis=0)
+        out["n_drawn"][i] += size
+        out["n"][i] += yT.shape[1]
+        c = yT.shape[1]
+        id_count[i, k], id_rej[i, k] = c, size - c
+        if c:
+            id_mean[i, k] = iT.mean(axis=1)
+            dev = iT - id_mean[i, k][:, None]
+            id_m2[i, k] = dev @ dev.T
+        if exact is not None and c:
+            log_p = {"cartesian": log_density(exact, mu[i], plan.cov[i], yT.T, d_min_px, "cartesian", plan.noise)}
+            log_p["inverse_depth"] = log_p["cartesian"] + 4 * np.log(yT[2])  # |dy / d iota| = Z^4
+        for name in names:
+            gm, _, rep = gaussians[name]
+            pts = yT if rep == "cartesian" else iT
+            w = solve_triangular(chol[name][i], pts - np.asarray(gm[i], dtype=float)[:, None], lower=True)
+            maha = np.einsum("ij,ij->j", w, w)
+            inside[name][i] += int(np.count_nonzero(maha <= thr))
+            if thr_at.size:
+                inside_at[name][i] += np.count_nonzero(maha[None, :] <= thr_at[:, None], axis=1)
+            if exact is not None and c:
+                e = hellinger_terms(log_norm[name][i] - 0.5 * maha, log_p[rep])
+                sums[name][i] += (e.sum(), np.dot(e, e))
+        depths.append(yT[2].copy())
+        if blk.last_of_point:
+            z = np.concatenate(depths)
+            if z.size < 2:
+                raise ValueError(f"point {blk.point_id}: fewer than 2 accepted samples for diagnostics")
+            out["depth_quantiles_m"][i] = np.quantile(z, quantiles)
+    out["coverage"] = {k: inside[k] / out["n"] for k in names}
+    out["coverage_at"] = {k: inside_at[k] / out["n"][:, None] for k in names}
+    if exact is not None:
+        hs = {k: hellinger_from_sums(out["n"], sums[k][:, 0], sums[k][:, 1]) for k in names}
+        out["hellinger"] = {k: v[0] for k, v in hs.items()}
+        out["hellinger_se"] = {k: v[1] for k, v in hs.items()}
+    out["inverse_depth"] = mc.BlockStats(np.arange(K), id_count, id_rej, id_mean, id_m2)
+    return out

@@ -1,0 +1,15 @@
+"""seeding: split from the former stereo_uq.pipeline.scenes."""
+from __future__ import annotations
+
+import hashlib
+
+__all__ = ['scenario_seed', 'scenario_key']
+
+def scenario_seed(seed: int, name: str) -> tuple[int, int]:
+    """The seed of scenario ``name``'s Monte Carlo: ``(root seed, scenario_key(name))`` (then point, block)."""
+    return int(seed), scenario_key(name)
+
+
+def scenario_key(name: str) -> int:
+    """A stable 31-bit integer for a scenario name, used in its seeds."""
+    return int(hashlib.sha256(name.encode()).hexdigest()[:8], 16) & 0x7FFFFFFF

@@ -1,0 +1,90 @@
+"""The pipeline's methods on one rig model, and their vectorised application to points.
+
+:data:`METHODS` are the propagators of :data:`stereo_uq.propagation.propagators.PROPAGATORS` applied to
+Cartesian triangulation, plus ``inverse_depth`` (linearised propagation into
+``(X/Z, Y/Z, 1/Z)``). :func:`method_call` says how to call one on a rig model;
+:func:`propagate_points` calls it on many points at once and isolates those where it is
+undefined. The pipeline's stages (:mod:`stereo_uq.pipeline.stages`) and
+:func:`stereo_uq.triangulate_with_uncertainty` both go through here.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+
+import numpy as np
+
+from stereo_uq.propagation.propagators import PROPAGATORS, linearised
+
+__all__ = ["METHODS", "method_call", "propagate_points"]
+
+#: Methods of the pipeline: the propagators of :data:`~stereo_uq.propagation.propagators.PROPAGATORS` on Cartesian
+#: triangulation, and ``inverse_depth`` (linearised propagation into ``(X/Z, Y/Z, 1/Z)``).
+METHODS = tuple(PROPAGATORS) + ("inverse_depth",)
+
+log = logging.getLogger("stereo_uq")
+
+
+def method_call(model, method: str, params: dict | None = None):
+    """``(propagator, func, keyword arguments, representation)`` of a pipeline method on one rig model."""
+    if method == "inverse_depth":
+        return linearised, model.inverse_depth, {"jacobian": model.inverse_depth_jacobian}, "inverse_depth"
+    if method not in PROPAGATORS:
+        raise ValueError(f"unknown method {method!r}; known: {sorted(METHODS)}")
+    fn, needs = PROPAGATORS[method]
+    kw = {k: model.derivative(k) for k in needs}
+    kw.update(params or {})
+    return fn, model.triangulate, kw, "cartesian"
+
+
+def propagate_points(fn, func, mu, cov, kw, pids, label: str, repeats: int = 3, warn: bool = True):
+    """Propagate every point with ``fn(func, mu, cov, **kw)``; isolate the points where it is undefined.
+
+    Returns
+    -------
+    mean : (N, m), cov : (N, m, m)
+        NaN rows where the method is undefined.
+    seconds_per_point : (N,)
+        Best of ``repeats`` timings of the vectorised call on the valid points, divided by their number
+        (NaN with ``repeats = 0``: no timing, one call).
+    failure : (N,) object
+        ``""`` or the reason (the ``ValueError`` of a one-point call, e.g. a sigma point with d <= 0).
+
+    With ``warn`` each undefined point is logged (pipeline jobs); callers that summarise pass False.
+    """
+    N = len(mu)
+    failure = np.full(N, "", dtype=object)
+    shared = np.ndim(cov) == 2  # one (n, n) covariance for every point
+    call = lambda r: fn(func, mu if r is None else mu[r], cov if shared or r is None else cov[r], **kw)  # noqa: E731
+    ok = np.arange(N)
+    try:
+        first = call(None)  # every point, without copying the inputs
+    except ValueError:
+        first = None
+        for r in range(N):
+            try:
+                call(np.array([r]))
+            except ValueError as exc:
+                failure[r] = str(exc).replace("point(s) [0]", f"point {int(pids[r])}")
+                if warn:
+                    log.warning("%s undefined at point %d: %s", label, pids[r], failure[r])
+        ok = np.flatnonzero(failure == "")
+    secs = np.full(N, np.nan)
+    mean_y, cov_y = np.full((N, 3), np.nan), np.full((N, 3, 3), np.nan)
+    if ok.size:
+        every = first is not None
+        m, C = first if every else call(ok)
+        best = np.inf
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            call(None if every else ok)
+            best = min(best, time.perf_counter() - t0)
+        if every:  # the propagator's own arrays: no copy
+            mean_y, cov_y = m, C
+        else:
+            mean_y = np.full((N,) + m.shape[1:], np.nan)
+            cov_y = np.full((N,) + C.shape[1:], np.nan)
+            mean_y[ok], cov_y[ok] = m, C
+        secs[ok] = best / ok.size if repeats else np.nan
+    return mean_y, cov_y, secs, failure

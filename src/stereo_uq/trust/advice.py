@@ -1,0 +1,190 @@
+"""``python -m stereo_uq advise``: the depth range in which each propagator is trustworthy for a user's rig.
+
+For the given rectified rig and pixel noise, a quick sweep over d / sigma_d (a
+point on the optical axis at each depth) runs the pipeline's own stages in
+memory (:mod:`stereo_uq.pipeline.stages`: scene, Monte Carlo on the declared estimand
+``d > d_min``, propagation, metrics), so the verdict uses exactly the chapter's
+criteria (:mod:`stereo_uq.evaluation.thresholds`):
+
+- trusted while the method's ellipsoid covers at least ``coverage_min`` of the
+  samples **and** the Hellinger distance between the exact distribution and its
+  Gaussian is at most ``hellinger_max`` (both exist at every point);
+- ``KL(MC || method)`` on the estimand is reported, not used for the verdict.
+
+The binding threshold ``t`` becomes a maximum depth ``Z* = f b / (t sigma_d)``;
+a second, independent Monte Carlo run (another seed) at ``Z*`` checks the
+boundary: the binding criterion must sit at its limit and the other criterion
+within its limit, each within 3 combined standard errors.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from stereo_uq.evaluation.thresholds import (
+    CRITERIA,
+    CROSSED,
+    DEFAULT_LIMITS,
+    ENSEMBLE_CRITERIA,
+    NOWHERE,
+    TRUST_CRITERIA,
+    trust_thresholds,
+)
+from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, check_d_min, sigma_disparity_px
+from stereo_uq.trust.sweeps import SWEEP_BLOCK as _BLOCK
+from stereo_uq.trust.sweeps import SWEEP_GROUPS as _GROUPS
+from stereo_uq.trust.sweeps import sweep
+
+__all__ = ['advise', 'looked_up', 'lookup_applies']
+
+def _tolerance(tol: float) -> str:
+    """`` (+- t)`` with two significant digits; nothing where the tolerance is 0 (an exact value)."""
+    return f" (+- {tol:.2g})" if tol > 0 else ""
+
+
+def _check(row: pd.Series, limits: dict, binding: str | None, status: str,
+           criteria=TRUST_CRITERIA) -> tuple[bool, str]:
+    """Does an independent point at the boundary agree with the verdict? ``(ok, what was compared)``."""
+    notes, ok = [], True
+    for crit in (c for c in TRUST_CRITERIA if c in criteria):
+        col, se, bad, _ = CRITERIA[crit]
+        v, s, lim = float(row[col]), float(row[se]), limits[crit]
+        tol = 3 * np.sqrt(2) * s  # the sweep's point and the check have the same sample size
+        pm = _tolerance(tol)
+        if crit == binding and status == CROSSED:
+            good = abs(v - lim) <= tol
+            notes.append(f"{crit} {v:.3g} at its limit {lim:g}{pm}")
+        elif status == NOWHERE:
+            good = (v < lim + tol) if bad == "below" else (v > lim - tol)
+            notes.append(f"{crit} {v:.3g} fails its limit {lim:g}{pm}")
+        else:
+            good = (v >= lim - tol) if bad == "below" else (v <= lim + tol)
+            notes.append(f"{crit} {v:.3g} within its limit {lim:g}{pm}")
+        ok &= bool(good) and bool(row["method_valid"])
+    return ok, "; ".join(notes)
+
+
+def _checked_inputs(focal_px, baseline_m, sigma_px, corr_u, methods, d_min_px) -> tuple[list, float]:
+    """The rig, noise, methods and estimand of a question, checked with errors naming the flags;
+    ``(methods, d_min_px)``."""
+    from stereo_uq.pipeline.stages import METHODS
+
+    for flag, v in (("--focal-px", focal_px), ("--baseline-m", baseline_m), ("--sigma-px", sigma_px)):
+        if not (np.isfinite(v) and v > 0):
+            raise ValueError(f"{flag} must be a finite number > 0, got {v!r}")
+    if not -1 < corr_u < 1:
+        raise ValueError(f"--corr-u must lie in (-1, 1), got {corr_u!r}")
+    methods = list(methods or METHODS)
+    unknown = [m for m in methods if m not in METHODS]
+    if unknown:
+        raise ValueError(f"unknown method(s) {unknown}; known: {sorted(METHODS)}")
+    return methods, check_d_min(d_min_px, "--d-min-px")
+
+
+def lookup_applies(corr_u: float, level: float, d_min_px: float, sigma_d: float, calibration=None,
+                   noise_model: str = "gaussian") -> str:
+    """Why the shipped curves cannot answer (an empty string where they can)."""
+    from stereo_uq.evaluation.thresholds import CURVE_LEVELS
+    from stereo_uq.propagation.calibrated import CalibrationSigmas
+    from stereo_uq.trust.curves import corr_u_range, shipped_curves
+
+    cal = CalibrationSigmas.from_mapping(calibration)
+    if cal.any:
+        return f"calibration uncertainty ({cal.describe()}): the curves are for pixel noise alone"
+    curves = shipped_curves()[0]
+    if noise_model not in set(curves["noise_model"]):
+        return f"noise model {noise_model}: the curves hold {sorted(set(curves['noise_model']))}"
+    lo, hi = corr_u_range(curves, noise_model)
+    if not lo - 1e-12 <= corr_u <= hi + 1e-12:
+        return f"--corr-u {corr_u:g}: the curves of {noise_model} hold corr_u in [{lo:g}, {hi:g}]"
+    if not any(abs(level - v) < 1e-9 for v in CURVE_LEVELS):
+        return f"level {level:g}: the curves hold the levels {list(CURVE_LEVELS)}"
+    if d_min_px / sigma_d > 1:
+        return (f"d_min / sigma_d = {d_min_px / sigma_d:.3g} > 1: the estimand then removes mass near the "
+                "thresholds, and the curves are for d_min well below them")
+    return ""
+
+
+def looked_up(focal_px: float, baseline_m: float, sigma_px: float, methods, coverage_min: float,
+              hellinger_max: float, level: float = 0.95, corr_u: float = 0.0,
+              noise_model: str = "gaussian") -> tuple[pd.DataFrame, pd.DataFrame, dict]:
+    """:func:`advise`'s table from the shipped curves (:mod:`stereo_uq.trust.curves`), without a Monte Carlo run:
+    ``(verdict, thresholds, provenance)``; the ``check_*`` columns are empty (``advise --verify`` fills them).
+    ``corr_u`` is interpolated between the tabulated correlations; ``noise_model`` is a
+    :attr:`stereo_uq.geometry.noise.NoiseModel.key` of the table (``sigma_px`` is then the model's scale)."""
+    from stereo_uq.trust.curves import lookup_thresholds, shipped_curves
+
+    curves, prov = shipped_curves()
+    thr = lookup_thresholds(curves[curves["method"].isin(methods)], coverage_min, hellinger_max, level, corr_u,
+                            noise_model)
+    sd = sigma_disparity_px(sigma_px, corr_u)
+    fb = focal_px * baseline_m
+    v = thr[thr["criterion"] == "verdict"].set_index("method")
+    out = [{"method": m, "max_depth_m": fb / (v.loc[m, "threshold"] * sd),
+            "max_depth_low_m": fb / (v.loc[m, "threshold_high"] * sd),
+            "max_depth_high_m": fb / (v.loc[m, "threshold_low"] * sd), "d_over_sigma_d_min": v.loc[m, "threshold"],
+            "binding_criterion": v.loc[m, "role"].split(": ", 1)[1], "status": v.loc[m, "status"],
+            "check_coverage": np.nan, "check_hellinger": np.nan, "check_kl_nats": np.nan, "check_consistent": None,
+            "check_note": ""} for m in methods]
+    return pd.DataFrame(out), thr, prov
+
+
+def advise(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float = 0.0, methods=None,
+           samples: int = 200_000, coverage_min: float = DEFAULT_LIMITS["coverage"],
+           hellinger_max: float = DEFAULT_LIMITS["hellinger"], kl_max: float = DEFAULT_LIMITS["kl"],
+           level: float = 0.95, seed: int = 1, d_min_px: float = DEFAULT_D_MIN_PX, n_ratios: int = 32,
+           ratio_range=(60.0, 3.0), calibration=None) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Per method: the largest trusted depth (metres) with its interval, and an independent boundary check.
+
+    With ``calibration`` sigmas (:class:`stereo_uq.propagation.calibrated.CalibrationSigmas` or its mapping) the sweep
+    draws a rig for every sample and each method propagates the augmented input (pixels, parameters): the
+    covariances judged include the calibration uncertainty. The ensemble has no exact density, so the verdict
+    then binds on coverage alone (``hellinger`` columns NaN).
+
+    Returns
+    -------
+    verdict : pandas.DataFrame
+        One row per method: ``max_depth_m`` with ``max_depth_low_m``/``max_depth_high_m``,
+        ``d_over_sigma_d_min``, ``binding_criterion``, ``status``, the check's metrics
+        (``check_coverage``, ``check_hellinger``, ``check_kl_nats``) and ``check_consistent``.
+    thresholds : pandas.DataFrame
+        :func:`stereo_uq.evaluation.thresholds.trust_thresholds` of the sweep (every criterion).
+
+    Raises
+    ------
+    ValueError
+        For impossible inputs (non-positive focal length, baseline, noise or d_min; |corr_u| >= 1;
+        unknown method; too few samples).
+    """
+
+    methods, d_min_px = _checked_inputs(focal_px, baseline_m, sigma_px, corr_u, methods, d_min_px)
+    if samples < _GROUPS * _BLOCK:
+        raise ValueError(f"--samples must be at least {_GROUPS * _BLOCK} ({_GROUPS} jackknife groups of {_BLOCK}), "
+                         f"got {samples}")
+    from stereo_uq.propagation.calibrated import CalibrationSigmas
+
+    cal = CalibrationSigmas.from_mapping(calibration)
+    limits = {"coverage": coverage_min, "hellinger": hellinger_max, "kl": kl_max}
+    criteria = ENSEMBLE_CRITERIA if cal.any else tuple(CRITERIA)
+    sd = sigma_disparity_px(sigma_px, corr_u)
+    fb = focal_px * baseline_m
+    ratios = np.geomspace(*ratio_range, n_ratios)
+    kw = dict(calibration=cal)
+    metrics = sweep(focal_px, baseline_m, sigma_px, ratios, corr_u, methods, samples, seed, level, d_min_px, **kw)
+    thr = trust_thresholds(metrics, limits, criteria=criteria)
+    verdict = thr[thr["criterion"] == "verdict"].set_index("method")
+    # the independent check: one point per method at its boundary, every method at every point, another seed
+    t_star = verdict.loc[methods, "threshold"].to_numpy()
+    check = sweep(focal_px, baseline_m, sigma_px, t_star, corr_u, methods, samples, seed + 1, level, d_min_px, **kw)
+    out = []
+    for j, name in enumerate(methods):
+        v = verdict.loc[name]
+        binding = v["role"].split(": ", 1)[1]
+        row = check[check["method"] == name].iloc[j]
+        ok, note = _check(row, limits, binding, v["status"], criteria)
+        out.append({"method": name, "max_depth_m": fb / (v["threshold"] * sd),
+                    "max_depth_low_m": fb / (v["threshold_high"] * sd), "max_depth_high_m": fb / (v["threshold_low"] * sd),
+                    "d_over_sigma_d_min": v["threshold"], "binding_criterion": binding, "status": v["status"],
+                    "check_coverage": row["coverage"], "check_hellinger": row["hellinger_exact"],
+                    "check_kl_nats": row["kl_mc_method_nats"], "check_consistent": ok, "check_note": note})
+    return pd.DataFrame(out), thr

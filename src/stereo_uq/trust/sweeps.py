@@ -1,0 +1,78 @@
+"""In-memory sweeps over d / sigma_d: the pipeline's own stages on on-axis points of one rig.
+
+Layer: pipeline. Called by a rule script (``estimand_sensitivity``), by ``advise`` and by
+:func:`stereo_uq.triangulate_with_uncertainty`; everything runs through
+:mod:`stereo_uq.pipeline.stages` (scene, Monte Carlo on the declared estimand, propagation, metrics),
+so a sweep's verdict uses exactly the chapter's criteria.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from stereo_uq.evaluation.thresholds import regime_table
+from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, check_d_min, depth_at_ratio, sigma_disparity_px
+from stereo_uq.groundtruth.settings import MonteCarloSettings
+from stereo_uq.pipeline.scenes import build_scene
+from stereo_uq.pipeline.stages import METHODS, mc_merge, mc_shard, propagate_scene, scene_metrics
+
+__all__ = ["sweep", "sweep_scene", "estimand_sensitivity", "SWEEP_BLOCK", "SWEEP_GROUPS"]
+
+#: Block size and jackknife groups of a sweep's Monte Carlo.
+SWEEP_BLOCK = 8192
+SWEEP_GROUPS = 8
+
+
+def sweep_scene(focal_px: float, baseline_m: float, sigma_px: float, ratios, corr_u: float = 0.0,
+                lateral_m: float = 0.0, height_m: float = 0.0) -> pd.DataFrame:
+    """A scene of points at the given ``d / sigma_d`` (on the optical axis unless offset) on a rig wide
+    enough for every one of them."""
+    sd = sigma_disparity_px(sigma_px, corr_u)
+    depths = depth_at_ratio(focal_px, baseline_m, np.asarray(ratios, dtype=float), sd)
+    half = float(np.ceil(focal_px * baseline_m / depths.min())) + 10.0 + focal_px * abs(lateral_m) / depths.min()
+    tall = 50.0 + focal_px * abs(height_m) / depths.min()
+    config = {
+        "rig": {"focal_px": focal_px, "baseline_m": baseline_m, "cx": half, "cy": tall,
+                "image_width_px": int(2 * half) + 1, "image_height_px": int(2 * tall) + 1},
+        "noise": {"sigma_px": sigma_px, "corr_u": corr_u, "corr_v": 0.0},
+        "defaults": {"depth_m": float(depths[0]), "lateral_m": lateral_m, "height_m": height_m},
+        "scenarios": {"advise": {"sweep": "depth_m", "values": [float(z) for z in depths]}},
+    }
+    return build_scene("advise", config)
+
+
+def sweep(focal_px: float, baseline_m: float, sigma_px: float, ratios, corr_u: float = 0.0, methods=None,
+          samples: int = 200_000, seed: int = 1, level: float = 0.95, d_min_px: float = DEFAULT_D_MIN_PX,
+          unstable_rel_se: float = 0.1, calibration=None) -> pd.DataFrame:
+    """The metrics table (:func:`stereo_uq.pipeline.stages.scene_metrics`) of on-axis points at the given d / sigma_d;
+    with ``calibration`` sigmas (:class:`stereo_uq.propagation.calibrated.CalibrationSigmas`) the Monte Carlo draws a
+    rig for every sample and the methods propagate the augmented input."""
+    methods = list(methods or METHODS)
+    scene = sweep_scene(focal_px, baseline_m, sigma_px, ratios, corr_u)
+    settings = MonteCarloSettings(seed, samples, SWEEP_BLOCK, SWEEP_GROUPS, d_min_px, calibration=calibration)
+    mc_df, groups_df = mc_merge([mc_shard(scene, settings, 1, 0)], scene, settings, unstable_rel_se)
+    prop = [propagate_scene(scene, m, {}, calibration=settings.calibration) for m in methods]
+    # the quadrature reference is not part of the verdict: skipped here
+    return scene_metrics(scene, mc_df, groups_df, prop, settings, samples, level, reference=False)
+
+
+def estimand_sensitivity(d_min_values, samples: int, seed: int, limits: dict, methods, level: float,
+                         focal_px: float, baseline_m: float, sigma_px: float, corr_u: float = 0.0,
+                         n_ratios: int = 24, ratio_range=(60.0, 3.0)) -> pd.DataFrame:
+    """Trust thresholds (every criterion and the verdict) of the same on-axis sweep for each ``d_min``.
+
+    One table: the rows of :func:`stereo_uq.evaluation.thresholds.regime_table` with a ``d_min_px`` column and
+    ``removed_fraction_max``, the largest fraction of samples the conditioning removed on the sweep.
+    The sweep's seed is the same for every ``d_min`` (common random numbers), so the differences
+    between rows are those of the estimand, not of the draws.
+    """
+    rows = []
+    for d_min in d_min_values:
+        m = sweep(focal_px, baseline_m, sigma_px, np.geomspace(*ratio_range, n_ratios), corr_u, methods, samples,
+                  seed, level, check_d_min(d_min, "estimand.sensitivity_d_min_px"))
+        t = regime_table(m, limits, focal_px, baseline_m, sigma_px, corr_u)
+        t.insert(0, "d_min_px", float(d_min))
+        t["removed_fraction_max"] = float(m["rejected_fraction"].max())
+        rows.append(t)
+    return pd.concat(rows, ignore_index=True)
