@@ -6,6 +6,7 @@ and table (so that the fragment is written after them). Output: report/chapter3_
 
 from pathlib import Path
 
+from stereo_uq.propagation.registry import COST_ORDER
 from stereo_uq.core.joblog import setup_logging
 from stereo_uq.pipeline import store as io
 from stereo_uq.pipeline.store import atomic_path
@@ -55,8 +56,7 @@ def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, 
         curves, _ = io.read_table(curves_path, "regime_curves")
         summary += " " + rule_sentence(lookup_thresholds(curves, settings["coverage_min"], settings["hellinger_max"],
                                                          settings["coverage_level"]),
-                                       ["linearised", "unscented", "cubature", "second_order", "gauss_hermite",
-                                        "inverse_depth"])
+                                       list(COST_ORDER) + ["inverse_depth"])
     if invariance_path:
         from stereo_uq.report.chapter import invariance_sentence
 

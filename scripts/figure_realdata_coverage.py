@@ -8,10 +8,10 @@ import numpy as np
 
 from stereo_uq.core.joblog import setup_logging
 from stereo_uq.pipeline import store as io
+from stereo_uq.propagation.registry import method_info
 from stereo_uq.report import plotting
 from stereo_uq.report.realdata_tables import SIGMA_LABELS
 
-TICKS = {"linearised": "linearised", "unscented": "UT", "inverse_depth": "inverse\ndepth", "monte_carlo": "Monte\nCarlo"}
 
 
 def main(coverage_path, pdf, png, level, page=None, log_path=None):
@@ -30,7 +30,7 @@ def main(coverage_path, pdf, png, level, page=None, log_path=None):
             ax.errorbar(x, g["coverage"], yerr=g["coverage_se"], marker=markers[c], ms=4, ls="none", color=f"C{k}",
                         label=SIGMA_LABELS.get(c, c))
         ax.axhline(level, color="k", lw=0.8, ls=(0, (4, 2)), label=f"nominal {level:g}")
-        ax.set_xticks(range(len(methods)), [TICKS.get(m, m) for m in methods], fontsize="small")
+        ax.set_xticks(range(len(methods)), [method_info(m).legend.replace(" ", "\n") for m in methods], fontsize="small")
         ax.set_title(f"scale 1/{s} ({int(df[df['scale'] == s]['matches'].iloc[0])} matches)", fontsize="small")
     axes[0, 0].set_ylabel(f"coverage ({100 * level:g} % interval)")
     plotting.legend_below(fig, ncol=2)

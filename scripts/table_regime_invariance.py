@@ -11,12 +11,12 @@ import pandas as pd
 
 from stereo_uq.core.joblog import setup_logging
 from stereo_uq.pipeline import store as io
+from stereo_uq.propagation.registry import COST_ORDER, REGISTRY
 from stereo_uq.report.numfmt import latex_escape
 from stereo_uq.report.tables import Column, write_table_files
 
 #: The methods and their column headings (the caption spells them out).
-METHODS = {"linearised": "Lin.", "unscented": "UT", "cubature": "Cub.", "second_order": "2nd", "gauss_hermite": "GH",
-           "inverse_depth": "Inv."}
+METHODS = {m: REGISTRY[m].abbrev for m in (*COST_ORDER, "inverse_depth")}
 
 
 def summary(inv: pd.DataFrame) -> pd.DataFrame:

@@ -2,9 +2,7 @@ import numpy as np
 import pytest
 
 from stereo_uq.geometry.rectified import RectifiedStereo
-
-KITTI = dict(focal_px=718.856, baseline_m=0.5372, cx=607.1928, cy=185.2157)
-
+from testdata import KITTI
 
 @pytest.fixture
 def stereo():
@@ -14,13 +12,6 @@ def stereo():
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
-
-
-def random_points(rng, n, zmin=2.0, zmax=60.0):
-    Z = rng.uniform(zmin, zmax, n)
-    X = rng.uniform(-0.3, 0.3, n) * Z
-    Y = rng.uniform(-0.1, 0.1, n) * Z
-    return np.column_stack([X, Y, Z])
 
 
 @pytest.fixture(scope="session")

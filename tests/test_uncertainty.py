@@ -6,7 +6,7 @@ import logging
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import KITTI
+from testdata import KITTI
 
 from stereo_uq.geometry.rectified import RectifiedStereo
 from stereo_uq.propagation.propagators import unscented
@@ -84,7 +84,7 @@ def test_errors_name_what_the_user_passed():
 
 
 def test_a_calibration_object_is_accepted_for_its_stereo_rig(tmp_path):
-    from test_calibration import KITTI_00
+    from testdata import KITTI_00
 
     from stereo_uq import read_calibration
 

@@ -20,6 +20,7 @@ method was trusted over the whole swept range, down to the smallest ``d / sigma_
 from __future__ import annotations
 
 import functools
+import logging
 import time
 from dataclasses import dataclass
 
@@ -27,12 +28,21 @@ import numpy as np
 import pandas as pd
 
 from stereo_uq.evaluation.thresholds import NOWHERE, WHOLE_RANGE
+from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX
+from stereo_uq.geometry.models import build_model
+from stereo_uq.pipeline.store import read_table
+from stereo_uq.propagation.calibrated import CalibrationSigmas, calibrated
+from stereo_uq.propagation.methods import method_call, propagate_points
+from stereo_uq.propagation.propagators import linearised
+from stereo_uq.trust.advice import lookup_applies
 from stereo_uq.geometry.rectified import RectifiedStereo
+from stereo_uq.propagation.registry import COST_ORDER
+
+log = logging.getLogger("stereo_uq")
 
 __all__ = ["TriangulationResult", "triangulate_with_uncertainty", "trusted_from", "COST_ORDER", "PIXEL_COLUMNS"]
 
 #: Cartesian propagators from the cheapest (benchmarks/README.md, the runtime table) to the dearest.
-COST_ORDER = ("linearised", "unscented", "cubature", "second_order", "gauss_hermite")
 
 
 @dataclass
@@ -207,14 +217,6 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
         failing the batch; N = 0 gives an empty result. Where a forced or chosen method is undefined
         (a sigma point with d <= 0), linearisation is used there; one log line summarises such points.
     """
-    import logging
-
-    from stereo_uq.geometry.models import build_model
-    from stereo_uq.pipeline.store import read_table
-    from stereo_uq.propagation.calibrated import CalibrationSigmas, calibrated
-    from stereo_uq.propagation.methods import method_call, propagate_points
-    from stereo_uq.propagation.propagators import linearised
-
     rig = _rig(rig)
     px = _pixels(pixels)
     N = len(px)
@@ -242,28 +244,54 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
         reason = np.where(finite, "undefined (disparity <= 0)", "undefined (non-finite pixels)").astype(object)
         return TriangulationResult(nan3, nan3.copy(), nan33, reason, np.zeros(N, bool), dsd, nan3.copy(), nan33.copy(),
                                    ok, "none (no valid point)", cal_text)
-    if thresholds is None:
-        from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX
-        from stereo_uq.trust.advice import lookup_applies
-
-        c = cv
-        sig = float(np.median(np.sqrt(0.5 * (c[..., 0, 0] + c[..., 2, 2]))))
-        corr = float(np.median(c[..., 0, 2] / np.sqrt(c[..., 0, 0] * c[..., 2, 2])))
-        why = lookup_applies(round(corr, 6), 0.95, DEFAULT_D_MIN_PX, float(np.median(rig.sigma_disparity(c))), cal)
-        if not why:
-            thr, source = _shipped_thresholds(round(corr, 6)), "the curves shipped with stereo_uq (looked up)"
-        else:
-            thr, source = _quick_thresholds(rig.focal_px, rig.baseline_m, round(sig, 6), round(corr, 6),
-                                            tuple(sorted(cal.as_dict().items())))
-            source += f"; outside the shipped curves: {why}"
-    elif isinstance(thresholds, pd.DataFrame):
-        thr, source = thresholds, "the regime table given"
-    else:
-        thr, source = read_table(thresholds, "regime")[0], f"the pipeline's regime table {thresholds}"
+    thr, source = _thresholds_for(thresholds, rig, cv, cal)
     idx = np.arange(N) if every else np.flatnonzero(ok)
-    M = idx.size
-    names = COST_ORDER + ("inverse_depth",)
-    trust = {m: trusted_from(thr, m, dsd_ok) for m in COST_ORDER}
+    code, trusted, trust = _choose(method, thr, dsd_ok, idx.size)
+    model = build_model("rectified", rig.focal_px, rig.baseline_m, rig.cx, rig.cy)
+    if cal.any:  # every method on the augmented input (pixels, rig parameters)
+        model, pv, cv = calibrated(model, pv, np.broadcast_to(cv, (idx.size, 4, 4)) if shared else cv, cal)
+        shared = False
+        log.info("triangulate_with_uncertainty: calibration uncertainty (%s) included in every covariance", cal_text)
+    id_mean, id_cov = linearised(model.inverse_depth, pv, cv, jacobian=model.inverse_depth_jacobian)
+    mean, C = _propagate_chosen(model, pv, cv, shared, code, trusted, trust, idx, N)
+    inv = code == len(COST_ORDER)
+    if inv.all():
+        mean, C = id_mean, id_cov
+    elif inv.any():
+        mean[inv], C[inv] = id_mean[inv], id_cov[inv]
+    choice = np.array(COST_ORDER + ("inverse_depth",), dtype=object)[code]
+    if every:
+        return TriangulationResult(rig.triangulate(px), mean, C, choice, trusted, dsd, id_mean, id_cov, ok, source,
+                                   cal_text)
+    out_method = np.where(finite, "undefined (disparity <= 0)", "undefined (non-finite pixels)").astype(object)
+    out_method[idx] = choice
+    full = lambda a, shape: (lambda o: (o.__setitem__(idx, a), o)[1])(np.full((N,) + shape, np.nan))  # noqa: E731
+    trusted_all = np.zeros(N, bool)
+    trusted_all[idx] = trusted
+    return TriangulationResult(full(rig.triangulate(px_ok), (3,)), full(mean, (3,)), full(C, (3, 3)), out_method,
+                               trusted_all, dsd, full(id_mean, (3,)), full(id_cov, (3, 3)), ok, source, cal_text)
+
+
+def _thresholds_for(thresholds, rig: RectifiedStereo, cv: np.ndarray, cal) -> tuple[pd.DataFrame, str]:
+    """The regime table a call uses and where it came from: given, read, looked up, or a quick sweep."""
+    if isinstance(thresholds, pd.DataFrame):
+        return thresholds, "the regime table given"
+    if thresholds is not None:
+        return read_table(thresholds, "regime")[0], f"the pipeline's regime table {thresholds}"
+    sig = float(np.median(np.sqrt(0.5 * (cv[..., 0, 0] + cv[..., 2, 2]))))
+    corr = float(np.median(cv[..., 0, 2] / np.sqrt(cv[..., 0, 0] * cv[..., 2, 2])))
+    why = lookup_applies(round(corr, 6), 0.95, DEFAULT_D_MIN_PX, float(np.median(rig.sigma_disparity(cv))), cal)
+    if not why:
+        return _shipped_thresholds(round(corr, 6)), "the curves shipped with stereo_uq (looked up)"
+    thr, source = _quick_thresholds(rig.focal_px, rig.baseline_m, round(sig, 6), round(corr, 6),
+                                    tuple(sorted(cal.as_dict().items())))
+    return thr, source + f"; outside the shipped curves: {why}"
+
+
+def _choose(method: str, thr: pd.DataFrame, dsd: np.ndarray, M: int):
+    """Per valid point: the method's code (its index in :data:`COST_ORDER`, ``len(COST_ORDER)`` for inverse
+    depth), whether it is trusted, and each Cartesian method's trusted mask."""
+    trust = {m: trusted_from(thr, m, dsd) for m in COST_ORDER}
     if method == "auto":  # small integer codes: comparing a million strings costs more than the propagators
         code = np.full(M, -1, dtype=np.int8)
         for j in reversed(range(len(COST_ORDER))):  # the cheapest trusted method wins
@@ -275,13 +303,14 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
         code, trusted = np.full(M, len(COST_ORDER), dtype=np.int8), np.ones(M, bool)
     else:
         code, trusted = np.full(M, COST_ORDER.index(method), dtype=np.int8), trust[method]
-    model = build_model("rectified", rig.focal_px, rig.baseline_m, rig.cx, rig.cy)
-    if cal.any:  # every method on the augmented input (pixels, rig parameters)
-        model, pv, cv = calibrated(model, pv, np.broadcast_to(cv, (M, 4, 4)) if shared else cv, cal)
-        shared = False
-        logging.getLogger("stereo_uq").info("triangulate_with_uncertainty: calibration uncertainty (%s) included in "
-                                            "every covariance", cal_text)
-    id_mean, id_cov = linearised(model.inverse_depth, pv, cv, jacobian=model.inverse_depth_jacobian)
+    return code, trusted, trust
+
+
+def _propagate_chosen(model, pv, cv, shared: bool, code, trusted, trust: dict, idx, N: int):
+    """Each Cartesian method on the points whose code it has; where it is undefined (a sigma point with
+    d <= 0), linearisation (``code`` and ``trusted`` updated in place). ``(mean, cov)``, or ``(None, None)``
+    where every point is inverse depth."""
+    M = idx.size
     mean = C = None
     fell_back = 0
     for j, m in enumerate(COST_ORDER):
@@ -305,23 +334,7 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
                                                        "linearised", 0, warn=False)
             code[bad], trusted[bad] = 0, trust["linearised"][bad]
             fell_back += bad.size
-    inv = code == len(COST_ORDER)
-    if inv.all():
-        mean, C = id_mean, id_cov
-    elif inv.any():
-        mean[inv], C[inv] = id_mean[inv], id_cov[inv]
-    choice = np.array(names, dtype=object)[code]
     if fell_back:
-        logging.getLogger("stereo_uq").warning(
-            "triangulate_with_uncertainty: the chosen method is undefined at %d of %d points (a sigma point or "
-            "node with disparity <= 0); linearisation used there", fell_back, N)
-    if every:
-        return TriangulationResult(rig.triangulate(px), mean, C, choice, trusted, dsd, id_mean, id_cov, ok, source,
-                                   cal_text)
-    out_method = np.where(finite, "undefined (disparity <= 0)", "undefined (non-finite pixels)").astype(object)
-    out_method[idx] = choice
-    full = lambda a, shape: (lambda o: (o.__setitem__(idx, a), o)[1])(np.full((N,) + shape, np.nan))  # noqa: E731
-    trusted_all = np.zeros(N, bool)
-    trusted_all[idx] = trusted
-    return TriangulationResult(full(rig.triangulate(px_ok), (3,)), full(mean, (3,)), full(C, (3, 3)), out_method,
-                               trusted_all, dsd, full(id_mean, (3,)), full(id_cov, (3, 3)), ok, source, cal_text)
+        log.warning("triangulate_with_uncertainty: the chosen method is undefined at %d of %d points (a sigma point "
+                    "or node with disparity <= 0); linearisation used there", fell_back, N)
+    return mean, C

@@ -2,6 +2,188 @@
 # and one per table. They read only results/, so `snakemake figures` never reruns Monte Carlo.
 
 
+#: The report's page: figures are drawn at this text width and font size.
+PAGE = {"text_width_pt": config["report"]["text_width_pt"], "font_size_pt": config["report"]["font_size_pt"]}
+
+ILLUSTRATION = dict(
+    focal_px=config["rig"]["focal_px"],
+    baseline_m=config["rig"]["baseline_m"],
+    sigma_px=config["noise"]["sigma_px"],
+    depth_m=config["report"]["illustration_depth_m"],
+)
+
+# name -> (inputs, params, category); a figure whose sweep is absent from the config is skipped
+FIGURES = {
+    "linearisation_1d": ({}, ILLUSTRATION, "1 Propagation in one dimension"),
+    "unscented_1d": ({}, canonical(dict(ILLUSTRATION, **config["methods"]["unscented"])), "1 Propagation in one dimension"),
+    "scene_layout": (
+        {"scenes": expand("results/scenes/{scenario}.parquet", scenario=SCENARIOS)},
+        {"image_width_px": config["rig"]["image_width_px"]},
+        "2 Scenes",
+    ),
+    "ellipses_topview": (
+        (
+            {
+                "scene": f"results/scenes/{RECTIFIED_DEPTH[0]}.parquet",
+                "moments": f"results/montecarlo/{RECTIFIED_DEPTH[0]}.parquet",
+                "propagated": expand("results/propagated/{s}/{m}.parquet", s=RECTIFIED_DEPTH[0], m=METHODS),
+            }
+            if RECTIFIED_DEPTH
+            else None
+        ),
+        {
+            "seed": config["seed"],
+            "samples": (plan.scenario_samples(config, RECTIFIED_DEPTH[0]) if RECTIFIED_DEPTH else None),
+            "block_size": config["montecarlo"]["block_size"],
+            "level": config["metrics"]["coverage_level"],
+        },
+        "3 Depth",
+    ),
+    "bias_vs_depth": ({"metrics": regime_inputs()}, {}, "3 Depth"),
+    "covariance_error_vs_depth": ({"metrics": regime_inputs()}, {}, "3 Depth"),
+    "divergence_vs_depth": (
+        {"metrics": regime_inputs()},
+        {"hellinger_max": config["metrics"]["trust_hellinger_max"]},
+        "3 Depth",
+    ),
+    "coverage_vs_depth": (
+        {"metrics": regime_inputs()},
+        {"trust_coverage_min": config["metrics"]["trust_coverage_min"]},
+        "3 Depth",
+    ),
+    "error_vs_noise": ({"metrics": metrics_of("sigma_px")}, {}, "4 Noise and rig"),
+    "error_vs_baseline": ({"metrics": metrics_of("baseline_m")}, {}, "4 Noise and rig"),
+    "regime_map": (
+        {"metrics": rectified_metrics(), "thresholds": "results/regime/thresholds.parquet"} if RECTIFIED_DEPTH else None,
+        {"coverage_min": config["metrics"]["trust_coverage_min"], "hellinger_max": config["metrics"]["trust_hellinger_max"]},
+        "5 Regime map",
+    ),
+    "ut_parameters": (
+        {"study": expand("results/ut_parameters/{scenario}.parquet", scenario=RECTIFIED_DEPTH)},
+        {},
+        "6 UT parameters",
+    ),
+    "threshold_vs_limit": (
+        {"curves": "results/regime/curves.parquet"},
+        {
+            "coverage_min": config["metrics"]["trust_coverage_min"],
+            "hellinger_max": config["metrics"]["trust_hellinger_max"],
+            "level": config["metrics"]["coverage_level"],
+        },
+        "5 Regime map",
+    ),
+    "calibration_share": ({"share": "results/calibration/share.parquet"}, {}, "10 Calibration"),
+    "calibration_rigs": ({"rigs": "results/calibration/rigs.parquet"}, {}, "10 Calibration"),
+    "realdata_errors": ({"matches": "results/realdata/matches.parquet"} if REALDATA else None, {}, "8 Real data"),
+    "realdata_locking": ({"matches": "results/realdata/matches.parquet"} if REALDATA else None, {}, "8 Real data"),
+    "realdata_matches": (
+        {"matches": "results/realdata/matches.parquet"} if REALDATA else None,
+        {"dataset": config["realdata"]["dataset"]},
+        "8 Real data",
+    ),
+    "realdata_coverage": (
+        {"coverage": "results/realdata/coverage.parquet"} if REALDATA else None,
+        {"level": config["metrics"]["coverage_level"]},
+        "8 Real data",
+    ),
+    "noise_model_coverage": (
+        (
+            {"metrics": expand("results/metrics/{scenario}.parquet", scenario=NOISE_DEPTH)}
+            if len(NOISE_MODELS_SWEPT) > 1
+            else None
+        ),
+        {
+            "models": [describe_spec(scenario_noise(s)) for s in NOISE_DEPTH],
+            "trust_coverage_min": config["metrics"]["trust_coverage_min"],
+        },
+        "9 Noise models",
+    ),
+}
+FIGURES = {k: v for k, v in FIGURES.items() if v[0] is not None and all(v[0].values())}
+
+
+def figure_targets():
+    return [f"report/figures/{n}.{ext}" for n in FIGURES for ext in ("pdf", "png")]
+
+
+#: name -> (named inputs or None where the config has no such results, params): one rule each,
+#: table_NAME <-> scripts/table_NAME.py <-> report/tables/NAME.csv|tex|html, caption workflow/report/table_NAME.rst.
+TABLES = {
+    "setup": ({}, {"config": canonical({k: v for k, v in config.items() if k != "testing"})}),
+    "runtime": (
+        {
+            "timing_scene": f"results/scenes/{RECTIFIED_DEPTH[0] if RECTIFIED_DEPTH else SCENARIOS[0]}.parquet",
+            "scenes": expand("results/scenes/{scenario}.parquet", scenario=SCENARIOS),
+            "bench": expand(
+                "results/benchmarks/montecarlo_shard/{scenario}/shard-{shard}.tsv", scenario=SCENARIOS, shard=SHARDS
+            ),
+        },
+        {
+            "samples": {s: plan.scenario_samples(config, s) for s in SCENARIOS},
+            "methods": {m: method_params(SimpleNamespace(method=m)) for m in METHODS},
+            "batch_points": config["report"]["runtime_batch_points"],
+        },
+    ),
+    "estimand_sensitivity": (
+        {"sensitivity": "results/regime/estimand_sensitivity.parquet"},
+        {"focal_px": config["rig"]["focal_px"], "baseline_m": config["rig"]["baseline_m"]},
+    ),
+    "accuracy_summary": (
+        {"metrics": regime_inputs()} if RECTIFIED_DEPTH else None,
+        {
+            "provenance": canonical(
+                {"metrics": config["metrics"], "montecarlo": config["montecarlo"], "seed": config["seed"]}
+            )
+        },
+    ),
+    "regime_map": ({"thresholds": "results/regime/thresholds.parquet"} if RECTIFIED_DEPTH else None, {}),
+    "calibration_share": ({"share": "results/calibration/share.parquet"}, {}),
+    "calibration_rigs": ({"rigs": "results/calibration/rigs.parquet"}, {}),
+    "regime_invariance": ({"invariance": "results/regime/invariance.parquet"}, {}),
+    "realdata_noise": ({"matches": "results/realdata/matches.parquet"} if REALDATA else None, {}),
+    "realdata_coverage": ({"coverage": "results/realdata/coverage.parquet"} if REALDATA else None, {}),
+}
+TABLES = {k: v for k, v in TABLES.items() if v[0] is not None}
+
+
+def caption_of(name):
+    """A caption (workflow/report/NAME.rst, rendered with the config as Snakemake's report renders it) as
+    LaTeX and as plain text: the one source of a table's or figure's caption."""
+    from stereo_uq.report.chapter import render_caption, rst_to_latex, rst_to_text
+
+    with open(workflow.source_path(f"../report/{name}.rst")) as fh:
+        rst = render_caption(fh.read(), {k: v for k, v in config.items() if k != "testing"})
+    return {"tex": rst_to_latex(rst), "text": rst_to_text(rst)}
+
+
+def table_names():
+    return list(TABLES)
+
+
+def table_targets():
+    return [f"report/tables/{n}.{ext}" for n in table_names() for ext in ("csv", "tex", "html")]
+
+
+def chapter_targets():
+    return ["report/chapter3_results.tex"] if RECTIFIED_DEPTH else []
+
+
+def pdf_targets():
+    """report/chapter3.pdf where pdflatex can build it; otherwise a note (the rest of the workflow runs)."""
+    import shutil
+
+    if not RECTIFIED_DEPTH:
+        return []
+    if shutil.which("pdflatex") is None:
+        print(
+            "note: pdflatex is not on the PATH, so report/chapter3.pdf is not built; install TeX Live "
+            "(Debian: texlive-latex-base texlive-latex-recommended), then run `snakemake --cores 2 chapter`",
+            file=sys.stderr,
+        )
+        return []
+    return ["report/chapter3.pdf"]
+
+
 for _name, (_inputs, _params, _category) in FIGURES.items():
 
     rule:

@@ -1,4 +1,5 @@
-"""share: split from the former stereo_uq.propagation.calibrated."""
+"""The calibration share study: the linearised variance of Z split into the pixel noise and each rig
+parameter (:func:`depth_variance_shares`), swept over depth and summarised for the chapter's footnote."""
 from __future__ import annotations
 
 import numpy as np
@@ -7,7 +8,7 @@ import pandas as pd
 from stereo_uq.geometry.rectified import RectifiedStereo
 from stereo_uq.propagation.calibrated import PARAMETERS, calibration_jacobian, parameter_covariance
 
-__all__ = ['depth_variance_shares', 'share_sweep', 'share_crossings', 'share_summary', 'SHARE_DEPTHS_M']
+__all__ = ["depth_variance_shares", "share_sweep", "share_crossings", "share_summary", "SHARE_DEPTHS_M"]
 
 def depth_variance_shares(rig: RectifiedStereo, pixels, cov_pixels, sigmas: dict) -> dict:
     """Linearised ``var(Z)``: the pixel noise's and each parameter's, and each one's share of the total.

@@ -1,1 +1,1 @@
-"""stereo_uq.cli."""
+"""Layer 9, command line: ``stereo-uq`` / ``python -m stereo_uq`` with ``advise`` and ``noise``."""

@@ -1,1 +1,1 @@
-"""stereo_uq.core."""
+"""Layer 1, core: validators, batched Cholesky, numerical derivatives, process start-up and performance."""

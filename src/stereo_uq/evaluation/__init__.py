@@ -1,1 +1,1 @@
-"""stereo_uq.evaluation."""
+"""Layer 5, evaluation: metrics against Monte Carlo, sample diagnostics (coverage, Hellinger), trust thresholds."""

@@ -13,6 +13,7 @@ are on the same declared estimand (the caller passes the conditioned ``func``;
 from __future__ import annotations
 
 import numpy as np
+from scipy.linalg import solve_triangular
 
 from stereo_uq.core.perf import one_blas_thread
 from stereo_uq.evaluation.metrics import chi2_threshold
@@ -68,8 +69,36 @@ def sample_diagnostics(func, plan: mc.BlockPlan, gaussians: dict, level: float =
         ``depth_quantiles_m``: (N, len(quantiles));
         ``inverse_depth``: :class:`~stereo_uq.groundtruth.montecarlo.BlockStats` of ``(X/Z, Y/Z, 1/Z)`` per block.
     """
-    from scipy.linalg import solve_triangular
+    _check_inputs(plan, gaussians, exact, d_min_px)
+    mu = plan.mean
+    N, n = mu.shape
+    acc = _Sums(gaussians, N, plan.blocks.size, level, levels, len(quantiles))
+    buf = np.empty(n * plan.largest)
+    for blk in plan:
+        i = blk.i
+        if blk.first_of_point:
+            depths = []
+        yT = np.asarray(func(blk.samples(out=buf).T)).T
+        yT = yT[:, np.isfinite(yT).all(axis=0)]  # (3, s) accepted samples
+        iT = to_inverse_depth(yT, axis=0)
+        acc.add_counts(i, blk.k, blk.size, iT)
+        log_p = None
+        if exact is not None and yT.shape[1]:
+            log_p = {"cartesian": log_density(exact, mu[i], plan.cov[i], yT.T, d_min_px, "cartesian", plan.noise)}
+            log_p["inverse_depth"] = log_p["cartesian"] + 4 * np.log(yT[2])  # |dy / d iota| = Z^4
+        for name in acc.names:
+            acc.add_gaussian(name, i, yT if gaussians[name][2] == "cartesian" else iT, log_p)
+        depths.append(yT[2].copy())
+        if blk.last_of_point:
+            z = np.concatenate(depths)
+            if z.size < 2:
+                raise ValueError(f"point {blk.point_id}: fewer than 2 accepted samples for diagnostics")
+            acc.out["depth_quantiles_m"][i] = np.quantile(z, quantiles)
+    return acc.result(exact is not None)
 
+
+def _check_inputs(plan, gaussians: dict, exact, d_min_px) -> None:
+    """:func:`sample_diagnostics`'s checks, each naming the bad input."""
     for name, g in gaussians.items():
         if len(g) != 3 or g[2] not in REPRESENTATIONS:
             raise ValueError(f"gaussians[{name!r}] must be (mean, cov, representation in {REPRESENTATIONS})")
@@ -79,64 +108,57 @@ def sample_diagnostics(func, plan: mc.BlockPlan, gaussians: dict, level: float =
         raise ValueError(f"no exact density for {plan.noise.describe()} pixel noise")
     if plan.blocks.size and not np.array_equal(plan.blocks, np.arange(plan.blocks.size)):
         raise ValueError(f"the diagnostics use the run's first blocks 0..K-1, got blocks {plan.blocks.tolist()[:8]}")
-    mu = plan.mean
-    N, n = mu.shape
-    K = plan.blocks.size
-    thr = chi2_threshold(level, 3)
-    thr_at = np.array([chi2_threshold(v, 3) for v in levels])
-    names = list(gaussians)
-    chol = {k: np.linalg.cholesky(np.asarray(g[1], dtype=float)) for k, g in gaussians.items()}
-    # log N(y; m, L L^T) = -|L^-1 (y - m)|^2 / 2 - sum log diag L - (3/2) log 2 pi: the solve serves coverage too
-    log_norm = {k: -np.log(np.diagonal(c, axis1=-2, axis2=-1)).sum(axis=-1) - 1.5 * np.log(2 * np.pi)
-                for k, c in chol.items()}
-    inside = {k: np.zeros(N, np.int64) for k in names}
-    inside_at = {k: np.zeros((N, thr_at.size), np.int64) for k in names}
-    sums = {k: np.zeros((N, 2)) for k in names}
-    out = {"n": np.zeros(N, np.int64), "n_drawn": np.zeros(N, np.int64),
-           "depth_quantiles_m": np.zeros((N, len(quantiles)))}
-    id_count, id_rej = np.zeros((N, K), np.int64), np.zeros((N, K), np.int64)
-    id_mean, id_m2 = np.zeros((N, K, 3)), np.zeros((N, K, 3, 3))
-    buf = np.empty(n * plan.largest)
-    for blk in plan:
-        i, k, size = blk.i, blk.k, blk.size
-        if blk.first_of_point:
-            depths = []
-        yT = np.asarray(func(blk.samples(out=buf).T)).T
-        yT = yT[:, np.isfinite(yT).all(axis=0)]  # (3, s) accepted samples
-        iT = to_inverse_depth(yT, axis=0)
-        out["n_drawn"][i] += size
-        out["n"][i] += yT.shape[1]
-        c = yT.shape[1]
-        id_count[i, k], id_rej[i, k] = c, size - c
+
+
+class _Sums:
+    """The running sums of :func:`sample_diagnostics` over the blocks of ``N`` points (``K`` blocks each)."""
+
+    def __init__(self, gaussians: dict, N: int, K: int, level: float, levels, n_quantiles: int):
+        self.gaussians, self.names, self.K = gaussians, list(gaussians), K
+        self.thr = chi2_threshold(level, 3)
+        self.thr_at = np.array([chi2_threshold(v, 3) for v in levels])
+        self.chol = {k: np.linalg.cholesky(np.asarray(g[1], dtype=float)) for k, g in gaussians.items()}
+        # log N(y; m, L L^T) = -|L^-1 (y - m)|^2 / 2 - sum log diag L - (3/2) log 2 pi: the solve serves coverage too
+        self.log_norm = {k: -np.log(np.diagonal(c, axis1=-2, axis2=-1)).sum(axis=-1) - 1.5 * np.log(2 * np.pi)
+                         for k, c in self.chol.items()}
+        self.inside = {k: np.zeros(N, np.int64) for k in self.names}
+        self.inside_at = {k: np.zeros((N, self.thr_at.size), np.int64) for k in self.names}
+        self.sums = {k: np.zeros((N, 2)) for k in self.names}
+        self.out = {"n": np.zeros(N, np.int64), "n_drawn": np.zeros(N, np.int64),
+                    "depth_quantiles_m": np.zeros((N, n_quantiles))}
+        self.id_count, self.id_rej = np.zeros((N, K), np.int64), np.zeros((N, K), np.int64)
+        self.id_mean, self.id_m2 = np.zeros((N, K, 3)), np.zeros((N, K, 3, 3))
+
+    def add_counts(self, i: int, k: int, size: int, iT: np.ndarray) -> None:
+        """One block of point ``i``: the sample counts and the inverse-depth block statistics."""
+        c = iT.shape[1]
+        self.out["n_drawn"][i] += size
+        self.out["n"][i] += c
+        self.id_count[i, k], self.id_rej[i, k] = c, size - c
         if c:
-            id_mean[i, k] = iT.mean(axis=1)
-            dev = iT - id_mean[i, k][:, None]
-            id_m2[i, k] = dev @ dev.T
-        if exact is not None and c:
-            log_p = {"cartesian": log_density(exact, mu[i], plan.cov[i], yT.T, d_min_px, "cartesian", plan.noise)}
-            log_p["inverse_depth"] = log_p["cartesian"] + 4 * np.log(yT[2])  # |dy / d iota| = Z^4
-        for name in names:
-            gm, _, rep = gaussians[name]
-            pts = yT if rep == "cartesian" else iT
-            w = solve_triangular(chol[name][i], pts - np.asarray(gm[i], dtype=float)[:, None], lower=True)
-            maha = np.einsum("ij,ij->j", w, w)
-            inside[name][i] += int(np.count_nonzero(maha <= thr))
-            if thr_at.size:
-                inside_at[name][i] += np.count_nonzero(maha[None, :] <= thr_at[:, None], axis=1)
-            if exact is not None and c:
-                e = hellinger_terms(log_norm[name][i] - 0.5 * maha, log_p[rep])
-                sums[name][i] += (e.sum(), np.dot(e, e))
-        depths.append(yT[2].copy())
-        if blk.last_of_point:
-            z = np.concatenate(depths)
-            if z.size < 2:
-                raise ValueError(f"point {blk.point_id}: fewer than 2 accepted samples for diagnostics")
-            out["depth_quantiles_m"][i] = np.quantile(z, quantiles)
-    out["coverage"] = {k: inside[k] / out["n"] for k in names}
-    out["coverage_at"] = {k: inside_at[k] / out["n"][:, None] for k in names}
-    if exact is not None:
-        hs = {k: hellinger_from_sums(out["n"], sums[k][:, 0], sums[k][:, 1]) for k in names}
-        out["hellinger"] = {k: v[0] for k, v in hs.items()}
-        out["hellinger_se"] = {k: v[1] for k, v in hs.items()}
-    out["inverse_depth"] = mc.BlockStats(np.arange(K), id_count, id_rej, id_mean, id_m2)
-    return out
+            self.id_mean[i, k] = iT.mean(axis=1)
+            dev = iT - self.id_mean[i, k][:, None]
+            self.id_m2[i, k] = dev @ dev.T
+
+    def add_gaussian(self, name: str, i: int, pts: np.ndarray, log_p: dict | None) -> None:
+        """One block's samples ``pts`` (3, s) in the Gaussian's representation: coverage and Hellinger sums."""
+        gm, _, rep = self.gaussians[name]
+        w = solve_triangular(self.chol[name][i], pts - np.asarray(gm[i], dtype=float)[:, None], lower=True)
+        maha = np.einsum("ij,ij->j", w, w)
+        self.inside[name][i] += int(np.count_nonzero(maha <= self.thr))
+        if self.thr_at.size:
+            self.inside_at[name][i] += np.count_nonzero(maha[None, :] <= self.thr_at[:, None], axis=1)
+        if log_p is not None:
+            e = hellinger_terms(self.log_norm[name][i] - 0.5 * maha, log_p[rep])
+            self.sums[name][i] += (e.sum(), np.dot(e, e))
+
+    def result(self, with_hellinger: bool) -> dict:
+        out, names = self.out, self.names
+        out["coverage"] = {k: self.inside[k] / out["n"] for k in names}
+        out["coverage_at"] = {k: self.inside_at[k] / out["n"][:, None] for k in names}
+        if with_hellinger:
+            hs = {k: hellinger_from_sums(out["n"], self.sums[k][:, 0], self.sums[k][:, 1]) for k in names}
+            out["hellinger"] = {k: v[0] for k, v in hs.items()}
+            out["hellinger_se"] = {k: v[1] for k, v in hs.items()}
+        out["inverse_depth"] = mc.BlockStats(np.arange(self.K), self.id_count, self.id_rej, self.id_mean, self.id_m2)
+        return out

@@ -169,8 +169,7 @@ class MonteCarloMoments:
     loo_cov : (N, G, m, m) or None
         The estimates with each of ``G`` groups of blocks left out in turn, for
         jackknife standard errors of anything derived from the moments
-        (:func:`jackknife_se`); None for a multi-point :func:`adaptive_moments`
-        result, whose points have different numbers of groups.
+        (:func:`jackknife_se`).
     std_se : (N, m)
         Jackknife standard errors of the standard deviations ``sqrt(diag(cov))``.
     """

@@ -1,1 +1,2 @@
-"""stereo_uq.pipeline.stages."""
+"""Layer 7, pipeline: the config plan and checks, Parquet store and table schemas, frames, scenes, and the stages
+the rules call."""

@@ -7,9 +7,8 @@ job runs; every message names the offending key and value.
 from __future__ import annotations
 
 from stereo_uq.groundtruth import montecarlo as mc
-from stereo_uq.pipeline.plan import scenario_calibration
+from stereo_uq.pipeline.plan import calibrated_scenario, coverage_samples, curve_sets, scenario_noise, scenario_samples
 from stereo_uq.pipeline.scenes import build_scene
-from stereo_uq.propagation.calibrated import CalibrationSigmas
 from stereo_uq.propagation.propagators import unscented_weights
 
 __all__ = ["check_config", "prepare_config", "coerce_by_schema", "apply_calibration", "validation_summary"]
@@ -101,16 +100,17 @@ def check_config(config: dict) -> dict[str, object]:
     m = config["montecarlo"]
     rd = config.get("realdata", {})
     for name, sc in config["scenarios"].items():
-        model = sc.get("noise_model", {}).get("model", config["noise"].get("model", "gaussian"))
+        noise = scenario_noise(config, name)
+        model = noise["model"]
         if model == "empirical":
-            scale = sc.get("noise_model", {}).get("empirical_scale", config["noise"].get("empirical_scale", 1))
+            scale = noise["empirical_scale"]
             if not rd.get("enabled", True):
                 raise ValueError(f"scenarios.{name}: the empirical noise model resamples the real matches, but "
                                  "realdata.enabled is false")
             if scale not in rd.get("scales", [1, 2, 4]):
                 raise ValueError(f"scenarios.{name}: empirical_scale = {scale} is not one of realdata.scales "
                                  f"{rd.get('scales')}")
-        if CalibrationSigmas.from_mapping(scenario_calibration(config, name)).any:
+        if calibrated_scenario(config, name):
             where = f"scenarios.{name}.calibration" if sc.get("calibration") else "noise.calibration"
             if sc.get("geometry", "rectified") != "rectified":
                 raise ValueError(f"{where}: calibration uncertainty is modelled for rectified scenarios only; "
@@ -119,14 +119,14 @@ def check_config(config: dict) -> dict[str, object]:
                 raise ValueError(f"{where}: calibration uncertainty is drawn with Gaussian pixel noise only; "
                                  f"scenario {name} has noise model {model!r}")
         key = f"scenarios.{name}.samples" if "samples" in sc else "montecarlo.samples"
-        K = mc.block_sizes(sc.get("samples", m["samples"]), m["block_size"]).size
+        K = mc.block_sizes(scenario_samples(config, name), m["block_size"]).size
         if K < m["groups"]:
             raise ValueError(
                 f"{key} / montecarlo.block_size gives {K} block(s), fewer than montecarlo.groups = {m['groups']}"
             )
         if m["shards"] > K:
             raise ValueError(f"montecarlo.shards = {m['shards']} exceeds the {K} blocks of {key} / montecarlo.block_size")
-        k_diag = -(-min(config["metrics"]["coverage_samples"], sc.get("samples", m["samples"])) // m["block_size"])
+        k_diag = -(-coverage_samples(config, name) // m["block_size"])
         if k_diag < 2:
             raise ValueError(
                 f"metrics.coverage_samples = {config['metrics']['coverage_samples']} gives {k_diag} block(s) of "
@@ -137,8 +137,6 @@ def check_config(config: dict) -> dict[str, object]:
         raise ValueError(f"regime_curves.corr_u must include 0 (the lookup's and the invariance table's base), got "
                          f"{rc['corr_u']}")
     if rc:
-        from stereo_uq.pipeline.plan import curve_sets
-
         curve_sets(rc)  # a set listed twice is an error naming it
     ut = config["methods"]["unscented"]
     try:

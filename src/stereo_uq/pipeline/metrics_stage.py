@@ -57,7 +57,8 @@ class Gaussians:
         return list(self.mean)
 
     def for_diagnostics(self, rows=slice(None)) -> dict:
-        """``key -> (mean, cov, representation)`` of these rows for :func:`stereo_uq.evaluation.diagnostics.sample_diagnostics`;
+        """``key -> (mean, cov, representation)`` of these rows for
+        :func:`stereo_uq.evaluation.diagnostics.sample_diagnostics`;
         where a method is undefined, a placeholder unit Gaussian (its values are discarded afterwards)."""
         out = {}
         for k in self.keys:

@@ -22,7 +22,10 @@ from stereo_uq.geometry.models import DEFAULT_GEOMETRY, GEOMETRIES, build_model
 from stereo_uq.geometry.noise import pixel_covariance
 from stereo_uq.geometry.rectified import RectifiedStereo
 
-__all__ = ['RIG_COLUMNS', 'scene_inputs', 'rig_groups', 'POINT_PARAMS', 'sweep_values', 'resolve_points', 'build_scene', 'model_of']
+__all__ = [
+    "RIG_COLUMNS", "scene_inputs", "rig_groups", "POINT_PARAMS", "sweep_values", "resolve_points", "build_scene",
+    "model_of",
+]
 
 #: Columns of a scene table that define its rig: rows that agree on all of them share one model.
 RIG_COLUMNS = ["geometry", "focal_px", "baseline_m", "cx_px", "cy_px", "vergence_deg", "k1", "k2", "p1", "p2", "k3"]

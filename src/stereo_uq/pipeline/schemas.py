@@ -1,4 +1,6 @@
-"""schemas: split from the former stereo_uq.pipeline.store."""
+"""The Parquet tables' schemas: one column list per table (names carry units), the schema version, and the
+helpers that lay a covariance out as its six upper-triangle columns (:mod:`stereo_uq.pipeline.store` writes
+and checks them)."""
 from __future__ import annotations
 
 import numpy as np
@@ -8,7 +10,10 @@ import pyarrow as pa
 from stereo_uq.evaluation.metrics import METRIC_COLUMNS
 from stereo_uq.evaluation.thresholds import CURVE_LEVELS, level_column
 
-__all__ = ['SCHEMAS', 'SCHEMA_VERSION', 'COV_PAIRS', 'AXES', 'cov_to_columns', 'cov_from_columns', 'cov_columns', 'vec_columns']
+__all__ = [
+    "SCHEMAS", "SCHEMA_VERSION", "COV_PAIRS", "AXES", "cov_to_columns", "cov_from_columns", "cov_columns",
+    "vec_columns",
+]
 
 SCHEMA_VERSION = "8"  # 4: every table has a schema; 5: real-data tables; 6: regime_curves; 7: calibration_share;
 
@@ -67,7 +72,8 @@ _STATS = _i(["count", "rejected"]) + _f(vec_columns("mean")) + _f(cov_columns("m
 _MOMENT_METRICS = _f([c + s for s in ("", "_se") for c in METRIC_COLUMNS] + ["mean_err_z_in_se", "mean_err_mahal_in_se"])
 
 
-#: One row of :func:`stereo_uq.evaluation.thresholds.trust_thresholds`, with the depths of :func:`stereo_uq.evaluation.thresholds.regime_table`.
+#: One row of :func:`stereo_uq.evaluation.thresholds.trust_thresholds`, with the depths of
+#: :func:`stereo_uq.evaluation.thresholds.regime_table`.
 _THRESHOLD = (_s(["method", "variant", "criterion", "role"]) + _f(["limit", "threshold", "threshold_low", "threshold_high"])
               + _s(["status"]) + _f(["range_min", "range_max", "depth_m", "depth_low_m", "depth_high_m"]))
 

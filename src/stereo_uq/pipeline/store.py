@@ -25,7 +25,10 @@ import pyarrow.parquet as pq
 
 from stereo_uq.pipeline.schemas import SCHEMA_VERSION, SCHEMAS
 
-__all__ = ['CorruptTableError', 'atomic_path', 'write_table', 'read_table', 'config_hash', 'config_sha256', 'effective_config', 'package_versions', 'provenance', 'load_tables']
+__all__ = [
+    "CorruptTableError", "atomic_path", "write_table", "read_table", "config_hash", "config_sha256",
+    "effective_config", "package_versions", "provenance", "load_tables",
+]
 
 class CorruptTableError(ValueError):
     """A Parquet file is unreadable, truncated, or not the table it should be."""

@@ -1,5 +1,5 @@
 """Calibration uncertainty beside pixel noise: the triangulated point as a function of the pixels and the
-rig's parameters, and the share of the depth variance each parameter causes (linearised).
+rig's parameters (the augmented input every propagator and the Monte Carlo use).
 
 Layer: propagation. The parameters ``theta = (delta_f [px], delta_b [m], delta_cx [px], delta_cy [px],
 psi [rad], phi [rad])`` perturb a rectified rig: the true focal length is ``f + delta_f`` and so on;
@@ -21,8 +21,10 @@ with ``f', b', cx', cy'``: ``y = g(x, theta)``. What follows from it:
   shift X and Y only.
 
 :func:`calibration_jacobian` is the analytic Jacobian ``dg/dtheta`` at ``theta = 0``;
-:func:`depth_variance_shares` the linearised variance of Z split into the pixel noise and each parameter.
+:func:`stereo_uq.calibration.share.depth_variance_shares` splits the linearised variance of Z into the pixel
+noise and each parameter.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
@@ -33,7 +35,11 @@ from stereo_uq.geometry.estimand import check_d_min
 from stereo_uq.geometry.models import Model, numerical_hessian
 from stereo_uq.geometry.rectified import RectifiedStereo
 
-__all__ = ['PARAMETERS', 'CalibrationSigmas', 'NO_CALIBRATION', 'triangulate_perturbed', 'perturbed_jacobian', 'calibration_jacobian', 'parameter_covariance', 'CalibratedModel', 'with_calibration', 'augment_inputs', 'calibrated']
+__all__ = [
+    "PARAMETERS", "CalibrationSigmas", "NO_CALIBRATION", "triangulate_perturbed", "perturbed_jacobian",
+    "calibration_jacobian", "parameter_covariance", "CalibratedModel", "with_calibration", "augment_inputs",
+    "calibrated",
+]
 
 #: The parameters of ``theta`` with their config keys (``noise.calibration``-style sigmas) and units.
 PARAMETERS = (("focal", "sigma_focal_px", "px"), ("baseline", "sigma_baseline_m", "m"), ("cx", "sigma_cx_px", "px"),

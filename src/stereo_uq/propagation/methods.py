@@ -16,19 +16,21 @@ import time
 import numpy as np
 
 from stereo_uq.propagation.propagators import PROPAGATORS, linearised
+from stereo_uq.propagation.registry import METHODS, REGISTRY
 
 __all__ = ["METHODS", "method_call", "propagate_points"]
 
-#: Methods of the pipeline: the propagators of :data:`~stereo_uq.propagation.propagators.PROPAGATORS` on Cartesian
-#: triangulation, and ``inverse_depth`` (linearised propagation into ``(X/Z, Y/Z, 1/Z)``).
-METHODS = tuple(PROPAGATORS) + ("inverse_depth",)
+# METHODS (:mod:`stereo_uq.propagation.registry`): the propagators of
+# :data:`~stereo_uq.propagation.propagators.PROPAGATORS` on Cartesian triangulation, and ``inverse_depth``
+# (linearised propagation into ``(X/Z, Y/Z, 1/Z)``).
+assert set(METHODS) == set(PROPAGATORS) | {"inverse_depth"}, "the registry and the propagators disagree"
 
 log = logging.getLogger("stereo_uq")
 
 
 def method_call(model, method: str, params: dict | None = None):
     """``(propagator, func, keyword arguments, representation)`` of a pipeline method on one rig model."""
-    if method == "inverse_depth":
+    if method in REGISTRY and REGISTRY[method].representation == "inverse_depth":
         return linearised, model.inverse_depth, {"jacobian": model.inverse_depth_jacobian}, "inverse_depth"
     if method not in PROPAGATORS:
         raise ValueError(f"unknown method {method!r}; known: {sorted(METHODS)}")

@@ -34,7 +34,7 @@ from stereo_uq.realdata.errors import (
 )
 from stereo_uq.realdata.matching import MatcherSettings, detect_features, match_features
 
-__all__ = ['match_pair', 'noise_table', 'coverage_table', 'SIGMA_CHOICES', 'accepted_errors', 'rig_of']
+__all__ = ["match_pair", "noise_table", "coverage_table", "SIGMA_CHOICES", "accepted_errors", "rig_of"]
 
 SIGMA_CHOICES = ("robust", "std", "calibrated", "synthetic_gaussian")
 

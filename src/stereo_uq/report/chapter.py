@@ -13,14 +13,14 @@ import re
 import numpy as np
 import pandas as pd
 
+from stereo_uq.propagation.registry import REGISTRY, SIGMA_POINT_METHODS
 from stereo_uq.evaluation.thresholds import CROSSED, WHOLE_RANGE
 from stereo_uq.report.numfmt import latex_escape, number, value_se
 
 __all__ = ["key_numbers", "results_fragment", "rst_to_text", "render_caption", "rst_to_latex", "standalone_document",
            "check_latex_log", "METHOD_MACRO"]
 
-METHOD_MACRO = {"linearised": "Lin", "unscented": "UT", "second_order": "SecondOrder", "cubature": "Cubature",
-                "gauss_hermite": "GaussHermite", "inverse_depth": "InverseDepth"}
+METHOD_MACRO = {m.name: m.macro for m in REGISTRY.values()}
 CRITERION_MACRO = {"coverage": "Coverage", "hellinger": "Hellinger", "kl": "KL", "verdict": "Verdict"}
 
 
@@ -267,7 +267,7 @@ def invariance_sentence(inv: pd.DataFrame) -> str:
         return "less than 0.001~\\%" if 100 * v < 1e-3 else f"{100 * v:.1f}~\\%"
 
     q = inv["quantity"]
-    sigma_points = ["unscented", "cubature", "gauss_hermite"]
+    sigma_points = list(SIGMA_POINT_METHODS)
     parts = ["The shipped curves are keyed by $d/\\sigma_d$, by the correlation $\\rho_u$ of the noise of $u_L$ and "
              "$u_R$ and by the noise model. "
              f"A vertical noise unlike the horizontal one ($\\sigma_v \\neq \\sigma_u$) is exactly irrelevant (it only "

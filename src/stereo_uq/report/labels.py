@@ -1,21 +1,16 @@
-"""Human-readable names of methods and criteria, shared by tables, figures and the chapter text."""
+"""Human-readable names of methods and criteria, shared by tables, figures and the chapter text (the
+methods' from :mod:`stereo_uq.propagation.registry`)."""
 
 from __future__ import annotations
 
+from stereo_uq.propagation.registry import REFERENCE, REGISTRY
+
 __all__ = ["METHOD_LABELS", "METHOD_SHORT", "method_label", "short_label", "CRITERION_LABELS"]
 
-METHOD_LABELS = {
-    "linearised": "Linearisation (EKF)",
-    "unscented": "Unscented (UKF)",
-    "second_order": "Second-order Taylor",
-    "cubature": "Cubature (CKF)",
-    "gauss_hermite": "Gauss-Hermite",
-    "inverse_depth": "Inverse depth (linearised)",
-}
-
-#: Short labels for figure legends (the captions and tables give the full names).
-METHOD_SHORT = {"linearised": "linearised (EKF)", "unscented": "unscented (UKF)", "second_order": "2nd-order Taylor",
-                "cubature": "cubature (CKF)", "gauss_hermite": "Gauss-Hermite", "inverse_depth": "inverse depth"}
+#: method -> its label in tables and captions
+METHOD_LABELS = {m.name: m.label for m in (*REGISTRY.values(), REFERENCE)}
+#: method -> its short label for figure legends (the captions and tables give the full names)
+METHOD_SHORT = {m.name: m.legend for m in (*REGISTRY.values(), REFERENCE)}
 
 #: criterion of :data:`stereo_uq.evaluation.thresholds.CRITERIA` (and ``verdict``) -> label
 CRITERION_LABELS = {

@@ -19,6 +19,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from stereo_uq.pipeline.store import atomic_path  # noqa: E402
+from stereo_uq.propagation.registry import REGISTRY  # noqa: E402
 from stereo_uq.report.labels import METHOD_LABELS, method_label, short_label  # noqa: E402,F401
 
 __all__ = ["STYLE", "METHOD_COLOURS", "METHOD_LABELS", "MC_COLOUR", "use_style", "subplots", "legend_below",
@@ -29,24 +30,15 @@ __all__ = ["STYLE", "METHOD_COLOURS", "METHOD_LABELS", "MC_COLOUR", "use_style",
 STYLE = Path(__file__).with_name("stereo_uq.mplstyle")
 MC_COLOUR = "0.2"
 #: Okabe & Ito (2008) colours
-METHOD_COLOURS = {
-    "linearised": "#D55E00",
-    "unscented": "#0072B2",
-    "second_order": "#009E73",
-    "cubature": "#CC79A7",
-    "gauss_hermite": "#E69F00",
-    "inverse_depth": "#56B4E9",
-}
+METHOD_COLOURS = {m.name: m.colour for m in REGISTRY.values()}
 #: Default page: A4 with 2.5 cm margins (16 cm = 455.24 pt of text width), 11 pt body text.
 DEFAULT_PAGE = {"text_width_pt": 455.24, "font_size_pt": 11.0}
 _PAGE = dict(DEFAULT_PAGE)
 
 
 #: Line styles and markers so that methods differ in greyscale too, not only in colour.
-METHOD_LINESTYLES = {"linearised": "-", "unscented": "--", "second_order": "-.", "cubature": ":",
-                     "gauss_hermite": (0, (5, 1, 1, 1)), "inverse_depth": (0, (1, 1))}
-METHOD_MARKERS = {"linearised": "o", "unscented": "s", "second_order": "^", "cubature": "D", "gauss_hermite": "v",
-                  "inverse_depth": "P"}
+METHOD_LINESTYLES = {m.name: m.linestyle for m in REGISTRY.values()}
+METHOD_MARKERS = {m.name: m.marker for m in REGISTRY.values()}
 
 
 def method_linestyle(method: str):

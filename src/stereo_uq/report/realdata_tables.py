@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from stereo_uq.propagation.registry import REFERENCE, REGISTRY
 from stereo_uq.report.labels import METHOD_SHORT
 from stereo_uq.report.numfmt import number, value_se
 from stereo_uq.report.tables import Column
@@ -19,8 +20,8 @@ __all__ = ["noise_view", "coverage_view", "realdata_paragraph", "SIGMA_LABELS", 
 SIGMA_LABELS = {"robust": "robust sigma (scaled MAD)", "std": "plain std",
                 "calibrated": "calibrated (held-out 95 % quantile)",
                 "synthetic_gaussian": "control: Gaussian noise of the robust sigma"}
-REAL_METHOD_LABELS = {**METHOD_SHORT, "monte_carlo": "Monte Carlo"}
-_SHORT = {"linearised": "EKF", "unscented": "UT", "inverse_depth": "inv. depth", "monte_carlo": "MC"}
+REAL_METHOD_LABELS = METHOD_SHORT
+_SHORT = {m.name: m.abbrev for m in (*REGISTRY.values(), REFERENCE)}
 
 
 def _n(col, digits=3):

@@ -8,13 +8,18 @@ from __future__ import annotations
 
 import pandas as pd
 
+from stereo_uq.geometry.models import DEFAULT_GEOMETRY
+from stereo_uq.geometry.noise import describe_spec
+from stereo_uq.pipeline.plan import scenario_calibration
+from stereo_uq.pipeline.scenes import sweep_values
+from stereo_uq.propagation.calibrated import CalibrationSigmas
+from stereo_uq.propagation.propagators import unscented_weights
+
 __all__ = ["setup_table"]
 
 
 def _deepest_point_m(config: dict) -> float:
     """The largest depth any scenario places a point at (its swept or set depth, or the default)."""
-    from stereo_uq.pipeline.scenes import sweep_values
-
     depths = [config["defaults"]["depth_m"]]
     for sc in config["scenarios"].values():
         depths.append(sc.get("set", {}).get("depth_m", config["defaults"]["depth_m"]))
@@ -26,20 +31,17 @@ def _deepest_point_m(config: dict) -> float:
 def setup_table(config: dict) -> pd.DataFrame:
     """Every assumed setting with its value, unit and reason (all are assumptions: the chapter's
     experiment sections are not available). Every number in the prose is computed from ``config``."""
-    from stereo_uq.geometry.models import DEFAULT_GEOMETRY
-    from stereo_uq.geometry.noise import describe_spec
-    from stereo_uq.propagation.propagators import unscented_weights
+    rows = (_rig_noise_rows(config) + _point_and_estimand_rows(config) + _mc_and_ut_rows(config)
+            + _metrics_rows(config) + _calibration_rows(config) + _curves_and_realdata_rows(config)
+            + _scenario_rows(config))
+    return pd.DataFrame(rows, columns=["group", "parameter", "value", "unit", "why (assumption)"]).astype({"value": str})
 
-    r, n, d, m = config["rig"], config["noise"], config["defaults"], config["montecarlo"]
-    ut = config["methods"]["unscented"]
+
+def _rig_noise_rows(config: dict) -> list:
+    r, n = config["rig"], config["noise"]
     rig_why = (f"read from {r['calibration']}" if r.get("calibration")
                else "assumed: a KITTI-like rectified rig (Geiger et al. 2012, seq. 00)")
-    d_min = config["estimand"]["d_min_px"]
-    z_max = r["focal_px"] * r["baseline_m"] / d_min
-    wm0 = unscented_weights(4, ut["alpha"], ut["beta"], ut["kappa"])[1][0]
-    level = config["metrics"]["coverage_level"]
-    h_max, kl_max = config["metrics"]["trust_hellinger_max"], config["metrics"]["trust_kl_max"]
-    rows = [
+    return [
         ("rig", "focal length", r["focal_px"], "px", rig_why),
         ("rig", "baseline", r["baseline_m"], "m", rig_why),
         ("rig", "principal point cx", r["cx"], "px", rig_why),
@@ -62,6 +64,14 @@ def setup_table(config: dict) -> pd.DataFrame:
          "(realdata_noise: excess kurtosis far above 0)"),
         ("noise", "outlier fraction / scale", f"{n.get('outlier_fraction', 0.1):g} / {n.get('outlier_scale', 10.0):g}",
          "- / x sigma", "a Gaussian core with gross matching errors (realdata_noise: the fraction beyond 1 px)"),
+    ]
+
+
+def _point_and_estimand_rows(config: dict) -> list:
+    r, d = config["rig"], config["defaults"]
+    d_min = config["estimand"]["d_min_px"]
+    z_max = r["focal_px"] * r["baseline_m"] / d_min
+    return [
         ("point", "default depth", d["depth_m"], "m", "depth of points a sweep does not move"),
         ("point", "default lateral X", d["lateral_m"], "m", "off the optical axis" if d["lateral_m"] else "on axis"),
         ("point", "default height Y", d["height_m"], "m", "off the optical axis" if d["height_m"] else "on axis"),
@@ -74,6 +84,13 @@ def setup_table(config: dict) -> pd.DataFrame:
         ("estimand", "d_min values of the sensitivity table",
          ", ".join(f"{v:g}" for v in config["estimand"]["sensitivity_d_min_px"]),
          "px", "how far the thresholds move with the estimand"),
+    ]
+
+
+def _mc_and_ut_rows(config: dict) -> list:
+    m, ut = config["montecarlo"], config["methods"]["unscented"]
+    wm0 = unscented_weights(4, ut["alpha"], ut["beta"], ut["kappa"])[1][0]
+    return [
         ("Monte Carlo", "samples per point", m["samples"], "-", "MC standard error well below the effects measured"),
         ("Monte Carlo", "block size", m["block_size"], "samples", "seeding unit; bounds memory"),
         ("Monte Carlo", "shards per scenario", m["shards"], "-", "parallelism only; results do not depend on it"),
@@ -87,6 +104,13 @@ def setup_table(config: dict) -> pd.DataFrame:
         ("UT", "beta", ut["beta"], "-", "beta = 2 is optimal for Gaussian priors" if ut["beta"] == 2
          else "beta = 2 would be optimal for Gaussian priors"),
         ("UT", "kappa", ut["kappa"], "-", f"n + kappa = {4 + ut['kappa']:g}"),
+    ]
+
+
+def _metrics_rows(config: dict) -> list:
+    level = config["metrics"]["coverage_level"]
+    h_max, kl_max = config["metrics"]["trust_hellinger_max"], config["metrics"]["trust_kl_max"]
+    return [
         ("metrics", "coverage level", level, "-", f"{100 * level:g} % ellipsoid"),
         ("metrics", "coverage samples", config["metrics"]["coverage_samples"], "-", "first blocks of the MC run"),
         ("metrics", "trust: min coverage", config["metrics"]["trust_coverage_min"], "-", "chosen threshold"),
@@ -96,6 +120,10 @@ def setup_table(config: dict) -> pd.DataFrame:
         ("metrics", "reported: max KL(MC || method)", kl_max, "nats",
          "moment criterion on the declared estimand; reported, not used for trust"),
     ]
+
+
+def _calibration_rows(config: dict) -> list:
+    rows = []
     cs = config.get("calibration_study", {})
     if cs:
         rows += [
@@ -111,9 +139,6 @@ def setup_table(config: dict) -> pd.DataFrame:
             ("calibration", "rigs of the per-rig study", cs.get("rigs", 200), "-",
              "each draws its calibration error once and keeps it for every point and sample"),
         ]
-    from stereo_uq.propagation.calibrated import CalibrationSigmas
-    from stereo_uq.pipeline.plan import scenario_calibration
-
     base = CalibrationSigmas.from_mapping(config.get("noise", {}).get("calibration", {}))
     rows.append(("calibration", "drawn by the Monte Carlo (noise.calibration)", base.describe(), "-",
                  "none: the chapter's footnote 1, an exactly known rig" if not base.any else
@@ -123,10 +148,13 @@ def setup_table(config: dict) -> pd.DataFrame:
             own = CalibrationSigmas.from_mapping(scenario_calibration(config, name))
             rows.append(("calibration", f"drawn in scenario {name}", own.describe(), "-",
                          "the ensemble view: a rig for every sample, every method on (pixels, parameters)"))
+    return rows
+
+
+def _curves_and_realdata_rows(config: dict) -> list:
+    rows = []
     rc = config.get("regime_curves", {})
     if rc:
-        from stereo_uq.geometry.noise import describe_spec
-
         rows.append(("shipped curves", "uL-uR correlations tabulated",
                      ", ".join(f"{c:g}" for c in rc.get("corr_u", [0.0])), "-",
                      "the range of users' matchers; interpolated between, a sweep outside"))
@@ -148,6 +176,12 @@ def setup_table(config: dict) -> pd.DataFrame:
              f"{rd.get('ncc_min', 0.8):g}, {rd.get('peak_ratio_max', 0.9):g}, {rd.get('lr_max_px', 1.0):g} px", "-",
              "common defaults of such matchers"),
         ]
+    return rows
+
+
+def _scenario_rows(config: dict) -> list:
+    n = config["noise"]
+    rows = []
     for name, sc in config["scenarios"].items():
         v = sc["values"]
         desc = (f"{v['start']:g} to {v['stop']:g}, {v['num']} {v.get('spacing', 'linear')}" if isinstance(v, dict)
@@ -159,4 +193,4 @@ def setup_table(config: dict) -> pd.DataFrame:
         if "noise_model" in sc:
             why += f"; {describe_spec({**n, **sc['noise_model']})} pixel noise"
         rows.append((f"scenario {name}", f"sweep of {sc['sweep']}", desc, "-", why))
-    return pd.DataFrame(rows, columns=["group", "parameter", "value", "unit", "why (assumption)"]).astype({"value": str})
+    return rows

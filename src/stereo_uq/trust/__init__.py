@@ -1,1 +1,2 @@
-"""stereo_uq.trust."""
+"""Layer 8, trust: the shipped curves and their lookup, the curve study, in-memory sweeps, and the library half of
+``advise``."""

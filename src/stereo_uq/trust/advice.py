@@ -35,7 +35,7 @@ from stereo_uq.trust.sweeps import SWEEP_BLOCK as _BLOCK
 from stereo_uq.trust.sweeps import SWEEP_GROUPS as _GROUPS
 from stereo_uq.trust.sweeps import sweep
 
-__all__ = ['advise', 'looked_up', 'lookup_applies']
+__all__ = ["advise", "looked_up", "lookup_applies"]
 
 def _tolerance(tol: float) -> str:
     """`` (+- t)`` with two significant digits; nothing where the tolerance is 0 (an exact value)."""

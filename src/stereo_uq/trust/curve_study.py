@@ -1,4 +1,6 @@
-"""curve_study: split from the former stereo_uq.trust.curves."""
+"""The curve study: measuring the trust curves (coverage at each tabulated level and the exact Hellinger
+distance against d / sigma_d, :func:`measure_curves`) and bounding what the lookup ignores
+(:func:`invariance_table`); :mod:`stereo_uq.trust.curves` looks the shipped ones up."""
 from __future__ import annotations
 
 import numpy as np
@@ -9,7 +11,7 @@ from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX
 from stereo_uq.propagation.methods import METHODS
 from stereo_uq.trust.curves import CURVE_RIG, curves_at, lookup_thresholds
 
-__all__ = ['measure_curves', 'threshold_shifts', 'invariance_table', 'INVARIANCE_LIMITS']
+__all__ = ["measure_curves", "threshold_shifts", "invariance_table", "INVARIANCE_LIMITS"]
 
 def measure_curves(ratios, samples: int, seed: int, methods=None, levels=CURVE_LEVELS,
                    d_min_px: float = DEFAULT_D_MIN_PX, block_size: int = 65536, corr_u: float = 0.0,

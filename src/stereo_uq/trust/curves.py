@@ -60,7 +60,7 @@ import pandas as pd
 
 from stereo_uq.evaluation.thresholds import TRUST_CRITERIA, level_column, trust_thresholds
 
-__all__ = ['shipped_curves', 'lookup_thresholds', 'SHIPPED', 'curve_rig', 'curves_at', 'corr_u_range']
+__all__ = ["shipped_curves", "lookup_thresholds", "SHIPPED", "curve_rig", "curves_at", "corr_u_range"]
 
 #: The shipped table.
 SHIPPED = Path(__file__).resolve().parent / "data" / "regime_curves.parquet"

@@ -1,7 +1,7 @@
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import KITTI
+from testdata import KITTI
 
 from stereo_uq.geometry.noise import pixel_covariance
 from stereo_uq.groundtruth.seeding import scenario_key
@@ -71,7 +71,7 @@ def test_every_table_has_a_schema(tmp_path):
     import re
     from pathlib import Path
 
-    scripts = Path(__file__).resolve().parents[1] / "scripts"
+    scripts = Path(__file__).resolve().parents[2] / "scripts"
     written = set()
     for p in scripts.glob("*.py"):
         written |= set(re.findall(r'write_table\([^)]*?"([a-z_]+)"', p.read_text(), flags=re.S))

@@ -4,7 +4,7 @@
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import KITTI
+from testdata import KITTI
 
 from stereo_uq.evaluation.diagnostics import coverage_se
 from stereo_uq.evaluation.metrics import gaussian_metrics

@@ -6,7 +6,6 @@ from scipy import stats
 
 from stereo_uq.geometry.noise import pixel_covariance
 from stereo_uq.groundtruth import montecarlo as mc
-from stereo_uq.groundtruth.adaptive import adaptive_moments
 
 
 def _documented_block(seed, point, block, size, mu, L):
@@ -230,21 +229,3 @@ def test_shapes_and_errors(stereo):
         mc.moments(lambda x: np.full(x.shape[:-1] + (1,), 1e306), mu, np.eye(4), 1000, seed=0, block_size=500)
 
 
-def test_adaptive_stops_within_tolerance_and_is_reproducible(stereo):
-    mu, S, _ = _point(stereo, 25)
-    mu2, S2, _ = _point(stereo, 6)
-    m = np.vstack([mu, mu2])
-    C = np.concatenate([S, S2])
-    a = adaptive_moments(stereo.triangulate, m, C, seed=9, block_size=4096, rel_tol=0.02, max_samples=2**21)
-    b = adaptive_moments(stereo.triangulate, m, C, seed=9, block_size=4096, rel_tol=0.02, max_samples=2**21)
-    assert np.array_equal(a.moments.cov, b.moments.cov) and np.array_equal(a.n_samples, b.n_samples)
-    assert a.converged.all()
-    # the non-linear point needs more samples; the estimate meets the tolerance (2 s.e. <= tol * sigma)
-    assert a.n_samples[1] > a.n_samples[0]
-    sd = np.sqrt(np.diagonal(a.moments.cov, axis1=1, axis2=2))
-    assert np.all(2 * a.moments.mean_se <= 0.02 * sd * 1.2)
-    # equal to a fixed-size run with the same blocks
-    fixed = mc.moments(stereo.triangulate, mu, S, int(a.n_samples[0]), seed=9, block_size=4096)
-    np.testing.assert_array_equal(fixed.mean[0], a.moments.mean[0])
-    tight = adaptive_moments(stereo.triangulate, mu2, S2, seed=9, block_size=4096, rel_tol=1e-4, max_samples=8 * 4096)
-    assert not tight.converged[0] and tight.n_samples[0] == 8 * 4096

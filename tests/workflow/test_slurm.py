@@ -9,7 +9,6 @@ import pandas as pd
 import pytest
 from workflow_helpers import ROOT, make_project, parquet_contents, snakemake
 
-pytestmark = pytest.mark.workflow
 DATA = ["scenes/*.parquet", "montecarlo/*.parquet", "propagated/*/*.parquet", "metrics/*.parquet"]
 CLUSTER = ROOT / "tests" / "slurm" / "cluster.sh"
 

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from conftest import KITTI
+from testdata import KITTI
 from scipy import stats
 
 from stereo_uq.geometry.noise import GAUSSIAN, NoiseModel, noise_model, pixel_covariance

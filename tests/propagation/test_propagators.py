@@ -2,7 +2,7 @@ from decimal import Decimal, getcontext
 
 import numpy as np
 import pytest
-from conftest import random_points
+from testdata import random_points
 from filterpy.kalman import MerweScaledSigmaPoints, unscented_transform
 
 from stereo_uq.geometry.noise import pixel_covariance

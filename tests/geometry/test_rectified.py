@@ -1,6 +1,6 @@
 import numpy as np
 import pytest
-from conftest import random_points
+from testdata import random_points
 from scipy.optimize import minimize_scalar
 
 from stereo_uq.core.numdiff import central_jacobian

@@ -8,7 +8,7 @@ from snakemake.utils import validate
 
 from stereo_uq.pipeline.configcheck import check_config
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SCHEMA = ROOT / "workflow" / "schemas" / "config.schema.yaml"
 
 

@@ -1,7 +1,7 @@
 import cv2
 import numpy as np
 import pytest
-from conftest import random_points
+from testdata import random_points
 
 from stereo_uq.geometry.camera import PinholeCamera
 from stereo_uq.geometry.models import build_model

@@ -14,18 +14,18 @@ import pytest
 import yaml
 from snakemake.utils import validate
 
+from stereo_uq.pipeline import plan
 from stereo_uq.geometry.noise import describe_spec
 from stereo_uq.pipeline import store as io
 from stereo_uq.pipeline.configcheck import prepare_config
 from stereo_uq.pipeline.plan import curve_sets
 from stereo_uq.report.chapter import render_caption, rst_to_latex, rst_to_text
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SCRIPTS = sorted(p.stem for p in (ROOT / "scripts").glob("*.py"))
 #: Outputs that hold wall-clock measurements: compared for existence and shape only.
 TIMED = {"table_runtime"}
 
-pytestmark = pytest.mark.workflow
 
 
 @pytest.fixture(scope="module")
@@ -128,7 +128,7 @@ def _calls(cfg, R, out):
             *r(scene), r(*(f"results/scenes/{n}.parquet" for n in cfg["scenarios"])),
             r(*(f"results/benchmarks/montecarlo_shard/{n}/shard-{k}.tsv" for n in cfg["scenarios"]
                 for k in range(cfg["montecarlo"]["shards"]))),
-            {n: sc.get("samples", cfg["montecarlo"]["samples"]) for n, sc in cfg["scenarios"].items()},
+            {n: plan.scenario_samples(cfg, n) for n in cfg["scenarios"]},
             {m_: mp(m_) for m_ in methods}, 2000, *map(o, tab("runtime")), _caption("table_runtime", cfg),
             o("logs/s.log")), tab("runtime")),
         "figure_linearisation_1d": (lambda m: m.main(**ftargets("linearisation_1d"), **ill), fig("linearisation_1d")),
@@ -228,8 +228,7 @@ def _calls(cfg, R, out):
 
 
 def _noise(cfg, name):
-    spec = {k: cfg["noise"][k] for k in ("model", "dof", "outlier_fraction", "outlier_scale", "empirical_scale")}
-    return {**spec, **cfg["scenarios"][name].get("noise_model", {})}
+    return plan.scenario_noise(cfg, name)
 
 
 def _canonical(obj):

@@ -8,7 +8,6 @@ import pytest
 import yaml
 from workflow_helpers import make_project, snakemake
 
-pytestmark = pytest.mark.workflow
 
 FIGURES = ["linearisation_1d", "unscented_1d", "scene_layout", "ellipses_topview", "bias_vs_depth",
            "covariance_error_vs_depth", "divergence_vs_depth", "coverage_vs_depth", "error_vs_noise",
@@ -205,7 +204,7 @@ def test_bad_config_fails_before_any_job(tmp_path, edit, needle):
 
 
 def test_one_setting_override_and_a_calibration_file(tmp_path):
-    from test_calibration import KITTI_00
+    from testdata import KITTI_00
 
     project = make_project(tmp_path / "p")
     out = snakemake(project, "-n", "--configfile", "config/ci.yaml", "--config", "noise={sigma_px: 1.0}").stdout

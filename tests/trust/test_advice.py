@@ -2,7 +2,7 @@ import subprocess
 import sys
 
 import pytest
-from conftest import KITTI
+from testdata import KITTI
 
 from stereo_uq.cli.main import main
 from stereo_uq.pipeline.stages import METHODS

@@ -7,38 +7,22 @@ BLAS kernel; on a machine whose kernel rounds differently (checked with a probe)
 and the tolerance tests in test_montecarlo.py still apply.
 """
 
-import hashlib
-
 import numpy as np
 import pytest
-from threadpoolctl import threadpool_limits
 
 from stereo_uq.evaluation.diagnostics import sample_diagnostics
 from stereo_uq.geometry.models import build_model
 from stereo_uq.groundtruth import montecarlo as mc
 from stereo_uq.groundtruth import variance_reduction as vr
+from testdata import PROBE, _probe, digest
 
 BEFORE = {"plain": "c0c2543d07ac77b3", "plain_sub_blocks": "091533fe36ad1495", "cv": "109d4a288bc2b52a",
           "diagnostics": "d7b488bf7c3e5600"}
-PROBE = "dae17f6ef5d2a829"  # this digest of a BLAS gemv and dot with one thread: the kernel the digests hold for
-
-
-def digest(*arrays):
-    h = hashlib.sha256()
-    for a in arrays:
-        h.update(np.ascontiguousarray(a).tobytes())
-    return h.hexdigest()[:16]
-
-
-def _probe():
-    with threadpool_limits(1):
-        x = np.random.default_rng(0).standard_normal((3, 32768))
-        return hashlib.sha256((x @ np.ones(32768)).tobytes() + np.dot(x[0], x[1]).tobytes()).hexdigest()[:16]
 
 
 @pytest.fixture(scope="module")
 def inputs():
-    from conftest import KITTI
+    from testdata import KITTI
 
     model = build_model("rectified", KITTI["focal_px"], KITTI["baseline_m"], KITTI["cx"], KITTI["cy"])
     st = model.rectified
@@ -109,7 +93,7 @@ def test_no_module_but_blocks_seeds_a_block():
     seeding."""
     from pathlib import Path
 
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     for p in list((root / "src" / "stereo_uq").glob("*.py")) + list((root / "scripts").glob("*.py")):
         if p.name == "blocks.py":
             continue

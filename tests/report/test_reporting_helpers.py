@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from conftest import KITTI
+from testdata import KITTI
 from scipy import integrate, stats
 
 from stereo_uq.geometry.models import build_model

@@ -6,7 +6,7 @@ import hashlib
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import KITTI
+from testdata import KITTI
 from threadpoolctl import threadpool_limits
 
 from stereo_uq.calibration.share import depth_variance_shares
@@ -47,7 +47,7 @@ def _digest(df: pd.DataFrame) -> str:
 
 
 def test_zero_sigmas_reproduce_the_stages_bits_from_before():
-    from test_block_loop import PROBE, _probe
+    from testdata import PROBE, _probe
 
     if _probe() != PROBE:
         pytest.skip("this BLAS kernel rounds sums differently from the one the digests were taken with")

@@ -3,7 +3,7 @@ differences, and the depth variance against its closed forms."""
 
 import numpy as np
 import pytest
-from conftest import KITTI
+from testdata import KITTI
 
 from stereo_uq.calibration.share import depth_variance_shares
 from stereo_uq.geometry.noise import pixel_covariance

@@ -8,13 +8,11 @@ import subprocess
 import time
 
 import pandas as pd
-import pytest
 import yaml
 from workflow_helpers import SNAKEMAKE, make_project, parquet_contents, snakemake
 
 from stereo_uq.pipeline import store as io
 
-pytestmark = pytest.mark.workflow
 DATA = ["montecarlo/*.parquet", "propagated/*/*.parquet", "metrics/*.parquet"]
 
 
