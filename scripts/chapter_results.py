@@ -6,10 +6,10 @@ and table (so that the fragment is written after them). Output: report/chapter3_
 
 from pathlib import Path
 
-from stereo_uq.propagation.registry import COST_ORDER
 from stereo_uq.core.joblog import setup_logging
 from stereo_uq.pipeline import store as io
 from stereo_uq.pipeline.store import atomic_path
+from stereo_uq.propagation.registry import COST_ORDER
 from stereo_uq.report.chapter import key_numbers, results_fragment
 from stereo_uq.report.numfmt import latex_escape
 

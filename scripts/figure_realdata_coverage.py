@@ -13,7 +13,6 @@ from stereo_uq.report import plotting
 from stereo_uq.report.realdata_tables import SIGMA_LABELS
 
 
-
 def main(coverage_path, pdf, png, level, page=None, log_path=None):
     log = setup_logging(log_path)
     plotting.use_style(page)

@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 
 from stereo_uq.core.joblog import setup_logging
+from stereo_uq.geometry.noise import NoiseModel
 from stereo_uq.pipeline import store as io
 from stereo_uq.propagation.registry import COST_ORDER, REGISTRY
 from stereo_uq.report.numfmt import latex_escape
@@ -43,15 +44,7 @@ def _quantity(r, latex):
     if q == "seed":
         return "another seed"
     if q.startswith("noise_model="):
-        from stereo_uq.geometry.noise import describe_spec
-
-        key = q.split("=", 1)[1]
-        model, _, params = key.partition(":")
-        spec = {"model": model}
-        for kv in filter(None, params.split(",")):
-            k, val = kv.split("=")
-            spec[{"fraction": "outlier_fraction", "scale": "outlier_scale"}.get(k, k)] = float(val)
-        text = describe_spec(spec)
+        text = NoiseModel.from_key(q.split("=", 1)[1]).describe()
         return latex_escape(text).replace("x10", r"$\times$10") if latex else text
     sym = SYMBOLS.get(q, (latex_escape(q), q))[0 if latex else 1]
     return f"{sym} = {v:g}" if np.isfinite(v) else sym

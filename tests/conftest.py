@@ -1,8 +1,9 @@
 import numpy as np
 import pytest
+from testdata import KITTI
 
 from stereo_uq.geometry.rectified import RectifiedStereo
-from testdata import KITTI
+
 
 @pytest.fixture
 def stereo():

@@ -27,16 +27,19 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from stereo_uq.evaluation.thresholds import NOWHERE, WHOLE_RANGE
+from stereo_uq.core.cholesky import cholesky
+from stereo_uq.evaluation.thresholds import DEFAULT_LIMITS, ENSEMBLE_CRITERIA, NOWHERE, WHOLE_RANGE, trust_thresholds
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX
 from stereo_uq.geometry.models import build_model
+from stereo_uq.geometry.rectified import RectifiedStereo
 from stereo_uq.pipeline.store import read_table
 from stereo_uq.propagation.calibrated import CalibrationSigmas, calibrated
 from stereo_uq.propagation.methods import method_call, propagate_points
 from stereo_uq.propagation.propagators import linearised
-from stereo_uq.trust.advice import lookup_applies
-from stereo_uq.geometry.rectified import RectifiedStereo
 from stereo_uq.propagation.registry import COST_ORDER
+from stereo_uq.trust.advice import lookup_applies
+from stereo_uq.trust.curves import lookup_thresholds, shipped_curves
+from stereo_uq.trust.sweeps import sweep
 
 log = logging.getLogger("stereo_uq")
 
@@ -91,9 +94,6 @@ def trusted_from(thresholds: pd.DataFrame, method: str, d_over_sigma_d) -> np.nd
 
 @functools.lru_cache(maxsize=16)
 def _shipped_thresholds(corr_u: float = 0.0) -> pd.DataFrame:
-    from stereo_uq.evaluation.thresholds import DEFAULT_LIMITS
-    from stereo_uq.trust.curves import lookup_thresholds, shipped_curves
-
     return lookup_thresholds(shipped_curves()[0], DEFAULT_LIMITS["coverage"], DEFAULT_LIMITS["hellinger"],
                              corr_u=corr_u)
 
@@ -102,12 +102,6 @@ def _shipped_thresholds(corr_u: float = 0.0) -> pd.DataFrame:
 def _quick_thresholds(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float, calibration=()):
     """A quick sweep's regime table; ``calibration``: the items of a calibration-sigma mapping (the sweep then
     draws a rig for every sample, and the verdict uses coverage alone: an ensemble has no exact density)."""
-    import logging
-
-    from stereo_uq.evaluation.thresholds import DEFAULT_LIMITS, ENSEMBLE_CRITERIA, trust_thresholds
-    from stereo_uq.propagation.calibrated import CalibrationSigmas
-    from stereo_uq.trust.sweeps import sweep
-
     cal = CalibrationSigmas.from_mapping(dict(calibration))
 
     t0 = time.perf_counter()
@@ -148,8 +142,6 @@ def _pixels(pixels) -> np.ndarray:
 def _pixel_cov(pixel_cov, N: int) -> np.ndarray:
     """Covariances from a sigma (px), a (4, 4) or an (N, 4, 4) array, checked, with errors naming
     ``pixel_cov``: ``(4, 4)`` when every point shares one (a sigma or a (4, 4)), else ``(N, 4, 4)``."""
-    from stereo_uq.core.cholesky import cholesky
-
     try:
         c = np.asarray(pixel_cov, dtype=float)
     except (TypeError, ValueError):

@@ -2,8 +2,8 @@
 
 import numpy as np
 import pytest
-from testdata import KITTI
 from scipy import stats
+from testdata import KITTI
 
 from stereo_uq.geometry.noise import GAUSSIAN, NoiseModel, noise_model, pixel_covariance
 from stereo_uq.geometry.rectified import RectifiedStereo
@@ -117,3 +117,17 @@ def test_bad_models_are_clear_errors():
     assert noise_model({"model": "student_t", "dof": 3}).dof == 3.0
     with pytest.raises(ValueError, match="Gaussian pixel noise"):
         next(iter(mc.iter_blocks(MU, COV, 100, 1, 50, noise=MODELS[0]))).antithetic()
+
+
+@pytest.mark.parametrize("noise", MODELS)
+def test_a_model_is_rebuilt_from_its_key(noise):
+    back = NoiseModel.from_key(noise.key)
+    assert back.key == noise.key and back.describe() == noise.describe()
+    assert back.variance_factor() == noise.variance_factor()
+
+
+def test_a_bad_key_is_named():
+    for key, what in (("laplace", "laplace"), ("student_t:nu=3", "nu=3"), ("contaminated:fraction=x", "'x'"),
+                      ("empirical", "empirical")):
+        with pytest.raises(ValueError, match=what):
+            NoiseModel.from_key(key)

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
-from testdata import random_points
 from scipy.optimize import minimize_scalar
+from testdata import random_points
 
 from stereo_uq.core.numdiff import central_jacobian
 from stereo_uq.geometry.rectified import RectifiedStereo

@@ -9,12 +9,12 @@ and the tolerance tests in test_montecarlo.py still apply.
 
 import numpy as np
 import pytest
+from testdata import PROBE, _probe, digest
 
 from stereo_uq.evaluation.diagnostics import sample_diagnostics
 from stereo_uq.geometry.models import build_model
 from stereo_uq.groundtruth import montecarlo as mc
 from stereo_uq.groundtruth import variance_reduction as vr
-from testdata import PROBE, _probe, digest
 
 BEFORE = {"plain": "c0c2543d07ac77b3", "plain_sub_blocks": "091533fe36ad1495", "cv": "109d4a288bc2b52a",
           "diagnostics": "d7b488bf7c3e5600"}

@@ -16,7 +16,7 @@ from stereo_uq.geometry.rectified import RectifiedStereo
 from stereo_uq.groundtruth.reference import rectified_moments
 from stereo_uq.groundtruth.settings import MonteCarloSettings
 from stereo_uq.pipeline.scenes import scene_inputs
-from stereo_uq.pipeline.stages import METHODS, mc_merge, mc_shard, propagate_scene, scene_metrics
+from stereo_uq.pipeline.stages import mc_merge, mc_shard, propagate_scene, scene_metrics
 from stereo_uq.propagation.calibrated import (
     CalibrationSigmas,
     calibrated,
@@ -25,6 +25,7 @@ from stereo_uq.propagation.calibrated import (
     with_calibration,
 )
 from stereo_uq.propagation.propagators import PROPAGATORS
+from stereo_uq.propagation.registry import METHODS
 from stereo_uq.trust.sweeps import sweep_scene
 
 F, B = KITTI["focal_px"], KITTI["baseline_m"]

@@ -2,8 +2,8 @@ from decimal import Decimal, getcontext
 
 import numpy as np
 import pytest
-from testdata import random_points
 from filterpy.kalman import MerweScaledSigmaPoints, unscented_transform
+from testdata import random_points
 
 from stereo_uq.geometry.noise import pixel_covariance
 from stereo_uq.propagation.propagators import (

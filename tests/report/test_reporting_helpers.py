@@ -7,7 +7,8 @@ from scipy import integrate, stats
 
 from stereo_uq.geometry.models import build_model
 from stereo_uq.geometry.noise import pixel_covariance
-from stereo_uq.propagation.methods import METHODS, method_call, propagate_points
+from stereo_uq.propagation.registry import METHODS
+from stereo_uq.propagation.methods import method_call, propagate_points
 from stereo_uq.propagation.propagators import PROPAGATORS, linearised, unscented
 from stereo_uq.report import labels, plotting
 from stereo_uq.report.illustrate import depth_density, depth_illustration

@@ -5,7 +5,7 @@ import pytest
 from testdata import KITTI
 
 from stereo_uq.cli.main import main
-from stereo_uq.pipeline.stages import METHODS
+from stereo_uq.propagation.registry import METHODS
 from stereo_uq.trust.advice import advise, looked_up
 
 

@@ -14,8 +14,8 @@ import pytest
 import yaml
 from snakemake.utils import validate
 
-from stereo_uq.pipeline import plan
 from stereo_uq.geometry.noise import describe_spec
+from stereo_uq.pipeline import plan
 from stereo_uq.pipeline import store as io
 from stereo_uq.pipeline.configcheck import prepare_config
 from stereo_uq.pipeline.plan import curve_sets

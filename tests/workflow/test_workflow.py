@@ -8,7 +8,6 @@ import pytest
 import yaml
 from workflow_helpers import make_project, snakemake
 
-
 FIGURES = ["linearisation_1d", "unscented_1d", "scene_layout", "ellipses_topview", "bias_vs_depth",
            "covariance_error_vs_depth", "divergence_vs_depth", "coverage_vs_depth", "error_vs_noise",
            "error_vs_baseline", "regime_map", "ut_parameters", "realdata_errors", "realdata_locking", "realdata_matches",

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from stereo_uq.geometry.estimand import sigma_disparity_px
+from stereo_uq.geometry.noise import pixel_covariance
 from stereo_uq.geometry.rectified import RectifiedStereo
 from stereo_uq.propagation.calibrated import PARAMETERS, calibration_jacobian, parameter_covariance
 
@@ -34,9 +36,6 @@ def depth_variance_shares(rig: RectifiedStereo, pixels, cov_pixels, sigmas: dict
 def share_sweep(rig: RectifiedStereo, depths_m, sigma_px_by_choice: dict, sigmas: dict) -> pd.DataFrame:
     """Table ``calibration_share``: per sigma choice and depth (on-axis points), the linearised ``var(Z)``
     and the share of the pixel noise and of each parameter; ``calibration`` is the sum of the parameters'."""
-    from stereo_uq.geometry.estimand import sigma_disparity_px
-    from stereo_uq.geometry.noise import pixel_covariance
-
     z = np.asarray(depths_m, dtype=float)
     x = rig.project(np.column_stack([np.zeros_like(z), np.zeros_like(z), z]))
     rows = []

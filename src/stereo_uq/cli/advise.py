@@ -19,6 +19,9 @@ from stereo_uq.evaluation.thresholds import (
 )
 from stereo_uq.geometry.calibration_files import read_calibration
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, sigma_disparity_px
+from stereo_uq.geometry.noise import NoiseModel
+from stereo_uq.propagation.calibrated import CalibrationSigmas
+from stereo_uq.propagation.registry import METHODS
 from stereo_uq.trust.advice import _checked_inputs, advise, looked_up, lookup_applies
 
 __all__ = ["add_parser", "run", "CRITERIA_HELP", "CALIBRATION_FLAGS"]
@@ -34,8 +37,6 @@ CALIBRATION_FLAGS = (("--sigma-focal-px", "sigma_focal_px", "focal length, pixel
 
 def _noise_of(args):
     """The pixel noise model of advise's flags (errors name the flag)."""
-    from stereo_uq.geometry.noise import NoiseModel
-
     try:
         return NoiseModel(args.noise_model, args.dof, args.outlier_fraction, args.outlier_scale)
     except ValueError as exc:
@@ -45,8 +46,6 @@ def _noise_of(args):
 
 def _calibration_of(args):
     """The calibration sigmas of advise's flags, each checked with an error naming its flag."""
-    from stereo_uq.propagation.calibrated import CalibrationSigmas
-
     for flag, key, _ in CALIBRATION_FLAGS:
         v = getattr(args, key)
         if not (np.isfinite(v) and v >= 0):
@@ -80,8 +79,6 @@ def _probability_arg(flag: str):
 
 def add_parser(sub) -> None:
     """The ``advise`` subcommand's arguments."""
-    from stereo_uq.propagation.methods import METHODS
-
     probability = _probability_arg
     a = sub.add_parser("advise", help="depth range in which each propagator is trustworthy for a rectified rig",
                        description="The depth range in which each propagator is trustworthy for a rectified rig. "

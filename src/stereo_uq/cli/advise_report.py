@@ -13,7 +13,11 @@ import textwrap
 import numpy as np
 import pandas as pd
 
+from stereo_uq.calibration.share import depth_variance_shares
 from stereo_uq.evaluation.thresholds import NOWHERE, WHOLE_RANGE
+from stereo_uq.geometry.noise import pixel_covariance
+from stereo_uq.geometry.rectified import RectifiedStereo
+from stereo_uq.propagation.calibrated import CalibrationSigmas
 
 __all__ = ["report_lines"]
 
@@ -22,8 +26,6 @@ def report_lines(df: pd.DataFrame, focal_px: float, baseline_m: float, sigma_px:
                  d_min_px: float, coverage_min: float, hellinger_max: float, level: float = 0.95,
                  calibration=None) -> list[str]:
     """What ``advise`` prints, for a reader who has not read the chapter: every line under 100 characters."""
-    from stereo_uq.propagation.calibrated import CalibrationSigmas
-
     cal = CalibrationSigmas.from_mapping(calibration)
     fb = focal_px * baseline_m
     out = [f"rig: f = {focal_px:g} px, b = {baseline_m:g} m; pixel noise sigma = {sigma_px:.3g} px "
@@ -82,10 +84,6 @@ def report_lines(df: pd.DataFrame, focal_px: float, baseline_m: float, sigma_px:
 
 def _calibration_lines(df, focal_px, baseline_m, sigma_px, cal) -> list[str]:
     """The calibration's share of var(Z) at each method's depth (linearised, on axis), and one rig's warning."""
-    from stereo_uq.calibration.share import depth_variance_shares
-    from stereo_uq.geometry.noise import pixel_covariance
-    from stereo_uq.geometry.rectified import RectifiedStereo
-
     rig = RectifiedStereo(focal_px, baseline_m)
     z = df["max_depth_m"].to_numpy(dtype=float)
     x = rig.project(np.column_stack([np.zeros_like(z), np.zeros_like(z), z]))

@@ -14,16 +14,20 @@ uR), and the robust one beside it. ``advise --sigma-from`` takes the same measur
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 
+from stereo_uq.pipeline import store as io
+from stereo_uq.realdata.datasets import load_pair, read_pfm
 from stereo_uq.realdata.errors import calibrated_sigma_d, error_statistics, sigma_px_of
+from stereo_uq.realdata.matching import MatcherSettings
+from stereo_uq.realdata.stages import accepted_errors, match_pair
 
 __all__ = ["measure", "add_parser", "run", "sigma_from"]
 
 
 def _dense_errors(mine_path, truth_path) -> tuple[np.ndarray, np.ndarray]:
-    from stereo_uq.realdata.datasets import read_pfm
-
     mine, truth = read_pfm(mine_path), read_pfm(truth_path)
     if mine.shape != truth.shape:
         raise ValueError(f"{mine_path} is {mine.shape[1]} x {mine.shape[0]} px but {truth_path} is "
@@ -40,10 +44,6 @@ def measure(pair: str | None = None, disparity=None, truth=None, scales=(1,), le
     if (pair is None) == (disparity is None):
         raise ValueError("give either --pair DIR or --disparity MINE.pfm --truth disp0.pfm")
     if pair is not None:
-        from stereo_uq.realdata.datasets import load_pair
-        from stereo_uq.realdata.matching import MatcherSettings
-        from stereo_uq.realdata.stages import accepted_errors, match_pair
-
         p = load_pair(pair)
         matches = match_pair(p, scales, MatcherSettings())
         e = accepted_errors(matches)
@@ -64,9 +64,6 @@ def sigma_from(spec: str, level: float = 0.95) -> tuple[float, str]:
     """``(sigma_px, what)`` for ``advise --sigma-from``: a ``realdata_matches`` Parquet file of the pipeline
     (``results/realdata/matches.parquet``), a Middlebury folder or ``skimage_motorcycle``."""
     if spec.endswith(".parquet"):
-        from stereo_uq.pipeline import store as io
-        from stereo_uq.realdata.stages import accepted_errors
-
         matches, _ = io.read_table(spec, "realdata_matches")
         cal = calibrated_sigma_d(accepted_errors(matches, int(matches["scale"].min())), level)
         return sigma_px_of(cal), f"calibrated on {spec}"
@@ -90,8 +87,6 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    import sys
-
     if not 0 < args.level < 1:
         print(f"error: --level must lie in (0, 1), got {args.level}", file=sys.stderr)
         return 2

@@ -35,6 +35,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from stereo_uq.geometry.estimand import depth_at_ratio, sigma_disparity_px
+
 __all__ = ["crossing", "trust_thresholds", "regime_table", "CRITERIA", "TRUST_CRITERIA", "INTERVAL_Z", "STATUSES",
            "CROSSED", "CROSSED_UNDEFINED", "WHOLE_RANGE", "NOWHERE", "CURVE_LEVELS", "level_column",
            "DEFAULT_LIMITS", "ENSEMBLE_CRITERIA"]
@@ -190,8 +192,6 @@ def regime_table(metrics: pd.DataFrame, limits: dict, focal_px: float, baseline_
                  corr_u: float = 0.0) -> pd.DataFrame:
     """:func:`trust_thresholds` of the rectified rows of ``metrics``, with the depths (``depth_m``,
     ``depth_low_m``, ``depth_high_m``) the thresholds correspond to on the given rig and noise."""
-    from stereo_uq.geometry.estimand import depth_at_ratio, sigma_disparity_px
-
     df = trust_thresholds(metrics[metrics["geometry"] == "rectified"], limits)
     sd = sigma_disparity_px(sigma_px, corr_u)
     for c in ("threshold", "threshold_low", "threshold_high"):

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from stereo_uq.geometry.estimand import kept_probability
+
 __all__ = ["pixel_covariance", "NoiseModel", "NOISE_MODELS", "GAUSSIAN", "noise_model", "describe_spec"]
 
 
@@ -114,6 +116,25 @@ class NoiseModel:
             return f"contaminated:fraction={self.fraction:g},scale={self.outlier_scale:g}"
         return self.model
 
+    @classmethod
+    def from_key(cls, key: str) -> NoiseModel:
+        """The model of a :attr:`key` (``student_t:dof=3``, ...): ``NoiseModel.from_key(m.key).key == m.key``.
+        ``empirical`` has no key of its own errors and is refused; anything else unknown raises naming it."""
+        model, _, params = str(key).partition(":")
+        if model not in NOISE_MODELS or model == "empirical":
+            raise ValueError(f"noise model key {key!r}: the model must be one of {NOISE_MODELS[:3]}")
+        names = {"student_t": {"dof": "dof"}, "contaminated": {"fraction": "fraction", "scale": "outlier_scale"}}
+        kw = {}
+        for kv in filter(None, params.split(",")):
+            name, eq, value = kv.partition("=")
+            if not eq or name not in names.get(model, {}):
+                raise ValueError(f"noise model key {key!r}: unknown parameter {kv!r}")
+            try:
+                kw[names[model][name]] = float(value)
+            except ValueError:
+                raise ValueError(f"noise model key {key!r}: {name} must be a number, got {value!r}") from None
+        return cls(model, **kw)
+
     def variance_factor(self) -> float | None:
         """Covariance over the scale for the elliptical models (None where the covariance does not exist)."""
         if self.model == "gaussian":
@@ -176,8 +197,6 @@ class NoiseModel:
         """``P(d > d_min)`` under this model (the empirical one: the fraction of ``D + e > d_min``)."""
         D = np.asarray(disparity_px, dtype=float)
         if self.model == "gaussian":
-            from stereo_uq.geometry.estimand import kept_probability
-
             return kept_probability(D, sigma_d_px, d_min_px)
         if self.model == "empirical":
             return np.mean(D[..., None] + self.errors_px > d_min_px, axis=-1)

@@ -6,6 +6,10 @@ job runs; every message names the offending key and value.
 
 from __future__ import annotations
 
+import re
+import sys
+
+from stereo_uq.geometry.calibration_files import read_calibration
 from stereo_uq.groundtruth import montecarlo as mc
 from stereo_uq.pipeline.plan import calibrated_scenario, coverage_samples, curve_sets, scenario_noise, scenario_samples
 from stereo_uq.pipeline.scenes import build_scene
@@ -62,10 +66,6 @@ def apply_calibration(config: dict) -> dict:
     right ROS files; :func:`stereo_uq.geometry.calibration_files.read_calibration`). The file's values replace any given in
     the config (so that ``--config rig='{calibration: FILE}'`` works over the shipped configs); the
     replacement is reported on stderr."""
-    import sys
-
-    from stereo_uq.geometry.calibration_files import read_calibration
-
     rig = config.get("rig") or {}
     if "calibration" not in rig:
         return config
@@ -149,8 +149,6 @@ def check_config(config: dict) -> dict[str, object]:
 def validation_summary(message: str) -> str:
     """One line from a schema validation error (Snakemake's ``validate`` prints the whole schema and config):
     where in the config, and what is wrong there."""
-    import re
-
     lines = message.splitlines()
     what = next((ln.split("ValidationError:", 1)[1].strip() for ln in lines if "ValidationError:" in ln), None)
     where = next((ln for ln in lines if ln.startswith("On instance")), "")

@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from stereo_uq.evaluation.metrics import metrics_where_defined
+from stereo_uq.geometry.estimand import kept_probability
 from stereo_uq.geometry.noise import GAUSSIAN, NoiseModel
 from stereo_uq.groundtruth import montecarlo as mc
 from stereo_uq.groundtruth import variance_reduction as vr
@@ -25,8 +26,9 @@ from stereo_uq.pipeline.metrics_stage import scene_metrics
 from stereo_uq.pipeline.plan import effective_estimator
 from stereo_uq.pipeline.scenes import rig_groups, scene_inputs
 from stereo_uq.propagation.calibrated import calibrated
-from stereo_uq.propagation.methods import METHODS, method_call, propagate_points
-from stereo_uq.propagation.propagators import unscented
+from stereo_uq.propagation.methods import method_call, propagate_points
+from stereo_uq.propagation.propagators import second_order, unscented
+from stereo_uq.propagation.registry import METHODS
 
 __all__ = [
     "mc_shard", "mc_merge", "propagate_scene", "scene_metrics", "ut_parameter_study", "runtime_benchmark",
@@ -45,9 +47,6 @@ def shard_table(estimator: str) -> str:
 
 def _taylor_inputs(scene: pd.DataFrame, d_min_px: float):
     """Per point of a rectified scene: ``E[q~]``, ``E[q~ q~^T]``, the centre ``f(mu)`` and ``P(d > d_min)``."""
-    from stereo_uq.geometry.estimand import kept_probability
-    from stereo_uq.propagation.propagators import second_order
-
     pids, mu, cov = scene_inputs(scene)
     N = len(scene)
     eq, eqq, c, p = np.empty((N, 3)), np.empty((N, 3, 3)), np.empty((N, 3)), np.empty(N)

@@ -31,7 +31,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from stereo_uq.geometry.estimand import check_d_min
+from stereo_uq.geometry.estimand import check_d_min, to_inverse_depth
 from stereo_uq.geometry.models import Model, numerical_hessian
 from stereo_uq.geometry.rectified import RectifiedStereo
 
@@ -236,8 +236,6 @@ def with_calibration(model: Model, sigmas) -> Model:
         return perturbed_jacobian(rig, xa[..., :4], _theta_of(active, xa))[..., cols]
 
     def inv(xa):
-        from stereo_uq.geometry.estimand import to_inverse_depth
-
         return to_inverse_depth(tri(xa))
 
     inv_jac = lambda xa: _inverse_depth_jacobian(tri(xa)) @ jac(xa)  # noqa: E731

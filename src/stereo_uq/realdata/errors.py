@@ -22,6 +22,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from stereo_uq.evaluation.diagnostics import sample_diagnostics
+from stereo_uq.geometry.noise import pixel_covariance
+from stereo_uq.groundtruth.blocks import iter_blocks
+from stereo_uq.propagation.propagators import linearised, unscented
+
 __all__ = ["error_statistics", "robust_sigma", "locking_amplitude", "locking_fit", "near_occlusion",
            "depth_interval_coverage",
            "calibrated_sigma_d", "REAL_METHODS", "sigma_px_of"]
@@ -111,11 +116,6 @@ def depth_interval_coverage(x_px, y_px, d_measured_px, z_true_m, rig, doffs_px: 
     ``sigma_d_px``: scalar or ``(M,)``. Returns ``(M,)`` bool (False where the method is undefined).
     """
     from scipy import stats
-
-    from stereo_uq.evaluation.diagnostics import sample_diagnostics
-    from stereo_uq.geometry.noise import pixel_covariance
-    from stereo_uq.groundtruth.blocks import iter_blocks
-    from stereo_uq.propagation.propagators import linearised, unscented
 
     x, y = np.asarray(x_px, dtype=float), np.asarray(y_px, dtype=float)
     d, z_true = np.asarray(d_measured_px, dtype=float), np.asarray(z_true_m, dtype=float)

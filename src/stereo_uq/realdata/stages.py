@@ -20,7 +20,10 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from stereo_uq.evaluation.diagnostics import coverage_se
+from stereo_uq.geometry.noise import pixel_covariance
 from stereo_uq.geometry.rectified import RectifiedStereo
+from stereo_uq.groundtruth.blocks import iter_blocks
 from stereo_uq.groundtruth.seeding import scenario_seed
 from stereo_uq.realdata.datasets import StereoPair, downscale
 from stereo_uq.realdata.errors import (
@@ -103,9 +106,6 @@ def noise_table(matches: pd.DataFrame) -> pd.DataFrame:
 def _synthetic_disparity(a: pd.DataFrame, pair: StereoPair, sigma_d: float, seed) -> np.ndarray:
     """True disparity plus Gaussian pixel noise of ``sigma_d / sqrt(2)`` per coordinate (block loop, one
     sample per match)."""
-    from stereo_uq.geometry.noise import pixel_covariance
-    from stereo_uq.groundtruth.blocks import iter_blocks
-
     x, y, d = a["x_px"].to_numpy(), a["y_px"].to_numpy(), a["d_true_px"].to_numpy()
     pixels = np.column_stack([x, y, x - d, y])
     plan = iter_blocks(pixels, pixel_covariance(np.full(len(a), sigma_px_of(sigma_d))), 2, seed, 2)
@@ -116,8 +116,6 @@ def coverage_table(matches: pd.DataFrame, pair: StereoPair, seed: int, level: fl
                    methods=REAL_METHODS, mc_samples: int = 4096, ut: dict | None = None) -> pd.DataFrame:
     """Table ``realdata_coverage``: per scale, sigma choice (:data:`SIGMA_CHOICES`) and method, the fraction
     of accepted matches whose ``level`` depth interval holds the true depth, with its binomial s.e."""
-    from stereo_uq.evaluation.diagnostics import coverage_se
-
     rows = []
     for s, a in matches[matches["accepted"]].groupby("scale", sort=True):
         p = downscale(pair, int(s))

@@ -16,6 +16,7 @@ import pandas as pd
 from stereo_uq.propagation.registry import REGISTRY, SIGMA_POINT_METHODS
 from stereo_uq.evaluation.thresholds import CROSSED, WHOLE_RANGE
 from stereo_uq.report.numfmt import latex_escape, number, value_se
+from stereo_uq.report.labels import METHOD_LABELS
 
 __all__ = ["key_numbers", "results_fragment", "rst_to_text", "render_caption", "rst_to_latex", "standalone_document",
            "check_latex_log", "METHOD_MACRO"]
@@ -167,8 +168,6 @@ def results_fragment(macros: dict, figures: list[tuple[str, str]], tables: list[
 def rule_sentence(thresholds: pd.DataFrame, methods_order=None) -> str:
     """The chapter's verdict as a rule (LaTeX): ``Z <= f b / (k sigma_d)`` with the ``k`` of each method
     (the ``verdict`` rows of :func:`stereo_uq.trust.curves.lookup_thresholds`)."""
-    from stereo_uq.report.labels import METHOD_LABELS
-
     v = thresholds[thresholds["criterion"] == "verdict"].set_index("method")
     parts, whole = [], []
     for m in methods_order or list(v.index):

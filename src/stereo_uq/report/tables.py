@@ -19,6 +19,8 @@ from stereo_uq.evaluation.thresholds import CROSSED, CROSSED_UNDEFINED, NOWHERE,
 from stereo_uq.pipeline.store import atomic_path, config_hash
 from stereo_uq.report.labels import METHOD_LABELS, METHOD_SHORT, method_label
 from stereo_uq.report.numfmt import interval, latex_escape, number, value_se
+import os
+import platform
 
 __all__ = ["accuracy_summary", "runtime_table", "write_table_files", "render_table", "Column",
            "DEPTH_BANDS", "machine_description", "mc_benchmark_rows", "setup_view", "accuracy_view", "regime_view",
@@ -27,9 +29,6 @@ __all__ = ["accuracy_summary", "runtime_table", "write_table_files", "render_tab
 
 def machine_description() -> str:
     """CPU model, core count and Python version of this machine."""
-    import os
-    import platform
-
     cpu = platform.processor() or platform.machine()
     try:
         with open("/proc/cpuinfo") as fh:

@@ -24,6 +24,7 @@ import pandas as pd
 from stereo_uq.evaluation.thresholds import (
     CRITERIA,
     CROSSED,
+    CURVE_LEVELS,
     DEFAULT_LIMITS,
     ENSEMBLE_CRITERIA,
     NOWHERE,
@@ -31,6 +32,9 @@ from stereo_uq.evaluation.thresholds import (
     trust_thresholds,
 )
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, check_d_min, sigma_disparity_px
+from stereo_uq.propagation.calibrated import CalibrationSigmas
+from stereo_uq.propagation.registry import METHODS
+from stereo_uq.trust.curves import corr_u_range, lookup_thresholds, shipped_curves
 from stereo_uq.trust.sweeps import SWEEP_BLOCK as _BLOCK
 from stereo_uq.trust.sweeps import SWEEP_GROUPS as _GROUPS
 from stereo_uq.trust.sweeps import sweep
@@ -67,8 +71,6 @@ def _check(row: pd.Series, limits: dict, binding: str | None, status: str,
 def _checked_inputs(focal_px, baseline_m, sigma_px, corr_u, methods, d_min_px) -> tuple[list, float]:
     """The rig, noise, methods and estimand of a question, checked with errors naming the flags;
     ``(methods, d_min_px)``."""
-    from stereo_uq.pipeline.stages import METHODS
-
     for flag, v in (("--focal-px", focal_px), ("--baseline-m", baseline_m), ("--sigma-px", sigma_px)):
         if not (np.isfinite(v) and v > 0):
             raise ValueError(f"{flag} must be a finite number > 0, got {v!r}")
@@ -84,10 +86,6 @@ def _checked_inputs(focal_px, baseline_m, sigma_px, corr_u, methods, d_min_px) -
 def lookup_applies(corr_u: float, level: float, d_min_px: float, sigma_d: float, calibration=None,
                    noise_model: str = "gaussian") -> str:
     """Why the shipped curves cannot answer (an empty string where they can)."""
-    from stereo_uq.evaluation.thresholds import CURVE_LEVELS
-    from stereo_uq.propagation.calibrated import CalibrationSigmas
-    from stereo_uq.trust.curves import corr_u_range, shipped_curves
-
     cal = CalibrationSigmas.from_mapping(calibration)
     if cal.any:
         return f"calibration uncertainty ({cal.describe()}): the curves are for pixel noise alone"
@@ -112,8 +110,6 @@ def looked_up(focal_px: float, baseline_m: float, sigma_px: float, methods, cove
     ``(verdict, thresholds, provenance)``; the ``check_*`` columns are empty (``advise --verify`` fills them).
     ``corr_u`` is interpolated between the tabulated correlations; ``noise_model`` is a
     :attr:`stereo_uq.geometry.noise.NoiseModel.key` of the table (``sigma_px`` is then the model's scale)."""
-    from stereo_uq.trust.curves import lookup_thresholds, shipped_curves
-
     curves, prov = shipped_curves()
     thr = lookup_thresholds(curves[curves["method"].isin(methods)], coverage_min, hellinger_max, level, corr_u,
                             noise_model)
@@ -161,8 +157,6 @@ def advise(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float = 
     if samples < _GROUPS * _BLOCK:
         raise ValueError(f"--samples must be at least {_GROUPS * _BLOCK} ({_GROUPS} jackknife groups of {_BLOCK}), "
                          f"got {samples}")
-    from stereo_uq.propagation.calibrated import CalibrationSigmas
-
     cal = CalibrationSigmas.from_mapping(calibration)
     limits = {"coverage": coverage_min, "hellinger": hellinger_max, "kl": kl_max}
     criteria = ENSEMBLE_CRITERIA if cal.any else tuple(CRITERIA)

@@ -6,10 +6,18 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from stereo_uq.evaluation.thresholds import CURVE_LEVELS, TRUST_CRITERIA, level_column
-from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX
-from stereo_uq.propagation.methods import METHODS
+from stereo_uq.evaluation.diagnostics import coverage_se, sample_diagnostics
+from stereo_uq.evaluation.thresholds import CROSSED, CURVE_LEVELS, TRUST_CRITERIA, level_column
+from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, sigma_disparity_px
+from stereo_uq.geometry.noise import GAUSSIAN, pixel_covariance
+from stereo_uq.groundtruth import blocks
+from stereo_uq.groundtruth.seeding import scenario_seed
+from stereo_uq.pipeline.metrics_stage import Gaussians
+from stereo_uq.pipeline.scenes import rig_groups
+from stereo_uq.propagation.methods import method_call, propagate_points
+from stereo_uq.propagation.registry import METHODS
 from stereo_uq.trust.curves import CURVE_RIG, curves_at, lookup_thresholds
+from stereo_uq.trust.sweeps import sweep_scene
 
 __all__ = ["measure_curves", "threshold_shifts", "invariance_table", "INVARIANCE_LIMITS"]
 
@@ -26,16 +34,6 @@ def measure_curves(ratios, samples: int, seed: int, methods=None, levels=CURVE_L
     :class:`stereo_uq.geometry.noise.NoiseModel` (default Gaussian; ``sigma_px`` is its scale, ``d / sigma_d`` the
     scale's, and the propagators get its covariance); ``stream``: the name the samples' seed is drawn
     from (:func:`stereo_uq.groundtruth.seeding.scenario_seed`)."""
-    from stereo_uq.evaluation.diagnostics import coverage_se, sample_diagnostics
-    from stereo_uq.geometry.estimand import sigma_disparity_px
-    from stereo_uq.geometry.noise import GAUSSIAN, pixel_covariance
-    from stereo_uq.groundtruth import blocks
-    from stereo_uq.groundtruth.seeding import scenario_seed
-    from stereo_uq.pipeline.metrics_stage import Gaussians
-    from stereo_uq.pipeline.scenes import rig_groups
-    from stereo_uq.propagation.methods import method_call, propagate_points
-    from stereo_uq.trust.sweeps import sweep_scene
-
     methods = list(methods or METHODS)
     noise = GAUSSIAN if noise is None else noise
     if not noise.elliptical:
@@ -93,8 +91,6 @@ def threshold_shifts(base: pd.DataFrame, other: pd.DataFrame, quantity: str, val
     rows of table ``regime_invariance`` (``shift_rel = k / k_base - 1``; ``interval_rel``: half the combined
     width of the two thresholds' intervals over ``k_base``, what Monte Carlo noise alone moves them by).
     A threshold that is not crossed in both (trusted over the whole range, or nowhere) has NaN shifts."""
-    from stereo_uq.evaluation.thresholds import CROSSED
-
     def one_set(curves):
         keys = curves[["noise_model", "corr_u"]].drop_duplicates()
         if len(keys) != 1:

@@ -59,6 +59,7 @@ import numpy as np
 import pandas as pd
 
 from stereo_uq.evaluation.thresholds import TRUST_CRITERIA, level_column, trust_thresholds
+from stereo_uq.pipeline import store as io
 
 __all__ = ["shipped_curves", "lookup_thresholds", "SHIPPED", "curve_rig", "curves_at", "corr_u_range"]
 
@@ -82,8 +83,6 @@ def shipped_curves() -> tuple[pd.DataFrame, dict]:
 
 @functools.lru_cache(maxsize=1)
 def _read_shipped():
-    from stereo_uq.pipeline import store as io
-
     return io.read_table(SHIPPED, "regime_curves")
 
 

@@ -15,7 +15,8 @@ from stereo_uq.evaluation.thresholds import regime_table
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, check_d_min, depth_at_ratio, sigma_disparity_px
 from stereo_uq.groundtruth.settings import MonteCarloSettings
 from stereo_uq.pipeline.scenes import build_scene
-from stereo_uq.pipeline.stages import METHODS, mc_merge, mc_shard, propagate_scene, scene_metrics
+from stereo_uq.pipeline.stages import mc_merge, mc_shard, propagate_scene, scene_metrics
+from stereo_uq.propagation.registry import METHODS
 
 __all__ = ["sweep", "sweep_scene", "estimand_sensitivity", "SWEEP_BLOCK", "SWEEP_GROUPS"]
 
