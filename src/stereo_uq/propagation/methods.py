@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from stereo_uq.propagation.propagators import PROPAGATORS, linearised
+from stereo_uq.propagation.propagators import PROPAGATORS, UndefinedAtPoints, linearised
 from stereo_uq.propagation.registry import METHODS, REGISTRY
 
 __all__ = ["METHODS", "method_call", "propagate_points"]
@@ -59,24 +59,19 @@ def propagate_points(fn, func, mu, cov, kw, pids, label: str, repeats: int = 3, 
     failure = np.full(N, "", dtype=object)
     shared = np.ndim(cov) == 2  # one (n, n) covariance for every point
     call = lambda r: fn(func, mu if r is None else mu[r], cov if shared or r is None else cov[r], **kw)  # noqa: E731
-    ok = np.arange(N)
+    ok, first, rest = np.arange(N), None, None
     try:
         first = call(None)  # every point, without copying the inputs
-    except ValueError:
-        first = None
-        for r in range(N):
-            try:
-                call(np.array([r]))
-            except ValueError as exc:
-                failure[r] = str(exc).replace("point(s) [0]", f"point {int(pids[r])}")
-                if warn:
-                    log.warning("%s undefined at point %d: %s", label, pids[r], failure[r])
-        ok = np.flatnonzero(failure == "")
+    except ValueError as exc:
+        ok, rest = _isolate_undefined(call, exc, N, pids, failure)
+        if warn:
+            for r in np.flatnonzero(failure != ""):
+                log.warning("%s undefined at point %d: %s", label, pids[r], failure[r])
     secs = np.full(N, np.nan)
     mean_y, cov_y = np.full((N, 3), np.nan), np.full((N, 3, 3), np.nan)
     if ok.size:
         every = first is not None
-        m, C = first if every else call(ok)
+        m, C = first if every else rest
         best = np.inf
         for _ in range(repeats):
             t0 = time.perf_counter()
@@ -90,3 +85,45 @@ def propagate_points(fn, func, mu, cov, kw, pids, label: str, repeats: int = 3, 
             mean_y[ok], cov_y[ok] = m, C
         secs[ok] = best / ok.size if repeats else np.nan
     return mean_y, cov_y, secs, failure
+
+
+def _isolate_undefined(call, exc: ValueError, N: int, pids, failure) -> tuple[np.ndarray, tuple | None]:
+    """The rows where ``call`` is defined and its result on them, by vectorised calls: the points an
+    :class:`~stereo_uq.propagation.propagators.UndefinedAtPoints` names are dropped at once (each with the
+    message a call on it alone would give, in ``failure``), another ``ValueError`` is bisected."""
+    rows = np.arange(N)
+    while True:
+        if isinstance(exc, UndefinedAtPoints):
+            for k, i in enumerate(exc.points.tolist()):
+                failure[rows[i]] = exc.message_at(k, f"point {int(pids[rows[i]])}")
+            keep = np.ones(rows.size, bool)
+            keep[exc.points] = False
+        else:
+            good, bad = _bisect(call, rows)
+            for r, e in bad:
+                failure[r] = str(e).replace("point(s) [0]", f"point {int(pids[r])}")
+            keep = np.isin(rows, good)
+        if keep.all():  # nothing isolated: the error is not about single points
+            raise exc
+        rows = rows[keep]
+        if not rows.size:
+            return rows, None
+        try:
+            return rows, call(rows)
+        except ValueError as e:
+            exc = e
+
+
+def _bisect(call, rows: np.ndarray):
+    """``(rows where call succeeds on halves, [(row, error)] of the single rows where it fails)``."""
+    try:
+        call(rows)
+        return rows, []
+    except ValueError as exc:
+        if rows.size == 1:
+            return rows[:0], [(int(rows[0]), exc)]
+        h = rows.size // 2
+        a, fa = _bisect(call, rows[:h])
+        b, fb = _bisect(call, rows[h:])
+        return np.concatenate([a, b]), fa + fb
+

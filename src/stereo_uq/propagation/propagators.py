@@ -36,17 +36,37 @@ __all__ = [
     "cubature",
     "gauss_hermite",
     "PROPAGATORS",
+    "UndefinedAtPoints",
 ]
 
 
+class UndefinedAtPoints(ValueError):
+    """A propagator is undefined at some points (its function is not finite there, or its moments overflow).
+
+    ``points`` holds every such point of the call (indices into its inputs), not only the ten the message
+    shows, so that a caller can drop them all and retry once (:func:`stereo_uq.propagation.methods.propagate_points`);
+    :meth:`message_at` is the message a call on that point alone would give, naming it as ``where``."""
+
+    def __init__(self, points, templates):
+        self.points = np.asarray(points, dtype=np.int64)
+        self.templates = list(templates)  # one per point: the message with ``{where}`` for the point
+        shown = {}
+        for i, t in zip(self.points.tolist(), self.templates):
+            shown.setdefault(t, []).append(i)
+        super().__init__("; ".join(t.format(where=f"point(s) {ix[:10]}{' ...' if len(ix) > 10 else ''}")
+                                   for t, ix in shown.items()))
+
+    def message_at(self, k: int, where: str) -> str:
+        """The message of the ``k``-th point of :attr:`points`, naming it ``where`` (e.g. ``"point 12"``)."""
+        return self.templates[k].format(where=where)
+
+
 def _refuse_non_finite(bad: np.ndarray, what: str, offset: int = 0) -> None:
-    """Raise ``ValueError`` naming the points (``offset`` + index) where ``bad`` is True."""
+    """Raise :class:`UndefinedAtPoints` naming the points (``offset`` + index) where ``bad`` is True."""
     if bad.any():
         idx = offset + np.flatnonzero(bad)
-        raise ValueError(
-            f"func is not finite at the {what} of point(s) {idx[:10].tolist()}"
-            f"{' ...' if idx.size > 10 else ''} (for stereo: disparity <= 0 there)"
-        )
+        template = f"func is not finite at the {what} of {{where}} (for stereo: disparity <= 0 there)"
+        raise UndefinedAtPoints(idx, [template] * idx.size)
 
 
 def _evaluate(func, points: np.ndarray, what: str, offset: int = 0) -> np.ndarray:
@@ -122,8 +142,15 @@ def _chunked(kernel, mu, S, *args):
     """Apply ``kernel(mu_chunk, S_chunk, offset, outputs, *args)`` to cache-sized chunks of points;
     returns ``(N, m)`` and ``(N, m, m)`` arrays (see :class:`_Outputs`)."""
     out = _Outputs(mu.shape[0])
+    undefined = []  # every chunk runs, so that one error names every undefined point of the call
     for i in range(0, max(mu.shape[0], 1), CHUNK):
-        kernel(mu[i:i + CHUNK], S[i:i + CHUNK], i, out, *args)
+        try:
+            kernel(mu[i:i + CHUNK], S[i:i + CHUNK], i, out, *args)
+        except UndefinedAtPoints as exc:
+            undefined.append(exc)
+    if undefined:
+        raise UndefinedAtPoints(np.concatenate([e.points for e in undefined]),
+                                [t for e in undefined for t in e.templates])
     return out.result()
 
 
@@ -310,12 +337,11 @@ def _unscented_kernel(mu, S, offset, out, func, c, w, wc0_extra, label, method):
 
 
 def _refuse_overflow(mean_cm, cov_cm, method, offset, cause):
-    """Raise ``ValueError`` naming the points whose coordinate-major moments are not finite."""
+    """Raise :class:`UndefinedAtPoints` naming the points whose coordinate-major moments are not finite."""
     bad = ~(np.isfinite(mean_cm).all(axis=0) & np.isfinite(cov_cm).all(axis=(0, 1)))
     if bad.any():
         idx = offset + np.flatnonzero(bad)
-        raise ValueError(f"the {method} moments are not finite ({cause}) at point(s) {idx[:10].tolist()}"
-                         f"{' ...' if idx.size > 10 else ''}")
+        raise UndefinedAtPoints(idx, [f"the {method} moments are not finite ({cause}) at {{where}}"] * idx.size)
 
 
 def cubature(func, mean, cov):
