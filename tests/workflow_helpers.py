@@ -1,5 +1,6 @@
 """Run the workflow in a temporary copy of the project through the snakemake CLI."""
 
+import os
 import shutil
 import subprocess
 import sys
@@ -23,8 +24,10 @@ def make_project(dest: Path) -> Path:
     return dest
 
 
-def snakemake(project: Path, *args, check=True, timeout=600):
-    proc = subprocess.run(SNAKEMAKE + list(args), cwd=project, capture_output=True, text=True, timeout=timeout)
+def snakemake(project: Path, *args, check=True, timeout=600, umask=0o022):
+    """Run snakemake in ``project`` under ``umask`` (the common 022 by default, whatever the caller's)."""
+    proc = subprocess.run(SNAKEMAKE + list(args), cwd=project, capture_output=True, text=True, timeout=timeout,
+                          preexec_fn=lambda: os.umask(umask))
     if check and proc.returncode != 0:
         raise AssertionError(f"snakemake {' '.join(args)} failed ({proc.returncode}):\n{proc.stdout[-4000:]}\n"
                              f"{proc.stderr[-6000:]}")

@@ -1,5 +1,6 @@
 """End-to-end tests: the workflow on the CI config, run by snakemake itself in temporary copies."""
 
+import os
 import re
 
 import numpy as np
@@ -71,6 +72,28 @@ def test_outputs_are_sane(ci_run):
     meta = __import__("pyarrow.parquet", fromlist=["x"]).read_schema(ci_run / "results/montecarlo/depth.parquet").metadata
     prov = __import__("json").loads(meta[b"stereo_uq.provenance"])
     assert prov["package_versions"]["numpy"] == np.__version__ and "params_hash" in prov
+
+
+def test_every_output_is_readable_by_group_and_others_under_umask_022(ci_run):
+    """The CI run ran under umask 022: every file it wrote under results/ and report/ (Parquet through the
+    atomic writes, figures, tables, the chapter and its PDF) is 0644, shareable without a chmod."""
+    files = [p for d in ("results", "report") for p in (ci_run / d).rglob("*") if p.is_file()]
+    assert len(files) > 100
+    modes = {str(p.relative_to(ci_run)): p.stat().st_mode & 0o777 for p in files}
+    assert {k: oct(v) for k, v in modes.items() if v != 0o644} == {}
+
+
+def test_an_atomic_write_takes_the_umask_mode(tmp_path):
+    from stereo_uq.pipeline.store import atomic_path, current_umask
+
+    old = os.umask(0o027)
+    try:
+        assert current_umask() == 0o027
+        with atomic_path(tmp_path / "x.txt") as tmp:
+            tmp.write_text("x")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "x.txt").stat().st_mode & 0o777 == 0o640
 
 
 def test_every_results_table_records_the_same_config_sha256_and_seed(ci_run):

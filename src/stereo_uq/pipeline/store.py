@@ -26,7 +26,7 @@ import pyarrow.parquet as pq
 from stereo_uq.pipeline.schemas import SCHEMA_VERSION, SCHEMAS
 
 __all__ = [
-    "CorruptTableError", "atomic_path", "write_table", "read_table", "config_hash", "config_sha256",
+    "CorruptTableError", "atomic_path", "current_umask", "write_table", "read_table", "config_hash", "config_sha256",
     "effective_config", "package_versions", "provenance", "load_tables",
 ]
 
@@ -39,7 +39,8 @@ def atomic_path(path: str | os.PathLike):
     """Context manager yielding a temporary path beside ``path``; renamed onto it on success.
 
     A writer killed midway leaves only a hidden ``.NAME.*.tmp`` file, never a partial
-    ``path``; such leftovers are removed by the next write of the same file.
+    ``path``; such leftovers are removed by the next write of the same file. The file gets the mode the
+    process's umask gives a new file (0644 under umask 022), not the temporary file's 0600.
     """
     dest = Path(path)
     dest.parent.mkdir(parents=True, exist_ok=True)
@@ -49,10 +50,25 @@ def atomic_path(path: str | os.PathLike):
     os.close(fd)
     try:
         yield Path(tmp)
+        os.chmod(tmp, 0o666 & ~current_umask())
         os.replace(tmp, dest)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def current_umask() -> int:
+    """The process's umask (Linux reads it without changing it; elsewhere it is set and restored)."""
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except OSError:
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 def package_versions() -> dict[str, str]:
