@@ -1,8 +1,8 @@
-"""Rule `propagate`: one propagator on every point of one scenario.
+"""Rule `propagate`: every enabled method on every point of one scenario, one file per method.
 
-Input: results/scenes/{scenario}.parquet (and the real matches for an empirical noise model). Output:
-results/propagated/{scenario}/{method}.parquet (table `propagated`: mean,
-covariance, seconds per point).
+Input: results/scenes/{scenario}.parquet (and the real matches for an empirical noise model). Outputs:
+results/propagated/{scenario}/{method}.parquet for each method (table `propagated`: mean, covariance,
+seconds per point).
 """
 
 from stereo_uq.core.joblog import setup_logging
@@ -13,8 +13,9 @@ from stereo_uq.pipeline.stages import propagate_scene
 from stereo_uq.propagation.calibrated import CalibrationSigmas
 
 
-def main(scene_path, out_path, method, method_params, noise=None, errors_path=None, log_path=None, run_config=None,
-         calibration=None):
+def main(scene_path, out_paths: dict, method_params: dict, noise=None, errors_path=None, log_path=None,
+         run_config=None, calibration=None):
+    """``out_paths``: method -> output file; ``method_params``: method -> its parameters."""
     log = setup_logging(log_path)
     scene, _ = io.read_table(scene_path, "scene")
     model = scene_noise(noise, errors_path, (noise or {}).get("empirical_scale", 1))
@@ -23,16 +24,19 @@ def main(scene_path, out_path, method, method_params, noise=None, errors_path=No
                  model.propagation_covariance(scene_inputs(scene)[2][:1])[1])
     cal = CalibrationSigmas.from_mapping(calibration)
     if cal.any:
-        log.info("calibration uncertainty (%s): %s on the augmented input, n = %d", cal.describe(), method,
+        log.info("calibration uncertainty (%s): every method on the augmented input, n = %d", cal.describe(),
                  4 + len(cal.active))
-    df = propagate_scene(scene, method, dict(method_params), noise=model, calibration=cal)
-    prov = io.provenance(run_config=run_config, params={"method": method, **method_params, "noise": model.describe(),
-                                                        "calibration": cal.as_dict()})
-    io.write_table(df, out_path, "propagated", prov)
-    log.info("%s on %d points: %.3g us per point", method, len(df), 1e6 * df["seconds_per_point"].mean())
+    for method, out_path in out_paths.items():
+        params = dict(method_params.get(method, {}))
+        df = propagate_scene(scene, method, params, noise=model, calibration=cal)
+        prov = io.provenance(run_config=run_config, params={"method": method, **params, "noise": model.describe(),
+                                                            "calibration": cal.as_dict()})
+        io.write_table(df, out_path, "propagated", prov)
+        log.info("%s on %d points: %.3g us per point", method, len(df), 1e6 * df["seconds_per_point"].mean())
 
 
 if "snakemake" in globals():
-    main(snakemake.input.scene, snakemake.output.propagated, snakemake.params.method, snakemake.params.method_params,
-         dict(snakemake.params.noise), snakemake.input.get("errors"), snakemake.log[0], run_config=snakemake.config,
+    main(snakemake.input.scene, {m: snakemake.output[m] for m in snakemake.output.keys()},
+         {k: dict(v) for k, v in snakemake.params.method_params.items()}, dict(snakemake.params.noise),
+         snakemake.input.get("errors"), snakemake.log[0], run_config=snakemake.config,
          calibration=dict(snakemake.params.calibration))

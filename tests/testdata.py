@@ -1,9 +1,12 @@
 """Shared test data: the KITTI rig and random points in front of it (imported by tests at any depth)."""
 
 import hashlib
+from pathlib import Path
 
 import numpy as np
 from threadpoolctl import threadpool_limits
+
+ROOT = Path(__file__).resolve().parents[1]
 
 KITTI = dict(focal_px=718.856, baseline_m=0.5372, cx=607.1928, cy=185.2157)
 

@@ -1,11 +1,12 @@
 """Regime-aware covariances for a user's own points: the chapter's verdict applied point by point.
 
 :func:`triangulate_with_uncertainty` triangulates matched pixels of a rectified rig and gives each point
-the Gaussian of the cheapest Cartesian propagator that the chapter's criteria (:mod:`stereo_uq.evaluation.thresholds`:
-coverage of the ellipsoid and the Hellinger distance to the exact distribution) trust at the point's
-``d / sigma_d``, in the order of :data:`COST_ORDER`. Where none is trusted the point is flagged
-(``trusted = False``) and still gets a covariance, from the Cartesian method trusted furthest; its
-inverse-depth Gaussian, exact for a rectified rig, is returned for every point and is the one to use there.
+the Gaussian of the cheapest Cartesian propagator that the chapter's criteria
+(:mod:`stereo_uq.evaluation.thresholds`: coverage of the ellipsoid and the Hellinger distance to the exact
+distribution) trust at the point's ``d / sigma_d``, in the order of :data:`COST_ORDER`. Where none is trusted
+the point is flagged (``trusted = False``) and still gets a covariance, from the Cartesian method trusted
+furthest; its inverse-depth Gaussian, exact for a rectified rig under Gaussian pixel noise, is returned for
+every point and is the one to use there.
 
 The thresholds come from a regime table, either the pipeline's own ``results/regime/thresholds.parquet``
 (``thresholds=PATH`` or a DataFrame), or, by default, from the curves shipped with the library
@@ -57,7 +58,7 @@ class TriangulationResult:
       propagator is not the triangulated point: the UT's and second order's include the depth bias);
     - ``trusted`` (N,): whether the chapter's criteria trust that method at the point's ``d_over_sigma_d``;
     - ``inverse_depth_mean`` (N, 3), ``inverse_depth_cov`` (N, 3, 3): the Gaussian of ``(X/Z, Y/Z, 1/Z)``,
-      exact for a rectified rig, for every point;
+      exact for a rectified rig under Gaussian pixel noise, for every point;
     - ``valid`` (N,): False where the pixels are not finite or the disparity is <= 0 (``method`` says
       which; every other field is NaN there).
 

@@ -120,9 +120,6 @@ def test_a_noise_model_of_the_table_is_looked_up(capsys):
                  "student_t", "--dof", "3", "--methods", "linearised"]) == 0
     out = capsys.readouterr().out
     assert "Student-t, 3 dof of scale 0.5 px" in out and "looked up in the curves" in out
-    assert main(["advise", "--focal-px", "718.9", "--baseline-m", "0.54", "--sigma-px", "0.5", "--noise-model",
-                 "student_t", "--dof", "7"]) == 2
-    assert "noise model student_t:dof=7: the curves hold" in capsys.readouterr().err
 
 
 def test_any_tabulated_coverage_level_is_looked_up(capsys):
@@ -130,3 +127,78 @@ def test_any_tabulated_coverage_level_is_looked_up(capsys):
                  "0.68", "--coverage-min", "0.6", "--methods", "linearised"]) == 0
     out = capsys.readouterr().out
     assert "68 % ellipsoid" in out and "looked up in the curves" in out
+
+
+@pytest.mark.parametrize("model", ["student_t", "contaminated"])
+def test_heavy_tailed_noise_calls_nothing_exact_and_says_what_to_do(capsys, model):
+    """Issue 28, item 2: under heavy-tailed noise no Gaussian is exact, the inverse-depth one included."""
+    assert main(["advise", "--focal-px", "1400", "--baseline-m", "0.3", "--sigma-px", "0.5", "--noise-model",
+                 model]) == 0
+    out = capsys.readouterr().out
+    assert "exact for a rectified rig" not in out and "no Gaussian is exact" in out
+    assert "screen" in out and "inflate sigma" in out
+    assert max(len(line) for line in out.splitlines()) < 100
+    assert main(["advise", "--focal-px", "1400", "--baseline-m", "0.3", "--sigma-px", "0.5"]) == 0
+    assert "exact for a rectified rig under" in capsys.readouterr().out  # Gaussian noise: it is exact
+
+
+def test_sigma_px_is_the_scale_and_the_dof_default_is_one(capsys):
+    """Issue 28, item 3: one meaning of sigma_px (the model's scale) and one default dof everywhere."""
+    import yaml
+
+    from stereo_uq.cli.main import build_parser
+    from stereo_uq.geometry.noise import NoiseModel
+    from testdata import ROOT
+
+    schema = yaml.safe_load((ROOT / "workflow" / "schemas" / "config.schema.yaml").read_text())
+    noise = schema["properties"]["noise"]["properties"]
+    assert noise["sigma_px"]["description"].startswith("Scale")
+    args = build_parser().parse_args(["advise", "--focal-px", "1", "--baseline-m", "1", "--sigma-px", "1"])
+    assert noise["dof"]["default"] == NoiseModel().dof == args.dof == 3.0
+    helps = {a.dest: a.help for a in build_parser()._subparsers._group_actions[0].choices["advise"]._actions}
+    assert "scale" in helps["sigma_px"] and "standard deviation" in helps["sigma_px"]
+    # a Gaussian sigma measured from the matches is not a heavy-tailed model's scale: refused with the reason
+    assert main(["advise", "--focal-px", "1400", "--baseline-m", "0.3", "--sigma-from", "skimage_motorcycle",
+                 "--noise-model", "contaminated"]) == 2
+    assert "--sigma-from measures a Gaussian sigma" in capsys.readouterr().err
+
+
+def test_a_dof_outside_the_table_takes_a_sweep_under_that_model(capsys):
+    """Issue 28, item 3: --dof 5 falls back to a quick sweep of Student-t noise, saying so."""
+    assert main(["advise", "--focal-px", "1400", "--baseline-m", "0.3", "--sigma-px", "0.5", "--noise-model",
+                 "student_t", "--dof", "5", "--methods", "linearised", "--samples", "131072"]) == 0
+    out = capsys.readouterr().out
+    assert "outside the shipped curves (noise model student_t:dof=5" in out and "Student-t, 5 dof" in out
+    assert "linearised" in out
+
+
+def _row(coverage, coverage_se, hellinger, hellinger_se):
+    import pandas as pd
+
+    return pd.Series({"coverage": coverage, "coverage_se": coverage_se, "hellinger_exact": hellinger,
+                      "hellinger_exact_se": hellinger_se, "kl_mc_method_nats": 0.0, "kl_mc_method_nats_se": 0.0,
+                      "method_valid": True})
+
+
+def test_verify_compares_like_with_like():
+    """Issue 28, item 4: trusted nowhere, the check agrees when the binding criterion fails (whatever the
+    other one shows); an exact tie (no Monte Carlo error) agrees; a binding criterion that passes disagrees."""
+    from stereo_uq.evaluation.thresholds import CROSSED, NOWHERE
+    from stereo_uq.trust.advice import _check
+
+    limits = {"coverage": 0.9, "hellinger": 0.005, "kl": 0.05}
+    ok, note = _check(_row(0.95, 0.0005, 0.0209, 0.0015), limits, "hellinger", NOWHERE)
+    assert ok and "coverage 0.95 within its limit 0.9" in note and "(not binding)" in note
+    ok, note = _check(_row(0.95, 0.0005, 0.004, 0.0001), limits, "hellinger", NOWHERE)
+    assert not ok and "passes its limit" in note
+    tie = 0.1 * 0.05  # a closed-form value equal to the limit up to rounding
+    assert _check(_row(0.95, 0.0005, tie, 0.0), limits, "hellinger", CROSSED)[0]
+    assert not _check(_row(0.95, 0.0005, 0.006, 0.0), limits, "hellinger", CROSSED)[0]
+
+
+def test_an_unreachable_coverage_limit_is_refused(capsys):
+    assert main(["advise", "--focal-px", "1400", "--baseline-m", "0.3", "--sigma-px", "0.5", "--coverage-level",
+                 "0.7"]) == 2
+    assert "--coverage-min 0.9 exceeds --coverage-level 0.7" in capsys.readouterr().err
+    assert main(["advise", "--focal-px", "1400", "--baseline-m", "0.3", "--sigma-px", "0.5", "--coverage-level",
+                 "0.68", "--coverage-min", "0.6"]) == 0

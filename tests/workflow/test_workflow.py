@@ -201,7 +201,7 @@ def test_ci_dag_contains_only_ci_scenarios(tmp_path):
     n_scen = len(cfg["scenarios"])
     assert int(counts["montecarlo_shard"]) == n_scen * cfg["montecarlo"]["shards"]
     assert int(counts["scenes"]) == n_scen
-    assert int(counts["propagate"]) == n_scen * len(cfg["methods"]["enabled"])
+    assert int(counts["propagate"]) == n_scen  # one job per scenario writes every method's file
 
 
 @pytest.mark.parametrize("edit,needle", [

@@ -14,7 +14,7 @@ definitions:
       depth_m: {type: number, exclusiveMinimum: 0, description: "True depth Z of the point, metres."}
       lateral_m: {type: number, description: "True lateral position X of the point (right positive), metres."}
       height_m: {type: number, description: "True vertical position Y of the point (down positive), metres."}
-      sigma_px: {type: number, exclusiveMinimum: 0, description: "Pixel noise standard deviation, pixels."}
+      sigma_px: {type: number, exclusiveMinimum: 0, description: "Pixel noise scale, pixels (as noise.sigma_px)."}
       corr_u: {type: number, exclusiveMinimum: -1, exclusiveMaximum: 1, description: "Noise correlation of uL with uR."}
       corr_v: {type: number, exclusiveMinimum: -1, exclusiveMaximum: 1, description: "Noise correlation of vL with vR."}
       baseline_m: {type: number, exclusiveMinimum: 0, description: "Stereo baseline, metres."}
@@ -66,11 +66,11 @@ properties:
     default: {}
     description: Pixel measurement noise (ASSUMPTION - isotropic Gaussian, sub-pixel matcher).
     properties:
-      sigma_px: {type: number, exclusiveMinimum: 0, default: 0.5, description: "Standard deviation on each of uL, vL, uR, vR, pixels."}
+      sigma_px: {type: number, exclusiveMinimum: 0, default: 0.5, description: "Scale of the pixel noise on each of uL, vL, uR, vR, pixels: the standard deviation of the gaussian model; student_t's standard deviation is sqrt(dof / (dof - 2)) times it, contaminated's sqrt(1 - outlier_fraction + outlier_fraction outlier_scale^2) times it."}
       corr_u: {type: number, exclusiveMinimum: -1, exclusiveMaximum: 1, default: 0.0, description: "Correlation of uL and uR noise."}
       corr_v: {type: number, exclusiveMinimum: -1, exclusiveMaximum: 1, default: 0.0, description: "Correlation of vL and vR noise."}
       model: {enum: [gaussian, student_t, contaminated, empirical], default: gaussian, description: "Distribution of the pixel noise the Monte Carlo draws (sigma_px is its scale): gaussian (the chapter's), student_t (multivariate t, dof), contaminated (a Gaussian with an outlier component, outlier_fraction and outlier_scale) or empirical (disparity errors resampled from the real-data matches at realdata scale empirical_scale). Scenarios may set their own (scenarios.NAME.noise_model). The propagators get the model's covariance where it exists, its scale otherwise."}
-      dof: {type: number, exclusiveMinimum: 0, maximum: 1000, default: 4.0, description: "Degrees of freedom of the student_t model (no covariance at or below 2)."}
+      dof: {type: number, exclusiveMinimum: 0, maximum: 1000, default: 3.0, description: "Degrees of freedom of the student_t model (no covariance at or below 2)."}
       outlier_fraction: {type: number, minimum: 0, exclusiveMaximum: 1, default: 0.1, description: "Probability of the outlier component of the contaminated model."}
       outlier_scale: {type: number, minimum: 1, maximum: 1000, default: 10.0, description: "Standard deviation of the outlier component over sigma_px (contaminated model)."}
       empirical_scale: {type: integer, minimum: 1, default: 1, description: "The realdata scale whose measured disparity errors the empirical model resamples (one of realdata.scales)."}
@@ -135,7 +135,7 @@ properties:
         minItems: 1
         uniqueItems: true
         default: [linearised, unscented, inverse_depth]
-        description: "Which propagators run; inverse_depth is linearised propagation into (X/Z, Y/Z, 1/Z), exact for a rectified rig."
+        description: "Which propagators run; inverse_depth is linearised propagation into (X/Z, Y/Z, 1/Z), exact for a rectified rig under Gaussian pixel noise."
       unscented:
         type: object
         additionalProperties: false

@@ -58,7 +58,8 @@ CRITERIA_HELP = (
     "samples and (2) the Hellinger distance between the exact distribution of the triangulated point and the "
     "method's Gaussian is at most --hellinger-max. Both exist at every depth. KL(MC || method) on the declared "
     "estimand (the point conditioned on disparity d > --d-min-px, the matcher's valid range) is reported, not used "
-    "for the verdict. inverse_depth is linearised propagation into (X/Z, Y/Z, 1/Z), exact for a rectified rig."
+    "for the verdict. inverse_depth is linearised propagation into (X/Z, Y/Z, 1/Z), exact for a rectified rig under "
+    "Gaussian pixel noise."
 )
 
 
@@ -91,14 +92,18 @@ def add_parser(sub) -> None:
                    help="the camera pair of a KITTI file (default 0 1; 2 3 for the colour pair)")
     a.add_argument("--focal-px", type=float, default=None, help="focal length, pixels")
     a.add_argument("--baseline-m", type=float, default=None, help="baseline, metres")
-    a.add_argument("--sigma-px", type=float, default=None, help="pixel noise standard deviation, pixels")
+    a.add_argument("--sigma-px", type=float, default=None,
+                   help="pixel noise scale, pixels: the standard deviation of Gaussian noise; for student_t the "
+                        "standard deviation is sqrt(dof / (dof - 2)) times it, for contaminated "
+                        "sqrt(1 - f + f k^2) times it (f --outlier-fraction, k --outlier-scale)")
     a.add_argument("--sigma-from", metavar="SOURCE", default=None,
                    help="take --sigma-px from a measurement of a matcher's noise (python -m stereo_uq noise): the "
                         "pipeline's results/realdata/matches.parquet, a Middlebury folder or skimage_motorcycle")
     a.add_argument("--corr-u", type=float, default=0.0, help="correlation of uL and uR noise (default 0)")
     a.add_argument("--noise-model", choices=["gaussian", "student_t", "contaminated"], default="gaussian",
                    help="pixel noise distribution, --sigma-px its scale (default gaussian); the shipped curves hold "
-                        "Student-t with 3 dof and a 10 %% contamination by outliers x10; --verify is for Gaussian noise")
+                        "Student-t with 3 dof and a 10 %% contamination by outliers x10; other parameters take a "
+                        "quick Monte Carlo sweep under that model")
     a.add_argument("--dof", type=float, default=3.0, help="degrees of freedom of student_t (default %(default)s)")
     a.add_argument("--outlier-fraction", type=float, default=0.1,
                    help="outlier probability of contaminated (default %(default)s)")
@@ -141,21 +146,24 @@ def _rig_and_sigma(args) -> None:
     if (args.sigma_px is None) == (args.sigma_from is None):
         raise ValueError("give either --sigma-px or --sigma-from SOURCE")
     if args.sigma_from is not None:
+        if args.noise_model != "gaussian":
+            raise ValueError(f"--sigma-from measures a Gaussian sigma, not the scale of --noise-model "
+                             f"{args.noise_model} (whose tails are its own parameters): give --sigma-px, the model's "
+                             "scale, with its parameters, or drop --noise-model")
         args.sigma_px, what = noisecli.sigma_from(args.sigma_from)
         print(f"sigma_px = {args.sigma_px:.3f} px, {what}", flush=True)
 
 
-def _answer(args, cal) -> pd.DataFrame:
+def _answer(args, cal, noise) -> pd.DataFrame:
     """The verdict table: looked up in the shipped curves, or from a quick sweep (``--verify``, or where the
     curves do not apply)."""
     methods, d_min = _checked_inputs(args.focal_px, args.baseline_m, args.sigma_px, args.corr_u, args.methods,
                                      args.d_min_px)
-    noise = _noise_of(args)
     why = lookup_applies(args.corr_u, args.coverage_level, d_min, sigma_disparity_px(args.sigma_px, args.corr_u),
                          cal, noise.key)
-    if not noise.is_gaussian and (why or args.verify):
-        raise ValueError(f"--noise-model {args.noise_model}: " + (why or "--verify runs Gaussian noise only") +
-                         "; the Monte Carlo check of advise draws Gaussian noise")
+    if not noise.is_gaussian and cal.any:
+        raise ValueError(f"--noise-model {args.noise_model} with calibration sigmas: calibration uncertainty is drawn "
+                         "with Gaussian pixel noise only")
     if not noise.is_gaussian:
         print(f"pixel noise: {noise.describe()} of scale {args.sigma_px:g} px (d/sigma_d by the scale)", flush=True)
     if args.verify or why:
@@ -163,7 +171,7 @@ def _answer(args, cal) -> pd.DataFrame:
             print(f"outside the shipped curves ({why}): a quick Monte Carlo sweep on this rig instead", flush=True)
         df, _ = advise(args.focal_px, args.baseline_m, args.sigma_px, args.corr_u, methods, args.samples,
                        args.coverage_min, args.hellinger_max, args.kl_max, level=args.coverage_level, d_min_px=d_min,
-                       calibration=cal)
+                       calibration=cal, noise=noise)
         return df
     return looked_up(args.focal_px, args.baseline_m, args.sigma_px, methods, args.coverage_min, args.hellinger_max,
                      args.coverage_level, args.corr_u, noise.key)[0]
@@ -177,12 +185,13 @@ def run(args) -> int:
     try:
         _rig_and_sigma(args)
         cal = _calibration_of(args)
-        df = _answer(args, cal)
+        noise = _noise_of(args)
+        df = _answer(args, cal, noise)
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     sd = sigma_disparity_px(args.sigma_px, args.corr_u)
     for line in report_lines(df, args.focal_px, args.baseline_m, args.sigma_px, sd, args.d_min_px,
-                             args.coverage_min, args.hellinger_max, args.coverage_level, cal):
+                             args.coverage_min, args.hellinger_max, args.coverage_level, cal, noise):
         print(line)
     return 0

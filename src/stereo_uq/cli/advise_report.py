@@ -24,8 +24,9 @@ __all__ = ["report_lines"]
 
 def report_lines(df: pd.DataFrame, focal_px: float, baseline_m: float, sigma_px: float, sigma_d: float,
                  d_min_px: float, coverage_min: float, hellinger_max: float, level: float = 0.95,
-                 calibration=None) -> list[str]:
-    """What ``advise`` prints, for a reader who has not read the chapter: every line under 100 characters."""
+                 calibration=None, noise=None) -> list[str]:
+    """What ``advise`` prints, for a reader who has not read the chapter: every line under 100 characters.
+    ``noise``: the pixel noise model (:class:`~stereo_uq.geometry.noise.NoiseModel`; None: Gaussian)."""
     cal = CalibrationSigmas.from_mapping(calibration)
     fb = focal_px * baseline_m
     out = [f"rig: f = {focal_px:g} px, b = {baseline_m:g} m; pixel noise sigma = {sigma_px:.3g} px "
@@ -67,8 +68,7 @@ def report_lines(df: pd.DataFrame, focal_px: float, baseline_m: float, sigma_px:
         out.append("   model's non-Gaussian shape at every depth; --hellinger-max near 1 judges by coverage alone)")
     if cal.any:
         out += _calibration_lines(df, focal_px, baseline_m, sigma_px, cal)
-    out.append("beyond a method's depth, use the inverse-depth Gaussian of (X/Z, Y/Z, 1/Z): linearised")
-    out.append("  propagation into inverse depth, exact for a rectified rig (method inverse_depth)")
+    out += _beyond_lines(noise)
     if df["check_consistent"].isna().all():
         out.append("looked up in the curves shipped with stereo_uq (no Monte Carlo run); --verify adds an")
         out.append("  independent Monte Carlo check at each method's limit (about 5 s)")
@@ -80,6 +80,23 @@ def report_lines(df: pd.DataFrame, focal_px: float, baseline_m: float, sigma_px:
                f"KL {r.check_kl_nats:.3g} nats"
         out += textwrap.wrap(note, 97, initial_indent="  ", subsequent_indent="    ")
     return out
+
+
+def _beyond_lines(noise) -> list[str]:
+    """What to use beyond a method's depth. The inverse-depth Gaussian is exact only for Gaussian pixel noise
+    (rectified triangulation is linear in inverse depth, so a Gaussian stays a Gaussian); no Gaussian is exact
+    for a heavy-tailed model, so the lines say what to do instead."""
+    if noise is None or noise.is_gaussian:
+        return ["beyond a method's depth, use the inverse-depth Gaussian of (X/Z, Y/Z, 1/Z): linearised",
+                "  propagation into inverse depth (method inverse_depth), exact for a rectified rig under",
+                "  Gaussian pixel noise"]
+    return textwrap.wrap(
+        f"under {noise.describe()} pixel noise no Gaussian is exact at any depth, the inverse-depth one included "
+        "(it is the image of the noise's own shape). Instead: screen the matches that make the tails (stereo-uq "
+        "noise measures them; near depth edges they are most of the outliers) and judge the rest as Gaussian; or "
+        "keep the non-Gaussian shape (the Monte Carlo samples, or the empirical noise model of the workflow); or "
+        "inflate sigma until the ellipsoid covers, at the cost of a region wider than the core needs.", 97,
+        subsequent_indent="  ")
 
 
 def _calibration_lines(df, focal_px, baseline_m, sigma_px, cal) -> list[str]:

@@ -70,7 +70,7 @@ class NoiseModel:
     """
 
     model: str = "gaussian"
-    dof: float = 4.0  # the defaults are the schema's (noise.dof, outlier_fraction, outlier_scale; tested)
+    dof: float = 3.0  # the defaults are the schema's (noise.dof, outlier_fraction, outlier_scale; tested)
     fraction: float = 0.1
     outlier_scale: float = 10.0
     errors_px: np.ndarray | None = None

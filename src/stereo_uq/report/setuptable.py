@@ -51,7 +51,7 @@ def _rig_noise_rows(config: dict) -> list:
         ("rig", "lens distortion (k1,k2,p1,p2,k3)", ", ".join(f"{v:g}" for v in r["distortion"]), "-",
          "used only by the distorted and verged geometries; rectified images are distortion-free"),
         ("rig", "vergence (total toe-in)", r["vergence_deg"], "deg", "used only by the verged geometries"),
-        ("noise", "pixel noise std", n["sigma_px"], "px",
+        ("noise", "pixel noise scale (the Gaussian's std)", n["sigma_px"], "px",
          "typical sub-pixel matcher error; image noise only (chapter footnote 1)"),
         ("noise", "uL-uR correlation", n["corr_u"], "-", "independent matching errors" if n["corr_u"] == 0
          else "correlated matching errors"),
@@ -60,7 +60,7 @@ def _rig_noise_rows(config: dict) -> list:
         ("noise", "noise model of the Monte Carlo", n.get("model", "gaussian"), "-",
          "the chapter's Gaussian unless a scenario sets its own noise_model; the propagators get the model's "
          "covariance where it exists, its scale otherwise"),
-        ("noise", "Student-t degrees of freedom", n.get("dof", 4.0), "-", "heavy tails of a real matcher "
+        ("noise", "Student-t degrees of freedom", n.get("dof", 3.0), "-", "heavy tails of a real matcher "
          "(realdata_noise: excess kurtosis far above 0)"),
         ("noise", "outlier fraction / scale", f"{n.get('outlier_fraction', 0.1):g} / {n.get('outlier_scale', 10.0):g}",
          "- / x sigma", "a Gaussian core with gross matching errors (realdata_noise: the fraction beyond 1 px)"),

@@ -39,7 +39,7 @@ from stereo_uq.trust.sweeps import SWEEP_BLOCK as _BLOCK
 from stereo_uq.trust.sweeps import SWEEP_GROUPS as _GROUPS
 from stereo_uq.trust.sweeps import sweep
 
-__all__ = ["advise", "looked_up", "lookup_applies"]
+__all__ = ["check_limits", "advise", "looked_up", "lookup_applies"]
 
 def _tolerance(tol: float) -> str:
     """`` (+- t)`` with two significant digits; nothing where the tolerance is 0 (an exact value)."""
@@ -48,24 +48,42 @@ def _tolerance(tol: float) -> str:
 
 def _check(row: pd.Series, limits: dict, binding: str | None, status: str,
            criteria=TRUST_CRITERIA) -> tuple[bool, str]:
-    """Does an independent point at the boundary agree with the verdict? ``(ok, what was compared)``."""
-    notes, ok = [], True
+    """Does an independent point at the boundary agree with the verdict? ``(ok, what was compared)``.
+
+    Crossed: the binding criterion sits at its limit and every other one within its limit. Trusted nowhere:
+    the binding criterion fails its limit there (the others are reported, whatever they show). Trusted over
+    the whole range: every criterion within its limit. Each comparison allows 3 combined standard errors and,
+    for a value with no Monte Carlo error (a closed form), the rounding of an exact tie."""
+    notes, ok = [], bool(row["method_valid"])
     for crit in (c for c in TRUST_CRITERIA if c in criteria):
         col, se, bad, _ = CRITERIA[crit]
         v, s, lim = float(row[col]), float(row[se]), limits[crit]
-        tol = 3 * np.sqrt(2) * s  # the sweep's point and the check have the same sample size
-        pm = _tolerance(tol)
+        tol = max(3 * np.sqrt(2) * s, 1e-9 * max(1.0, abs(lim)))  # the sweep's point and the check: same samples
+        pm = _tolerance(3 * np.sqrt(2) * s)
+        within = (v >= lim - tol) if bad == "below" else (v <= lim + tol)
         if crit == binding and status == CROSSED:
             good = abs(v - lim) <= tol
             notes.append(f"{crit} {v:.3g} at its limit {lim:g}{pm}")
-        elif status == NOWHERE:
+        elif crit == binding and status == NOWHERE:
             good = (v < lim + tol) if bad == "below" else (v > lim - tol)
-            notes.append(f"{crit} {v:.3g} fails its limit {lim:g}{pm}")
+            notes.append(f"{crit} {v:.3g} fails its limit {lim:g}{pm}" if good else
+                         f"{crit} {v:.3g} passes its limit {lim:g}{pm}, so the method would be trusted there")
+        elif status == NOWHERE:
+            good = True  # not the binding criterion: what it shows does not decide the verdict
+            notes.append(f"{crit} {v:.3g} {'within' if within else 'beyond'} its limit {lim:g}{pm} (not binding)")
         else:
-            good = (v >= lim - tol) if bad == "below" else (v <= lim + tol)
-            notes.append(f"{crit} {v:.3g} within its limit {lim:g}{pm}")
-        ok &= bool(good) and bool(row["method_valid"])
+            good = within
+            notes.append(f"{crit} {v:.3g} {'within' if within else 'beyond'} its limit {lim:g}{pm}")
+        ok &= bool(good)
     return ok, "; ".join(notes)
+
+
+def check_limits(coverage_min: float, level: float) -> None:
+    """Refuse a coverage limit that the ellipsoid's own level makes unreachable for a calibrated Gaussian."""
+    if coverage_min > level:
+        raise ValueError(f"--coverage-min {coverage_min:g} exceeds --coverage-level {level:g}: the {100 * level:g} % "
+                         "ellipsoid of even the exact Gaussian covers only that share, so the criterion could be met "
+                         "only by an over-wide region; lower --coverage-min or raise --coverage-level")
 
 
 def _checked_inputs(focal_px, baseline_m, sigma_px, corr_u, methods, d_min_px) -> tuple[list, float]:
@@ -110,6 +128,7 @@ def looked_up(focal_px: float, baseline_m: float, sigma_px: float, methods, cove
     ``(verdict, thresholds, provenance)``; the ``check_*`` columns are empty (``advise --verify`` fills them).
     ``corr_u`` is interpolated between the tabulated correlations; ``noise_model`` is a
     :attr:`stereo_uq.geometry.noise.NoiseModel.key` of the table (``sigma_px`` is then the model's scale)."""
+    check_limits(coverage_min, level)
     curves, prov = shipped_curves()
     thr = lookup_thresholds(curves[curves["method"].isin(methods)], coverage_min, hellinger_max, level, corr_u,
                             noise_model)
@@ -129,7 +148,7 @@ def advise(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float = 
            samples: int = 200_000, coverage_min: float = DEFAULT_LIMITS["coverage"],
            hellinger_max: float = DEFAULT_LIMITS["hellinger"], kl_max: float = DEFAULT_LIMITS["kl"],
            level: float = 0.95, seed: int = 1, d_min_px: float = DEFAULT_D_MIN_PX, n_ratios: int = 32,
-           ratio_range=(60.0, 3.0), calibration=None) -> tuple[pd.DataFrame, pd.DataFrame]:
+           ratio_range=(60.0, 3.0), calibration=None, noise=None) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Per method: the largest trusted depth (metres) with its interval, and an independent boundary check.
 
     With ``calibration`` sigmas (:class:`stereo_uq.propagation.calibrated.CalibrationSigmas` or its mapping) the sweep
@@ -154,6 +173,7 @@ def advise(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float = 
     """
 
     methods, d_min_px = _checked_inputs(focal_px, baseline_m, sigma_px, corr_u, methods, d_min_px)
+    check_limits(coverage_min, level)
     if samples < _GROUPS * _BLOCK:
         raise ValueError(f"--samples must be at least {_GROUPS * _BLOCK} ({_GROUPS} jackknife groups of {_BLOCK}), "
                          f"got {samples}")
@@ -163,7 +183,7 @@ def advise(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float = 
     sd = sigma_disparity_px(sigma_px, corr_u)
     fb = focal_px * baseline_m
     ratios = np.geomspace(*ratio_range, n_ratios)
-    kw = dict(calibration=cal)
+    kw = dict(calibration=cal, noise=noise)
     metrics = sweep(focal_px, baseline_m, sigma_px, ratios, corr_u, methods, samples, seed, level, d_min_px, **kw)
     thr = trust_thresholds(metrics, limits, criteria=criteria)
     verdict = thr[thr["criterion"] == "verdict"].set_index("method")

@@ -45,15 +45,17 @@ def sweep_scene(focal_px: float, baseline_m: float, sigma_px: float, ratios, cor
 
 def sweep(focal_px: float, baseline_m: float, sigma_px: float, ratios, corr_u: float = 0.0, methods=None,
           samples: int = 200_000, seed: int = 1, level: float = 0.95, d_min_px: float = DEFAULT_D_MIN_PX,
-          unstable_rel_se: float = 0.1, calibration=None) -> pd.DataFrame:
+          unstable_rel_se: float = 0.1, calibration=None, noise=None) -> pd.DataFrame:
     """The metrics table (:func:`stereo_uq.pipeline.stages.scene_metrics`) of on-axis points at the given d / sigma_d;
     with ``calibration`` sigmas (:class:`stereo_uq.propagation.calibrated.CalibrationSigmas`) the Monte Carlo draws a
-    rig for every sample and the methods propagate the augmented input."""
+    rig for every sample and the methods propagate the augmented input; ``noise`` is the pixel noise model
+    (:class:`~stereo_uq.geometry.noise.NoiseModel`, default Gaussian; ``sigma_px`` is its scale)."""
     methods = list(methods or METHODS)
     scene = sweep_scene(focal_px, baseline_m, sigma_px, ratios, corr_u)
-    settings = MonteCarloSettings(seed, samples, SWEEP_BLOCK, SWEEP_GROUPS, d_min_px, calibration=calibration)
+    extra = {} if noise is None else {"noise": noise}
+    settings = MonteCarloSettings(seed, samples, SWEEP_BLOCK, SWEEP_GROUPS, d_min_px, calibration=calibration, **extra)
     mc_df, groups_df = mc_merge([mc_shard(scene, settings, 1, 0)], scene, settings, unstable_rel_se)
-    prop = [propagate_scene(scene, m, {}, calibration=settings.calibration) for m in methods]
+    prop = [propagate_scene(scene, m, {}, noise=settings.noise, calibration=settings.calibration) for m in methods]
     # the quadrature reference is not part of the verdict: skipped here
     return scene_metrics(scene, mc_df, groups_df, prop, settings, samples, level, reference=False)
 
