@@ -73,7 +73,7 @@ scenarios:
     samples: 65536
 
   depth_calibrated:
-    description: The depth sweep with the rig's parameters drawn for every sample (the ensemble view of calibration uncertainty), at a sub-pixel matcher's sigma.
+    description: The depth sweep with the focal length, baseline and yaw drawn for every sample (the ensemble view of the calibration uncertainty that moves depth; cx, cy and pitch, which move the point sideways, are left out), at a sub-pixel matcher's sigma.
     sweep: depth_m
     values: [4.0, 20.0, 80.0]
     set: {sigma_px: 0.15}   # ASSUMPTION: a good sub-pixel matcher (realdata_noise measures 0.16-0.2 px)

@@ -120,7 +120,7 @@ scenarios:
     values: {start: 3.0, stop: 120.0, num: 8, spacing: log}
     samples: 1048576
   depth_calibrated:
-    description: The depth sweep with the rig's parameters drawn for every sample (the ensemble view of calibration uncertainty), at a sub-pixel matcher's sigma.
+    description: The depth sweep with the focal length, baseline and yaw drawn for every sample (the ensemble view of the calibration uncertainty that moves depth; cx, cy and pitch, which move the point sideways, are left out), at a sub-pixel matcher's sigma.
     sweep: depth_m
     values: {start: 2.0, stop: 160.0, num: 12, spacing: log}
     set: {sigma_px: 0.15}   # ASSUMPTION: a good sub-pixel matcher (realdata_noise measures 0.16-0.2 px)

@@ -16,7 +16,7 @@ from stereo_uq.report.numfmt import latex_escape
 
 def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, tables, settings, all_metrics_paths=(),
          log_path=None, realdata_matches=None, realdata_coverage=None, curves_path=None, share_path=None,
-         calibration_study=None, rigs_path=None, calibrated_paths=(), invariance_path=None):
+         calibration_study=None, rigs_path=None, calibrated_paths=(), invariance_path=None, ensemble_drawn=None):
     """``captions``: figure name -> its LaTeX caption (rendered from workflow/report/NAME.rst by the rule);
     with the real-data tables, the summary gains the paragraph on the real pair."""
     log = setup_logging(log_path)
@@ -73,7 +73,7 @@ def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, 
 
         rigs, _ = io.read_table(rigs_path, "calibration_rigs")
         ensemble = io.load_tables(list(calibrated_paths), "metrics") if calibrated_paths else None
-        summary += " " + rigs_sentence(rig_summary(rigs), ensemble)
+        summary += " " + rigs_sentence(rig_summary(rigs), ensemble, ensemble_drawn)
     if realdata_matches and realdata_coverage:
         from stereo_uq.realdata.stages import noise_table
         from stereo_uq.report.realdata_tables import realdata_paragraph
@@ -94,4 +94,4 @@ if "snakemake" in globals():
          p.figures, dict(p.captions), p.tables, p.settings, list(snakemake.input.all_metrics), snakemake.log[0],
          snakemake.input.get("realdata_matches"), snakemake.input.get("realdata_coverage"), snakemake.input.curves,
          snakemake.input.share, dict(p.calibration_study), snakemake.input.rigs, list(snakemake.input.calibrated),
-         snakemake.input.invariance)
+         snakemake.input.invariance, dict(p.ensemble_drawn))

@@ -93,3 +93,32 @@ def test_a_calibration_object_is_accepted_for_its_stereo_rig(tmp_path):
     px = cal.stereo.project(np.array([[1.0, 0.5, 30.0]]))
     r = triangulate_with_uncertainty(px, cal, 0.5, thresholds=_thr())
     np.testing.assert_allclose(r.points[0], [1.0, 0.5, 30.0], rtol=1e-9)
+
+
+def test_library_edges_are_answered_not_swallowed(caplog):
+    """Issue 28, item 10: per-point sigmas (N,), complex pixels, left and right swapped."""
+    rig = RectifiedStereo(**KITTI)
+    P = np.array([[1.0, 0.2, 10.0], [-2.0, 0.1, 25.0], [0.5, -0.3, 40.0]])
+    px = rig.project(P)
+    per_point = triangulate_with_uncertainty(px, rig, np.array([0.3, 0.5, 1.0]), thresholds=_thr())
+    for k, s in enumerate((0.3, 0.5, 1.0)):
+        one = triangulate_with_uncertainty(px[[k]], rig, s, thresholds=_thr())
+        np.testing.assert_allclose(per_point.cov[k], one.cov[0], rtol=1e-12)
+    with pytest.raises(ValueError, match="per-point sigmas must be finite numbers > 0 px, got -1.0 at point 1"):
+        triangulate_with_uncertainty(px, rig, np.array([0.3, -1.0, 1.0]), thresholds=_thr())
+    with pytest.raises(ValueError, match="complex"):
+        triangulate_with_uncertainty(px + 1j, rig, 0.5, thresholds=_thr())
+    swapped = px[:, [2, 3, 0, 1]]
+    with caplog.at_level("WARNING", logger="stereo_uq"):
+        res = triangulate_with_uncertainty(swapped, rig, 0.5, thresholds=_thr())
+    assert not res.valid.any() and all("left and right swapped?" in m for m in res.method)
+    assert "swapped" in caplog.text
+
+
+@pytest.mark.parametrize("flags, needle", [(["--focal-px", "1e9", "--baseline-m", "1e-9"], "--focal-px = 1e+09 px"),
+                                           (["--focal-px", "1400", "--baseline-m", "1000"], "--baseline-m = 1000 m")])
+def test_advise_refuses_an_absurd_rig_as_a_calibration_file_would(capsys, flags, needle):
+    from stereo_uq.cli.main import main
+
+    assert main(["advise", *flags, "--sigma-px", "0.5"]) == 2
+    assert needle in capsys.readouterr().err

@@ -31,6 +31,7 @@ import pandas as pd
 from stereo_uq.core.cholesky import cholesky
 from stereo_uq.evaluation.thresholds import DEFAULT_LIMITS, ENSEMBLE_CRITERIA, NOWHERE, WHOLE_RANGE, trust_thresholds
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX
+from stereo_uq.geometry.noise import pixel_covariance
 from stereo_uq.geometry.models import build_model
 from stereo_uq.geometry.rectified import RectifiedStereo
 from stereo_uq.pipeline.store import read_table
@@ -129,8 +130,11 @@ def _pixels(pixels) -> np.ndarray:
             raise ValueError(f"pixels: a DataFrame needs columns {list(PIXEL_COLUMNS)} (read by name), missing "
                              f"{missing}; it has {list(pixels.columns)}")
         pixels = pixels[list(PIXEL_COLUMNS)].to_numpy()
+    raw = np.asarray(pixels)
+    if np.iscomplexobj(raw):
+        raise ValueError("pixels must be real numbers: got a complex array (its imaginary part would be dropped)")
     try:
-        px = np.asarray(pixels, dtype=float)
+        px = np.asarray(raw, dtype=float)
     except (TypeError, ValueError):
         raise ValueError("pixels must be numbers, an (N, 4) array of (uL, vL, uR, vR)") from None
     if px.ndim == 1 and px.size == 4:
@@ -141,18 +145,28 @@ def _pixels(pixels) -> np.ndarray:
 
 
 def _pixel_cov(pixel_cov, N: int) -> np.ndarray:
-    """Covariances from a sigma (px), a (4, 4) or an (N, 4, 4) array, checked, with errors naming
-    ``pixel_cov``: ``(4, 4)`` when every point shares one (a sigma or a (4, 4)), else ``(N, 4, 4)``."""
+    """Covariances from a sigma (px), per-point sigmas (N,), a (4, 4) or an (N, 4, 4) array, checked, with errors
+    naming ``pixel_cov``: ``(4, 4)`` when every point shares one (a sigma or a (4, 4)), else ``(N, 4, 4)``."""
+    if np.iscomplexobj(pixel_cov):
+        raise ValueError("pixel_cov must be real numbers: got a complex array")
     try:
         c = np.asarray(pixel_cov, dtype=float)
     except (TypeError, ValueError):
-        raise ValueError("pixel_cov must be a sigma in px, a (4, 4) or an (N, 4, 4) array of numbers") from None
+        raise ValueError("pixel_cov must be a sigma in px, (N,) sigmas, a (4, 4) or an (N, 4, 4) array of numbers") \
+            from None
     if c.ndim == 0:
         if not (np.isfinite(c) and c > 0):
             raise ValueError(f"pixel_cov: a pixel sigma must be a finite number > 0 px, got {float(c)!r}")
         return np.eye(4) * float(c) ** 2  # shared by every point
+    if c.shape == (N,) and N != 4:  # one isotropic sigma per point (for N = 4 a (4,) is ambiguous: refused below)
+        bad = np.flatnonzero(~(np.isfinite(c) & (c > 0)))
+        if bad.size:
+            raise ValueError(f"pixel_cov: per-point sigmas must be finite numbers > 0 px, got {float(c[bad[0]])!r} at point "
+                             f"{int(bad[0])}")
+        return pixel_covariance(c)
     if c.shape != (4, 4) and c.shape != (N, 4, 4):
-        raise ValueError(f"pixel_cov must be a sigma in px, a (4, 4) or an ({N}, 4, 4) array, got shape {c.shape}")
+        raise ValueError(f"pixel_cov must be a sigma in px, ({N},) sigmas, a (4, 4) or an ({N}, 4, 4) array, got "
+                         f"shape {c.shape}")
     try:  # one factorisation checks finiteness, symmetry and positive definiteness
         cholesky(c, "pixel_cov", rtol=1e-9)
     except ValueError as exc:
@@ -187,8 +201,8 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
         ``(uL, vL, uR, vR)`` in pixels; a DataFrame is read by its column names ``uL, vL, uR, vR``.
     rig : RectifiedStereo
         Or the result of :func:`stereo_uq.read_calibration` (its ``.stereo`` is used).
-    pixel_cov : float, (4, 4) or (N, 4, 4)
-        Pixel noise: a standard deviation in pixels (isotropic, independent), or covariances (px^2).
+    pixel_cov : float, (N,), (4, 4) or (N, 4, 4)
+        Pixel noise: a standard deviation in pixels (isotropic, independent), one per point, or covariances (px^2).
     method : str
         ``"auto"`` (the cheapest trusted Cartesian propagator per point), one name of :data:`COST_ORDER`
         to force it (``trusted`` then says whether that method is trusted), or ``"inverse_depth"``.
@@ -233,8 +247,13 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
     if not every:
         dsd[ok] = dsd_ok
     if not ok.any():
+        swapped = finite.any() and bool((px[finite, 0] < px[finite, 2]).all())
+        if swapped:
+            log.warning("triangulate_with_uncertainty: every point has uL < uR (disparity < 0): are the left and right "
+                        "pixels swapped? The columns are (uL, vL, uR, vR)")
         nan3, nan33 = np.full((N, 3), np.nan), np.full((N, 3, 3), np.nan)
-        reason = np.where(finite, "undefined (disparity <= 0)", "undefined (non-finite pixels)").astype(object)
+        neg = "undefined (disparity <= 0; left and right swapped?)" if swapped else "undefined (disparity <= 0)"
+        reason = np.where(finite, neg, "undefined (non-finite pixels)").astype(object)
         return TriangulationResult(nan3, nan3.copy(), nan33, reason, np.zeros(N, bool), dsd, nan3.copy(), nan33.copy(),
                                    ok, "none (no valid point)", cal_text)
     thr, source = _thresholds_for(thresholds, rig, cv, cal)

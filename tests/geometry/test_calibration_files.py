@@ -1,5 +1,6 @@
 """Calibration files in (KITTI, OpenCV, ROS), regime-aware covariances out, one-setting config overrides."""
 
+import re
 import subprocess
 import sys
 
@@ -258,7 +259,7 @@ def test_files_that_are_not_calibrations_say_so(tmp_path, capsys):
 
 @pytest.mark.parametrize("edit,needle", [
     (lambda t: t.replace("7.188560000000e+02", "7.0e+300"), r"focal length P\[0, 0\] = 7e\+300 px; accepted: 1 to 1e\+06"),
-    (lambda t: t.replace("-3.861448000000e+02", "-3.6e+305"), r"baseline b = .* m; accepted: 0.0001 to 10000 m"),
+    (lambda t: t.replace("-3.861448000000e+02", "-3.6e+305"), r"baseline b = .* m; accepted: 0.0001 to 100 m"),
 ])
 def test_absurd_magnitudes_are_refused_with_the_accepted_range(tmp_path, edit, needle):
     with pytest.raises(ValueError, match=needle):
@@ -308,3 +309,31 @@ Q: !!opencv-matrix
     word = _write(tmp_path, "word.yaml", text.replace("-168.,", "abc,"))
     with pytest.raises(ValueError, match=r"word.yaml: P2.data holds a value that is not a number"):
         read_calibration(word)
+
+
+@pytest.mark.parametrize("text, pair", [("P1: !!opencv-matrix\n  rows: 3\n  cols: [4\n  data: [1,2\n", False),
+                                        ("camera_matrix: {rows: 3\n  cols: 3: 4\n", True)])
+def test_a_yaml_that_does_not_parse_is_one_line_naming_file_line_and_column(tmp_path, text, pair):
+    """Issue 28, item 9: one line, not the parser's multi-line message (OpenCV and ROS files)."""
+    p = tmp_path / "calib.yaml"
+    p.write_text(text)
+    with pytest.raises(ValueError) as exc:
+        read_calibration([p, p] if pair else p)
+    msg = str(exc.value)
+    assert "\n" not in msg and str(p) in msg and re.search(r"at line \d+, column \d+", msg), msg
+
+
+def test_a_calibration_file_replaces_the_explicit_rig_with_a_note_as_the_schema_says(tmp_path, capsys):
+    import yaml
+
+    from stereo_uq.pipeline.configcheck import apply_calibration
+
+    calib = tmp_path / "calib.txt"
+    calib.write_text(KITTI_00)
+    cfg = apply_calibration({"rig": {"calibration": str(calib), "focal_px": 1000.0, "baseline_m": 0.1}})
+    assert cfg["rig"]["focal_px"] == pytest.approx(718.856) and cfg["rig"]["baseline_m"] == pytest.approx(0.5372, 1e-4)
+    assert "replaces rig.focal_px, rig.baseline_m" in capsys.readouterr().err
+    schema = yaml.safe_load((ROOT / "workflow" / "schemas" / "config.schema.yaml").read_text())
+    rig = schema["properties"]["rig"]
+    assert "replace" in rig["description"] and "not both" not in rig["description"]
+    assert "replace" in rig["properties"]["calibration"]["description"]

@@ -265,6 +265,8 @@ def test_chapter_fragment_and_report(ci_run, tmp_path):
     assert "\\providecommand{\\SUQLinCoverageDepthM}{" in tex and "\\providecommand{\\SUQSibleyRatio}{" in tex
     assert "d/sigma_d" not in tex and "$d/\\sigma_d" in tex  # maths typeset, not escaped text
     assert all(ord(ch) < 128 for ch in tex), "non-ASCII characters in the LaTeX fragment"
+    # issue 28, item 8: the ensemble sentence names what the scenario draws and what it leaves out
+    assert "With focal 0.5 px, baseline 0.0005 m, yaw 0.005 deg drawn in the Monte Carlo as well; not cx, cy, pitch" in tex
     out = snakemake(ci_run, "--report", "report/report.html", "--configfile", "config/ci.yaml")
     html = (ci_run / "report" / "report.html").read_text(errors="replace")
     assert "Regime map" in html and "regime_map.png" in html, out.stdout[-2000:]

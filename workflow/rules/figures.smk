@@ -294,6 +294,7 @@ rule chapter_results:
         captions={n: caption_of(n)["tex"] for n in FIGURES},
         tables=table_names(),
         calibration_study=canonical(config["calibration_study"]),
+        ensemble_drawn=canonical(scenario_calibration(CALIBRATED_DEPTH[0])) if CALIBRATED_DEPTH else {},
         settings=canonical(
             dict(
                 focal_px=config["rig"]["focal_px"],

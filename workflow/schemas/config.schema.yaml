@@ -32,10 +32,12 @@ properties:
     default: {}
     description: >
       The stereo rig (ASSUMPTION - KITTI-like rectified pair, Geiger et al. 2012, sequence 00 calibration).
-      Give either rig.calibration or the explicit focal_px, baseline_m, cx, cy - not both.
+      Give rig.calibration or the explicit focal_px, baseline_m, cx, cy; where both are given, the file's values
+      replace the explicit ones and a note says so (so that --config rig='{calibration: FILE}' works over a
+      config that sets them).
     properties:
       calibration:
-        description: "A rectified calibration file to read focal_px, baseline_m, cx and cy from: KITTI odometry calib.txt or raw calib_cam_to_cam.txt, OpenCV FileStorage YAML with P1 and P2, or [left, right] ROS CameraInfo YAML files. Then focal_px, baseline_m, cx and cy must not be given."
+        description: "A rectified calibration file to read focal_px, baseline_m, cx and cy from: KITTI odometry calib.txt or raw calib_cam_to_cam.txt, OpenCV FileStorage YAML with P1 and P2, or [left, right] ROS CameraInfo YAML files. Its values replace any focal_px, baseline_m, cx and cy given (with a note)."
         oneOf:
           - {type: string}
           - {type: array, items: {type: string}, minItems: 2, maxItems: 2}

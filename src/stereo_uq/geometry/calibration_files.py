@@ -32,7 +32,7 @@ import numpy as np
 from stereo_uq.geometry.rectified import RectifiedStereo
 
 __all__ = ["CalibratedRig", "read_calibration", "rig_from_projections", "read_kitti", "read_opencv_yaml",
-           "read_ros_pair", "FORMATS", "FOCAL_RANGE_PX", "BASELINE_RANGE_M"]
+           "read_ros_pair", "FORMATS", "FOCAL_RANGE_PX", "BASELINE_RANGE_M", "check_rig_range"]
 
 FORMATS = ("kitti_odometry", "kitti_raw", "opencv", "ros")
 
@@ -60,9 +60,20 @@ class CalibratedRig:
         return px
 
 
-#: Accepted ranges (a number outside is a misread file, and would fail later inside the numerics).
+#: Accepted ranges (a number outside is a misread file or a mistyped flag, e.g. a baseline in millimetres, and
+#: would fail later inside the numerics).
 FOCAL_RANGE_PX = (1.0, 1e6)
-BASELINE_RANGE_M = (1e-4, 1e4)
+BASELINE_RANGE_M = (1e-4, 100.0)
+
+
+def check_rig_range(focal_px: float, baseline_m: float, names=("focal_px", "baseline_m")) -> None:
+    """Refuse a focal length or baseline outside :data:`FOCAL_RANGE_PX` / :data:`BASELINE_RANGE_M`, naming it
+    by ``names`` (a flag or a key)."""
+    for name, v, (lo, hi), unit in ((names[0], focal_px, FOCAL_RANGE_PX, "px"),
+                                    (names[1], baseline_m, BASELINE_RANGE_M, "m")):
+        if not (np.isfinite(v) and lo <= v <= hi):
+            raise ValueError(f"{name} = {v:g} {unit} is outside the accepted {lo:g} to {hi:g} {unit} (a stereo rig's; "
+                             "check the unit)")
 
 
 def rig_from_projections(P_left, P_right, where: str, keys: tuple[str, str], with_offset: bool = False):
@@ -182,6 +193,13 @@ def _opencv_matrix(node, where: str, key: str) -> np.ndarray:
     return _matrix(node.get("data"), where, f"{key}.data", (rows, cols))
 
 
+def yaml_error(exc) -> str:
+    """A YAML parser's error in one line: what went wrong and where (line and column, 1-based)."""
+    mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
+    what = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+    return f"{what} at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else " ".join(str(exc).split())
+
+
 def _opencv_loader():
     import yaml
 
@@ -208,7 +226,7 @@ def read_opencv_yaml(path) -> CalibratedRig:
     try:
         doc = yaml.load(text, Loader=_opencv_loader())
     except (yaml.YAMLError, KeyError, ValueError) as exc:
-        raise ValueError(f"{where}: not a readable OpenCV FileStorage YAML file ({exc})") from None
+        raise ValueError(f"{where}: not a readable OpenCV FileStorage YAML file ({yaml_error(exc)})") from None
     if not isinstance(doc, dict):
         raise ValueError(f"{where}: not an OpenCV FileStorage YAML mapping")
     if not {"P1", "P2"} <= set(doc):
@@ -238,7 +256,7 @@ def read_ros_pair(left, right) -> CalibratedRig:
         try:
             doc = yaml.safe_load(_read_text(path))
         except yaml.YAMLError as exc:
-            raise ValueError(f"{path}: not readable YAML ({exc})") from None
+            raise ValueError(f"{path}: not readable YAML ({yaml_error(exc)})") from None
         if not isinstance(doc, dict):
             raise ValueError(f"{path}: not a CameraInfo YAML mapping")
         _ros_matrix(doc, "camera_matrix", (3, 3), str(path))

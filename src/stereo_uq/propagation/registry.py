@@ -39,13 +39,13 @@ REGISTRY: dict[str, MethodInfo] = {m.name: m for m in (
                "#D55E00", "-", "o"),
     MethodInfo("unscented", "Unscented (UKF)", "unscented (UKF)", "UT", "UT", "cartesian", True, 1,
                "#0072B2", "--", "s"),
-    MethodInfo("second_order", "Second-order Taylor", "2nd-order Taylor", "2nd ord.", "SecondOrder", "cartesian",
+    MethodInfo("second_order", "Second-order Taylor", "2nd-order Taylor", "2nd", "SecondOrder", "cartesian",
                False, 3, "#009E73", "-.", "^"),
     MethodInfo("cubature", "Cubature (CKF)", "cubature (CKF)", "CKF", "Cubature", "cartesian", True, 2,
                "#CC79A7", ":", "D"),
     MethodInfo("gauss_hermite", "Gauss-Hermite", "Gauss-Hermite", "GH", "GaussHermite", "cartesian", True, 4,
                "#E69F00", (0, (5, 1, 1, 1)), "v"),
-    MethodInfo("inverse_depth", "Inverse depth (linearised)", "inverse depth", "inv. depth", "InverseDepth",
+    MethodInfo("inverse_depth", "Inverse depth (linearised)", "inverse depth", "Inv.", "InverseDepth",
                "inverse_depth", False, None, "#56B4E9", (0, (1, 1)), "P"),
 )}
 #: The Monte Carlo reference, labelled and styled like a method (real-data tables and figures).

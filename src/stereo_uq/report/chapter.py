@@ -13,6 +13,7 @@ import re
 import numpy as np
 import pandas as pd
 
+from stereo_uq.propagation.calibrated import PARAMETERS, CalibrationSigmas
 from stereo_uq.propagation.registry import REGISTRY, SIGMA_POINT_METHODS
 from stereo_uq.evaluation.thresholds import CROSSED, WHOLE_RANGE
 from stereo_uq.report.numfmt import latex_escape, number, value_se
@@ -212,10 +213,10 @@ def footnote_sentence(summary: pd.DataFrame, sigmas: dict) -> str:
             "not for a sub-pixel matcher close to the rig, where focal length and baseline dominate.")
 
 
-def rigs_sentence(summary: pd.DataFrame, ensemble: pd.DataFrame | None = None) -> str:
+def rigs_sentence(summary: pd.DataFrame, ensemble: pd.DataFrame | None = None, drawn=None) -> str:
     """One rig's systematic error as sentences (LaTeX), from :func:`stereo_uq.calibration.rigs.rig_summary` rows (the
     sub-pixel matcher's where present) and, with ``ensemble`` (metrics of the depth sweeps that draw the rig's
-    parameters in the Monte Carlo), the methods' coverage of that ensemble."""
+    parameters in the Monte Carlo, with the sigmas ``drawn``), the methods' coverage of that ensemble."""
     choice = "matcher" if "matcher" in set(summary["sigma_choice"]) else summary["sigma_choice"].iloc[0]
     g = summary[summary["sigma_choice"] == choice].sort_values("depth_m")
     near, far = g.iloc[0], g.iloc[-1]
@@ -249,7 +250,12 @@ def rigs_sentence(summary: pd.DataFrame, ensemble: pd.DataFrame | None = None) -
                 lo, hi = n(m["coverage"].min()), n(m["coverage"].max())
                 parts.append(f"{label} {lo}--{hi}" if lo != hi else f"{label} {lo} throughout")
         z = ensemble["z_true_m"]
-        text += (f" With the rig's parameters drawn in the Monte Carlo as well (a new rig for every sample, "
+        cal = CalibrationSigmas.from_mapping(drawn)
+        left = [name for name, k, _ in PARAMETERS if getattr(cal, k) == 0]
+        what = latex_escape(cal.describe()) if cal.any else "the rig's parameters"
+        missing = (f"; not {', '.join(left)}, so it shows the depth errors of the ensemble rather than the sideways "
+                   "misses of the one-rig study" if cal.any and left else "")
+        text += (f" With {what} drawn in the Monte Carlo as well{missing} (a new rig for every sample, "
                  f"$\\sigma = {n(ensemble['sigma_px'].iloc[0], 3)}$~px, {n(z.min(), 3)}--{n(z.max(), 3)}~m), the "
                  f"methods on the augmented input $(\\text{{pixels}}, \\theta)$ cover the ensemble's samples at "
                  + ", ".join(parts) + " of the nominal 95~\\%.")

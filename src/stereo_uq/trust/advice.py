@@ -31,6 +31,7 @@ from stereo_uq.evaluation.thresholds import (
     TRUST_CRITERIA,
     trust_thresholds,
 )
+from stereo_uq.geometry.calibration_files import check_rig_range
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, check_d_min, sigma_disparity_px
 from stereo_uq.propagation.calibrated import CalibrationSigmas
 from stereo_uq.propagation.registry import METHODS
@@ -92,6 +93,7 @@ def _checked_inputs(focal_px, baseline_m, sigma_px, corr_u, methods, d_min_px) -
     for flag, v in (("--focal-px", focal_px), ("--baseline-m", baseline_m), ("--sigma-px", sigma_px)):
         if not (np.isfinite(v) and v > 0):
             raise ValueError(f"{flag} must be a finite number > 0, got {v!r}")
+    check_rig_range(focal_px, baseline_m, ("--focal-px", "--baseline-m"))
     if not -1 < corr_u < 1:
         raise ValueError(f"--corr-u must lie in (-1, 1), got {corr_u!r}")
     methods = list(methods or METHODS)
