@@ -13,7 +13,6 @@ are on the same declared estimand (the caller passes the conditioned ``func``;
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import solve_triangular
 
 from stereo_uq.core.perf import one_blas_thread
 from stereo_uq.evaluation.metrics import chi2_threshold
@@ -114,6 +113,9 @@ class _Sums:
     """The running sums of :func:`sample_diagnostics` over the blocks of ``N`` points (``K`` blocks each)."""
 
     def __init__(self, gaussians: dict, N: int, K: int, level: float, levels, n_quantiles: int):
+        from scipy.linalg import solve_triangular  # scipy only where samples are judged (job start-up stays cheap)
+
+        self.solve = solve_triangular
         self.gaussians, self.names, self.K = gaussians, list(gaussians), K
         self.thr = chi2_threshold(level, 3)
         self.thr_at = np.array([chi2_threshold(v, 3) for v in levels])
@@ -143,7 +145,7 @@ class _Sums:
     def add_gaussian(self, name: str, i: int, pts: np.ndarray, log_p: dict | None) -> None:
         """One block's samples ``pts`` (3, s) in the Gaussian's representation: coverage and Hellinger sums."""
         gm, _, rep = self.gaussians[name]
-        w = solve_triangular(self.chol[name][i], pts - np.asarray(gm[i], dtype=float)[:, None], lower=True)
+        w = self.solve(self.chol[name][i], pts - np.asarray(gm[i], dtype=float)[:, None], lower=True)
         maha = np.einsum("ij,ij->j", w, w)
         self.inside[name][i] += int(np.count_nonzero(maha <= self.thr))
         if self.thr_at.size:
