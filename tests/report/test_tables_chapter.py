@@ -97,3 +97,25 @@ def test_the_invariance_and_one_rig_sentences_say_the_tables_numbers():
     assert "(50 rigs from the same sigmas, a sub-pixel matcher with $\\sigma = 0.150$~px)" in text
     assert "at 5.00~m the median rig's systematic depth error is 0.45~$\\sigma_Z$ and 5~\\% of rigs exceed 0.90" in text
     assert "misses mostly sideways" in text
+
+
+def test_the_corr_u_clause_reports_a_proved_zero_as_zero_and_the_shift_at_the_default_limits():
+    """Issue 28, item 7: linearisation's and second order's shift under rho_u is zero by proof (the measured
+    one is Monte Carlo error); the sigma-point methods' shift at the default limits apart from near failure."""
+    import pandas as pd
+
+    from stereo_uq.report.chapter import invariance_sentence
+
+    rows = []
+    for method, at_default, near_failure in (("linearised", 0.010, 0.003), ("second_order", -0.008, 0.001),
+                                             ("unscented", 0.006, 0.089), ("cubature", 0.004, 0.088),
+                                             ("gauss_hermite", -0.008, -0.049)):
+        for crit, lim, shift in (("hellinger", 0.1, at_default), ("hellinger", 0.3, near_failure),
+                                 ("coverage", 0.9, float("nan"))):
+            rows.append(dict(quantity="corr_u", treatment="tabulated", method=method, criterion=crit, value=0.9,
+                             limit=lim, k_base=10.0, k=10.0 * (1 + shift), shift_rel=shift, interval_rel=0.016))
+    text = invariance_sentence(pd.DataFrame(rows))
+    assert "leaves the thresholds of linearisation and second order exactly where they are" in text
+    assert "at most 1.0~\\%, are Monte Carlo error" in text
+    assert "the unscented transform, cubature and Gauss-Hermite by at most 0.8~\\% at the default limits" in text
+    assert "up to 8.9~\\% at the loosest Hellinger limit 0.3, near their failure" in text

@@ -32,7 +32,7 @@ from stereo_uq.geometry.rectified import RectifiedStereo
 from stereo_uq.groundtruth import blocks
 from stereo_uq.propagation.calibrated import PARAMETERS, CalibrationSigmas, calibration_jacobian, triangulate_perturbed
 
-__all__ = ["rig_study", "rig_summary", "RIG_QUANTILES"]
+__all__ = ["rig_study", "rig_summary", "quantile_interval", "RIG_QUANTILES"]
 
 #: Quantiles over rigs of the summary (:func:`rig_summary`).
 RIG_QUANTILES = (0.05, 0.5, 0.95)
@@ -106,26 +106,46 @@ def rig_study(rig: RectifiedStereo, depths_m, sigma_px_by_choice: dict, sigmas, 
     return out
 
 
+def quantile_interval(v, q: float, level: float = 0.95) -> tuple[float, float]:
+    """A distribution-free ``level`` confidence interval of the ``q`` quantile of the population a sample
+    ``v`` was drawn from: the order statistics whose ranks bracket it (the binomial count of draws below it)."""
+    x = np.sort(np.asarray(v, dtype=float))
+    n = x.size
+    lo = int(stats.binom.ppf((1 - level) / 2, n, q))  # 0-based index of the lower order statistic
+    hi = int(stats.binom.ppf((1 + level) / 2, n, q))
+    return float(x[max(lo - 1, 0)]), float(x[min(hi, n - 1)])
+
+
 def rig_summary(table: pd.DataFrame, floor: float = 0.9) -> pd.DataFrame:
     """Per sigma choice and depth: over rigs, the quantiles (:data:`RIG_QUANTILES`) of the systematic depth
     error in units of the pixel-only depth sigma and of each conditional coverage, their mean (the ensemble
-    average) and the fraction of rigs whose conditional coverage is below ``floor``."""
+    average) and the fraction of rigs whose conditional coverage is below ``floor``. Each is a statistic of a
+    finite sample of rigs and comes with its uncertainty: ``_lo``/``_hi`` (a 95 % distribution-free interval,
+    :func:`quantile_interval`) beside each quantile, ``_se`` beside each mean and fraction."""
     out = []
     cols = ("coverage_pixel", "coverage_ensemble", "interval_coverage_pixel", "interval_coverage_ensemble")
     for (choice, z), g in table.groupby(["sigma_choice", "depth_m"], sort=False):
         row = {"sigma_choice": choice, "sigma_px": float(g["sigma_px"].iloc[0]), "depth_m": float(z),
                "d_over_sigma_d": float(g["d_over_sigma_d"].iloc[0]), "rigs": int(g["rig"].nunique()),
                "coverage_level": float(g["coverage_level"].iloc[0])}
-        e = g["systematic_error_m"] / g["sigma_z_pixel_m"]
-        row["abs_error_over_sigma_median"] = float(np.median(np.abs(e)))
-        row["abs_error_over_sigma_q95"] = float(np.quantile(np.abs(e), 0.95))
+        e = np.abs(g["systematic_error_m"] / g["sigma_z_pixel_m"]).to_numpy()
+        R = e.size
+        row["abs_error_over_sigma_median"] = float(np.median(e))
+        row["abs_error_over_sigma_median_lo"], row["abs_error_over_sigma_median_hi"] = quantile_interval(e, 0.5)
+        row["abs_error_over_sigma_q95"] = float(np.quantile(e, 0.95))
+        row["abs_error_over_sigma_q95_lo"], row["abs_error_over_sigma_q95_hi"] = quantile_interval(e, 0.95)
         row["abs_error_pct_median"] = float(np.median(np.abs(g["systematic_error_m"] / z))) * 100
         for c in cols:
             v = g[c].to_numpy()
             row[f"{c}_mean"] = float(v.mean())
+            row[f"{c}_mean_se"] = float(v.std(ddof=1) / np.sqrt(R)) if R > 1 else np.nan
             for q in RIG_QUANTILES:
-                row[f"{c}_q{int(round(100 * q)):02d}"] = float(np.quantile(v, q))
-            row[f"{c}_below_floor"] = float(np.mean(v < floor))
+                key = f"{c}_q{int(round(100 * q)):02d}"
+                row[key] = float(np.quantile(v, q))
+                row[f"{key}_lo"], row[f"{key}_hi"] = quantile_interval(v, q)
+            p = float(np.mean(v < floor))
+            row[f"{c}_below_floor"] = p
+            row[f"{c}_below_floor_se"] = float(np.sqrt(max(p * (1 - p), 1.0 / R) / R))
         out.append(row)
     df = pd.DataFrame(out)
     df["floor"] = float(floor)

@@ -1,7 +1,7 @@
 """The method registry: one row per method of the pipeline, read by every stage, figure, table, script
 and the command line (no other module lists method names or labels).
 
-Each :class:`MethodInfo` gives a method's name, its labels (tables and captions; figure legends; narrow
+Each :class:`MethodInfo` gives a method's name, its labels (tables and captions; running text; figure legends; narrow
 table columns; the chapter's LaTeX macro), its representation (``cartesian``: a Gaussian of (X, Y, Z);
 ``inverse_depth``: of (X/Z, Y/Z, 1/Z)), whether it is a sigma-point method (it fails where a sigma point
 has d <= 0), its place in the cost order that ``triangulate_with_uncertainty(method="auto")`` walks
@@ -23,6 +23,7 @@ class MethodInfo:
 
     name: str
     label: str
+    prose: str
     legend: str
     abbrev: str
     macro: str
@@ -34,23 +35,30 @@ class MethodInfo:
     marker: str
 
 
+_M = MethodInfo
 REGISTRY: dict[str, MethodInfo] = {m.name: m for m in (
-    MethodInfo("linearised", "Linearisation (EKF)", "linearised (EKF)", "Lin.", "Lin", "cartesian", False, 0,
-               "#D55E00", "-", "o"),
-    MethodInfo("unscented", "Unscented (UKF)", "unscented (UKF)", "UT", "UT", "cartesian", True, 1,
-               "#0072B2", "--", "s"),
-    MethodInfo("second_order", "Second-order Taylor", "2nd-order Taylor", "2nd", "SecondOrder", "cartesian",
-               False, 3, "#009E73", "-.", "^"),
-    MethodInfo("cubature", "Cubature (CKF)", "cubature (CKF)", "CKF", "Cubature", "cartesian", True, 2,
-               "#CC79A7", ":", "D"),
-    MethodInfo("gauss_hermite", "Gauss-Hermite", "Gauss-Hermite", "GH", "GaussHermite", "cartesian", True, 4,
-               "#E69F00", (0, (5, 1, 1, 1)), "v"),
-    MethodInfo("inverse_depth", "Inverse depth (linearised)", "inverse depth", "Inv.", "InverseDepth",
-               "inverse_depth", False, None, "#56B4E9", (0, (1, 1)), "P"),
+    _M("linearised", label="Linearisation (EKF)", prose="linearisation", legend="linearised (EKF)", abbrev="Lin.",
+       macro="Lin", representation="cartesian", sigma_points=False, cost_rank=0, colour="#D55E00", linestyle="-",
+       marker="o"),
+    _M("unscented", label="Unscented (UKF)", prose="the unscented transform", legend="unscented (UKF)", abbrev="UT",
+       macro="UT", representation="cartesian", sigma_points=True, cost_rank=1, colour="#0072B2", linestyle="--",
+       marker="s"),
+    _M("second_order", label="Second-order Taylor", prose="second order", legend="2nd-order Taylor", abbrev="2nd",
+       macro="SecondOrder", representation="cartesian", sigma_points=False, cost_rank=3, colour="#009E73",
+       linestyle="-.", marker="^"),
+    _M("cubature", label="Cubature (CKF)", prose="cubature", legend="cubature (CKF)", abbrev="CKF", macro="Cubature",
+       representation="cartesian", sigma_points=True, cost_rank=2, colour="#CC79A7", linestyle=":", marker="D"),
+    _M("gauss_hermite", label="Gauss-Hermite", prose="Gauss-Hermite", legend="Gauss-Hermite", abbrev="GH",
+       macro="GaussHermite", representation="cartesian", sigma_points=True, cost_rank=4, colour="#E69F00",
+       linestyle=(0, (5, 1, 1, 1)), marker="v"),
+    _M("inverse_depth", label="Inverse depth (linearised)", prose="the inverse-depth Gaussian", legend="inverse depth",
+       abbrev="Inv.", macro="InverseDepth", representation="inverse_depth", sigma_points=False, cost_rank=None,
+       colour="#56B4E9", linestyle=(0, (1, 1)), marker="P"),
 )}
 #: The Monte Carlo reference, labelled and styled like a method (real-data tables and figures).
-REFERENCE = MethodInfo("monte_carlo", "Monte Carlo", "Monte Carlo", "MC", "MonteCarlo", "cartesian", False, None,
-                       "0.2", "-", "x")
+REFERENCE = _M("monte_carlo", label="Monte Carlo", prose="Monte Carlo", legend="Monte Carlo", abbrev="MC",
+               macro="MonteCarlo", representation="cartesian", sigma_points=False, cost_rank=None, colour="0.2",
+               linestyle="-", marker="x")
 
 #: The pipeline's methods, in the registry's order.
 METHODS: tuple[str, ...] = tuple(REGISTRY)

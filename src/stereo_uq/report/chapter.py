@@ -14,8 +14,8 @@ import numpy as np
 import pandas as pd
 
 from stereo_uq.propagation.calibrated import PARAMETERS, CalibrationSigmas
-from stereo_uq.propagation.registry import REGISTRY, SIGMA_POINT_METHODS
-from stereo_uq.evaluation.thresholds import CROSSED, WHOLE_RANGE
+from stereo_uq.propagation.registry import COST_ORDER, REGISTRY, SIGMA_POINT_METHODS
+from stereo_uq.evaluation.thresholds import CROSSED, DEFAULT_LIMITS, WHOLE_RANGE
 from stereo_uq.report.numfmt import latex_escape, number, value_se
 from stereo_uq.report.labels import METHOD_LABELS
 
@@ -222,18 +222,25 @@ def rigs_sentence(summary: pd.DataFrame, ensemble: pd.DataFrame | None = None, d
     near, far = g.iloc[0], g.iloc[-1]
     n = lambda v, k=2: number(v, k)[1:-1]  # noqa: E731
 
+    def ci(r, key):  # a quantile over the rigs with its 95 % interval
+        return f"{n(r[key])}~[{n(r[key + '_lo'])}, {n(r[key + '_hi'])}]"
+
+    def pm(r, key):  # a mean over the rigs with its standard error
+        return f"${value_se(r[key], r[key + '_se'])[1:-1]}$"
+
     def at(r):
         return (f"at {n(r['depth_m'], 3)}~m the median rig's systematic depth error is "
-                f"{n(r['abs_error_over_sigma_median'])}~$\\sigma_Z$ and 5~\\% of rigs exceed "
-                f"{n(r['abs_error_over_sigma_q95'])}~$\\sigma_Z$; the ensemble ellipsoid covers "
-                f"{n(r['coverage_ensemble_mean'])} on average over rigs but "
+                f"{ci(r, 'abs_error_over_sigma_median')}~$\\sigma_Z$ and 5~\\% of rigs exceed "
+                f"{ci(r, 'abs_error_over_sigma_q95')}~$\\sigma_Z$; the ensemble ellipsoid covers "
+                f"{pm(r, 'coverage_ensemble_mean')} on average over rigs but "
                 f"{n(r['coverage_ensemble_q05'])}--{n(r['coverage_ensemble_q95'])} for the middle 90~\\% of them, "
-                f"the pixel-noise-only ellipsoid {n(r['coverage_pixel_mean'])} "
+                f"the pixel-noise-only ellipsoid {pm(r, 'coverage_pixel_mean')} "
                 f"({n(r['coverage_pixel_q05'])}--{n(r['coverage_pixel_q95'])}) and its depth interval "
-                f"{n(r['interval_coverage_pixel_mean'])}")
+                f"{pm(r, 'interval_coverage_pixel_mean')}")
 
     text = (f"One rig's calibration error is drawn once and shared by every point it triangulates "
-            f"({int(near['rigs'])} rigs from the same sigmas, "
+            f"({int(near['rigs'])} rigs from the same sigmas; brackets: 95~\\% intervals of the rig quantiles, "
+            f"parentheses: standard errors of the means in the last digits; "
             f"{'a sub-pixel matcher' if choice == 'matcher' else 'the assumed pixel noise'} with "
             f"$\\sigma = {n(near['sigma_px'], 3)}$~px): {at(near)}; {at(far)}. "
             + ("The pixel-noise-only ellipsoid misses mostly sideways, where the principal-point and pitch errors "
@@ -243,8 +250,8 @@ def rigs_sentence(summary: pd.DataFrame, ensemble: pd.DataFrame | None = None, d
             "error is a bias to calibrate away, not noise to average.")
     if ensemble is not None and len(ensemble):
         parts = []
-        for method, label in (("linearised", "linearisation"), ("unscented", "the unscented transform"),
-                              ("gauss_hermite", "Gauss-Hermite")):
+        for method in (COST_ORDER[0], COST_ORDER[1], COST_ORDER[-1]):  # the cheapest two and the costliest
+            label = REGISTRY[method].prose
             m = ensemble[(ensemble["method"] == method) & ensemble["method_valid"]]
             if len(m):
                 lo, hi = n(m["coverage"].min()), n(m["coverage"].max())
@@ -260,6 +267,39 @@ def rigs_sentence(summary: pd.DataFrame, ensemble: pd.DataFrame | None = None, d
                  f"methods on the augmented input $(\\text{{pixels}}, \\theta)$ cover the ensemble's samples at "
                  + ", ".join(parts) + " of the nominal 95~\\%.")
     return text
+
+
+def _pct(v: float) -> str:
+    return "less than 0.001~\\%" if 100 * v < 1e-3 else f"{100 * v:.1f}~\\%"
+
+
+def _corr_u_clause(inv: pd.DataFrame, cu) -> str:
+    """What the largest tabulated rho_u does to the thresholds: nothing, by proof, for the methods whose
+    moments see it only through an output map (:mod:`stereo_uq.trust.curves`; their measured shift is Monte
+    Carlo error, said with its half-interval), and for the sigma-point methods the measured shift at the
+    default limits and at the loosest limits, near their failure."""
+    top = float(inv.loc[cu, "value"].max())
+    rows = inv[cu & (inv["value"] == top) & np.isfinite(inv["shift_rel"])]
+    exact = [m for m in ("linearised", "second_order") if m in set(rows["method"])]
+    sp = [m for m in SIGMA_POINT_METHODS if m in set(rows["method"])]
+    default = ((rows["criterion"] == "coverage") & np.isclose(rows["limit"], DEFAULT_LIMITS["coverage"])) | (
+        (rows["criterion"] == "hellinger") & np.isclose(rows["limit"], DEFAULT_LIMITS["hellinger"]))
+    loosest = rows["limit"] == rows.loc[rows["criterion"] == "hellinger", "limit"].max()
+    e, s_ = rows[rows["method"].isin(exact)], rows[rows["method"].isin(sp)]
+    names = lambda ms: " and ".join(", ".join(REGISTRY[m].prose for m in ms).rsplit(", ", 1))  # noqa: E731
+    text = f"a correlation $\\rho_u = {top:g}$ "
+    if len(e):
+        text += (f"leaves the thresholds of {names(exact)} exactly where they are (proved in stereo\\_uq.trust.curves; "
+                 f"the measured shifts, at most {_pct(e['shift_rel'].abs().max())}, are Monte Carlo error, whose "
+                 f"half-interval is {_pct(e['interval_rel'].max())}) and ")
+    if len(s_):
+        d, lo = s_[default[s_.index]], s_[loosest[s_.index]]
+        text += (f"moves those of {names(sp)} by at most {_pct(d['shift_rel'].abs().max()) if len(d) else 'nothing'} "
+                 f"at the default limits (coverage {DEFAULT_LIMITS['coverage']:g}, Hellinger "
+                 f"{DEFAULT_LIMITS['hellinger']:g}; Monte Carlo half-interval {_pct(d['interval_rel'].max())})"
+                 + (f" but by up to {_pct(lo['shift_rel'].abs().max())} at the loosest Hellinger limit "
+                    f"{lo['limit'].max():g}, near their failure" if len(lo) else ""))
+    return text + ", so it is tabulated"
 
 
 def invariance_sentence(inv: pd.DataFrame) -> str:
@@ -289,10 +329,7 @@ def invariance_sentence(inv: pd.DataFrame) -> str:
                         else " (the inverse-depth Gaussian crosses none of these limits)"))
     cu = q == "corr_u"
     if cu.any():
-        top = float(inv.loc[cu, "value"].max())
-        parts.append(f"a correlation $\\rho_u = {top:g}$ moves the sigma-point methods' thresholds by up to "
-                     f"{largest(cu & (inv['value'] == top), sigma_points)} and linearisation's by "
-                     f"{largest(cu & (inv['value'] == top), ['linearised'])}, so it is tabulated")
+        parts.append(_corr_u_clause(inv, cu))
     seed = q == "seed"
     if seed.any():
         parts.append(f"between two seeds the same thresholds differ by up to {largest(seed)}, the Monte Carlo floor")
