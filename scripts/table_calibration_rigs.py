@@ -9,16 +9,27 @@ caption workflow/report/table_calibration_rigs.rst.
 from stereo_uq.calibration.rigs import rig_summary
 from stereo_uq.core.joblog import setup_logging
 from stereo_uq.pipeline import store as io
-from stereo_uq.report.numfmt import number
+from stereo_uq.report.numfmt import interval, number, value_se
 from stereo_uq.report.tables import Column, write_table_files
 
 
 def _coverage(region):
+    """The mean over rigs with its standard error, and the 5-95 % range of rigs."""
     def cell(r, latex):
-        mean, lo, hi = (number(r[f"coverage_{region}_{k}"], 2, latex) for k in ("mean", "q05", "q95"))
+        mean = value_se(r[f"coverage_{region}_mean"], r[f"coverage_{region}_mean_se"], latex)
+        lo, hi = (number(r[f"coverage_{region}_{k}"], 2, latex) for k in ("q05", "q95"))
         return f"{mean} ({lo}-{hi})" if not latex else f"{mean} ({lo}--{hi})"
 
     return cell
+
+
+def _quantile(key):
+    """A rig quantile with its 95 % distribution-free interval."""
+    return lambda r, latex: interval(r[key], r[f"{key}_lo"], r[f"{key}_hi"], 2, latex)
+
+
+def _mean(key):
+    return lambda r, latex: value_se(r[key], r[f"{key}_se"], latex)
 
 
 def main(rigs_path, csv_path, tex_path, html_path, caption, log_path=None):
@@ -31,15 +42,12 @@ def main(rigs_path, csv_path, tex_path, html_path, caption, log_path=None):
     df["heading_html"] = [f"{what.get(c, c)}, sigma = {number(s, 3, False)} px" for c, s in pairs]
     cols = [Column(r"$Z$ [m]", "Z [m]", lambda r, latex: number(r["depth_m"], 3, latex)),
             Column(r"$d/\sigma_d$", "d/sigma_d", lambda r, latex: number(r["d_over_sigma_d"], 3, latex)),
-            Column(r"$|e|/\sigma_Z$", "|error|/sigma_Z median",
-                   lambda r, latex: number(r["abs_error_over_sigma_median"], 2, latex)),
-            Column(r"95\,\%", "95 % of rigs below", lambda r, latex: number(r["abs_error_over_sigma_q95"], 2, latex)),
+            Column(r"$|e|/\sigma_Z$", "|error|/sigma_Z median [95 % interval]", _quantile("abs_error_over_sigma_median")),
+            Column(r"95\,\%", "95 % of rigs below [95 % interval]", _quantile("abs_error_over_sigma_q95")),
             Column("ell. pixel", "ellipsoid coverage, pixel noise only: mean (5-95 %)", _coverage("pixel"), "l"),
             Column("ell. ens.", "ellipsoid coverage, ensemble: mean (5-95 %)", _coverage("ensemble"), "l"),
-            Column("int. pixel", "depth interval coverage, pixel noise only: mean",
-                   lambda r, latex: number(r["interval_coverage_pixel_mean"], 2, latex)),
-            Column("int. ens.", "depth interval coverage, ensemble: mean",
-                   lambda r, latex: number(r["interval_coverage_ensemble_mean"], 2, latex))]
+            Column("int. pixel", "depth interval coverage, pixel noise only: mean", _mean("interval_coverage_pixel_mean")),
+            Column("int. ens.", "depth interval coverage, ensemble: mean", _mean("interval_coverage_ensemble_mean"))]
     write_table_files(df, csv_path, tex_path, html_path, cols, caption["tex"], "tab:stereo-uq-calibration-rigs", prov,
                       sources=[rigs_path], group="heading", caption_html=caption["text"])
     log.info("wrote %s (%d rows)", csv_path, len(df))
