@@ -1,6 +1,7 @@
 """Table `calibration_rigs`: one rig's systematic error. Per pixel sigma and depth, over rigs: the systematic
 depth error in units of the pixel-noise depth sigma, and the conditional coverage of the 95 % ellipsoid of the
-pixel-noise-only and the ensemble regions (average over rigs, and 5-95 % of rigs).
+pixel-noise-only and the ensemble regions (average over rigs with its standard error; the 5-95 % range of rigs,
+with intervals, in the CSV).
 
 Input: results/calibration/rigs.parquet. Outputs: report/tables/calibration_rigs.csv, .tex, .html;
 caption workflow/report/table_calibration_rigs.rst.
@@ -11,16 +12,6 @@ from stereo_uq.core.joblog import setup_logging
 from stereo_uq.pipeline import store as io
 from stereo_uq.report.numfmt import interval, number, value_se
 from stereo_uq.report.tables import Column, write_table_files
-
-
-def _coverage(region):
-    """The mean over rigs with its standard error, and the 5-95 % range of rigs."""
-    def cell(r, latex):
-        mean = value_se(r[f"coverage_{region}_mean"], r[f"coverage_{region}_mean_se"], latex)
-        lo, hi = (number(r[f"coverage_{region}_{k}"], 2, latex) for k in ("q05", "q95"))
-        return f"{mean} ({lo}-{hi})" if not latex else f"{mean} ({lo}--{hi})"
-
-    return cell
 
 
 def _quantile(key):
@@ -44,8 +35,8 @@ def main(rigs_path, csv_path, tex_path, html_path, caption, log_path=None):
             Column(r"$d/\sigma_d$", "d/sigma_d", lambda r, latex: number(r["d_over_sigma_d"], 3, latex)),
             Column(r"$|e|/\sigma_Z$", "|error|/sigma_Z median [95 % interval]", _quantile("abs_error_over_sigma_median")),
             Column(r"95\,\%", "95 % of rigs below [95 % interval]", _quantile("abs_error_over_sigma_q95")),
-            Column("ell. pixel", "ellipsoid coverage, pixel noise only: mean (5-95 %)", _coverage("pixel"), "l"),
-            Column("ell. ens.", "ellipsoid coverage, ensemble: mean (5-95 %)", _coverage("ensemble"), "l"),
+            Column("ell. pixel", "ellipsoid coverage, pixel noise only: mean", _mean("coverage_pixel_mean")),
+            Column("ell. ens.", "ellipsoid coverage, ensemble: mean", _mean("coverage_ensemble_mean")),
             Column("int. pixel", "depth interval coverage, pixel noise only: mean", _mean("interval_coverage_pixel_mean")),
             Column("int. ens.", "depth interval coverage, ensemble: mean", _mean("interval_coverage_ensemble_mean"))]
     write_table_files(df, csv_path, tex_path, html_path, cols, caption["tex"], "tab:stereo-uq-calibration-rigs", prov,
