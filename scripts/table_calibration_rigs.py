@@ -15,8 +15,14 @@ from stereo_uq.report.tables import Column, write_table_files
 
 
 def _quantile(key):
-    """A rig quantile with its 95 % distribution-free interval."""
-    return lambda r, latex: interval(r[key], r[f"{key}_lo"], r[f"{key}_hi"], 2, latex)
+    """A rig quantile with its 95 % distribution-free interval (one compact math expression in LaTeX)."""
+    def cell(r, latex):
+        if not latex:
+            return interval(r[key], r[f"{key}_lo"], r[f"{key}_hi"], 2, False)
+        v, lo, hi = (number(r[k], 2)[1:-1] for k in (key, f"{key}_lo", f"{key}_hi"))
+        return f"${v}\\,[{lo},{hi}]$"
+
+    return cell
 
 
 def _mean(key):
