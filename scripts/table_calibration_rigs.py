@@ -20,7 +20,7 @@ def _quantile(key):
         if not latex:
             return interval(r[key], r[f"{key}_lo"], r[f"{key}_hi"], 2, False)
         v, lo, hi = (number(r[k], 2)[1:-1] for k in (key, f"{key}_lo", f"{key}_hi"))
-        return f"${v}\\,[{lo},{hi}]$"
+        return f"${v}[{lo},{hi}]$"
 
     return cell
 
@@ -41,9 +41,9 @@ def main(rigs_path, csv_path, tex_path, html_path, caption, log_path=None):
             Column(r"$d/\sigma_d$", "d/sigma_d", lambda r, latex: number(r["d_over_sigma_d"], 3, latex)),
             Column(r"$|e|/\sigma_Z$", "|error|/sigma_Z median [95 % interval]", _quantile("abs_error_over_sigma_median")),
             Column(r"95\,\%", "95 % of rigs below [95 % interval]", _quantile("abs_error_over_sigma_q95")),
-            Column("ell. pixel", "ellipsoid coverage, pixel noise only: mean", _mean("coverage_pixel_mean")),
+            Column("ell. pix.", "ellipsoid coverage, pixel noise only: mean", _mean("coverage_pixel_mean")),
             Column("ell. ens.", "ellipsoid coverage, ensemble: mean", _mean("coverage_ensemble_mean")),
-            Column("int. pixel", "depth interval coverage, pixel noise only: mean", _mean("interval_coverage_pixel_mean")),
+            Column("int. pix.", "depth interval coverage, pixel noise only: mean", _mean("interval_coverage_pixel_mean")),
             Column("int. ens.", "depth interval coverage, ensemble: mean", _mean("interval_coverage_ensemble_mean"))]
     write_table_files(df, csv_path, tex_path, html_path, cols, caption["tex"], "tab:stereo-uq-calibration-rigs", prov,
                       sources=[rigs_path], group="heading", caption_html=caption["text"])
