@@ -20,7 +20,7 @@ def _quantile(key):
         if not latex:
             return interval(r[key], r[f"{key}_lo"], r[f"{key}_hi"], 2, False)
         v, lo, hi = (number(r[k], 2)[1:-1] for k in (key, f"{key}_lo", f"{key}_hi"))
-        return f"${v}[{lo},{hi}]$"
+        return f"${v}\\,[{lo},{hi}]$"
 
     return cell
 
@@ -46,7 +46,7 @@ def main(rigs_path, csv_path, tex_path, html_path, caption, log_path=None):
             Column("int. pix.", "depth interval coverage, pixel noise only: mean", _mean("interval_coverage_pixel_mean")),
             Column("int. ens.", "depth interval coverage, ensemble: mean", _mean("interval_coverage_ensemble_mean"))]
     write_table_files(df, csv_path, tex_path, html_path, cols, caption["tex"], "tab:stereo-uq-calibration-rigs", prov,
-                      sources=[rigs_path], group="heading", caption_html=caption["text"])
+                      sources=[rigs_path], group="heading", caption_html=caption["text"], colsep_pt=3.0)
     log.info("wrote %s (%d rows)", csv_path, len(df))
 
 

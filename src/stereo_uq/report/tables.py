@@ -133,7 +133,8 @@ def _vse(col: str, se: str, scale: float = 1.0) -> Callable:
 
 
 def render_table(df: pd.DataFrame, columns: list[Column], caption: str, label: str, group: str | None = None,
-                 long: bool = False, note: str = "", caption_html: str | None = None) -> tuple[str, str]:
+                 long: bool = False, note: str = "", caption_html: str | None = None,
+                 colsep_pt: float = 4.0) -> tuple[str, str]:
     """``(LaTeX, HTML)`` of ``df``: booktabs rules, a caption (LaTeX source; the HTML gets it with the maths
     as written), and a sub-header row whenever column ``group`` changes (``group`` holds the LaTeX text of
     the sub-header; ``group + "_html"`` the HTML one)."""
@@ -152,7 +153,7 @@ def render_table(df: pd.DataFrame, columns: list[Column], caption: str, label: s
                r"\endfirsthead", r"\toprule", head, r"\midrule", r"\endhead", r"\bottomrule", r"\endlastfoot",
                *body, r"\end{longtable}"]
     else:
-        tex = [r"\begin{table}[htbp]", r"\centering", r"\setlength{\tabcolsep}{4pt}", f"\\caption{{{cap}}}",
+        tex = [r"\begin{table}[htbp]", r"\centering", f"\\setlength{{\\tabcolsep}}{{{colsep_pt:g}pt}}", f"\\caption{{{cap}}}",
                f"\\label{{{label}}}",
                f"\\begin{{tabular}}{{{spec}}}", r"\toprule", head, r"\midrule", *body, r"\bottomrule", r"\end{tabular}",
                r"\end{table}"]
@@ -170,7 +171,8 @@ def render_table(df: pd.DataFrame, columns: list[Column], caption: str, label: s
 
 def write_table_files(df: pd.DataFrame, csv_path, tex_path, html_path, columns: list[Column], caption: str,
                       label: str, provenance: dict, sources=(), group: str | None = None, long: bool = False,
-                      shown: pd.DataFrame | None = None, note: str = "", caption_html: str | None = None):
+                      shown: pd.DataFrame | None = None, note: str = "", caption_html: str | None = None,
+                      colsep_pt: float = 4.0):
     """Write ``df`` as CSV (full precision, machine-readable column names) and ``shown`` (default ``df``)
     as LaTeX and HTML through :func:`render_table`, each with the config hash and sources."""
     header = f"config_hash={config_hash(provenance)}; sources={','.join(str(s) for s in sources)}"
@@ -178,7 +180,8 @@ def write_table_files(df: pd.DataFrame, csv_path, tex_path, html_path, columns: 
         with open(tmp, "w") as fh:
             fh.write(f"# {header}\n")
             df.to_csv(fh, index=False)
-    tex, htm = render_table(df if shown is None else shown, columns, caption, label, group, long, note, caption_html)
+    tex, htm = render_table(df if shown is None else shown, columns, caption, label, group, long, note, caption_html,
+                            colsep_pt)
     with atomic_path(tex_path) as tmp:
         Path(tmp).write_text(f"% {header}\n{tex}")
     with atomic_path(html_path) as tmp:
