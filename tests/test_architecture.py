@@ -183,4 +183,4 @@ def test_the_architecture_doc_lists_every_module_in_its_layer():
         if name == "stereo_uq" or p.name == "__init__.py":
             continue
         expected[name] = name.split(".")[1]
-    assert heads == expected
+    assert heads == expected, "docs/architecture.md is stale: run python docs/module_map.py"

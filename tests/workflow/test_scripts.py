@@ -172,7 +172,8 @@ def _calls(cfg, R, out):
                  samples=cfg["montecarlo"]["samples"], coverage_level=cfg["metrics"]["coverage_level"],
                  coverage_min=limits["coverage"], kl_max=limits["kl"], hellinger_max=limits["hellinger"],
                  d_min_px=cfg["estimand"]["d_min_px"]), r(*all_metrics), o("logs/s.log"), rm, rc, rcv, cs,
-            cfg["calibration_study"], crig, r(*calibrated), "results/regime/invariance.parquet"),
+            cfg["calibration_study"], crig, r(*calibrated), "results/regime/invariance.parquet",
+            plan.scenario_calibration(cfg, next(iter(plan.scenario_groups(cfg).calibrated_depth)))),
             ["report/chapter3_results.tex"]),
         "chapter": (None, []),  # compiles LaTeX: covered by test_workflow's chapter test
         "realdata_matches": (lambda m: m.main(o(rm), cfg["realdata"], o("logs/s.log")), [rm]),

@@ -1,4 +1,5 @@
-# Input functions and target lists of the rules. Every per-scenario setting is resolved by the library's
+# Input functions and target lists of the rules (the figure and table lists, FIGURES and TABLES, are in
+# figures.smk). Every per-scenario setting is resolved by the library's
 # config plan (stereo_uq.pipeline.plan), which the config check, the setup table and the tests call too.
 import json
 import sys
@@ -140,6 +141,48 @@ def regime_inputs():
 
 def rectified_metrics():
     return expand("results/metrics/{scenario}.parquet", scenario=GROUPS.rectified)
+
+
+def figure_targets():
+    return [f"report/figures/{n}.{ext}" for n in FIGURES for ext in ("pdf", "png")]
+
+
+def caption_of(name):
+    """A caption (workflow/report/NAME.rst, rendered with the config as Snakemake's report renders it) as
+    LaTeX and as plain text: the one source of a table's or figure's caption."""
+    from stereo_uq.report.chapter import render_caption, rst_to_latex, rst_to_text
+
+    with open(workflow.source_path(f"../report/{name}.rst")) as fh:
+        rst = render_caption(fh.read(), {k: v for k, v in config.items() if k != "testing"})
+    return {"tex": rst_to_latex(rst), "text": rst_to_text(rst)}
+
+
+def table_names():
+    return list(TABLES)
+
+
+def table_targets():
+    return [f"report/tables/{n}.{ext}" for n in table_names() for ext in ("csv", "tex", "html")]
+
+
+def chapter_targets():
+    return ["report/chapter3_results.tex"] if RECTIFIED_DEPTH else []
+
+
+def pdf_targets():
+    """report/chapter3.pdf where pdflatex can build it; otherwise a note (the rest of the workflow runs)."""
+    import shutil
+
+    if not RECTIFIED_DEPTH:
+        return []
+    if shutil.which("pdflatex") is None:
+        print(
+            "note: pdflatex is not on the PATH, so report/chapter3.pdf is not built; install TeX Live "
+            "(Debian: texlive-latex-base texlive-latex-recommended), then run `snakemake --cores 2 chapter`",
+            file=sys.stderr,
+        )
+        return []
+    return ["report/chapter3.pdf"]
 
 
 def all_targets():

@@ -102,10 +102,6 @@ FIGURES = {
 FIGURES = {k: v for k, v in FIGURES.items() if v[0] is not None and all(v[0].values())}
 
 
-def figure_targets():
-    return [f"report/figures/{n}.{ext}" for n in FIGURES for ext in ("pdf", "png")]
-
-
 #: name -> (named inputs or None where the config has no such results, params): one rule each,
 #: table_NAME <-> scripts/table_NAME.py <-> report/tables/NAME.csv|tex|html, caption workflow/report/table_NAME.rst.
 TABLES = {
@@ -144,44 +140,6 @@ TABLES = {
     "realdata_coverage": ({"coverage": "results/realdata/coverage.parquet"} if REALDATA else None, {}),
 }
 TABLES = {k: v for k, v in TABLES.items() if v[0] is not None}
-
-
-def caption_of(name):
-    """A caption (workflow/report/NAME.rst, rendered with the config as Snakemake's report renders it) as
-    LaTeX and as plain text: the one source of a table's or figure's caption."""
-    from stereo_uq.report.chapter import render_caption, rst_to_latex, rst_to_text
-
-    with open(workflow.source_path(f"../report/{name}.rst")) as fh:
-        rst = render_caption(fh.read(), {k: v for k, v in config.items() if k != "testing"})
-    return {"tex": rst_to_latex(rst), "text": rst_to_text(rst)}
-
-
-def table_names():
-    return list(TABLES)
-
-
-def table_targets():
-    return [f"report/tables/{n}.{ext}" for n in table_names() for ext in ("csv", "tex", "html")]
-
-
-def chapter_targets():
-    return ["report/chapter3_results.tex"] if RECTIFIED_DEPTH else []
-
-
-def pdf_targets():
-    """report/chapter3.pdf where pdflatex can build it; otherwise a note (the rest of the workflow runs)."""
-    import shutil
-
-    if not RECTIFIED_DEPTH:
-        return []
-    if shutil.which("pdflatex") is None:
-        print(
-            "note: pdflatex is not on the PATH, so report/chapter3.pdf is not built; install TeX Live "
-            "(Debian: texlive-latex-base texlive-latex-recommended), then run `snakemake --cores 2 chapter`",
-            file=sys.stderr,
-        )
-        return []
-    return ["report/chapter3.pdf"]
 
 
 for _name, (_inputs, _params, _category) in FIGURES.items():

@@ -15,7 +15,8 @@ import time
 
 import numpy as np
 
-from stereo_uq.propagation.propagators import PROPAGATORS, UndefinedAtPoints, linearised
+from stereo_uq.propagation.propagators import PROPAGATORS, linearised
+from stereo_uq.propagation.undefined import UndefinedAtPoints
 from stereo_uq.propagation.registry import METHODS, REGISTRY
 
 __all__ = ["METHODS", "method_call", "propagate_points"]

@@ -23,6 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from stereo_uq.propagation.undefined import UndefinedAtPoints, _refuse_non_finite, _refuse_overflow
+
 from stereo_uq.core.checks import broadcast_mean_cov
 from stereo_uq.core.cholesky import CHUNK, cholesky
 from stereo_uq.core.numdiff import central_jacobian
@@ -38,35 +40,6 @@ __all__ = [
     "PROPAGATORS",
     "UndefinedAtPoints",
 ]
-
-
-class UndefinedAtPoints(ValueError):
-    """A propagator is undefined at some points (its function is not finite there, or its moments overflow).
-
-    ``points`` holds every such point of the call (indices into its inputs), not only the ten the message
-    shows, so that a caller can drop them all and retry once (:func:`stereo_uq.propagation.methods.propagate_points`);
-    :meth:`message_at` is the message a call on that point alone would give, naming it as ``where``."""
-
-    def __init__(self, points, templates):
-        self.points = np.asarray(points, dtype=np.int64)
-        self.templates = list(templates)  # one per point: the message with ``{where}`` for the point
-        shown = {}
-        for i, t in zip(self.points.tolist(), self.templates):
-            shown.setdefault(t, []).append(i)
-        super().__init__("; ".join(t.format(where=f"point(s) {ix[:10]}{' ...' if len(ix) > 10 else ''}")
-                                   for t, ix in shown.items()))
-
-    def message_at(self, k: int, where: str) -> str:
-        """The message of the ``k``-th point of :attr:`points`, naming it ``where`` (e.g. ``"point 12"``)."""
-        return self.templates[k].format(where=where)
-
-
-def _refuse_non_finite(bad: np.ndarray, what: str, offset: int = 0) -> None:
-    """Raise :class:`UndefinedAtPoints` naming the points (``offset`` + index) where ``bad`` is True."""
-    if bad.any():
-        idx = offset + np.flatnonzero(bad)
-        template = f"func is not finite at the {what} of {{where}} (for stereo: disparity <= 0 there)"
-        raise UndefinedAtPoints(idx, [template] * idx.size)
 
 
 def _evaluate(func, points: np.ndarray, what: str, offset: int = 0) -> np.ndarray:
@@ -334,14 +307,6 @@ def _unscented_kernel(mu, S, offset, out, func, c, w, wc0_extra, label, method):
     if not (np.isfinite(mean_y).all() and np.isfinite(cov_v).all()):
         _refuse_non_finite(~np.isfinite(Yc).all(axis=(0, 1)), label, offset)
         _refuse_overflow(mean_y, cov_v, method, offset, "overflow")
-
-
-def _refuse_overflow(mean_cm, cov_cm, method, offset, cause):
-    """Raise :class:`UndefinedAtPoints` naming the points whose coordinate-major moments are not finite."""
-    bad = ~(np.isfinite(mean_cm).all(axis=0) & np.isfinite(cov_cm).all(axis=(0, 1)))
-    if bad.any():
-        idx = offset + np.flatnonzero(bad)
-        raise UndefinedAtPoints(idx, [f"the {method} moments are not finite ({cause}) at {{where}}"] * idx.size)
 
 
 def cubature(func, mean, cov):
