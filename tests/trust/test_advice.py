@@ -1,6 +1,7 @@
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 from testdata import KITTI
 
@@ -202,3 +203,16 @@ def test_an_unreachable_coverage_limit_is_refused(capsys):
     assert "--coverage-min 0.9 exceeds --coverage-level 0.7" in capsys.readouterr().err
     assert main(["advise", "--focal-px", "1400", "--baseline-m", "0.3", "--sigma-px", "0.5", "--coverage-level",
                  "0.68", "--coverage-min", "0.6"]) == 0
+
+
+def test_verify_checks_the_looked_up_answer_on_this_rig():
+    """`advise --verify` checks the lookup itself (one Monte Carlo point per method at its looked-up boundary):
+    the depths are the lookup's, and on a rig the curves were not measured on every check agrees (the lookup's
+    invariance in d / sigma_d)."""
+    from stereo_uq.trust.advice import verify_lookup
+
+    rig = dict(focal_px=1400.0, baseline_m=0.3, sigma_px=0.5)
+    df, _ = verify_lookup(**rig, methods=None, coverage_min=0.9, hellinger_max=0.1)
+    look, _, _ = looked_up(**rig, methods=list(df["method"]), coverage_min=0.9, hellinger_max=0.1)
+    np.testing.assert_allclose(df["max_depth_m"], look["max_depth_m"], rtol=1e-12)
+    assert df["check_consistent"].all(), df[["method", "check_note"]].to_string()

@@ -22,7 +22,7 @@ from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, sigma_disparity_px
 from stereo_uq.geometry.noise import NoiseModel
 from stereo_uq.propagation.calibrated import CalibrationSigmas
 from stereo_uq.propagation.registry import METHODS
-from stereo_uq.trust.advice import _checked_inputs, advise, looked_up, lookup_applies
+from stereo_uq.trust.advice import _checked_inputs, advise, looked_up, lookup_applies, verify_lookup
 
 __all__ = ["add_parser", "run", "CRITERIA_HELP", "CALIBRATION_FLAGS"]
 
@@ -121,8 +121,8 @@ def add_parser(sub) -> None:
     a.add_argument("--kl-max", type=float, default=DEFAULT_LIMITS["kl"],
                    help="limit of the reported KL(MC || method), nats (default %(default)s)")
     a.add_argument("--verify", action="store_true",
-                   help="run the quick Monte Carlo sweep on this rig and check each boundary independently, instead "
-                        "of looking the answer up in the curves shipped with stereo_uq")
+                   help="check the answer looked up in the shipped curves with a fresh Monte Carlo run on this rig at "
+                        "each method's boundary (a few seconds)")
     for flag, key, what in CALIBRATION_FLAGS:
         a.add_argument(flag, type=float, default=0.0, dest=key,
                        help=f"one-sigma uncertainty of the rig's {what} (default 0: an exactly known rig); any non-zero "
@@ -166,13 +166,16 @@ def _answer(args, cal, noise) -> pd.DataFrame:
                          "with Gaussian pixel noise only")
     if not noise.is_gaussian:
         print(f"pixel noise: {noise.describe()} of scale {args.sigma_px:g} px (d/sigma_d by the scale)", flush=True)
-    if args.verify or why:
-        if why and not args.verify:
-            print(f"outside the shipped curves ({why}): a quick Monte Carlo sweep on this rig instead", flush=True)
+    if why:
+        print(f"outside the shipped curves ({why}): a quick Monte Carlo sweep on this rig instead", flush=True)
         df, _ = advise(args.focal_px, args.baseline_m, args.sigma_px, args.corr_u, methods, args.samples,
                        args.coverage_min, args.hellinger_max, args.kl_max, level=args.coverage_level, d_min_px=d_min,
                        calibration=cal, noise=noise)
         return df
+    if args.verify:
+        return verify_lookup(args.focal_px, args.baseline_m, args.sigma_px, methods, args.coverage_min,
+                             args.hellinger_max, args.coverage_level, args.corr_u, noise, args.samples,
+                             d_min_px=d_min, kl_max=args.kl_max)[0]
     return looked_up(args.focal_px, args.baseline_m, args.sigma_px, methods, args.coverage_min, args.hellinger_max,
                      args.coverage_level, args.corr_u, noise.key)[0]
 

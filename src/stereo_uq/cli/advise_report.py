@@ -71,7 +71,7 @@ def report_lines(df: pd.DataFrame, focal_px: float, baseline_m: float, sigma_px:
     out += _beyond_lines(noise)
     if df["check_consistent"].isna().all():
         out.append("looked up in the curves shipped with stereo_uq (no Monte Carlo run); --verify adds an")
-        out.append("  independent Monte Carlo check at each method's limit (about 5 s)")
+        out.append("  independent Monte Carlo check at each method's limit (a few seconds)")
         return out
     agree = df["check_consistent"].all()
     out.append("independent Monte Carlo check at each method's limit: " + ("all agree" if agree else "DISAGREES"))

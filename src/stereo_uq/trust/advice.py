@@ -40,7 +40,7 @@ from stereo_uq.trust.sweeps import SWEEP_BLOCK as _BLOCK
 from stereo_uq.trust.sweeps import SWEEP_GROUPS as _GROUPS
 from stereo_uq.trust.sweeps import sweep
 
-__all__ = ["check_limits", "advise", "looked_up", "lookup_applies"]
+__all__ = ["check_limits", "verify_lookup", "advise", "looked_up", "lookup_applies"]
 
 def _tolerance(tol: float) -> str:
     """`` (+- t)`` with two significant digits; nothing where the tolerance is 0 (an exact value)."""
@@ -182,16 +182,24 @@ def advise(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float = 
     cal = CalibrationSigmas.from_mapping(calibration)
     limits = {"coverage": coverage_min, "hellinger": hellinger_max, "kl": kl_max}
     criteria = ENSEMBLE_CRITERIA if cal.any else tuple(CRITERIA)
-    sd = sigma_disparity_px(sigma_px, corr_u)
-    fb = focal_px * baseline_m
     ratios = np.geomspace(*ratio_range, n_ratios)
     kw = dict(calibration=cal, noise=noise)
     metrics = sweep(focal_px, baseline_m, sigma_px, ratios, corr_u, methods, samples, seed, level, d_min_px, **kw)
     thr = trust_thresholds(metrics, limits, criteria=criteria)
     verdict = thr[thr["criterion"] == "verdict"].set_index("method")
     # the independent check: one point per method at its boundary, every method at every point, another seed
-    t_star = verdict.loc[methods, "threshold"].to_numpy()
-    check = sweep(focal_px, baseline_m, sigma_px, t_star, corr_u, methods, samples, seed + 1, level, d_min_px, **kw)
+    return _boundary_check(focal_px, baseline_m, sigma_px, corr_u, methods, verdict, limits, criteria, samples,
+                           seed + 1, level, d_min_px, **kw), thr
+
+
+def _boundary_check(focal_px, baseline_m, sigma_px, corr_u, methods, verdict: pd.DataFrame, limits: dict, criteria,
+                    samples: int, seed: int, level: float, d_min_px: float, **kw) -> pd.DataFrame:
+    """:func:`advise`'s table: per method its verdict (``verdict``, indexed by method) in depths, and a fresh
+    Monte Carlo run at each method's boundary that checks it (:func:`_check`)."""
+    sd = sigma_disparity_px(sigma_px, corr_u)
+    fb = focal_px * baseline_m
+    t_star = verdict.loc[methods, "threshold"].to_numpy(dtype=float)
+    check = sweep(focal_px, baseline_m, sigma_px, t_star, corr_u, methods, samples, seed, level, d_min_px, **kw)
     out = []
     for j, name in enumerate(methods):
         v = verdict.loc[name]
@@ -203,4 +211,19 @@ def advise(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float = 
                     "d_over_sigma_d_min": v["threshold"], "binding_criterion": binding, "status": v["status"],
                     "check_coverage": row["coverage"], "check_hellinger": row["hellinger_exact"],
                     "check_kl_nats": row["kl_mc_method_nats"], "check_consistent": ok, "check_note": note})
-    return pd.DataFrame(out), thr
+    return pd.DataFrame(out)
+
+
+def verify_lookup(focal_px: float, baseline_m: float, sigma_px: float, methods, coverage_min: float,
+                  hellinger_max: float, level: float = 0.95, corr_u: float = 0.0, noise=None, samples: int = 200_000,
+                  seed: int = 1, d_min_px: float = DEFAULT_D_MIN_PX, kl_max: float = DEFAULT_LIMITS["kl"]):
+    """The shipped curves' answer (:func:`looked_up`) checked on this rig: a fresh Monte Carlo run at each
+    method's looked-up boundary, under ``noise`` (default Gaussian), ``(verdict, thresholds)`` as :func:`advise`.
+    One point per method instead of a sweep: seconds, not a minute."""
+    methods, d_min_px = _checked_inputs(focal_px, baseline_m, sigma_px, corr_u, methods, d_min_px)
+    key = "gaussian" if noise is None else noise.key
+    _, thr, _ = looked_up(focal_px, baseline_m, sigma_px, methods, coverage_min, hellinger_max, level, corr_u, key)
+    verdict = thr[thr["criterion"] == "verdict"].set_index("method")
+    limits = {"coverage": coverage_min, "hellinger": hellinger_max, "kl": kl_max}
+    return _boundary_check(focal_px, baseline_m, sigma_px, corr_u, methods, verdict, limits, tuple(CRITERIA), samples,
+                           seed, level, d_min_px, noise=noise), thr
