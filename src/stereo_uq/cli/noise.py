@@ -22,20 +22,26 @@ from stereo_uq.pipeline import store as io
 from stereo_uq.realdata.datasets import load_pair, read_pfm
 from stereo_uq.realdata.errors import calibrated_sigma_d, error_statistics, sigma_px_of
 from stereo_uq.realdata.matching import MatcherSettings
+from stereo_uq.realdata.sanity import disparity_problem
 from stereo_uq.realdata.stages import accepted_errors, match_pair
 
 __all__ = ["measure", "add_parser", "run", "sigma_from"]
 
 
 def _dense_errors(mine_path, truth_path) -> tuple[np.ndarray, np.ndarray]:
+    """Errors and true disparities where both maps have a value, after the sanity checks of
+    :func:`stereo_uq.realdata.sanity.disparity_problem` (a map in another convention is refused, naming it)."""
     mine, truth = read_pfm(mine_path), read_pfm(truth_path)
     if mine.shape != truth.shape:
         raise ValueError(f"{mine_path} is {mine.shape[1]} x {mine.shape[0]} px but {truth_path} is "
                          f"{truth.shape[1]} x {truth.shape[0]} px")
+    problem = disparity_problem(mine, truth)
+    if problem:
+        raise ValueError(f"{mine_path} looks like {problem}")
     ok = np.isfinite(mine) & (mine > 0) & np.isfinite(truth)
     if ok.sum() < 10:
         raise ValueError(f"{mine_path}: fewer than 10 pixels with both a disparity and ground truth")
-    return (mine - truth)[ok], truth[ok]
+    return mine[ok] - truth[ok], truth[ok]
 
 
 def measure(pair: str | None = None, disparity=None, truth=None, scales=(1,), level: float = 0.95) -> dict:
@@ -46,9 +52,17 @@ def measure(pair: str | None = None, disparity=None, truth=None, scales=(1,), le
     if pair is not None:
         p = load_pair(pair)
         matches = match_pair(p, scales, MatcherSettings())
-        e = accepted_errors(matches)
-        d_true = matches.loc[matches["accepted"], "d_true_px"].to_numpy()
+        per_scale = []  # errors in different pixel units are never pooled: one set of statistics per scale
+        for s in sorted(set(int(k) for k in scales)):
+            a = matches[matches["accepted"] & (matches["scale"] == s)]
+            e_s = a["error_px"].to_numpy()
+            if e_s.size < 10:
+                raise ValueError(f"{pair} at 1/{s}: {e_s.size} accepted matches, too few to measure")
+            st_s, cal_s = error_statistics(e_s, a["d_true_px"].to_numpy()), calibrated_sigma_d(e_s, level)
+            per_scale.append({**st_s, "scale": s, "sigma_d_calibrated_px": cal_s, "sigma_px_calibrated": sigma_px_of(cal_s),
+                              "sigma_px_robust": sigma_px_of(st_s["robust_sigma_d_px"])})
         source = f"{p.describe()}; this project's sparse NCC matcher, {len(matches)} candidates"
+        return {**per_scale[0], "per_scale": per_scale, "level": level, "source": source}
     else:
         if truth is None:
             raise ValueError("--disparity needs --truth (the ground-truth PFM)")
@@ -95,12 +109,19 @@ def run(args) -> int:
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    pct = f"{100 * args.level:g}"
     print(f"{r['source']}")
+    for st in r.get("per_scale", [r]):
+        if "scale" in st:
+            print(f"at 1/{st['scale']} (pixels of that scale):")
+        _print_statistics(st, args.level)
+    return 0
+
+
+def _print_statistics(r: dict, level: float) -> None:
+    pct = f"{100 * level:g}"
     print(f"{r['matches']} matches with ground truth; median error {r['median_error_px']:+.3f} px")
     print(f"disparity sigma: robust (1.4826 MAD) {r['robust_sigma_d_px']:.3f} px, plain std {r['std_d_px']:.3f} px")
     print(f"tails: {100 * r['frac_abs_gt_1px']:.1f} % beyond 1 px, {100 * r['frac_abs_gt_3px']:.1f} % beyond 3 px; "
           f"excess kurtosis {r['excess_kurtosis']:.3g} (0 for a Gaussian)")
     print(f"sigma_px to use: {r['sigma_px_calibrated']:.3f} px (the {pct} % quantile of |e| over z, / sqrt(2)); "
           f"the robust sigma_px {r['sigma_px_robust']:.3f} px covers only the core")
-    return 0

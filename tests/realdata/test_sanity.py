@@ -1,0 +1,64 @@
+"""A dense map in another convention than the truth's is refused with its likely cause (issue 27, item 2)."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+from stereo_uq.realdata.datasets import write_pfm
+from stereo_uq.realdata.sanity import disparity_problem, right_view_disparity
+
+
+def _truth(H=60, W=120):
+    y, x = np.mgrid[0:H, 0:W]
+    t = 12.0 + 0.25 * x + 0.15 * y  # varies along rows and columns, so flips and view swaps show
+    t[:, 90:] += 6.0  # a depth step
+    return t
+
+
+@pytest.mark.parametrize("make, cause", [
+    (lambda t: t.astype("<f4").view(">f4").astype(float), "absurd magnitudes"),
+    (lambda t: -t, "negative disparities"),
+    (lambda t: 16 * t, "fixed-point disparities"),
+    (lambda t: t[::-1], "rows upside down"),
+    (lambda t: right_view_disparity(t), "the right view's disparity map"),
+])
+def test_each_wrong_convention_is_named(make, cause):
+    rng = np.random.default_rng(1)
+    truth = _truth()
+    mine = make(truth) + rng.normal(0, 0.1, truth.shape)
+    assert cause in disparity_problem(mine, truth)
+
+
+def test_a_sane_heavy_tailed_map_passes():
+    rng = np.random.default_rng(2)
+    truth = _truth()
+    mine = truth + rng.standard_t(2, truth.shape) * 0.3
+    mine[rng.random(truth.shape) < 0.1] = np.nan  # holes
+    assert disparity_problem(mine, truth) == ""
+
+
+def test_the_noise_command_refuses_in_one_line_and_leaks_no_warning(tmp_path, capsys):
+    from stereo_uq.cli.main import main
+
+    truth = _truth()
+    truth[:3] = np.inf
+    write_pfm(tmp_path / "truth.pfm", truth)
+    write_pfm(tmp_path / "x16.pfm", 16 * truth)
+    assert main(["noise", "--disparity", str(tmp_path / "x16.pfm"), "--truth", str(tmp_path / "truth.pfm")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "x16.pfm looks like values about 16 times the truth" in err and "divide" in err
+    write_pfm(tmp_path / "ok.pfm", truth + 0.2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # inf - inf in the no-truth rows must not warn
+        assert main(["noise", "--disparity", str(tmp_path / "ok.pfm"), "--truth", str(tmp_path / "truth.pfm")]) == 0
+
+
+def test_statistics_are_per_scale_never_pooled(capsys):
+    """--scales 2 4: each scale's errors in its own pixels, under its own heading (issue 27, item 2)."""
+    from stereo_uq.cli.noise import measure
+
+    r = measure(pair="skimage_motorcycle", scales=(4, 2))
+    assert [s["scale"] for s in r["per_scale"]] == [2, 4]
+    assert r["robust_sigma_d_px"] == r["per_scale"][0]["robust_sigma_d_px"]  # the headline is the finest scale's
+    assert r["per_scale"][0]["matches"] != r["per_scale"][1]["matches"]
