@@ -216,3 +216,17 @@ def test_verify_checks_the_looked_up_answer_on_this_rig():
     look, _, _ = looked_up(**rig, methods=list(df["method"]), coverage_min=0.9, hellinger_max=0.1)
     np.testing.assert_allclose(df["max_depth_m"], look["max_depth_m"], rtol=1e-12)
     assert df["check_consistent"].all(), df[["method", "check_note"]].to_string()
+
+
+def test_a_method_that_becomes_undefined_is_not_said_to_be_limited_by_a_criterion():
+    """Issue 28, item 5: where the first failing point is one where the method is undefined, the report says
+    so instead of naming the criterion."""
+    from stereo_uq.cli.advise_report import report_lines
+    from stereo_uq.geometry.noise import NoiseModel
+    from stereo_uq.propagation.registry import METHODS
+
+    noise = NoiseModel.from_key("contaminated:fraction=0.1,scale=10")
+    df, _, _ = looked_up(1400, 0.3, 0.5, list(METHODS), 0.9, 0.9999, 0.95, 0.0, noise.key)
+    lines = report_lines(df, 1400, 0.3, 0.5, 0.707, 0.25, 0.9, 0.9999, noise=noise)
+    ut = next(line for line in lines if line.strip().startswith("unscented"))
+    assert "undefined beyond" in ut and not ut.rstrip().endswith("hellinger")

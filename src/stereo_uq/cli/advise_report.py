@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 
 from stereo_uq.calibration.share import depth_variance_shares
-from stereo_uq.evaluation.thresholds import NOWHERE, WHOLE_RANGE
+from stereo_uq.evaluation.thresholds import CROSSED_UNDEFINED, NOWHERE, WHOLE_RANGE
 from stereo_uq.geometry.noise import pixel_covariance
 from stereo_uq.geometry.rectified import RectifiedStereo
 from stereo_uq.propagation.calibrated import CalibrationSigmas
@@ -57,7 +57,9 @@ def report_lines(df: pd.DataFrame, focal_px: float, baseline_m: float, sigma_px:
             k = f"{r.d_over_sigma_d_min:.3g} [{fb / (r.max_depth_high_m * sigma_d):.3g}, " \
                 f"{fb / (r.max_depth_low_m * sigma_d):.3g}]"
             z = f"{r.max_depth_m:.4g} [{r.max_depth_low_m:.4g}, {r.max_depth_high_m:.4g}]"
-            out.append(f"  {r.method:<14} {k:<22} {z:<28} {r.binding_criterion}")
+            why = ("undefined beyond (a sigma point or node at d <= 0)" if r.status == CROSSED_UNDEFINED
+                   else r.binding_criterion)
+            out.append(f"  {r.method:<14} {k:<22} {z:<28} {why}")
     if (df["status"] == WHOLE_RANGE).any():
         out.append(f"  (the range tested stops at d/sigma_d = {df['d_over_sigma_d_min'].min():.2g}: further out the "
                    "estimand d > d_min")
