@@ -86,16 +86,23 @@ def test_the_invariance_and_one_rig_sentences_say_the_tables_numbers():
     text = invariance_sentence(pd.DataFrame(rows))
     assert "move by less than 0.001~\\%" in text and "(measured: 1.2~\\%)" in text
     assert "Cartesian methods' thresholds move by at most 3.1~\\% and the inverse-depth Gaussian's by 3.1~\\%" in text
-    assert "$\\rho_u = 0.9$ moves the sigma-point methods' thresholds by up to 8.7~\\% and linearisation's by 4.3~\\%" \
-        in text and "differ by up to 4.5~\\%" in text
+    assert ("$\\rho_u = 0.9$ leaves the thresholds of linearisation exactly where they are" in text
+            and "at most 4.3~\\%, are Monte Carlo error" in text and "the unscented transform by at most 8.7~\\%" in text)
+    assert "differ by up to 4.5~\\%" in text
     summ = pd.DataFrame([{"sigma_choice": "matcher", "sigma_px": 0.15, "depth_m": z, "rigs": 50,
-                          "abs_error_over_sigma_median": e, "abs_error_over_sigma_q95": 2 * e,
-                          "coverage_ensemble_mean": 0.95, "coverage_ensemble_q05": 0.8, "coverage_ensemble_q95": 0.99,
-                          "coverage_pixel_mean": 0.3, "coverage_pixel_q05": 0.0, "coverage_pixel_q95": 0.8,
-                          "interval_coverage_pixel_mean": 0.9} for z, e in ((5.0, 0.45), (80.0, 0.23))])
+                          "abs_error_over_sigma_median": e, "abs_error_over_sigma_median_lo": e - 0.1,
+                          "abs_error_over_sigma_median_hi": e + 0.1, "abs_error_over_sigma_q95": 2 * e,
+                          "abs_error_over_sigma_q95_lo": 2 * e - 0.2, "abs_error_over_sigma_q95_hi": 2 * e + 0.3,
+                          "coverage_ensemble_mean": 0.95, "coverage_ensemble_mean_se": 0.01,
+                          "coverage_ensemble_q05": 0.8, "coverage_ensemble_q95": 0.99,
+                          "coverage_pixel_mean": 0.3, "coverage_pixel_mean_se": 0.02, "coverage_pixel_q05": 0.0,
+                          "coverage_pixel_q95": 0.8, "interval_coverage_pixel_mean": 0.9,
+                          "interval_coverage_pixel_mean_se": 0.01} for z, e in ((5.0, 0.45), (80.0, 0.23))])
     text = rigs_sentence(summ)
-    assert "(50 rigs from the same sigmas, a sub-pixel matcher with $\\sigma = 0.150$~px)" in text
-    assert "at 5.00~m the median rig's systematic depth error is 0.45~$\\sigma_Z$ and 5~\\% of rigs exceed 0.90" in text
+    assert "(50 rigs from the same sigmas; brackets: 95~\\% intervals" in text
+    assert "a sub-pixel matcher with $\\sigma = 0.150$~px)" in text
+    assert ("at 5.00~m the median rig's systematic depth error is 0.45~[0.35, 0.55]~$\\sigma_Z$ and 5~\\% of rigs "
+            "exceed 0.90~[0.70, 1.2]") in text
     assert "misses mostly sideways" in text
 
 
