@@ -12,8 +12,8 @@ import yaml
 from workflow_helpers import SNAKEMAKE, make_project, parquet_contents, snakemake
 
 from stereo_uq.pipeline import store as io
+from stereo_uq.propagation.registry import METHODS
 
-DATA = ["montecarlo/*.parquet", "propagated/*/*.parquet", "metrics/*.parquet"]
 
 
 def _config(project, **mc):
@@ -30,10 +30,17 @@ def _write(project, cfg, name):
 
 
 def test_sigkill_then_unlock_and_rerun_on_one_core_equals_uninterrupted(ci_run, tmp_path):
-    want = {k: v for p in DATA for k, v in parquet_contents(ci_run, p).items()}
+    """Two scenarios' metrics (their Monte Carlo, propagation and metrics jobs) killed mid Monte Carlo, unlocked
+    and resumed on one core: the same bits as the uninterrupted two-core CI run (a scenario's results depend on
+    its own settings and seed only, so the CI run's files are the reference)."""
+    scenarios = ("depth", "noise")
+    targets = [f"results/metrics/{s}.parquet" for s in scenarios]
+    data = [f"{kind}/{s}{suffix}" for s in scenarios for kind, suffix in
+            (("montecarlo", ".parquet"), ("propagated", "/*.parquet"), ("metrics", ".parquet"))]
+    want = {k: v for p in data for k, v in parquet_contents(ci_run, p).items()}
     run = make_project(tmp_path / "run")
     cf = "config/ci.yaml"
-    proc = subprocess.Popen(SNAKEMAKE + ["data", "--cores", "2", "--configfile", cf], cwd=run,
+    proc = subprocess.Popen(SNAKEMAKE + [*targets, "--cores", "2", "--configfile", cf], cwd=run,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     shards = run / "results" / "montecarlo"
     deadline = time.time() + 120
@@ -42,14 +49,15 @@ def test_sigkill_then_unlock_and_rerun_on_one_core_equals_uninterrupted(ci_run, 
     os.killpg(proc.pid, signal.SIGKILL)  # the workflow and its running jobs, mid Monte Carlo
     proc.wait()
     n_shards = len(list(shards.rglob("shard-*.parquet")))
-    assert 0 < n_shards < len(list((ci_run / "results" / "montecarlo").rglob("shard-*.parquet"))), "kill came too late"
+    total = sum(len(list((ci_run / "results" / "montecarlo" / s).glob("shard-*.parquet"))) for s in scenarios)
+    assert 0 < n_shards < total, "kill came too late"
     for p in (run / "results").rglob("*.parquet"):  # every Parquet file that exists is complete and readable
         pd.read_parquet(p)
     snakemake(run, "--unlock", "--configfile", cf)
     # resumed with one core: the Parquet contents do not depend on --cores either (shard counts: test_pipeline)
-    snakemake(run, "data", "--cores", "1", "--rerun-incomplete", "--configfile", cf)
-    got = {k: v for p in DATA for k, v in parquet_contents(run, p).items()}
-    assert set(got) == set(want)
+    snakemake(run, *targets, "--cores", "1", "--rerun-incomplete", "--configfile", cf)
+    got = {k: v for p in data for k, v in parquet_contents(run, p).items()}
+    assert set(got) == set(want) and len(want) == 2 * (2 + len(METHODS))
     for k in want:
         pd.testing.assert_frame_equal(got[k], want[k], check_exact=True, obj=k)
 
@@ -58,7 +66,8 @@ def test_failing_shard_fails_alone_and_rerun_recomputes_only_it(tmp_path):
     project = make_project(tmp_path / "p")
     cfg = _config(project)
     cfg["testing"] = {"fail_shard": 1}
-    proc = snakemake(project, "data", "--cores", "2", "--keep-going", "--configfile", _write(project, cfg, "f.yaml"),
+    targets = [f"results/montecarlo/{s}.parquet" for s in ("depth", "noise")]  # the Monte Carlo is what fails
+    proc = snakemake(project, *targets, "--cores", "2", "--keep-going", "--configfile", _write(project, cfg, "f.yaml"),
                      check=False)
     assert proc.returncode != 0
     log = (project / "logs/montecarlo_shard/depth/shard-1.log").read_text()
@@ -69,9 +78,9 @@ def test_failing_shard_fails_alone_and_rerun_recomputes_only_it(tmp_path):
     before = {p: p.stat().st_mtime_ns for p in (project / "results").rglob("shard-0.parquet")}
     cfg["testing"] = {"fail_shard": -1}
     fixed = _write(project, cfg, "fixed.yaml")
-    dry = snakemake(project, "data", "-n", "--configfile", fixed).stdout
+    dry = snakemake(project, *targets, "-n", "--configfile", fixed).stdout
     assert "shard=0" not in dry and "shard=1" in dry
-    snakemake(project, "data", "--cores", "2", "--configfile", fixed)
+    snakemake(project, *targets, "--cores", "2", "--configfile", fixed)
     assert before == {p: p.stat().st_mtime_ns for p in before}
 
 
