@@ -1,7 +1,7 @@
 """Rule `ship_regime_curves`: copy the measured curves into the library as its package data, with their
 provenance (the config hash and the curves' settings), for advise and triangulate_with_uncertainty.
 
-Input: results/regime/curves.parquet. Output: src/stereo_uq/data/regime_curves.parquet.
+Input: results/regime/curves.parquet. Output: src/stereo_uq/trust/data/regime_curves.parquet.
 """
 
 from stereo_uq.core.joblog import setup_logging

@@ -131,3 +131,16 @@ def test_curves_at_interpolates_in_corr_u_and_refuses_outside(shipped):
     t5 = curves.lookup_thresholds(df, 0.9, 0.1, corr_u=0.5).set_index(["method", "criterion"])
     k = [x.loc[("linearised", "verdict"), "threshold"] for x in (t0, t, t5)]
     assert min(k[0], k[2]) - 0.3 <= k[1] <= max(k[0], k[2]) + 0.3
+
+
+def test_the_ship_rule_writes_the_file_the_library_reads():
+    """`snakemake ship_regime_curves` must replace the curves advise looks up, wherever the package keeps them."""
+    import re
+    from pathlib import Path
+
+    from stereo_uq.trust.curves import SHIPPED
+
+    root = Path(__file__).resolve().parents[2]
+    rule = (root / "workflow" / "rules" / "metrics.smk").read_text().split("rule ship_regime_curves:", 1)[1]
+    out = re.search(r'shipped="([^"]+)"', rule).group(1)
+    assert (root / out).resolve() == SHIPPED.resolve()

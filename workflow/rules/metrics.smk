@@ -160,13 +160,13 @@ rule regime_invariance:
         "../../scripts/regime_invariance.py"
 
 
-# Not part of `all`: copies the curves into the library (src/stereo_uq/data), where advise and
+# Not part of `all`: copies the curves into the library (src/stereo_uq/trust/data), where advise and
 # triangulate_with_uncertainty look them up. Run `snakemake --cores 2 ship_regime_curves` on the full config.
 rule ship_regime_curves:
     input:
         curves="results/regime/curves.parquet",
     output:
-        shipped="src/stereo_uq/data/regime_curves.parquet",
+        shipped="src/stereo_uq/trust/data/regime_curves.parquet",
     log:
         "logs/ship_regime_curves.log",
     localrule: True
