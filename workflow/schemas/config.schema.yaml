@@ -236,8 +236,8 @@ properties:
       dense:
         type: array
         items: {type: array, items: {type: number, exclusiveMinimum: 1}, minItems: 2, maxItems: 2}
-        default: [[4.5, 6.5], [9.0, 14.0]]
-        description: "d/sigma_d ranges sampled densely (where the criteria cross their limits)."
+        default: [[3.0, 4.6], [4.5, 6.5], [9.0, 14.0]]
+        description: "d/sigma_d ranges sampled densely (where the criteria cross their limits; 3-4.6: where the sigma-point methods fail at loose Hellinger limits, a steep bend that a coarse grid interpolates wrongly)."
       dense_points: {type: integer, minimum: 0, maximum: 200, default: 12, description: "Extra log-spaced points in each dense range."}
       samples: {type: integer, minimum: 4096, default: 1048576, description: "Monte Carlo samples per point (the diagnostics' samples)."}
       corr_u:

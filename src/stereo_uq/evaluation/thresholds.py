@@ -38,7 +38,7 @@ import pandas as pd
 from stereo_uq.geometry.estimand import depth_at_ratio, sigma_disparity_px
 
 __all__ = ["crossing", "trust_thresholds", "regime_table", "CRITERIA", "TRUST_CRITERIA", "INTERVAL_Z", "STATUSES",
-           "CROSSED", "CROSSED_UNDEFINED", "WHOLE_RANGE", "NOWHERE", "CURVE_LEVELS", "level_column",
+           "interpolation_range", "CROSSED", "CROSSED_UNDEFINED", "WHOLE_RANGE", "NOWHERE", "CURVE_LEVELS", "level_column",
            "DEFAULT_LIMITS", "ENSEMBLE_CRITERIA"]
 
 #: criterion -> (metric column, s.e. column, "below"/"above": which side of the limit is a violation, role)
@@ -71,7 +71,7 @@ def level_column(level: float, se: bool = False) -> str:
 ENSEMBLE_CRITERIA = ("coverage", "kl")
 
 
-def crossing(x, y, limit: float, bad: str) -> float:
+def crossing(x, y, limit: float, bad: str, stencil: tuple[int, int] = (2, 2), linear: bool = False) -> float:
     """First ``x`` (scanning from the largest) at which ``y`` violates ``limit``, interpolated.
 
     ``bad`` is "below" (violation: ``y < limit``) or "above" (``y > limit``).
@@ -81,7 +81,9 @@ def crossing(x, y, limit: float, bad: str) -> float:
     coverage is concave in ``log(d / sigma_d)`` at its crossing: linear 5.13, exact 5.115, tested against
     quadrature). PCHIP passes through the points and keeps each interval monotone, so the crossing stays
     inside its bracket. Returns ``x.min()`` if no violation occurs (trusted over the whole range) and
-    ``x.max()`` if the first point already violates.
+    ``x.max()`` if the first point already violates. ``stencil = (a, b)``: the PCHIP goes through the ``a``
+    points before the first violating one and the ``b`` from it on; ``linear``: the straight line between the
+    bracketing points instead (:func:`interpolation_range` compares them).
     """
     from scipy.interpolate import PchipInterpolator
     from scipy.optimize import brentq
@@ -100,15 +102,25 @@ def crossing(x, y, limit: float, bad: str) -> float:
         ly, ll = y, limit
     lx = np.log(x)
     lo, hi = lx[k], lx[k - 1]  # violating, trusted
-    idx = np.arange(max(0, k - 2), min(x.size, k + 2))
+    idx = np.arange(max(0, k - stencil[0]), min(x.size, k + stencil[1]))
     idx = idx[np.isfinite(ly[idx]) & (np.abs(ly[idx]) < 600)]
-    if idx.size >= 3 and np.all(np.diff(lx[idx][::-1]) > 0):
+    if not linear and idx.size >= 3 and np.all(np.diff(lx[idx][::-1]) > 0):
         p = PchipInterpolator(lx[idx][::-1], ly[idx][::-1])
         g = lambda t: float(p(t)) - ll  # noqa: E731
         if g(lo) * g(hi) < 0:
             return float(np.exp(brentq(g, lo, hi, xtol=1e-12)))
     t = (ll - ly[k - 1]) / (ly[k] - ly[k - 1]) if ly[k] != ly[k - 1] else 0.0
     return float(np.exp(hi + np.clip(t, 0, 1) * (lo - hi)))
+
+
+def interpolation_range(x, y, limit: float, bad: str) -> tuple[float, float]:
+    """The range of the crossing over interpolants through different neighbouring grid points: PCHIP on the
+    default stencil and on one shifted each way, and the straight line between the bracketing points. Where
+    the grid is coarse for the curve's bend the interpolants disagree, and the threshold's interval must
+    include that disagreement, not only the Monte Carlo error (a dense grid makes it small)."""
+    alts = [crossing(x, y, limit, bad, st) for st in ((2, 2), (3, 1), (1, 3))]
+    alts.append(crossing(x, y, limit, bad, linear=True))
+    return float(min(alts)), float(max(alts))
 
 
 def _status(x, y, valid, lim, bad) -> str:
@@ -173,9 +185,10 @@ def trust_thresholds(metrics: pd.DataFrame, limits: dict, z: float = INTERVAL_Z,
             opt = y + z * s if bad == "below" else np.maximum(y - z * s, 0)  # moved towards trust
             pes = y - z * s if bad == "below" else y + z * s
             a, b = crossing(x, opt, lim, bad), crossing(x, pes, lim, bad)
+            i_lo, i_hi = interpolation_range(x, y, lim, bad)  # the grid's share of the uncertainty
             crit_rows[crit] = {"method": method, "variant": variant, "criterion": crit, "role": role, "limit": lim,
-                               "threshold": crossing(x, y, lim, bad), "threshold_low": min(a, b),
-                               "threshold_high": max(a, b), "status": _status(x, y, valid, lim, bad),
+                               "threshold": crossing(x, y, lim, bad), "threshold_low": min(a, b, i_lo),
+                               "threshold_high": max(a, b, i_hi), "status": _status(x, y, valid, lim, bad),
                                "range_min": float(x.min()), "range_max": float(x.max())}
         rows += crit_rows.values()
         trust = [crit_rows[c] for c in TRUST_CRITERIA if c in crit_rows]
