@@ -40,7 +40,9 @@ def test_a_fresh_measurement_agrees_with_the_shipped_curves_within_their_errors(
         a = df[df["d_over_sigma_d"].isin(pick)].sort_values(["method", "d_over_sigma_d"])
         b = fresh.sort_values(["method", "d_over_sigma_d"])
         ok = a["method_valid"].to_numpy() & b["method_valid"].to_numpy()
-        z = (a[col].to_numpy() - b[col].to_numpy())[ok] / np.hypot(a[se].to_numpy(), b[se].to_numpy())[ok]
+        # closed-form values (inverse depth's Hellinger) have no Monte Carlo error: allow their rounding
+        scale = np.maximum(np.hypot(a[se].to_numpy(), b[se].to_numpy()), 1e-9 * np.abs(a[col].to_numpy()) + 1e-15)
+        z = (a[col].to_numpy() - b[col].to_numpy())[ok] / scale[ok]
         assert np.all(np.abs(z) < 4.5), (col, z)
 
 
