@@ -230,3 +230,16 @@ def test_a_method_that_becomes_undefined_is_not_said_to_be_limited_by_a_criterio
     lines = report_lines(df, 1400, 0.3, 0.5, 0.707, 0.25, 0.9, 0.9999, noise=noise)
     ut = next(line for line in lines if line.strip().startswith("unscented"))
     assert "undefined beyond" in ut and not ut.rstrip().endswith("hellinger")
+
+
+def test_a_calibrated_verdict_shows_pixel_noise_alone_under_the_same_criterion(capsys):
+    """Issue 28, item 1 (the part that is done): the calibrated verdict uses coverage alone, and the output
+    shows the pixel-only answer by coverage alone and by both criteria beside it; for a tiny yaw sigma the
+    calibrated depth is within 10 % of pixel noise alone under the same criterion."""
+    assert main(["advise", "--focal-px", "1400", "--baseline-m", "0.3", "--sigma-px", "0.5", "--sigma-yaw-deg",
+                 "0.005", "--methods", "linearised", "--samples", "131072"]) == 0
+    out = capsys.readouterr().out
+    assert "to compare like with like" in out and "the criterion's, not the calibration's" in out
+    row = next(line for line in out.splitlines() if line.strip().startswith("linearised") and line.count(" m") == 3)
+    calibrated, coverage_alone, both = (float(v) for v in row.replace(" m", "").split()[1:4])
+    assert abs(calibrated / coverage_alone - 1) < 0.1 and both < 0.6 * coverage_alone

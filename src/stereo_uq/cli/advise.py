@@ -190,11 +190,25 @@ def run(args) -> int:
         cal = _calibration_of(args)
         noise = _noise_of(args)
         df = _answer(args, cal, noise)
+        beside = _pixel_only(args, df) if cal.any else None
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     sd = sigma_disparity_px(args.sigma_px, args.corr_u)
     for line in report_lines(df, args.focal_px, args.baseline_m, args.sigma_px, sd, args.d_min_px,
-                             args.coverage_min, args.hellinger_max, args.coverage_level, cal, noise):
+                             args.coverage_min, args.hellinger_max, args.coverage_level, cal, noise, beside):
         print(line)
     return 0
+
+
+def _pixel_only(args, df: pd.DataFrame) -> dict:
+    """The pixel-noise-only answers beside a calibrated one: under the criterion the calibrated verdict could
+    use (coverage alone: an ensemble of rigs has no exact density here) and under both criteria, looked up
+    where the curves apply (else empty), so that a reader compares like with like."""
+    methods = list(df["method"])
+    sd = sigma_disparity_px(args.sigma_px, args.corr_u)
+    if lookup_applies(args.corr_u, args.coverage_level, args.d_min_px, sd):
+        return {}
+    look = lambda h: looked_up(args.focal_px, args.baseline_m, args.sigma_px, methods, args.coverage_min, h,  # noqa: E731
+                               args.coverage_level, args.corr_u)[0].set_index("method")["max_depth_m"]
+    return {"coverage alone": look(1 - 1e-9), "both criteria": look(args.hellinger_max)}

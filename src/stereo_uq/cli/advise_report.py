@@ -24,9 +24,10 @@ __all__ = ["report_lines"]
 
 def report_lines(df: pd.DataFrame, focal_px: float, baseline_m: float, sigma_px: float, sigma_d: float,
                  d_min_px: float, coverage_min: float, hellinger_max: float, level: float = 0.95,
-                 calibration=None, noise=None) -> list[str]:
+                 calibration=None, noise=None, pixel_only=None) -> list[str]:
     """What ``advise`` prints, for a reader who has not read the chapter: every line under 100 characters.
-    ``noise``: the pixel noise model (:class:`~stereo_uq.geometry.noise.NoiseModel`; None: Gaussian)."""
+    ``noise``: the pixel noise model (:class:`~stereo_uq.geometry.noise.NoiseModel`; None: Gaussian);
+    ``pixel_only``: with calibration sigmas, criterion -> (method -> max depth) of pixel noise alone."""
     cal = CalibrationSigmas.from_mapping(calibration)
     fb = focal_px * baseline_m
     out = [f"rig: f = {focal_px:g} px, b = {baseline_m:g} m; pixel noise sigma = {sigma_px:.3g} px "
@@ -70,6 +71,7 @@ def report_lines(df: pd.DataFrame, focal_px: float, baseline_m: float, sigma_px:
         out.append("   model's non-Gaussian shape at every depth; --hellinger-max near 1 judges by coverage alone)")
     if cal.any:
         out += _calibration_lines(df, focal_px, baseline_m, sigma_px, cal)
+        out += _pixel_only_lines(df, pixel_only or {})
     out += _beyond_lines(noise)
     if df["check_consistent"].isna().all():
         out.append("looked up in the curves shipped with stereo_uq (no Monte Carlo run); --verify adds an")
@@ -99,6 +101,22 @@ def _beyond_lines(noise) -> list[str]:
         "keep the non-Gaussian shape (the Monte Carlo samples, or the empirical noise model of the workflow); or "
         "inflate sigma until the ellipsoid covers, at the cost of a region wider than the core needs.", 97,
         subsequent_indent="  ")
+
+
+def _pixel_only_lines(df: pd.DataFrame, pixel_only: dict) -> list[str]:
+    """Pixel noise alone beside the calibrated verdict: by coverage alone (the same criterion) and by both."""
+    if not pixel_only:
+        return []
+    out = ["the same rig with pixel noise alone (looked up), to compare like with like:",
+           f"  {'method':<14} {'with calibration':>18} {'coverage alone':>16} {'both criteria':>15}"]
+    for r in df.itertuples():
+        cells = [f"{pixel_only[k].get(r.method, np.nan):.4g} m" for k in ("coverage alone", "both criteria")]
+        out.append(f"  {r.method:<14} {f'{r.max_depth_m:.4g} m':>18} {cells[0]:>16} {cells[1]:>15}")
+    out += textwrap.wrap("(the calibrated verdict uses coverage alone because the ensemble's Hellinger distance is "
+                         "not computed: compare its depths with the coverage-alone column; the difference to the "
+                         "both-criteria column is the criterion's, not the calibration's)", 97,
+                         subsequent_indent="   ")
+    return out
 
 
 def _calibration_lines(df, focal_px, baseline_m, sigma_px, cal) -> list[str]:
