@@ -8,6 +8,7 @@ from .geometry.noise import pixel_covariance
 from .geometry.rectified import RectifiedStereo
 from .geometry.twoview import TwoViewRig, rectify
 from .groundtruth.montecarlo import MonteCarloMoments, moments
+from .realdata.edges import edge_distance
 from .propagation.propagators import PROPAGATORS, cubature, gauss_hermite, linearised, second_order, unscented
 from .uncertainty import TriangulationResult, triangulate_with_uncertainty
 
@@ -17,5 +18,5 @@ __all__ = [
     "PinholeCamera", "RectifiedStereo", "TwoViewRig", "rectify", "check_covariance", "pixel_covariance",
     "MonteCarloMoments", "moments", "PROPAGATORS", "tune_allocator",
     "linearised", "unscented", "second_order", "cubature", "gauss_hermite",
-    "read_calibration", "triangulate_with_uncertainty", "TriangulationResult",
+    "read_calibration", "triangulate_with_uncertainty", "TriangulationResult", "edge_distance",
 ]

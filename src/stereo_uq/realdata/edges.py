@@ -1,0 +1,52 @@
+"""Distance to the nearest depth edge, from a matcher's own disparity map (no ground truth needed).
+
+Real matcher errors are a Gaussian-like core plus outliers at depth discontinuities (foreground fattening,
+occlusion); the distance of a match to the nearest jump in the matcher's *own* map predicts them, which makes
+it a feature any matcher has. :func:`edge_distance` marks a jump between two neighbouring pixels (a row or a
+column apart) whose disparities differ by more than ``jump_px``, or where one of them has no disparity, and
+returns each pixel's Euclidean distance to the nearest marked pixel.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["edge_distance"]
+
+
+def edge_distance(disparity_px, jump_px: float = 1.0) -> np.ndarray:
+    """Each pixel's distance, in pixels, to the nearest depth edge of ``disparity_px``.
+
+    Parameters
+    ----------
+    disparity_px : array_like, shape (H, W)
+        A disparity map (any matcher's); NaN, inf or values <= 0 mark pixels without a match.
+    jump_px : float
+        Neighbouring pixels whose disparities differ by more than this are both on an edge; so is a
+        pixel next to one without a match.
+
+    Returns
+    -------
+    ndarray, shape (H, W), float64
+        0 on an edge pixel; inf everywhere if the map has no edge at all.
+    """
+    from scipy.ndimage import distance_transform_edt
+
+    d = np.asarray(disparity_px, dtype=float)
+    if d.ndim != 2:
+        raise ValueError(f"disparity_px must be a 2-D map (H, W), got shape {d.shape}")
+    if not (np.isfinite(jump_px) and jump_px > 0):
+        raise ValueError(f"jump_px must be a finite number > 0, got {jump_px!r}")
+    valid = np.isfinite(d) & (d > 0)
+    edge = np.zeros(d.shape, bool)
+    for axis in (0, 1):
+        a = np.moveaxis(d, axis, 0)
+        va = np.moveaxis(valid, axis, 0)
+        with np.errstate(invalid="ignore"):
+            jump = ~(va[1:] & va[:-1]) | (np.abs(a[1:] - a[:-1]) > jump_px)
+        e = np.moveaxis(edge, axis, 0)
+        e[1:] |= jump
+        e[:-1] |= jump
+    if not edge.any():
+        return np.full(d.shape, np.inf)
+    return distance_transform_edt(~edge)

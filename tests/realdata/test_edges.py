@@ -1,0 +1,30 @@
+"""Edge distance on synthetic maps with known answers (issue 27, item 3)."""
+
+import numpy as np
+import pytest
+
+from stereo_uq import edge_distance
+
+
+def test_distance_to_a_vertical_step_is_the_column_offset():
+    d = np.full((20, 30), 10.0)
+    d[:, 15:] = 14.0  # a step between columns 14 and 15: both are edge pixels
+    got = edge_distance(d, jump_px=1.0)
+    want = np.minimum(np.abs(np.arange(30) - 14), np.abs(np.arange(30) - 15)).astype(float)
+    np.testing.assert_array_equal(got, np.broadcast_to(want, d.shape))
+
+
+def test_a_jump_below_the_threshold_is_no_edge_and_a_hole_is_one():
+    d = np.full((9, 9), 10.0)
+    d[:, 5:] = 10.8
+    assert np.isinf(edge_distance(d, jump_px=1.0)).all()
+    d[4, 4] = np.nan  # no match: its neighbours are on an edge, and it is too
+    got = edge_distance(d, jump_px=1.0)
+    assert got[4, 4] == 0 and got[4, 3] == 0 and got[0, 0] == pytest.approx(np.hypot(3, 4))
+
+
+def test_bad_input_is_named():
+    with pytest.raises(ValueError, match="2-D"):
+        edge_distance(np.zeros(5))
+    with pytest.raises(ValueError, match="jump_px"):
+        edge_distance(np.zeros((3, 3)), jump_px=0)
