@@ -19,7 +19,7 @@ import sys
 import numpy as np
 
 from stereo_uq.pipeline import store as io
-from stereo_uq.realdata.datasets import load_pair, read_pfm
+from stereo_uq.realdata.datasets import load_pair, read_disparity, read_occlusion_mask
 from stereo_uq.realdata.errors import calibrated_sigma_d, error_statistics, sigma_px_of
 from stereo_uq.realdata.matching import MatcherSettings
 from stereo_uq.realdata.sanity import disparity_problem
@@ -28,10 +28,11 @@ from stereo_uq.realdata.stages import accepted_errors, match_pair
 __all__ = ["measure", "add_parser", "run", "sigma_from"]
 
 
-def _dense_errors(mine_path, truth_path) -> tuple[np.ndarray, np.ndarray]:
-    """Errors and true disparities where both maps have a value, after the sanity checks of
-    :func:`stereo_uq.realdata.sanity.disparity_problem` (a map in another convention is refused, naming it)."""
-    mine, truth = read_pfm(mine_path), read_pfm(truth_path)
+def _dense_errors(mine_path, truth_path, mask_path=None):
+    """Errors, true disparities and (with ``mask_path``) the non-occluded flags where both maps have a value,
+    after the sanity checks of :func:`stereo_uq.realdata.sanity.disparity_problem` (a map in another
+    convention is refused, naming it). PFM or KITTI 16-bit PNG maps (:func:`read_disparity`)."""
+    mine, truth = read_disparity(mine_path), read_disparity(truth_path)
     if mine.shape != truth.shape:
         raise ValueError(f"{mine_path} is {mine.shape[1]} x {mine.shape[0]} px but {truth_path} is "
                          f"{truth.shape[1]} x {truth.shape[0]} px")
@@ -41,10 +42,17 @@ def _dense_errors(mine_path, truth_path) -> tuple[np.ndarray, np.ndarray]:
     ok = np.isfinite(mine) & (mine > 0) & np.isfinite(truth)
     if ok.sum() < 10:
         raise ValueError(f"{mine_path}: fewer than 10 pixels with both a disparity and ground truth")
-    return mine[ok] - truth[ok], truth[ok]
+    nonocc = None
+    if mask_path is not None:
+        labels = read_occlusion_mask(mask_path)
+        if labels.shape != truth.shape:
+            raise ValueError(f"{mask_path} is {labels.shape[1]} x {labels.shape[0]} px but {truth_path} is "
+                             f"{truth.shape[1]} x {truth.shape[0]} px")
+        nonocc = (labels == "nonoccluded")[ok]
+    return mine[ok] - truth[ok], truth[ok], nonocc
 
 
-def measure(pair: str | None = None, disparity=None, truth=None, scales=(1,), level: float = 0.95) -> dict:
+def measure(pair: str | None = None, disparity=None, truth=None, scales=(1,), level: float = 0.95, mask=None) -> dict:
     """The statistics of :func:`stereo_uq.realdata.errors.error_statistics` plus ``sigma_px_calibrated``,
     ``sigma_px_robust`` and ``source``."""
     if (pair is None) == (disparity is None):
@@ -66,12 +74,25 @@ def measure(pair: str | None = None, disparity=None, truth=None, scales=(1,), le
     else:
         if truth is None:
             raise ValueError("--disparity needs --truth (the ground-truth PFM)")
-        e, d_true = _dense_errors(disparity, truth)
+        e, d_true, nonocc = _dense_errors(disparity, truth, mask)
         source = f"{disparity} against {truth}"
+        if nonocc is None:
+            source += " (every pixel with ground truth, occluded ones included: --mask mask0nocc.png separates them)"
+        else:
+            if nonocc.sum() < 10:
+                raise ValueError(f"{mask}: fewer than 10 non-occluded pixels with both a disparity and ground truth")
+            ne = e[nonocc]
+            cal = calibrated_sigma_d(ne, level)
+            st = error_statistics(ne, d_true[nonocc])
+            nonoccluded = {**st, "sigma_d_calibrated_px": cal, "sigma_px_calibrated": sigma_px_of(cal),
+                           "sigma_px_robust": sigma_px_of(st["robust_sigma_d_px"])}
     st = error_statistics(e, d_true)
     cal = calibrated_sigma_d(e, level)
-    return {**st, "sigma_d_calibrated_px": cal, "sigma_px_calibrated": sigma_px_of(cal),
-            "sigma_px_robust": sigma_px_of(st["robust_sigma_d_px"]), "level": level, "source": source}
+    out = {**st, "sigma_d_calibrated_px": cal, "sigma_px_calibrated": sigma_px_of(cal),
+           "sigma_px_robust": sigma_px_of(st["robust_sigma_d_px"]), "level": level, "source": source}
+    if pair is None and nonocc is not None:
+        out["nonoccluded"] = nonoccluded
+    return out
 
 
 def sigma_from(spec: str, level: float = 0.95) -> tuple[float, str]:
@@ -94,8 +115,11 @@ def add_parser(sub) -> None:
         "propagator so that its 95 % regions hold 95 % of the truth (advise --sigma-from uses it)."))
     n.add_argument("--pair", metavar="DIR", help="a Middlebury 2014 folder (im0.png, im1.png, disp0.pfm, calib.txt) "
                    "or skimage_motorcycle")
-    n.add_argument("--disparity", metavar="MINE.pfm", help="your dense disparity map (PFM)")
-    n.add_argument("--truth", metavar="disp0.pfm", help="the ground-truth disparity (PFM)")
+    n.add_argument("--disparity", metavar="MINE", help="your dense disparity map: PFM, or a 16-bit KITTI PNG")
+    n.add_argument("--truth", metavar="GT", help="the ground-truth disparity: disp0.pfm / disp0GT.pfm, or a KITTI "
+                   "disp_occ_0 / disp_noc_0 PNG")
+    n.add_argument("--mask", metavar="mask0nocc.png", help="Middlebury's occlusion mask (255 non-occluded, 128 "
+                   "occluded, 0 unknown): statistics for the non-occluded pixels too")
     n.add_argument("--scales", type=int, nargs="+", default=[1], help="down-sampling factors for --pair (default 1)")
     n.add_argument("--level", type=float, default=0.95, help="coverage the calibrated sigma is for (default 0.95)")
 
@@ -105,7 +129,9 @@ def run(args) -> int:
         print(f"error: --level must lie in (0, 1), got {args.level}", file=sys.stderr)
         return 2
     try:
-        r = measure(args.pair, args.disparity, args.truth, tuple(args.scales), args.level)
+        if args.mask and not args.disparity:
+            raise ValueError("--mask goes with --disparity and --truth")
+        r = measure(args.pair, args.disparity, args.truth, tuple(args.scales), args.level, args.mask)
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -114,6 +140,9 @@ def run(args) -> int:
         if "scale" in st:
             print(f"at 1/{st['scale']} (pixels of that scale):")
         _print_statistics(st, args.level)
+    if "nonoccluded" in r:
+        print("non-occluded pixels only (--mask):")
+        _print_statistics(r["nonoccluded"], args.level)
     return 0
 
 

@@ -25,7 +25,8 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["StereoPair", "motorcycle", "read_middlebury", "read_middlebury_calib", "read_pfm", "write_pfm",
-           "load_pair", "downscale"]
+           "load_pair", "downscale", "read_disparity", "write_kitti_disparity", "read_occlusion_mask",
+           "MIDDLEBURY_TRUTH"]
 
 #: Calibration of scikit-image's down-sampled motorcycle pair (from its docstring; baseline in metres).
 MOTORCYCLE = dict(focal_px=994.978, cx=311.193, cy=254.877, doffs_px=31.086, baseline_m=0.193001)
@@ -187,27 +188,84 @@ def read_middlebury_calib(path) -> dict:
                 baseline_m=baseline_mm / 1000.0)
 
 
+#: The ground-truth disparity file names of a Middlebury folder: the 2014 scenes' and the MiddEval3 layout's.
+MIDDLEBURY_TRUTH = ("disp0.pfm", "disp0GT.pfm")
+
+
 def read_middlebury(folder) -> StereoPair:
-    """A Middlebury 2014 scene folder: ``im0.png``, ``im1.png``, ``disp0.pfm``, ``calib.txt``."""
+    """A Middlebury 2014 scene folder (``im0.png``, ``im1.png``, ``disp0.pfm``, ``calib.txt``) or one of the
+    MiddEval3 layout (``disp0GT.pfm`` for the ground truth)."""
     from skimage import io as skio
 
     folder = Path(folder)
+    layout = "im0.png, im1.png, disp0.pfm (MiddEval3: disp0GT.pfm), calib.txt"
     if not folder.is_dir():
-        raise ValueError(f"{folder}: not a folder (a Middlebury scene holds im0.png, im1.png, disp0.pfm, calib.txt)")
-    missing = [n for n in ("im0.png", "im1.png", "disp0.pfm", "calib.txt") if not (folder / n).is_file()]
+        raise ValueError(f"{folder}: not a folder (a Middlebury scene holds {layout})")
+    truth = next((folder / n for n in MIDDLEBURY_TRUTH if (folder / n).is_file()), None)
+    missing = [n for n in ("im0.png", "im1.png", "calib.txt") if not (folder / n).is_file()]
+    missing += [] if truth is not None else [" or ".join(MIDDLEBURY_TRUTH)]
     if missing:
-        raise ValueError(f"{folder}: missing {', '.join(missing)} (a Middlebury scene holds im0.png, im1.png, "
-                         "disp0.pfm, calib.txt)")
+        raise ValueError(f"{folder}: missing {', '.join(missing)} (a Middlebury scene holds {layout})")
     cal = read_middlebury_calib(folder / "calib.txt")
-    d = read_pfm(folder / "disp0.pfm")
+    d = read_pfm(truth)
     if d.ndim != 2:
-        raise ValueError(f"{folder / 'disp0.pfm'}: a disparity map has one channel, got shape {d.shape}")
+        raise ValueError(f"{truth}: a disparity map has one channel, got shape {d.shape}")
     d[~np.isfinite(d)] = np.nan
     try:
         left, right = _grey(skio.imread(folder / "im0.png")), _grey(skio.imread(folder / "im1.png"))
     except (OSError, ValueError) as exc:
         raise ValueError(f"{folder}: cannot read the images ({exc})") from None
     return _checked(StereoPair(left, right, d, name=folder.name, **cal), str(folder))
+
+
+def read_disparity(path) -> np.ndarray:
+    """A disparity map as float64 ``(H, W)``, NaN where it has none: a PFM (Middlebury; ``inf`` marks none) or
+    a 16-bit PNG of the KITTI 2015 convention (``value / 256`` pixels, 0 = none)."""
+    path = Path(path)
+    if path.suffix.lower() == ".pfm":
+        d = read_pfm(path)
+        if d.ndim != 2:
+            raise ValueError(f"{path}: a disparity map has one channel, got shape {d.shape}")
+        return np.where(np.isfinite(d), d, np.nan)
+    if path.suffix.lower() != ".png":
+        raise ValueError(f"{path}: a disparity map is a .pfm (Middlebury) or a 16-bit .png (KITTI 2015)")
+    import imageio.v3 as iio
+
+    try:
+        raw = iio.imread(path)
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"{path}: cannot read the PNG ({exc})") from None
+    if raw.dtype != np.uint16 or raw.ndim != 2:
+        raise ValueError(f"{path}: a KITTI disparity PNG is one 16-bit channel (value / 256 px), got {raw.dtype} "
+                         f"of shape {raw.shape}: an 8-bit image holds no sub-pixel disparity")
+    return np.where(raw > 0, raw / 256.0, np.nan)
+
+
+def write_kitti_disparity(path, disparity_px) -> None:
+    """Write ``disparity_px`` as a KITTI 2015 16-bit PNG (``round(256 d)``, 0 where NaN or <= 0)."""
+    import imageio.v3 as iio
+
+    d = np.asarray(disparity_px, dtype=float)
+    ok = np.isfinite(d) & (d > 0)
+    if np.any(d[ok] >= 65535 / 256):
+        raise ValueError(f"{path}: disparities of {np.nanmax(d):.4g} px exceed the 16-bit PNG's 255.996 px")
+    iio.imwrite(path, np.where(ok, np.rint(256 * np.where(ok, d, 0)), 0).astype(np.uint16))
+
+
+def read_occlusion_mask(path) -> np.ndarray:
+    """Middlebury's ``mask0nocc.png`` as labels: ``"nonoccluded"`` (255), ``"occluded"`` (128), ``"unknown"`` (0)."""
+    import imageio.v3 as iio
+
+    try:
+        raw = np.asarray(iio.imread(path))
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"{path}: cannot read the mask ({exc})") from None
+    if raw.ndim == 3:
+        raw = raw[..., 0]
+    bad = ~np.isin(raw, (0, 128, 255))
+    if bad.any():
+        raise ValueError(f"{path}: a Middlebury mask holds 0, 128 and 255 only, found {int(raw[bad][0])}")
+    return np.select([raw == 255, raw == 128], ["nonoccluded", "occluded"], "unknown").astype(object)
 
 
 def load_pair(dataset: str) -> StereoPair:
