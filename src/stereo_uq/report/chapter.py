@@ -17,7 +17,6 @@ from stereo_uq.propagation.calibrated import PARAMETERS, CalibrationSigmas
 from stereo_uq.propagation.registry import COST_ORDER, REGISTRY, SIGMA_POINT_METHODS
 from stereo_uq.evaluation.thresholds import CROSSED, DEFAULT_LIMITS, WHOLE_RANGE
 from stereo_uq.report.numfmt import latex_escape, number, value_se
-from stereo_uq.report.labels import METHOD_LABELS
 
 __all__ = ["key_numbers", "results_fragment", "rst_to_text", "render_caption", "rst_to_latex", "standalone_document",
            "check_latex_log", "METHOD_MACRO"]
@@ -175,10 +174,11 @@ def rule_sentence(thresholds: pd.DataFrame, methods_order=None) -> str:
         if m not in v.index:
             continue
         r = v.loc[m]
+        name = REGISTRY[m].prose if m in REGISTRY else m  # running text: prose names, not table labels
         if r["status"] == WHOLE_RANGE:
-            whole.append(METHOD_LABELS.get(m, m))
+            whole.append(name)
         elif str(r["status"]).startswith(CROSSED):
-            parts.append(f"$k = {number(r['threshold'], 3)[1:-1]}$ for {METHOD_LABELS.get(m, m)}")
+            parts.append(f"$k = {number(r['threshold'], 3)[1:-1]}$ for {name}")
     text = ("The verdict is a rule for any rectified rig: a method is trusted while "
             "$Z \\leq f b / (k \\, \\sigma_d)$, with " + ", ".join(parts) + " (from the curves of every method "
             "against $d/\\sigma_d$ on on-axis points, which a lateral or vertical offset and the baseline leave "
@@ -312,7 +312,6 @@ def invariance_sentence(inv: pd.DataFrame) -> str:
         return "less than 0.001~\\%" if 100 * v < 1e-3 else f"{100 * v:.1f}~\\%"
 
     q = inv["quantity"]
-    sigma_points = list(SIGMA_POINT_METHODS)
     parts = ["The shipped curves are keyed by $d/\\sigma_d$, by the correlation $\\rho_u$ of the noise of $u_L$ and "
              "$u_R$ and by the noise model. "
              f"A vertical noise unlike the horizontal one ($\\sigma_v \\neq \\sigma_u$) is exactly irrelevant (it only "
