@@ -14,9 +14,7 @@ import pandas as pd
 from stereo_uq.cli import noise as noisecli
 from stereo_uq.cli.advise_report import report_lines
 from stereo_uq.core.perf import tune_allocator
-from stereo_uq.evaluation.thresholds import (
-    DEFAULT_LIMITS,
-)
+from stereo_uq.evaluation.thresholds import DEFAULT_LIMITS
 from stereo_uq.geometry.calibration_files import read_calibration
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, sigma_disparity_px
 from stereo_uq.geometry.noise import NoiseModel

@@ -66,33 +66,28 @@ def measure(pair: str | None = None, disparity=None, truth=None, scales=(1,), le
             e_s = a["error_px"].to_numpy()
             if e_s.size < 10:
                 raise ValueError(f"{pair} at 1/{s}: {e_s.size} accepted matches, too few to measure")
-            st_s, cal_s = error_statistics(e_s, a["d_true_px"].to_numpy()), calibrated_sigma_d(e_s, level)
-            per_scale.append({**st_s, "scale": s, "sigma_d_calibrated_px": cal_s, "sigma_px_calibrated": sigma_px_of(cal_s),
-                              "sigma_px_robust": sigma_px_of(st_s["robust_sigma_d_px"])})
+            per_scale.append({**_statistics(e_s, a["d_true_px"].to_numpy(), level), "scale": s})
         source = f"{p.describe()}; this project's sparse NCC matcher, {len(matches)} candidates"
         return {**per_scale[0], "per_scale": per_scale, "level": level, "source": source}
+    if truth is None:
+        raise ValueError("--disparity needs --truth (the ground-truth PFM)")
+    e, d_true, nonocc = _dense_errors(disparity, truth, mask)
+    out = {**_statistics(e, d_true, level), "level": level, "source": f"{disparity} against {truth}"}
+    if nonocc is None:
+        out["source"] += " (every pixel with ground truth, occluded ones included: --mask mask0nocc.png separates them)"
     else:
-        if truth is None:
-            raise ValueError("--disparity needs --truth (the ground-truth PFM)")
-        e, d_true, nonocc = _dense_errors(disparity, truth, mask)
-        source = f"{disparity} against {truth}"
-        if nonocc is None:
-            source += " (every pixel with ground truth, occluded ones included: --mask mask0nocc.png separates them)"
-        else:
-            if nonocc.sum() < 10:
-                raise ValueError(f"{mask}: fewer than 10 non-occluded pixels with both a disparity and ground truth")
-            ne = e[nonocc]
-            cal = calibrated_sigma_d(ne, level)
-            st = error_statistics(ne, d_true[nonocc])
-            nonoccluded = {**st, "sigma_d_calibrated_px": cal, "sigma_px_calibrated": sigma_px_of(cal),
-                           "sigma_px_robust": sigma_px_of(st["robust_sigma_d_px"])}
-    st = error_statistics(e, d_true)
-    cal = calibrated_sigma_d(e, level)
-    out = {**st, "sigma_d_calibrated_px": cal, "sigma_px_calibrated": sigma_px_of(cal),
-           "sigma_px_robust": sigma_px_of(st["robust_sigma_d_px"]), "level": level, "source": source}
-    if pair is None and nonocc is not None:
-        out["nonoccluded"] = nonoccluded
+        if nonocc.sum() < 10:
+            raise ValueError(f"{mask}: fewer than 10 non-occluded pixels with both a disparity and ground truth")
+        out["nonoccluded"] = _statistics(e[nonocc], d_true[nonocc], level)
     return out
+
+
+def _statistics(e, d_true, level: float) -> dict:
+    """:func:`stereo_uq.realdata.errors.error_statistics` of one set of errors, with the calibrated and the robust
+    pixel sigma."""
+    st, cal = error_statistics(e, d_true), calibrated_sigma_d(e, level)
+    return {**st, "sigma_d_calibrated_px": cal, "sigma_px_calibrated": sigma_px_of(cal),
+            "sigma_px_robust": sigma_px_of(st["robust_sigma_d_px"])}
 
 
 def sigma_from(spec: str, level: float = 0.95) -> tuple[float, str]:

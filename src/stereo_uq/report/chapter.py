@@ -307,9 +307,7 @@ def invariance_sentence(inv: pd.DataFrame) -> str:
     def largest(mask, methods=None):
         g = inv[mask & (inv["method"].isin(methods) if methods else True)]
         v = g["shift_rel"].abs().max()
-        if not np.isfinite(v):
-            return "nothing (no threshold crossed)"
-        return "less than 0.001~\\%" if 100 * v < 1e-3 else f"{100 * v:.1f}~\\%"
+        return _pct(v) if np.isfinite(v) else "nothing (no threshold crossed)"
 
     q = inv["quantity"]
     parts = ["The shipped curves are keyed by $d/\\sigma_d$, by the correlation $\\rho_u$ of the noise of $u_L$ and "

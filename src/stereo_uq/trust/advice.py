@@ -134,16 +134,20 @@ def looked_up(focal_px: float, baseline_m: float, sigma_px: float, methods, cove
     curves, prov = shipped_curves()
     thr = lookup_thresholds(curves[curves["method"].isin(methods)], coverage_min, hellinger_max, level, corr_u,
                             noise_model)
-    sd = sigma_disparity_px(sigma_px, corr_u)
-    fb = focal_px * baseline_m
     v = thr[thr["criterion"] == "verdict"].set_index("method")
-    out = [{"method": m, "max_depth_m": fb / (v.loc[m, "threshold"] * sd),
-            "max_depth_low_m": fb / (v.loc[m, "threshold_high"] * sd),
-            "max_depth_high_m": fb / (v.loc[m, "threshold_low"] * sd), "d_over_sigma_d_min": v.loc[m, "threshold"],
-            "binding_criterion": v.loc[m, "role"].split(": ", 1)[1], "status": v.loc[m, "status"],
-            "check_coverage": np.nan, "check_hellinger": np.nan, "check_kl_nats": np.nan, "check_consistent": None,
-            "check_note": ""} for m in methods]
+    fb, sd = focal_px * baseline_m, sigma_disparity_px(sigma_px, corr_u)
+    out = [{**_in_depth(m, v.loc[m], fb, sd), "check_coverage": np.nan, "check_hellinger": np.nan,
+            "check_kl_nats": np.nan, "check_consistent": None, "check_note": ""} for m in methods]
     return pd.DataFrame(out), thr, prov
+
+
+def _in_depth(method: str, v: pd.Series, fb: float, sd: float) -> dict:
+    """A method's verdict row (of :func:`stereo_uq.evaluation.thresholds.trust_thresholds`) as depths: the rule
+    ``Z* = f b / (k sigma_d)``, its interval (the interval of ``k`` reversed) and what binds."""
+    return {"method": method, "max_depth_m": fb / (v["threshold"] * sd),
+            "max_depth_low_m": fb / (v["threshold_high"] * sd),
+            "max_depth_high_m": fb / (v["threshold_low"] * sd), "d_over_sigma_d_min": v["threshold"],
+            "binding_criterion": v["role"].split(": ", 1)[1], "status": v["status"]}
 
 
 def advise(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float = 0.0, methods=None,
@@ -196,20 +200,15 @@ def _boundary_check(focal_px, baseline_m, sigma_px, corr_u, methods, verdict: pd
                     samples: int, seed: int, level: float, d_min_px: float, **kw) -> pd.DataFrame:
     """:func:`advise`'s table: per method its verdict (``verdict``, indexed by method) in depths, and a fresh
     Monte Carlo run at each method's boundary that checks it (:func:`_check`)."""
-    sd = sigma_disparity_px(sigma_px, corr_u)
-    fb = focal_px * baseline_m
+    fb, sd = focal_px * baseline_m, sigma_disparity_px(sigma_px, corr_u)
     t_star = verdict.loc[methods, "threshold"].to_numpy(dtype=float)
     check = sweep(focal_px, baseline_m, sigma_px, t_star, corr_u, methods, samples, seed, level, d_min_px, **kw)
     out = []
     for j, name in enumerate(methods):
-        v = verdict.loc[name]
-        binding = v["role"].split(": ", 1)[1]
+        depth = _in_depth(name, verdict.loc[name], fb, sd)
         row = check[check["method"] == name].iloc[j]
-        ok, note = _check(row, limits, binding, v["status"], criteria)
-        out.append({"method": name, "max_depth_m": fb / (v["threshold"] * sd),
-                    "max_depth_low_m": fb / (v["threshold_high"] * sd), "max_depth_high_m": fb / (v["threshold_low"] * sd),
-                    "d_over_sigma_d_min": v["threshold"], "binding_criterion": binding, "status": v["status"],
-                    "check_coverage": row["coverage"], "check_hellinger": row["hellinger_exact"],
+        ok, note = _check(row, limits, depth["binding_criterion"], depth["status"], criteria)
+        out.append({**depth, "check_coverage": row["coverage"], "check_hellinger": row["hellinger_exact"],
                     "check_kl_nats": row["kl_mc_method_nats"], "check_consistent": ok, "check_note": note})
     return pd.DataFrame(out)
 

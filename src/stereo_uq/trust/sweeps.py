@@ -13,6 +13,7 @@ import pandas as pd
 
 from stereo_uq.evaluation.thresholds import regime_table
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, check_d_min, depth_at_ratio, sigma_disparity_px
+from stereo_uq.geometry.noise import GAUSSIAN
 from stereo_uq.groundtruth.settings import MonteCarloSettings
 from stereo_uq.pipeline.scenes import build_scene
 from stereo_uq.pipeline.stages import mc_merge, mc_shard, propagate_scene, scene_metrics
@@ -52,8 +53,8 @@ def sweep(focal_px: float, baseline_m: float, sigma_px: float, ratios, corr_u: f
     (:class:`~stereo_uq.geometry.noise.NoiseModel`, default Gaussian; ``sigma_px`` is its scale)."""
     methods = list(methods or METHODS)
     scene = sweep_scene(focal_px, baseline_m, sigma_px, ratios, corr_u)
-    extra = {} if noise is None else {"noise": noise}
-    settings = MonteCarloSettings(seed, samples, SWEEP_BLOCK, SWEEP_GROUPS, d_min_px, calibration=calibration, **extra)
+    settings = MonteCarloSettings(seed, samples, SWEEP_BLOCK, SWEEP_GROUPS, d_min_px, calibration=calibration,
+                                  noise=GAUSSIAN if noise is None else noise)
     mc_df, groups_df = mc_merge([mc_shard(scene, settings, 1, 0)], scene, settings, unstable_rel_se)
     prop = [propagate_scene(scene, m, {}, noise=settings.noise, calibration=settings.calibration) for m in methods]
     # the quadrature reference is not part of the verdict: skipped here
