@@ -263,7 +263,8 @@ def test_advise_with_calibration_flags_sweeps_and_says_so(capsys):
     out = capsys.readouterr().out
     text = " ".join(out.split())
     assert "outside the shipped curves (calibration uncertainty (baseline 0.0005 m, yaw 0.005 deg)" in text
-    assert "calibration uncertainty included" in text and "verdict uses coverage alone" in text
+    assert "calibration uncertainty included" in text and "the mixture over rigs of the exact one given the rig" in text
+    assert "coverage alone" not in text
     assert "calibration's share of var(Z) (linearised): linearised" in text
     assert "independent Monte Carlo check at each method's limit: all agree" in out
     assert all(len(line) < 100 for line in out.splitlines()[1:])  # the first echoes the flags

@@ -232,14 +232,18 @@ def test_a_method_that_becomes_undefined_is_not_said_to_be_limited_by_a_criterio
     assert "undefined beyond" in ut and not ut.rstrip().endswith("hellinger")
 
 
-def test_a_calibrated_verdict_shows_pixel_noise_alone_under_the_same_criterion(capsys):
-    """Issue 28, item 1 (the part that is done): the calibrated verdict uses coverage alone, and the output
-    shows the pixel-only answer by coverage alone and by both criteria beside it; for a tiny yaw sigma the
-    calibrated depth is within 10 % of pixel noise alone under the same criterion."""
+def test_a_calibrated_verdict_keeps_both_criteria_and_shows_pixel_noise_alone(capsys):
+    """Issue 28, item 1: with a calibration sigma the verdict keeps both criteria (the Hellinger distance to the
+    ensemble's mixture density), and the output shows the pixel-only answer under the same criteria beside it;
+    a 0.005 deg yaw (0.12 px of disparity against 0.71 px) leaves linearisation's depth within 10 % of pixel
+    noise alone (it was 114 m against 51 m when the calibrated verdict judged by coverage alone)."""
     assert main(["advise", "--focal-px", "1400", "--baseline-m", "0.3", "--sigma-px", "0.5", "--sigma-yaw-deg",
                  "0.005", "--methods", "linearised", "--samples", "131072"]) == 0
     out = capsys.readouterr().out
-    assert "to compare like with like" in out and "the criterion's, not the calibration's" in out
-    row = next(line for line in out.splitlines() if line.strip().startswith("linearised") and line.count(" m") == 3)
-    calibrated, coverage_alone, both = (float(v) for v in row.replace(" m", "").split()[1:4])
-    assert abs(calibrated / coverage_alone - 1) < 0.1 and both < 0.6 * coverage_alone
+    assert "to compare like with like" in out and "coverage alone" not in out
+    assert "its Hellinger distance to the exact distribution is at most 0.1" in out
+    verdict = next(line for line in out.splitlines() if line.strip().startswith("linearised") and "[" in line)
+    assert verdict.rstrip().endswith("hellinger")
+    row = next(line for line in out.splitlines() if line.strip().startswith("linearised") and line.count(" m") == 2)
+    calibrated, alone = (float(v) for v in row.replace(" m", "").split()[1:3])
+    assert abs(calibrated / alone - 1) < 0.1 and 40 < alone < 60

@@ -199,14 +199,12 @@ def run(args) -> int:
     return 0
 
 
-def _pixel_only(args, df: pd.DataFrame) -> dict:
-    """The pixel-noise-only answers beside a calibrated one: under the criterion the calibrated verdict could
-    use (coverage alone: an ensemble of rigs has no exact density here) and under both criteria, looked up
-    where the curves apply (else empty), so that a reader compares like with like."""
+def _pixel_only(args, df: pd.DataFrame):
+    """The pixel-noise-only answer beside a calibrated one (method -> max depth), under the same criteria,
+    looked up where the curves apply (else None), so that a reader compares like with like."""
     methods = list(df["method"])
     sd = sigma_disparity_px(args.sigma_px, args.corr_u)
     if lookup_applies(args.corr_u, args.coverage_level, args.d_min_px, sd):
-        return {}
-    look = lambda h: looked_up(args.focal_px, args.baseline_m, args.sigma_px, methods, args.coverage_min, h,  # noqa: E731
-                               args.coverage_level, args.corr_u)[0].set_index("method")["max_depth_m"]
-    return {"coverage alone": look(1 - 1e-9), "both criteria": look(args.hellinger_max)}
+        return None
+    return looked_up(args.focal_px, args.baseline_m, args.sigma_px, methods, args.coverage_min, args.hellinger_max,
+                     args.coverage_level, args.corr_u)[0].set_index("method")["max_depth_m"]

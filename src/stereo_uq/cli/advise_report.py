@@ -27,7 +27,7 @@ def report_lines(df: pd.DataFrame, focal_px: float, baseline_m: float, sigma_px:
                  calibration=None, noise=None, pixel_only=None) -> list[str]:
     """What ``advise`` prints, for a reader who has not read the chapter: every line under 100 characters.
     ``noise``: the pixel noise model (:class:`~stereo_uq.geometry.noise.NoiseModel`; None: Gaussian);
-    ``pixel_only``: with calibration sigmas, criterion -> (method -> max depth) of pixel noise alone."""
+    ``pixel_only``: with calibration sigmas, method -> max depth of pixel noise alone (the same criteria)."""
     cal = CalibrationSigmas.from_mapping(calibration)
     fb = focal_px * baseline_m
     out = [f"rig: f = {focal_px:g} px, b = {baseline_m:g} m; pixel noise sigma = {sigma_px:.3g} px "
@@ -36,14 +36,12 @@ def report_lines(df: pd.DataFrame, focal_px: float, baseline_m: float, sigma_px:
     if cal.any:
         out += textwrap.wrap(f"calibration uncertainty included: {cal.describe()} (one sigma). The Monte Carlo draws "
                              "a rig for every sample and each method propagates (pixels, rig parameters), so the "
-                             "covariances judged include it; an ensemble of rigs has no exact density, so the "
-                             "verdict uses coverage alone.", 97, subsequent_indent="  ")
-        out.append(f"a method is trusted while its {100 * level:g} % ellipsoid covers at least {coverage_min:g} of "
-                   "the samples")
-    else:
-        out += [f"a method is trusted while its {100 * level:g} % ellipsoid covers at least {coverage_min:g} of the",
-                f"  Monte Carlo samples and its Hellinger distance to the exact distribution is at most "
-                f"{hellinger_max:g}"]
+                             "covariances judged include it, and the exact distribution is the ensemble's: the "
+                             "mixture over rigs of the exact one given the rig (its Hellinger distance estimated "
+                             "on 65536 samples a point).", 97, subsequent_indent="  ")
+    out += [f"a method is trusted while its {100 * level:g} % ellipsoid covers at least {coverage_min:g} of the",
+            f"  Monte Carlo samples and its Hellinger distance to the exact distribution is at most "
+            f"{hellinger_max:g}"]
     out += [
            "rule: trusted while Z <= f b / (k sigma_d), that is while d / sigma_d >= k:",
            f"  {'method':<14} {'k [interval]':<22} {'max depth [m] [interval]':<28} limited by"]
@@ -71,7 +69,7 @@ def report_lines(df: pd.DataFrame, focal_px: float, baseline_m: float, sigma_px:
         out.append("   model's non-Gaussian shape at every depth; --hellinger-max near 1 judges by coverage alone)")
     if cal.any:
         out += _calibration_lines(df, focal_px, baseline_m, sigma_px, cal)
-        out += _pixel_only_lines(df, pixel_only or {})
+        out += _pixel_only_lines(df, pixel_only)
     out += _beyond_lines(noise)
     if df["check_consistent"].isna().all():
         out.append("looked up in the curves shipped with stereo_uq (no Monte Carlo run); --verify adds an")
@@ -103,19 +101,15 @@ def _beyond_lines(noise) -> list[str]:
         subsequent_indent="  ")
 
 
-def _pixel_only_lines(df: pd.DataFrame, pixel_only: dict) -> list[str]:
-    """Pixel noise alone beside the calibrated verdict: by coverage alone (the same criterion) and by both."""
-    if not pixel_only:
+def _pixel_only_lines(df: pd.DataFrame, pixel_only) -> list[str]:
+    """Pixel noise alone beside the calibrated verdict, under the same criteria (method -> max depth)."""
+    if pixel_only is None or not len(pixel_only):
         return []
-    out = ["the same rig with pixel noise alone (looked up), to compare like with like:",
-           f"  {'method':<14} {'with calibration':>18} {'coverage alone':>16} {'both criteria':>15}"]
+    out = ["the same rig with pixel noise alone (looked up, the same criteria), to compare like with like:",
+           f"  {'method':<14} {'with calibration':>18} {'pixel noise alone':>19}"]
     for r in df.itertuples():
-        cells = [f"{pixel_only[k].get(r.method, np.nan):.4g} m" for k in ("coverage alone", "both criteria")]
-        out.append(f"  {r.method:<14} {f'{r.max_depth_m:.4g} m':>18} {cells[0]:>16} {cells[1]:>15}")
-    out += textwrap.wrap("(the calibrated verdict uses coverage alone because the ensemble's Hellinger distance is "
-                         "not computed: compare its depths with the coverage-alone column; the difference to the "
-                         "both-criteria column is the criterion's, not the calibration's)", 97,
-                         subsequent_indent="   ")
+        alone = f"{pixel_only.get(r.method, np.nan):.4g} m"
+        out.append(f"  {r.method:<14} {f'{r.max_depth_m:.4g} m':>18} {alone:>19}")
     return out
 
 

@@ -19,6 +19,7 @@ from stereo_uq.evaluation.metrics import chi2_threshold
 from stereo_uq.geometry.estimand import to_inverse_depth
 from stereo_uq.groundtruth import montecarlo as mc
 from stereo_uq.groundtruth.density import REPRESENTATIONS, hellinger_from_sums, hellinger_terms, log_density
+from stereo_uq.groundtruth.ensemble import RigEnsemble
 
 __all__ = ["sample_diagnostics", "coverage_se"]
 
@@ -36,7 +37,7 @@ def coverage_se(coverage, n) -> np.ndarray:
 @one_blas_thread
 def sample_diagnostics(func, plan: mc.BlockPlan, gaussians: dict, level: float = 0.95,
                        quantiles=(0.025, 0.5, 0.975), exact=None, d_min_px: float | None = None,
-                       levels=()) -> dict:
+                       levels=(), hellinger_blocks: int | None = None) -> dict:
     """Coverage, exact Hellinger distance, depth quantiles and inverse-depth block statistics.
 
     Parameters
@@ -52,16 +53,21 @@ def sample_diagnostics(func, plan: mc.BlockPlan, gaussians: dict, level: float =
         ``"cartesian"`` (X, Y, Z) or ``"inverse_depth"`` (X/Z, Y/Z, 1/Z).
     level : float
         Probability of the ellipsoid ``(y - mu)^T S^-1 (y - mu) <= chi2.ppf(level, 3)``.
-    exact : RectifiedStereo, optional
+    exact : RectifiedStereo or RigEnsemble, optional
         For a rectified rig: the exact density (:mod:`stereo_uq.groundtruth.density`) gives the
-        Hellinger distance of every Gaussian; ``d_min_px`` is then required.
+        Hellinger distance of every Gaussian; for an ensemble of rigs (calibration uncertainty,
+        :class:`stereo_uq.groundtruth.ensemble.RigEnsemble`) its estimated mixture density does; ``d_min_px``
+        is then required.
     levels : sequence of float
         More ellipsoid levels whose coverage is counted from the same samples (``coverage_at``).
+    hellinger_blocks : int, optional
+        Judge the Hellinger distance on each point's first ``hellinger_blocks`` blocks only (default: all);
+        its ``n`` is ``n_hellinger``.
 
     Returns
     -------
     dict with
-        ``n`` (N,) accepted samples used; ``n_drawn`` (N,);
+        ``n`` (N,) accepted samples used; ``n_drawn`` (N,); ``n_hellinger`` (N,) those of the Hellinger sums;
         ``coverage``: name -> (N,) fraction inside the ellipsoid;
         ``coverage_at``: name -> (N, len(levels)) the same for each of ``levels``;
         ``hellinger``, ``hellinger_se``: name -> (N,) (only with ``exact``);
@@ -82,9 +88,10 @@ def sample_diagnostics(func, plan: mc.BlockPlan, gaussians: dict, level: float =
         iT = to_inverse_depth(yT, axis=0)
         acc.add_counts(i, blk.k, blk.size, iT)
         log_p = None
-        if exact is not None and yT.shape[1]:
-            log_p = {"cartesian": log_density(exact, mu[i], plan.cov[i], yT.T, d_min_px, "cartesian", plan.noise)}
+        if exact is not None and yT.shape[1] and (hellinger_blocks is None or blk.k < hellinger_blocks):
+            log_p = {"cartesian": _exact_log_density(exact, mu[i], plan.cov[i], yT.T, d_min_px, plan.noise)}
             log_p["inverse_depth"] = log_p["cartesian"] + 4 * np.log(yT[2])  # |dy / d iota| = Z^4
+            acc.out["n_hellinger"][i] += yT.shape[1]
         for name in acc.names:
             acc.add_gaussian(name, i, yT if gaussians[name][2] == "cartesian" else iT, log_p)
         depths.append(yT[2].copy())
@@ -94,6 +101,13 @@ def sample_diagnostics(func, plan: mc.BlockPlan, gaussians: dict, level: float =
                 raise ValueError(f"point {blk.point_id}: fewer than 2 accepted samples for diagnostics")
             acc.out["depth_quantiles_m"][i] = np.quantile(z, quantiles)
     return acc.result(exact is not None)
+
+
+def _exact_log_density(exact, mean, cov, points, d_min_px, noise) -> np.ndarray:
+    """The exact log density of one rig, or the estimated one of an ensemble of rigs, at ``points (S, 3)``."""
+    if isinstance(exact, RigEnsemble):
+        return exact.log_density(mean, cov, points, d_min_px)
+    return log_density(exact, mean, cov, points, d_min_px, "cartesian", noise)
 
 
 def _check_inputs(plan, gaussians: dict, exact, d_min_px) -> None:
@@ -126,7 +140,7 @@ class _Sums:
         self.inside = {k: np.zeros(N, np.int64) for k in self.names}
         self.inside_at = {k: np.zeros((N, self.thr_at.size), np.int64) for k in self.names}
         self.sums = {k: np.zeros((N, 2)) for k in self.names}
-        self.out = {"n": np.zeros(N, np.int64), "n_drawn": np.zeros(N, np.int64),
+        self.out = {"n": np.zeros(N, np.int64), "n_drawn": np.zeros(N, np.int64), "n_hellinger": np.zeros(N, np.int64),
                     "depth_quantiles_m": np.zeros((N, n_quantiles))}
         self.id_count, self.id_rej = np.zeros((N, K), np.int64), np.zeros((N, K), np.int64)
         self.id_mean, self.id_m2 = np.zeros((N, K, 3)), np.zeros((N, K, 3, 3))
@@ -159,7 +173,7 @@ class _Sums:
         out["coverage"] = {k: self.inside[k] / out["n"] for k in names}
         out["coverage_at"] = {k: self.inside_at[k] / out["n"][:, None] for k in names}
         if with_hellinger:
-            hs = {k: hellinger_from_sums(out["n"], self.sums[k][:, 0], self.sums[k][:, 1]) for k in names}
+            hs = {k: hellinger_from_sums(out["n_hellinger"], self.sums[k][:, 0], self.sums[k][:, 1]) for k in names}
             out["hellinger"] = {k: v[0] for k, v in hs.items()}
             out["hellinger_se"] = {k: v[1] for k, v in hs.items()}
         out["inverse_depth"] = mc.BlockStats(np.arange(self.K), self.id_count, self.id_rej, self.id_mean, self.id_m2)

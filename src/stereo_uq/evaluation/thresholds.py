@@ -39,7 +39,7 @@ from stereo_uq.geometry.estimand import depth_at_ratio, sigma_disparity_px
 
 __all__ = ["crossing", "trust_thresholds", "regime_table", "CRITERIA", "TRUST_CRITERIA", "INTERVAL_Z", "STATUSES",
            "interpolation_range", "CROSSED", "CROSSED_UNDEFINED", "WHOLE_RANGE", "NOWHERE", "CURVE_LEVELS", "level_column",
-           "DEFAULT_LIMITS", "ENSEMBLE_CRITERIA"]
+           "DEFAULT_LIMITS"]
 
 #: criterion -> (metric column, s.e. column, "below"/"above": which side of the limit is a violation, role)
 CRITERIA = {
@@ -64,11 +64,6 @@ CURVE_LEVELS = (0.5, 0.68, 0.8, 0.9, 0.95, 0.99)
 def level_column(level: float, se: bool = False) -> str:
     """``coverage_950`` for level 0.95 (and ``coverage_950_se``): a column of the curves table."""
     return f"coverage_{int(round(1000 * level)):03d}" + ("_se" if se else "")
-
-
-#: The criteria that exist without an exact density (an ensemble of rigs, calibration uncertainty): the
-#: verdict then binds on coverage alone.
-ENSEMBLE_CRITERIA = ("coverage", "kl")
 
 
 def crossing(x, y, limit: float, bad: str, stencil: tuple[int, int] = (2, 2), linear: bool = False) -> float:

@@ -17,6 +17,7 @@ from stereo_uq.evaluation.diagnostics import coverage_se, sample_diagnostics
 from stereo_uq.evaluation.metrics import CARTESIAN_ONLY, metrics_where_defined
 from stereo_uq.geometry.noise import GAUSSIAN
 from stereo_uq.groundtruth import montecarlo as mc
+from stereo_uq.groundtruth.ensemble import ENSEMBLE_HELLINGER_SAMPLES, RigEnsemble
 from stereo_uq.groundtruth.reference import rectified_moments
 from stereo_uq.groundtruth.seeding import scenario_seed
 from stereo_uq.groundtruth.settings import MonteCarloSettings
@@ -89,8 +90,21 @@ class SceneDiagnostics:
 
 
 def _exact_density(geometry, noise, calibration) -> bool:
-    """Whether :mod:`stereo_uq.groundtruth.density` gives the exact density (and the quadrature the reference moments)."""
-    return geometry == "rectified" and noise.elliptical and not calibration.any
+    """Whether the Hellinger distance is judged: the exact density of a rectified rig
+    (:mod:`stereo_uq.groundtruth.density`) under an elliptical noise model, or, with calibration uncertainty
+    (Gaussian pixel noise), the ensemble's estimated mixture density (:mod:`stereo_uq.groundtruth.ensemble`)."""
+    return geometry == "rectified" and noise.elliptical
+
+
+def _density_of(model, settings: MonteCarloSettings):
+    """What :func:`~stereo_uq.evaluation.diagnostics.sample_diagnostics` judges the Hellinger distance by, and on
+    how many blocks: the rig itself (all blocks), an ensemble of rigs (its first blocks, the estimate being dearer),
+    or None."""
+    if not _exact_density(model.geometry, settings.noise, settings.calibration):
+        return None, None
+    if not settings.calibration.any:
+        return model.rectified, None
+    return RigEnsemble(model.rectified, settings.calibration), -(-ENSEMBLE_HELLINGER_SAMPLES // settings.block_size)
 
 
 def scene_diagnostics(scene: pd.DataFrame, res: mc.MonteCarloMoments, gauss: Gaussians,
@@ -113,19 +127,19 @@ def scene_diagnostics(scene: pd.DataFrame, res: mc.MonteCarloMoments, gauss: Gau
     for rows, model in rig_groups(scene):
         g_rows = gauss.for_diagnostics(rows)
         g_rows[MC_KEY] = (res.mean[rows], res.cov[rows], "cartesian")
-        # the exact density exists for a rectified rig and an elliptical noise model (not for an ensemble of
-        # rigs, whose density is an integral over them); the quadrature reference is the Gaussian's
-        exact = model.rectified if _exact_density(model.geometry, settings.noise, settings.calibration) else None
+        # the exact density exists for a rectified rig and an elliptical noise model; for an ensemble of rigs it
+        # is a mixture over them, estimated at the samples; the quadrature reference is the single rig's
+        exact, h_blocks = _density_of(model, settings)
         model, mu_r, cov_r = calibrated(model, mu[rows], cov[rows], settings.calibration)
         plan = settings.plan(mu_r, cov_r, key, pids[rows], blocks)
         d = sample_diagnostics(model.conditioned(settings.d_min_px), plan, g_rows, level=level, exact=exact,
-                               d_min_px=settings.d_min_px)
+                               d_min_px=settings.d_min_px, hellinger_blocks=h_blocks)
         for k in keys:
             out.coverage[k][rows] = d["coverage"][k]
         if exact is not None:
             for k in keys + [MC_KEY]:
                 out.hellinger[k][rows], out.hellinger_se[k][rows] = d["hellinger"][k], d["hellinger_se"][k]
-            if reference and settings.noise.is_gaussian:
+            if reference and settings.noise.is_gaussian and not settings.calibration.any:
                 rm, rc, kept = rectified_moments(exact, mu[rows], cov[rows], d_min=settings.d_min_px)
                 out.ref_mean_z_m[rows], out.ref_std_z_m[rows] = rm[:, 2], np.sqrt(rc[:, 2, 2])
                 out.ref_rejected_fraction[rows] = 1 - kept
@@ -170,7 +184,7 @@ def metrics_table(scene: pd.DataFrame, res: mc.MonteCarloMoments, unstable: np.n
         "depth_q025_m": diag.depth_quantiles_m[:, 0],
         "depth_median_m": diag.depth_quantiles_m[:, 1],
         "depth_q975_m": diag.depth_quantiles_m[:, 2],
-        "ref_available": exact & reference & noise.is_gaussian,
+        "ref_available": exact & reference & noise.is_gaussian & (not calibration.any),
         "ref_mean_z_m": diag.ref_mean_z_m,
         "ref_std_z_m": diag.ref_std_z_m,
         "ref_rejected_fraction": diag.ref_rejected_fraction,
@@ -215,7 +229,9 @@ def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFr
     same seeds, conditioned on ``d > d_min_px``) inside the method's ``level``
     ellipsoid, with its binomial s.e. For rectified rigs ``hellinger_exact`` is the
     Hellinger distance between the exact distribution (:mod:`stereo_uq.groundtruth.density`)
-    and the method's Gaussian, estimated from the same samples; elsewhere it is
+    and the method's Gaussian, estimated from the same samples (with calibration uncertainty the exact
+    distribution is the mixture over rigs, :mod:`stereo_uq.groundtruth.ensemble`, judged on the first
+    :data:`~stereo_uq.groundtruth.ensemble.ENSEMBLE_HELLINGER_SAMPLES` samples); elsewhere it is
     NaN with ``hellinger_available = False``. ``hellinger_exact_mc_gaussian`` is
     the same distance for the Gaussian of the MC moments: the floor no Cartesian
     Gaussian can go below. ``reference = False`` skips the quadrature reference moments

@@ -37,7 +37,7 @@ from stereo_uq.geometry.rectified import RectifiedStereo
 
 __all__ = [
     "PARAMETERS", "CalibrationSigmas", "NO_CALIBRATION", "triangulate_perturbed", "perturbed_jacobian",
-    "calibration_jacobian", "parameter_covariance", "CalibratedModel", "with_calibration", "augment_inputs",
+    "calibration_jacobian", "parameter_covariance", "corrected_row", "CalibratedModel", "with_calibration", "augment_inputs",
     "calibrated",
 ]
 
@@ -114,7 +114,7 @@ class CalibrationSigmas:
 NO_CALIBRATION = CalibrationSigmas()
 
 
-def _corrected_row(p, f, c0, angle):
+def corrected_row(p, f, c0, angle):
     """``p* = c0 + f tan(atan((p - c0) / f) - angle)`` and its partial derivatives in ``p``, ``f``, ``c0``
     and ``angle`` (module docstring)."""
     a = (p - c0) / f
@@ -131,8 +131,8 @@ def triangulate_perturbed(rig: RectifiedStereo, pixels, theta, min_disparity_px:
     t = np.broadcast_to(np.asarray(theta, dtype=float), x.shape[:-1] + (6,))
     f, b = rig.focal_px + t[..., 0], rig.baseline_m + t[..., 1]
     cx, cy = rig.cx + t[..., 2], rig.cy + t[..., 3]
-    uR = _corrected_row(x[..., 2], f, cx, t[..., 4])[0]
-    vR = _corrected_row(x[..., 3], f, cy, t[..., 5])[0]
+    uR = corrected_row(x[..., 2], f, cx, t[..., 4])[0]
+    vR = corrected_row(x[..., 3], f, cy, t[..., 5])[0]
     d = x[..., 0] - uR
     with np.errstate(divide="ignore", invalid="ignore"):
         Z = np.where(d > max(float(min_disparity_px), 0.0), f * b / d, np.nan)
@@ -148,8 +148,8 @@ def perturbed_jacobian(rig: RectifiedStereo, pixels, theta) -> np.ndarray:
     t = np.broadcast_to(np.asarray(theta, dtype=float), x.shape[:-1] + (6,))
     f, b = rig.focal_px + t[..., 0], rig.baseline_m + t[..., 1]
     cx, cy = rig.cx + t[..., 2], rig.cy + t[..., 3]
-    uR, u_p, u_f, u_c, u_a = _corrected_row(x[..., 2], f, cx, t[..., 4])
-    vR, v_p, v_f, v_c, v_a = _corrected_row(x[..., 3], f, cy, t[..., 5])
+    uR, u_p, u_f, u_c, u_a = corrected_row(x[..., 2], f, cx, t[..., 4])
+    vR, v_p, v_f, v_c, v_a = corrected_row(x[..., 3], f, cy, t[..., 5])
     d = x[..., 0] - uR
     s = b / d
     X, vbar = (x[..., 0] - cx) * s, 0.5 * (x[..., 1] + vR)

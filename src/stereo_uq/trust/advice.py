@@ -26,7 +26,6 @@ from stereo_uq.evaluation.thresholds import (
     CROSSED,
     CURVE_LEVELS,
     DEFAULT_LIMITS,
-    ENSEMBLE_CRITERIA,
     NOWHERE,
     TRUST_CRITERIA,
     trust_thresholds,
@@ -159,8 +158,9 @@ def advise(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float = 
 
     With ``calibration`` sigmas (:class:`stereo_uq.propagation.calibrated.CalibrationSigmas` or its mapping) the sweep
     draws a rig for every sample and each method propagates the augmented input (pixels, parameters): the
-    covariances judged include the calibration uncertainty. The ensemble has no exact density, so the verdict
-    then binds on coverage alone (``hellinger`` columns NaN).
+    covariances judged include the calibration uncertainty, and the Hellinger criterion compares each
+    Gaussian with the ensemble's density, the mixture over rigs of the exact density given the rig
+    (:mod:`stereo_uq.groundtruth.ensemble`, estimated on its first 65536 samples per point).
 
     Returns
     -------
@@ -185,7 +185,7 @@ def advise(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float = 
                          f"got {samples}")
     cal = CalibrationSigmas.from_mapping(calibration)
     limits = {"coverage": coverage_min, "hellinger": hellinger_max, "kl": kl_max}
-    criteria = ENSEMBLE_CRITERIA if cal.any else tuple(CRITERIA)
+    criteria = tuple(CRITERIA)
     ratios = np.geomspace(*ratio_range, n_ratios)
     kw = dict(calibration=cal, noise=noise)
     metrics = sweep(focal_px, baseline_m, sigma_px, ratios, corr_u, methods, samples, seed, level, d_min_px, **kw)

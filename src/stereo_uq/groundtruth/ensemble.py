@@ -1,0 +1,212 @@
+"""The density of a point triangulated by an ensemble of rigs (calibration uncertainty), estimated at samples.
+
+Layer: ground truth. With calibration uncertainty (:mod:`stereo_uq.propagation.calibrated`) every Monte Carlo
+sample draws a rig ``theta`` as well as pixels, so the samples' density is the mixture over rigs of the exact
+density given the rig:
+
+    p(y) = E_theta[ p(y | theta) 1{d* > d_min} ] / K,     K = E_theta[ P(d* > d_min | theta) ]
+
+with ``d* = uL - uR*`` the corrected disparity the estimand conditions on. Given ``theta`` and the right
+pixel's row ``vR``, a point ``y = (X, Y, Z)`` fixes every pixel: ``uL = cx' + f' X / Z``,
+``v_bar* = cy' + f' Y / Z``, ``uR* = uL - f' b' / Z``, ``uR = cx' + f' tan(atan((uR* - cx') / f') + psi)``,
+``vL = 2 v_bar* - vR*`` (``vR*`` the pitch-corrected row), and the Jacobian of
+``(X, Y, Z, vR) -> (uL, vL, uR, vR)`` has ``|det| = 2 g f'^3 b' / Z^4`` with ``g = duR / duR*``. So
+
+    p(y) = (1 / K) int int N(x(y, vR, theta); mu, S) 2 g f'^3 b' / Z^4 1{d* > d_min} N(theta; 0, S_theta) dvR dtheta,
+
+an integral over ``z = (vR, theta_active)`` (one to seven dimensions) of a function that is Gaussian in ``z``
+up to the curvature of ``x(y, z)`` (tiny: ``tan``'s over a few milliradians, ``1 / f'``'s over ``sigma_f / f``).
+
+Estimator
+---------
+Importance sampling with a proposal fitted to each sample: linearising ``x(y, z) ~ x0(y) + G(y) (z - z0)`` makes
+the integrand Gaussian in ``z`` with precision ``G^T S^-1 G + diag(0, S_theta^-1)``; ``J`` draws from that Gaussian
+(fixed antithetic standard-normal pairs) weighted by integrand / proposal give an unbiased estimate of the
+integral at every sample, whose weights are nearly constant because the proposal is nearly the integrand.
+Without calibration it is exact for any ``J`` (the integrand is then exactly Gaussian in ``vR``): tested
+against :func:`stereo_uq.groundtruth.density.log_density`. The Hellinger estimate built on it
+(:func:`stereo_uq.groundtruth.density.hellinger_terms`) is consistent as the samples and ``J`` grow; its bias
+from ``sqrt`` of an estimate is of the order of the weights' relative variance over ``J``, tested to lie far
+inside the Monte Carlo error. ``K`` is the mean over fixed draws of ``theta`` of ``P(d* > d_min | theta)``,
+itself a Gauss-Hermite integral over ``uL`` of the normal probability of ``uR`` given ``uL``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from stereo_uq.geometry.estimand import check_d_min
+from stereo_uq.geometry.rectified import RectifiedStereo
+from stereo_uq.propagation.calibrated import CalibrationSigmas, corrected_row
+
+__all__ = ["RigEnsemble", "IMPORTANCE_DRAWS", "ENSEMBLE_HELLINGER_SAMPLES"]
+
+#: Importance draws per sample (antithetic pairs of fixed standard normals).
+IMPORTANCE_DRAWS = 4
+#: The samples per point (whole blocks from the first) on which the pipeline judges an ensemble's Hellinger
+#: distance: the estimate costs a few microseconds a sample, and 65536 samples give it a standard error of a
+#: few thousandths near the default limit 0.1.
+ENSEMBLE_HELLINGER_SAMPLES = 65536
+#: Draws of theta for the kept probability K (antithetic pairs), and Gauss-Hermite nodes over uL.
+_KEPT_DRAWS, _KEPT_NODES = 2048, 32
+#: Fixed seed of the standard normals above: the estimate is a deterministic function of the samples.
+_SEED = 20261217
+_LOG_2PI = np.log(2 * np.pi)
+
+
+def _antithetic_normals(n: int, dim: int, seed: int) -> np.ndarray:
+    e = np.random.default_rng(seed).standard_normal((n // 2, dim))
+    return np.concatenate([e, -e])
+
+
+def _theta6(active, theta_a: np.ndarray) -> np.ndarray:
+    t = np.zeros(theta_a.shape[:-1] + (6,))
+    t[..., list(active)] = theta_a
+    return t
+
+
+@dataclass(frozen=True)
+class RigEnsemble:
+    """A nominal rectified rig and the sigmas of its parameters: the mixture density of its points
+    (module docstring) via :meth:`log_density`."""
+
+    rig: RectifiedStereo
+    sigmas: CalibrationSigmas
+    draws: int = IMPORTANCE_DRAWS
+
+    def __post_init__(self):
+        if self.draws < 2 or self.draws % 2:
+            raise ValueError(f"importance draws must be an even number >= 2, got {self.draws}")
+
+    @property
+    def active(self) -> tuple[int, ...]:
+        return self.sigmas.active
+
+    def pixels(self, points: np.ndarray, z: np.ndarray):
+        """``x (..., 4)``, ``log |det|`` and the support ``d* > 0`` of points ``(..., 3)`` at ``z = (vR, theta_a)``
+        ``(..., 1 + k)`` (module docstring)."""
+        t = _theta6(self.active, z[..., 1:])
+        f, b = self.rig.focal_px + t[..., 0], self.rig.baseline_m + t[..., 1]
+        cx, cy = self.rig.cx + t[..., 2], self.rig.cy + t[..., 3]
+        X, Y, Z = points[..., 0], points[..., 1], points[..., 2]
+        inv_z = 1.0 / Z
+        uL, vbar, d = cx + f * X * inv_z, cy + f * Y * inv_z, f * b * inv_z
+        vR = z[..., 0]
+        uR, g = corrected_row(uL - d, f, cx, -t[..., 4])[:2] if 4 in self.active else (uL - d, 1.0)
+        vL = 2 * vbar - (corrected_row(vR, f, cy, t[..., 5])[0] if 5 in self.active else vR)
+        with np.errstate(divide="ignore", invalid="ignore"):  # a rig with b' <= 0 is outside the support (d <= 0)
+            log_det = np.log(2 * g * f**3 * b) + 4 * np.log(inv_z)
+        return np.stack([uL, vL, uR, vR], axis=-1), log_det, d
+
+    def log_density(self, mean_px, cov_px, points, d_min_px: float, representation: str = "cartesian") -> np.ndarray:
+        """Estimated log density of the ensemble's accepted points at ``points (S, 3)`` (Cartesian, or
+        ``(X/Z, Y/Z, 1/Z)`` for ``representation="inverse_depth"``), for pixels ``N(mean_px (4,), cov_px (4, 4))``;
+        ``-inf`` where no rig of the ensemble reaches (``Z <= 0``)."""
+        d_min = check_d_min(d_min_px, "d_min_px")
+        mu, S = np.asarray(mean_px, dtype=float)[:4], np.asarray(cov_px, dtype=float)[:4, :4]
+        P = np.asarray(points, dtype=float)
+        if P.ndim != 2 or P.shape[1] != 3:
+            raise ValueError(f"points must have shape (S, 3), got {P.shape}")
+        if representation == "inverse_depth":
+            P = np.column_stack([P[:, 0] / P[:, 2], P[:, 1] / P[:, 2], 1.0 / P[:, 2]])
+        elif representation != "cartesian":
+            raise ValueError(f"representation must be cartesian or inverse_depth, got {representation!r}")
+        out = np.full(len(P), -np.inf)
+        ok = P[:, 2] > 0
+        if ok.any():
+            out[ok] = self._log_integral(mu, S, P[ok], d_min) - np.log(self.kept_probability(mu, S, d_min))
+        if representation == "inverse_depth":
+            out = out + 4 * np.log(np.where(ok, P[:, 2], 1.0))  # |dy / d iota| = Z^4
+        return out
+
+    def _log_integral(self, mu, S, P, d_min) -> np.ndarray:
+        """``log`` of the module docstring's double integral at points ``P (S, 3)``, by importance sampling."""
+        L = np.linalg.cholesky(S)
+        Linv = np.linalg.inv(L)
+        prec_x = Linv.T @ Linv
+        sig_t = self.sigmas.theta_sigmas[list(self.active)]
+        m = 1 + sig_t.size
+        z0 = np.zeros((len(P), m))
+        z0[:, 0] = mu[3]
+        x0 = self.pixels(P, z0)[0]
+        steps = np.concatenate([[1e-3 * np.sqrt(S[3, 3])], 1e-3 * sig_t])
+        G = np.empty((len(P), 4, m))
+        for j in range(m):
+            dz = np.zeros(m)
+            dz[j] = steps[j]
+            G[:, :, j] = (self.pixels(P, z0 + dz)[0] - self.pixels(P, z0 - dz)[0]) / (2 * steps[j])
+        GtP = np.swapaxes(G, 1, 2) @ prec_x  # (S, m, 4)
+        prec = GtP @ G
+        prec[:, 1:, 1:] += np.diag(1.0 / sig_t**2)
+        chol = np.linalg.cholesky(prec)
+        rhs = np.einsum("sia,sa->si", GtP, mu - x0)
+        z_hat = z0 + np.linalg.solve(prec, rhs[..., None])[..., 0]
+        eps = np.broadcast_to(_antithetic_normals(self.draws, m, _SEED), (len(P), self.draws, m))  # (S, J, m)
+        chol_t_inv = np.linalg.inv(np.swapaxes(chol, 1, 2))
+        eps, log_trunc = self._truncated(P, z_hat, chol_t_inv, eps, d_min)
+        # z = z_hat + chol^-T eps has covariance prec^-1; its log density is log N(eps) + log det(chol)
+        z = z_hat[:, None, :] + np.einsum("sij,skj->ski", chol_t_inv, eps)  # (S, J, m)
+        log_q = -0.5 * np.sum(eps**2, axis=2) - 0.5 * m * _LOG_2PI - log_trunc[:, None] + np.log(
+            np.diagonal(chol, axis1=1, axis2=2)).sum(axis=1)[:, None]
+        x, log_det, d = self.pixels(P[:, None, :], z)
+        r = (x - mu) @ Linv.T
+        log_px = -0.5 * np.sum(r**2, axis=-1) - np.log(np.diag(L)).sum() - 2 * _LOG_2PI
+        log_pt = -0.5 * np.sum((z[..., 1:] / sig_t) ** 2, axis=-1) - np.log(sig_t).sum() - 0.5 * sig_t.size * _LOG_2PI
+        log_w = np.where(d > d_min, log_px + log_pt + log_det - log_q, -np.inf)
+        top = np.max(log_w, axis=1)
+        inside = np.isfinite(top)  # False: every draw outside the support (a point no rig of the ensemble keeps)
+        safe = np.where(inside, top, 0.0)
+        total = np.mean(np.exp(log_w - safe[:, None]), axis=1)
+        return np.where(inside, safe + np.log(np.where(inside, total, 1.0)), -np.inf)
+
+    def _truncated(self, P, z_hat, chol_t_inv, eps, d_min):
+        """The proposal's draws moved into the support ``f' b' / Z > d_min`` (a half-space in ``z`` to first order:
+        focal length and baseline move the disparity): the component along the constraint's normal is mapped to
+        the normal distribution truncated there (by its CDF), the rest kept; returns the draws and the log of the
+        proposal's kept mass (0 where no draw can leave the support)."""
+        cols = {0: None, 1: None}
+        for pos, j in enumerate(self.active):
+            if j in cols:
+                cols[j] = 1 + pos
+        if cols[0] is None and cols[1] is None:
+            return eps, np.zeros(len(P))
+        from scipy.special import log_ndtr, ndtr, ndtri
+
+        t = _theta6(self.active, z_hat[:, 1:])
+        f, b = self.rig.focal_px + t[:, 0], self.rig.baseline_m + t[:, 1]
+        c0 = f * b - d_min * P[:, 2]  # c(z) = f' b' - d_min Z > 0 keeps the sample
+        grad = np.zeros(z_hat.shape)
+        if cols[0] is not None:
+            grad[:, cols[0]] = b
+        if cols[1] is not None:
+            grad[:, cols[1]] = f
+        a = np.einsum("sji,sj->si", chol_t_inv, grad)  # c ~ c0 + a . eps in the whitened draws
+        norm_a = np.linalg.norm(a, axis=1)
+        unit = a / norm_a[:, None]
+        lim = -c0 / norm_a  # keep a . eps / |a| > lim
+        along = np.einsum("ski,si->sk", eps, unit)
+        kept = ndtr(-lim)  # mass of the kept side
+        s_new = -ndtri(kept[:, None] * ndtr(-along))  # the quantile of `along`, on the kept side only
+        return eps + (s_new - along)[..., None] * unit[:, None, :], log_ndtr(-lim)
+
+    def kept_probability(self, mean_px, cov_px, d_min_px: float) -> float:
+        """``K = E_theta[P(uL - uR* > d_min | theta)]``: fixed antithetic draws of theta, Gauss-Hermite over ``uL``
+        and the normal probability of ``uR`` given ``uL`` below ``h^-1(uL - d_min)`` (``h`` increasing)."""
+        mu, S = np.asarray(mean_px, dtype=float), np.asarray(cov_px, dtype=float)
+        sig_t = self.sigmas.theta_sigmas[list(self.active)]
+        theta = _theta6(self.active, _antithetic_normals(_KEPT_DRAWS, sig_t.size, _SEED + 1) * sig_t)
+        nodes, weights = np.polynomial.hermite_e.hermegauss(_KEPT_NODES)
+        weights = weights / weights.sum()
+        s_l = np.sqrt(S[0, 0])
+        uL = mu[0] + s_l * nodes  # (n,)
+        slope = S[0, 2] / S[0, 0]
+        m_r = mu[2] + slope * (uL - mu[0])
+        s_r = np.sqrt(max(S[2, 2] - slope * S[0, 2], 0.0))
+        f, cx = self.rig.focal_px + theta[:, 0:1], self.rig.cx + theta[:, 2:3]
+        u_lim = corrected_row(uL[None, :] - d_min_px, f, cx, -theta[:, 4:5])[0]  # uR < u_lim keeps the sample
+        from scipy.special import ndtr
+
+        p = ndtr((u_lim - m_r[None, :]) / s_r) if s_r > 0 else (m_r[None, :] < u_lim).astype(float)
+        return float(np.mean(p @ weights))

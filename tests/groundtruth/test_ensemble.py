@@ -1,0 +1,150 @@
+"""The ensemble's mixture density (calibration uncertainty) against independent integrals over the rig."""
+
+import numpy as np
+import pytest
+from scipy.special import logsumexp
+
+from stereo_uq.evaluation.diagnostics import sample_diagnostics
+from stereo_uq.geometry.rectified import RectifiedStereo
+from stereo_uq.groundtruth.density import gaussian_log_density, hellinger_from_sums, hellinger_terms, log_density
+from stereo_uq.groundtruth.ensemble import IMPORTANCE_DRAWS, RigEnsemble
+from stereo_uq.groundtruth.settings import MonteCarloSettings
+from stereo_uq.propagation.calibrated import NO_CALIBRATION, CalibrationSigmas, calibrated, triangulate_perturbed
+from stereo_uq.geometry.models import build_model
+
+RIG = RectifiedStereo(1400.0, 0.3, 700.0, 300.0)
+D_MIN = 0.25
+
+
+def _point(ratio: float, u0: float = 90.0):
+    """Mean pixels of a point at d / sigma_d = ratio (sigma 0.5 px on each coordinate) left of centre."""
+    d = ratio * np.sqrt(0.5)
+    return np.array([RIG.cx + u0, RIG.cy + 20.0, RIG.cx + u0 - d, RIG.cy + 20.0]), 0.25 * np.eye(4)
+
+
+def _samples(mu, S, sigmas: CalibrationSigmas, n: int, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    x = rng.multivariate_normal(mu, S, size=n)
+    theta = rng.standard_normal((n, 6)) * sigmas.theta_sigmas
+    y = triangulate_perturbed(RIG, x, theta, D_MIN)
+    return y[np.isfinite(y).all(axis=1)]
+
+
+def test_without_calibration_it_is_the_closed_form_density():
+    mu, S = _point(4.0)
+    y = _samples(mu, S, NO_CALIBRATION, 3000)
+    got = RigEnsemble(RIG, NO_CALIBRATION).log_density(mu, S, y, D_MIN)
+    np.testing.assert_allclose(got, log_density(RIG, mu, S, y, D_MIN), atol=1e-9)
+    iota = np.column_stack([y[:, 0] / y[:, 2], y[:, 1] / y[:, 2], 1 / y[:, 2]])
+    got_id = RigEnsemble(RIG, NO_CALIBRATION).log_density(mu, S, iota, D_MIN, "inverse_depth")
+    np.testing.assert_allclose(got_id, log_density(RIG, mu, S, iota, D_MIN, "inverse_depth"), atol=1e-9)
+
+
+def test_focal_and_baseline_mixture_equals_gauss_hermite_over_the_rigs():
+    """With focal length and baseline only, the rig given theta is another rectified rig: the mixture is the
+    Gauss-Hermite average over (f', b') of the closed-form density (its kept probability does not depend on
+    f' or b'), an integral computed without the importance sampler."""
+    sig = CalibrationSigmas(sigma_focal_px=6.0, sigma_baseline_m=0.002)
+    mu, S = _point(8.0)
+    y = _samples(mu, S, sig, 400, seed=1)
+    nodes, w = np.polynomial.hermite_e.hermegauss(24)
+    logs = [np.log(wf * wb) + log_density(RectifiedStereo(RIG.focal_px + 6.0 * a, RIG.baseline_m + 0.002 * b,
+                                                          RIG.cx, RIG.cy), mu, S, y, D_MIN)
+            for a, wf in zip(nodes, w) for b, wb in zip(nodes, w)]
+    want = logsumexp(np.array(logs), axis=0) - 2 * np.log(w.sum())
+    got = RigEnsemble(RIG, sig).log_density(mu, S, y, D_MIN)
+    np.testing.assert_allclose(got, want, atol=2e-4)
+
+
+def test_yaw_mixture_equals_quadrature_over_yaw():
+    """Yaw alone: given psi the pixels (uL, v_bar, uR) follow from y in closed form, with |det| = g f^3 b / Z^4;
+    the mixture is a dense trapezoid integral over psi (written here independently of the estimator)."""
+    sy = 0.03  # degrees: f sigma_psi = 0.73 px, as large as sigma_d
+    sig = CalibrationSigmas(sigma_yaw_deg=sy)
+    mu, S = _point(6.0)
+    y = _samples(mu, S, sig, 300, seed=2)
+    s_psi = np.deg2rad(sy)
+    psi = np.linspace(-8 * s_psi, 8 * s_psi, 4001)
+    f, b, cx, cy = RIG.focal_px, RIG.baseline_m, RIG.cx, RIG.cy
+    X, Y, Z = (y[:, k, None] for k in range(3))
+    uL, vbar, dstar = cx + f * X / Z, cy + f * Y / Z, f * b / Z
+    t = (uL - dstar - cx) / f
+    uR = cx + f * np.tan(np.arctan(t) + psi)
+    g = (1 + ((uR - cx) / f) ** 2) / (1 + t**2)
+    A = np.array([[1.0, 0, 0, 0], [0, 0.5, 0, 0.5], [0, 0, 1.0, 0]])  # (uL, v_bar, uR) = A x
+    w = np.stack([np.broadcast_to(uL, uR.shape), np.broadcast_to(vbar, uR.shape), uR], axis=-1)
+    log_n = gaussian_log_density(w.reshape(-1, 3), A @ mu, A @ S @ A.T).reshape(uR.shape)
+    log_int = log_n + np.log(g * f**3 * b / Z**4) - 0.5 * (psi / s_psi) ** 2 - np.log(np.sqrt(2 * np.pi) * s_psi)
+    dens = np.trapezoid(np.exp(log_int), psi, axis=1)
+    # the kept probability of the mixture, by the same quadrature over psi and a fine grid over uL
+    uLg = mu[0] + np.linspace(-9, 9, 3001) * 0.5
+    lim = cx + f * np.tan(np.arctan((uLg[:, None] - D_MIN - cx) / f) + psi[None])  # uR below lim keeps it
+    from scipy.stats import norm
+
+    kept_psi = np.trapezoid(norm.pdf(uLg, mu[0], 0.5)[:, None] * norm.cdf(lim, mu[2], 0.5), uLg, axis=0)
+    K = np.trapezoid(kept_psi * norm.pdf(psi, 0, s_psi), psi)
+    want = np.log(dens) - np.log(K)
+    ens = RigEnsemble(RIG, sig)
+    np.testing.assert_allclose(ens.kept_probability(mu, S, D_MIN), K, rtol=2e-4)
+    np.testing.assert_allclose(ens.log_density(mu, S, y, D_MIN), want, atol=1e-3)
+
+
+@pytest.mark.parametrize("ratio, sigma_b", [(12.0, 0.001), (1.5, 0.03)])
+def test_every_parameter_the_density_integrates_to_one(ratio, sigma_b):
+    """All six parameters (pitch needs the integral over vR): E_g[p / g] = 1 for a wide Gaussian g around the
+    point, importance-sampled independently of the estimator's own proposal; near the estimand's edge
+    (d / sigma_d 1.5, a 10 % baseline sigma) samples whose rigs barely keep them still get a finite density."""
+    sig = CalibrationSigmas(sigma_focal_px=3.0, sigma_baseline_m=sigma_b, sigma_cx_px=1.0, sigma_cy_px=1.0,
+                            sigma_yaw_deg=0.02, sigma_pitch_deg=0.05)
+    mu, S = _point(ratio)
+    y = _samples(mu, S, sig, 20000, seed=3)
+    assert np.isfinite(RigEnsemble(RIG, sig).log_density(mu, S, y, D_MIN)).all()
+    m, C = y.mean(axis=0), np.cov(y.T) * 2.25
+    rng = np.random.default_rng(4)
+    g = rng.multivariate_normal(m, C, size=40000)
+    ratio = np.exp(RigEnsemble(RIG, sig).log_density(mu, S, g, D_MIN) - gaussian_log_density(g, m, C))
+    assert abs(ratio.mean() - 1) < 4 * ratio.std() / np.sqrt(ratio.size) + 2e-3
+
+
+def test_importance_draws_do_not_bias_the_hellinger_distance():
+    """The estimate from the default importance draws agrees with one from 256 far inside the Monte Carlo error."""
+    sig = CalibrationSigmas(sigma_focal_px=3.0, sigma_baseline_m=0.001, sigma_cx_px=1.0, sigma_yaw_deg=0.02,
+                            sigma_pitch_deg=0.05)
+    mu, S = _point(10.0)
+    y = _samples(mu, S, sig, 20000, seed=5)
+    lq = gaussian_log_density(y, y.mean(axis=0), np.cov(y.T))
+    h = [hellinger_from_sums(len(y), *(lambda e: (e.sum(), e @ e))(hellinger_terms(
+        lq, RigEnsemble(RIG, sig, draws=J).log_density(mu, S, y, D_MIN)))) for J in (IMPORTANCE_DRAWS, 256)]
+    assert abs(h[0][0] - h[1][0]) < 0.1 * h[1][1]
+
+
+def test_a_tiny_calibration_sigma_leaves_the_hellinger_distance_of_pixel_noise_alone():
+    """On the same samples the ensemble's Hellinger distance for a 1e-4 deg yaw equals pixel noise alone's."""
+    sig = CalibrationSigmas(sigma_yaw_deg=1e-4)
+    mu, S = _point(11.0)
+    y = _samples(mu, S, sig, 20000, seed=6)
+    from stereo_uq.propagation.calibrated import perturbed_jacobian
+
+    J = perturbed_jacobian(RIG, mu[None], np.zeros(6))[0][:, :4]
+    lq = gaussian_log_density(y, triangulate_perturbed(RIG, mu[None], np.zeros(6))[0], J @ S @ J.T)
+    sums = lambda e: (e.sum(), e @ e)  # noqa: E731
+    both = (RigEnsemble(RIG, sig).log_density(mu, S, y, D_MIN), log_density(RIG, mu, S, y, D_MIN))
+    h = [hellinger_from_sums(len(y), *sums(hellinger_terms(lq, lp)))[0] for lp in both]
+    assert 0.05 < h[1] < 0.2 and abs(h[0] - h[1]) < 1e-4
+
+
+def test_diagnostics_judge_an_ensemble_on_its_first_blocks():
+    """sample_diagnostics with a RigEnsemble gives a Hellinger distance from the first hellinger_blocks blocks."""
+    sig = CalibrationSigmas(sigma_yaw_deg=0.005)
+    settings = MonteCarloSettings(1, 8 * 4096, 4096, 8, D_MIN, calibration=sig)
+    mu, S = _point(11.0)
+    rig_model = build_model("rectified", RIG.focal_px, RIG.baseline_m, RIG.cx, RIG.cy)
+    model, mu_a, S_a = calibrated(rig_model, mu[None], S[None], sig)
+    plan = settings.plan(mu_a, S_a, (1, 2), np.array([0]), settings.first_blocks(8 * 4096))
+    y0 = triangulate_perturbed(RIG, mu[None], np.zeros(6))
+    gauss = {"a": (y0, np.diag([0.1, 0.1, 5.0])[None], "cartesian")}
+    d = sample_diagnostics(model.conditioned(D_MIN), plan, gauss, exact=RigEnsemble(RIG, sig), d_min_px=D_MIN,
+                           hellinger_blocks=2)
+    assert d["n_hellinger"][0] <= 2 * 4096 < d["n"][0] and 0 < d["hellinger"]["a"][0] < 1
+    with pytest.raises(ValueError, match="importance draws must be an even number"):
+        RigEnsemble(RIG, sig, draws=3)
