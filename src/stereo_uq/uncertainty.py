@@ -29,7 +29,7 @@ import numpy as np
 import pandas as pd
 
 from stereo_uq.core.cholesky import cholesky
-from stereo_uq.evaluation.thresholds import DEFAULT_LIMITS, ENSEMBLE_CRITERIA, NOWHERE, WHOLE_RANGE, trust_thresholds
+from stereo_uq.evaluation.thresholds import DEFAULT_LIMITS, NOWHERE, WHOLE_RANGE, trust_thresholds
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX
 from stereo_uq.geometry.noise import pixel_covariance
 from stereo_uq.geometry.models import build_model
@@ -103,7 +103,8 @@ def _shipped_thresholds(corr_u: float = 0.0) -> pd.DataFrame:
 @functools.lru_cache(maxsize=16)
 def _quick_thresholds(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float, calibration=()):
     """A quick sweep's regime table; ``calibration``: the items of a calibration-sigma mapping (the sweep then
-    draws a rig for every sample, and the verdict uses coverage alone: an ensemble has no exact density)."""
+    draws a rig for every sample, and the Hellinger criterion judges by the ensemble's mixture density,
+    :mod:`stereo_uq.groundtruth.ensemble`)."""
     cal = CalibrationSigmas.from_mapping(dict(calibration))
 
     t0 = time.perf_counter()
@@ -115,7 +116,7 @@ def _quick_thresholds(focal_px: float, baseline_m: float, sigma_px: float, corr_
                   calibration=cal)
     finally:
         logger.setLevel(level)
-    thr = trust_thresholds(m, DEFAULT_LIMITS, criteria=ENSEMBLE_CRITERIA if cal.any else None)
+    thr = trust_thresholds(m, DEFAULT_LIMITS)
     return thr, f"a quick sweep on this rig and noise ({time.perf_counter() - t0:.1f} s)"
 
 
@@ -192,7 +193,9 @@ def _rig(rig) -> RectifiedStereo:
 
 
 def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method: str = "auto",
-                                 thresholds=None, calibration_sigma=None) -> TriangulationResult:
+                                 thresholds=None, calibration_sigma=None, edge_distance_px=None,
+                                 disparity_map=None, screen_min_edge_px: float | None = None,
+                                 edge_jump_px: float = 1.0) -> TriangulationResult:
     """Triangulate ``pixels`` (N, 4) of a rectified ``rig`` with the Gaussian the chapter's verdict allows.
 
     Parameters
@@ -215,7 +218,15 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
         ``sigma_pitch_deg``; missing keys are 0). Every covariance (the methods' and the inverse-depth one)
         then includes them: each method propagates the augmented input (pixels, parameters). The shipped
         curves are for pixel noise alone, so the thresholds come from a quick sweep that draws a rig for every
-        sample (coverage alone: an ensemble has no exact density). ``calibration`` in the result says so.
+        sample, judged by both criteria (the Hellinger distance to the ensemble's mixture density,
+        :mod:`stereo_uq.groundtruth.ensemble`). ``calibration`` in the result says so.
+    edge_distance_px : (N,), optional
+        Each point's distance (px) to the nearest depth edge of the matcher's own map; or give
+        ``disparity_map`` (H, W) and it is computed (:func:`stereo_uq.realdata.screening.matcher_edge_distance`
+        with ``edge_jump_px``) at each point's left pixel. With ``screen_min_edge_px`` (``noise`` prints the
+        screening distance of your matcher), a point nearer an edge is screened: ``trusted = False``,
+        ``method`` says why, and it gets no Gaussian (NaN ``cov``, ``method_mean`` and inverse-depth fields),
+        since real errors there are outliers no covariance describes.
 
     Returns
     -------
@@ -224,6 +235,53 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
         failing the batch; N = 0 gives an empty result. Where a forced or chosen method is undefined
         (a sigma point with d <= 0), linearisation is used there; one log line summarises such points.
     """
+    near = _near_edge(pixels, edge_distance_px, disparity_map, screen_min_edge_px, edge_jump_px)
+    r = _triangulate(pixels, rig, pixel_cov, method, thresholds, calibration_sigma)
+    if near is None or not near[0].any():
+        return r
+    bad, dist = near
+    r.method[bad] = [f"screened (near a depth edge: {x:.3g} px < {screen_min_edge_px:g} px)" for x in dist[bad]]
+    r.trusted[bad] = False
+    for a in (r.method_mean, r.cov, r.inverse_depth_mean, r.inverse_depth_cov):
+        a[bad] = np.nan
+    log.info("triangulate_with_uncertainty: %d of %d points within %g px of a depth edge screened (no Gaussian)",
+             int(bad.sum()), bad.size, screen_min_edge_px)
+    return r
+
+
+def _near_edge(pixels, edge_distance_px, disparity_map, screen_min_edge_px, edge_jump_px):
+    """``(near, distance)`` per point, or None without a screening distance; each input checked, naming it."""
+    if screen_min_edge_px is None:
+        if edge_distance_px is not None or disparity_map is not None:
+            raise ValueError("edge_distance_px / disparity_map need screen_min_edge_px (the screening distance "
+                             "stereo-uq noise prints for your matcher)")
+        return None
+    if not (np.isfinite(screen_min_edge_px) and screen_min_edge_px >= 0):
+        raise ValueError(f"screen_min_edge_px must be a finite number >= 0, got {screen_min_edge_px!r}")
+    if (edge_distance_px is None) == (disparity_map is None):
+        raise ValueError("screen_min_edge_px needs edge_distance_px (N,) or disparity_map (H, W), one of them")
+    px = _pixels(pixels)
+    if disparity_map is not None:
+        from stereo_uq.realdata.screening import matcher_edge_distance
+
+        dmap = np.asarray(disparity_map, dtype=float)
+        if dmap.ndim != 2:
+            raise ValueError(f"disparity_map must be a 2-D map (H, W), got shape {dmap.shape}")
+        e = matcher_edge_distance(dmap, edge_jump_px)
+        with np.errstate(invalid="ignore"):
+            x = np.clip(np.rint(np.nan_to_num(px[:, 0], nan=0.0)), 0, dmap.shape[1] - 1).astype(int)
+            y = np.clip(np.rint(np.nan_to_num(px[:, 1], nan=0.0)), 0, dmap.shape[0] - 1).astype(int)
+        dist = e[y, x]
+    else:
+        dist = np.asarray(edge_distance_px, dtype=float).reshape(-1)
+        if dist.shape != (len(px),) or np.isnan(dist).any():
+            raise ValueError(f"edge_distance_px must be {len(px)} numbers (one per point, no NaN), got shape "
+                             f"{np.shape(edge_distance_px)}")
+    return dist < screen_min_edge_px, dist
+
+
+def _triangulate(pixels, rig, pixel_cov, method, thresholds, calibration_sigma) -> TriangulationResult:
+    """:func:`triangulate_with_uncertainty` without the edge screening."""
     rig = _rig(rig)
     px = _pixels(pixels)
     N = len(px)
