@@ -110,6 +110,7 @@ realdata:
   scales: [1, 2]
   max_features: 400
   mc_samples: 1024
+  dense_stride_px: 4       # CI size: about 12 000 grid nodes at scale 1
 
 report:
   runtime_batch_points: 20000

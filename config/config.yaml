@@ -162,6 +162,12 @@ realdata:                 # the noise model against a real pair (ASSUMPTION: thi
   peak_ratio_max: 0.9
   lr_max_px: 1.0
   mc_samples: 4096
+  dense_stride_px: 3        # dense mode: every third pixel of each row and column matched
+  edge_jump_px: 1.0         # ASSUMPTION: a depth edge is a jump of more than 1 px in the matcher's own map
+  checkerboard_block_px: 40 # fit / held-out split: 40 px squares at full resolution
+  screen_distances_px: [0, 2, 3, 5, 7, 10, 15]
+  screen_keep_min: 0.5      # ASSUMPTION: a screening recipe keeps at least half of the matches
+  control_seeds: 20         # seeds of the synthetic-Gaussian control
 
 calibration_study:        # footnote 1 tested. ASSUMPTIONS: one-sigma parameter uncertainties of the order a stereo
                           # calibration reports (OpenCV's stdDeviationsIntrinsics; repeated calibrations' spread)

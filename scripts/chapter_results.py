@@ -16,7 +16,8 @@ from stereo_uq.report.numfmt import latex_escape
 
 def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, tables, settings, all_metrics_paths=(),
          log_path=None, realdata_matches=None, realdata_coverage=None, curves_path=None, share_path=None,
-         calibration_study=None, rigs_path=None, calibrated_paths=(), invariance_path=None, ensemble_drawn=None):
+         calibration_study=None, rigs_path=None, calibrated_paths=(), invariance_path=None, ensemble_drawn=None,
+         realdata_screening=None, realdata_edge_classes=None):
     """``captions``: figure name -> its LaTeX caption (rendered from workflow/report/NAME.rst by the rule);
     with the real-data tables, the summary gains the paragraph on the real pair."""
     log = setup_logging(log_path)
@@ -82,6 +83,12 @@ def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, 
         coverage, _ = io.read_table(realdata_coverage, "realdata_coverage")
         summary += "\n\n" + realdata_paragraph(noise_table(matches), coverage, settings["coverage_level"],
                                                  latex_escape(prov.get("pair", "").split(" at 1/")[0]))
+    if realdata_screening and realdata_edge_classes:
+        from stereo_uq.report.realdata_tables import screening_paragraph
+
+        summary += " " + screening_paragraph(io.read_table(realdata_screening, "realdata_screening")[0],
+                                             io.read_table(realdata_edge_classes, "realdata_edge_classes")[0],
+                                             settings["coverage_level"])
     text = results_fragment(macros, [(n, captions[n]) for n in figures], tables, summary)
     with atomic_path(out_path) as tmp:
         Path(tmp).write_text(text)
@@ -94,4 +101,5 @@ if "snakemake" in globals():
          p.figures, dict(p.captions), p.tables, p.settings, list(snakemake.input.all_metrics), snakemake.log[0],
          snakemake.input.get("realdata_matches"), snakemake.input.get("realdata_coverage"), snakemake.input.curves,
          snakemake.input.share, dict(p.calibration_study), snakemake.input.rigs, list(snakemake.input.calibrated),
-         snakemake.input.invariance, dict(p.ensemble_drawn))
+         snakemake.input.invariance, dict(p.ensemble_drawn), snakemake.input.get("realdata_screening"),
+         snakemake.input.get("realdata_edge_classes"))

@@ -15,12 +15,13 @@ def main(matches_path, out_path, realdata, seed, level, ut, log_path=None, run_c
     log = setup_logging(log_path)
     matches, _ = io.read_table(matches_path, "realdata_matches")
     pair = load_pair(realdata["dataset"])
-    df = coverage_table(matches, pair, seed, level, mc_samples=realdata["mc_samples"], ut=dict(ut))
+    df = coverage_table(matches, pair, seed, level, mc_samples=realdata["mc_samples"], ut=dict(ut),
+                        control_seeds=realdata["control_seeds"])
     io.write_table(df, out_path, "realdata_coverage", io.provenance(run_config=run_config, params=dict(
         realdata, seed=seed, level=level), seed=seed))
     for r in df.itertuples():
-        log.info("scale %d, %s sigma (%.3g px), %s: coverage %.3f +- %.3f of %d", r.scale, r.sigma_choice,
-                 r.sigma_d_px, r.method, r.coverage, r.coverage_se, r.matches)
+        log.info("scale %d, %s sigma (%.3g px), %s: coverage %.3f +- %.3f of %d (%d seeds)", r.scale, r.sigma_choice,
+                 r.sigma_d_px, r.method, r.coverage, r.coverage_se, r.matches, r.seeds)
 
 
 if "snakemake" in globals():

@@ -7,10 +7,8 @@ Output: results/realdata/matches.parquet (table `realdata_matches`: every candid
 from stereo_uq.core.joblog import setup_logging
 from stereo_uq.pipeline import store as io
 from stereo_uq.realdata.datasets import load_pair
-from stereo_uq.realdata.matching import MatcherSettings
+from stereo_uq.realdata.matching import MATCHER_KEYS, MatcherSettings
 from stereo_uq.realdata.stages import match_pair
-
-MATCHER_KEYS = ("window_px", "max_features", "min_distance_px", "ncc_min", "peak_ratio_max", "lr_max_px")
 
 
 def main(out_path, realdata, log_path=None, run_config=None):

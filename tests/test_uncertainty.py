@@ -122,3 +122,26 @@ def test_advise_refuses_an_absurd_rig_as_a_calibration_file_would(capsys, flags,
 
     assert main(["advise", *flags, "--sigma-px", "0.5"]) == 2
     assert needle in capsys.readouterr().err
+
+
+def test_points_near_a_depth_edge_are_screened_not_given_a_gaussian():
+    """Issue 27, item 8: told each point's edge distance (or given the matcher's map), a point nearer an edge than
+    the screening distance is not trusted, says why, and gets no covariance; the others are as without it."""
+    px = RIG.project(np.array([[0.0, 0.0, 10.0], [1.0, 0.0, 12.0], [-1.0, 0.5, 15.0]]))
+    plain = triangulate_with_uncertainty(px, RIG, 0.3, thresholds=_thr())
+    r = triangulate_with_uncertainty(px, RIG, 0.3, thresholds=_thr(), edge_distance_px=[1.5, 8.0, 30.0],
+                                     screen_min_edge_px=5.0)
+    assert not r.trusted[0] and r.method[0] == "screened (near a depth edge: 1.5 px < 5 px)"
+    assert np.isnan(r.cov[0]).all() and np.isnan(r.inverse_depth_cov[0]).all() and np.isfinite(r.points[0]).all()
+    np.testing.assert_array_equal(r.cov[1:], plain.cov[1:])
+    assert list(r.method[1:]) == list(plain.method[1:]) and r.trusted[1:].all()
+    # the same from a disparity map with a depth edge 3 px right of the first point's left pixel
+    dmap = np.full((int(2 * RIG.cy) + 10, int(2 * RIG.cx) + 10), 20.0)
+    u0 = int(round(px[0, 0]))
+    dmap[:, u0 + 3:] = 40.0
+    m = triangulate_with_uncertainty(px[:1], RIG, 0.3, thresholds=_thr(), disparity_map=dmap, screen_min_edge_px=5.0)
+    assert m.method[0].startswith("screened (near a depth edge: 2 px") and not m.trusted[0]
+    with pytest.raises(ValueError, match="need screen_min_edge_px"):
+        triangulate_with_uncertainty(px, RIG, 0.3, thresholds=_thr(), edge_distance_px=[1.0, 2.0, 3.0])
+    with pytest.raises(ValueError, match="edge_distance_px must be 3 numbers"):
+        triangulate_with_uncertainty(px, RIG, 0.3, thresholds=_thr(), edge_distance_px=[1.0], screen_min_edge_px=5.0)

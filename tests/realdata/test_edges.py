@@ -28,3 +28,19 @@ def test_bad_input_is_named():
         edge_distance(np.zeros(5))
     with pytest.raises(ValueError, match="jump_px"):
         edge_distance(np.zeros((3, 3)), jump_px=0)
+
+
+def test_the_z_buffer_hides_the_background_band_beside_a_nearer_box():
+    """A box of disparity 30 in front of a background of 10: the right camera cannot see the background
+    pixels within d_f - d_b = 20 px to the left of the box (they map under it), nor pixels that map off the
+    right image's left border."""
+    from stereo_uq.realdata.edges import estimate_occlusion
+
+    d = np.full((20, 200), 10.0)
+    d[:, 100:140] = 30.0
+    d[0, 0] = np.nan
+    occ = estimate_occlusion(d)
+    row = occ[5]
+    assert row[80:100].all() and not row[60:79].any() and not row[100:140].any() and not row[141:].any()
+    assert row[:10].all() and not row[11:20].any()  # x - 10 < 0: off the right image
+    assert not occ[0, 0]  # no ground truth: not judged

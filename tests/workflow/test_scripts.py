@@ -79,12 +79,15 @@ def _calls(cfg, R, out):
     sc_cfg = {"scenario": cfg["scenarios"][s], "rig": cfg["rig"], "noise": cfg["noise"], "defaults": cfg["defaults"]}
     figures = [p.stem for p in (R / "report" / "figures").glob("*.png")]
     tables = ["setup", "runtime", "estimand_sensitivity", "accuracy_summary", "regime_map", "calibration_share",
-              "calibration_rigs", "regime_invariance", "realdata_noise", "realdata_coverage"]
+              "calibration_rigs", "regime_invariance", "realdata_noise", "realdata_coverage", "realdata_screening",
+              "realdata_edge_classes"]
     shards = [f"results/montecarlo/{s}/shard-{k}.parquet" for k in range(cfg["montecarlo"]["shards"])]
     prov = f"results/provenance/config-{io.config_sha256(cfg)[:16]}.json"
     rm, rc = "results/realdata/matches.parquet", "results/realdata/coverage.parquet"
     rcv, cs = "results/regime/curves.parquet", "results/calibration/share.parquet"
     crig = "results/calibration/rigs.parquet"
+    rd, rs = "results/realdata/dense.parquet", "results/realdata/screening.parquet"
+    rrel, rcls = "results/realdata/reliability.parquet", "results/realdata/edge_classes.parquet"
     noise_depth = [n for n, sc in cfg["scenarios"].items()
                    if sc["sweep"] == "depth_m" and sc["geometry"] == "rectified" and "calibration" not in sc]
     calibrated = [f"results/metrics/{n}.parquet" for n, sc in cfg["scenarios"].items()
@@ -173,19 +176,19 @@ def _calls(cfg, R, out):
                  coverage_min=limits["coverage"], kl_max=limits["kl"], hellinger_max=limits["hellinger"],
                  d_min_px=cfg["estimand"]["d_min_px"]), r(*all_metrics), o("logs/s.log"), rm, rc, rcv, cs,
             cfg["calibration_study"], crig, r(*calibrated), "results/regime/invariance.parquet",
-            plan.scenario_calibration(cfg, next(iter(plan.scenario_groups(cfg).calibrated_depth)))),
+            plan.scenario_calibration(cfg, next(iter(plan.scenario_groups(cfg).calibrated_depth))), rs, rcls),
             ["report/chapter3_results.tex"]),
         "chapter": (None, []),  # compiles LaTeX: covered by test_workflow's chapter test
         "realdata_matches": (lambda m: m.main(o(rm), cfg["realdata"], o("logs/s.log")), [rm]),
         "calibration_share": (lambda m: m.main(o(cs), cfg["calibration_study"], {k: cfg["rig"][k] for k in (
-            "focal_px", "baseline_m", "cx", "cy")}, cfg["noise"]["sigma_px"], rm, o("logs/s.log")), [cs]),
+            "focal_px", "baseline_m", "cx", "cy")}, cfg["noise"]["sigma_px"], rs, o("logs/s.log")), [cs]),
         "table_calibration_share": (lambda m: m.main(cs, *map(o, tab("calibration_share")),
                                                      _caption("table_calibration_share", cfg), o("logs/s.log")),
                                     tab("calibration_share")),
         "figure_calibration_share": (lambda m: m.main(cs, **ftargets("calibration_share")), fig("calibration_share")),
         "calibration_rigs": (lambda m: m.main(o(crig), cfg["calibration_study"], {k: cfg["rig"][k] for k in (
             "focal_px", "baseline_m", "cx", "cy")}, cfg["noise"]["sigma_px"], cfg["seed"], cfg["metrics"]["coverage_level"],
-            cfg["estimand"]["d_min_px"], rm, o("logs/s.log")), [crig]),
+            cfg["estimand"]["d_min_px"], rs, o("logs/s.log")), [crig]),
         "table_calibration_rigs": (lambda m: m.main(crig, *map(o, tab("calibration_rigs")),
                                                     _caption("table_calibration_rigs", cfg), o("logs/s.log")),
                                    tab("calibration_rigs")),
@@ -221,6 +224,19 @@ def _calls(cfg, R, out):
                                                      **ftargets("realdata_matches")), fig("realdata_matches")),
         "figure_realdata_coverage": (lambda m: m.main(rc, level=cfg["metrics"]["coverage_level"],
                                                       **ftargets("realdata_coverage")), fig("realdata_coverage")),
+        "realdata_dense": (lambda m: m.main(o(rd), cfg["realdata"], o("logs/s.log")), [rd]),
+        "realdata_screening": (lambda m: m.main(rm, rd, [o(rs), o(rrel), o(rcls)], cfg["realdata"],
+                                                cfg["metrics"]["coverage_level"], o("logs/s.log")), [rs, rrel, rcls]),
+        "table_realdata_screening": (lambda m: m.main(rs, *map(o, tab("realdata_screening")),
+                                                      _caption("table_realdata_screening", cfg), o("logs/s.log")),
+                                     tab("realdata_screening")),
+        "table_realdata_edge_classes": (lambda m: m.main(rcls, *map(o, tab("realdata_edge_classes")),
+                                                         _caption("table_realdata_edge_classes", cfg), o("logs/s.log")),
+                                        tab("realdata_edge_classes")),
+        "figure_realdata_reliability": (lambda m: m.main(rrel, **ftargets("realdata_reliability")),
+                                        fig("realdata_reliability")),
+        "figure_realdata_screening": (lambda m: m.main(rs, level=cfg["metrics"]["coverage_level"],
+                                                       **ftargets("realdata_screening")), fig("realdata_screening")),
         "figure_noise_model_coverage": (lambda m: m.main(
             r(*(f"results/metrics/{n}.parquet" for n in noise_depth)), [describe_spec(_noise(cfg, n)) for n in noise_depth],
             trust_coverage_min=limits["coverage"], **ftargets("noise_model_coverage")), fig("noise_model_coverage")),

@@ -113,7 +113,8 @@ def metrics_targets():
 
 
 def realdata_targets():
-    return ["results/realdata/matches.parquet", "results/realdata/coverage.parquet"] if REALDATA else []
+    outputs = ["matches", "coverage", "dense", "screening", "reliability", "edge_classes"]
+    return [f"results/realdata/{n}.parquet" for n in outputs] if REALDATA else []
 
 
 def data_targets():

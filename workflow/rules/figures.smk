@@ -86,6 +86,16 @@ FIGURES = {
         {"level": config["metrics"]["coverage_level"]},
         "8 Real data",
     ),
+    "realdata_reliability": (
+        {"reliability": "results/realdata/reliability.parquet"} if REALDATA else None,
+        {},
+        "8 Real data",
+    ),
+    "realdata_screening": (
+        {"screening": "results/realdata/screening.parquet"} if REALDATA else None,
+        {"level": config["metrics"]["coverage_level"]},
+        "8 Real data",
+    ),
     "noise_model_coverage": (
         (
             {"metrics": expand("results/metrics/{scenario}.parquet", scenario=NOISE_DEPTH)}
@@ -138,6 +148,8 @@ TABLES = {
     "regime_invariance": ({"invariance": "results/regime/invariance.parquet"}, {}),
     "realdata_noise": ({"matches": "results/realdata/matches.parquet"} if REALDATA else None, {}),
     "realdata_coverage": ({"coverage": "results/realdata/coverage.parquet"} if REALDATA else None, {}),
+    "realdata_screening": ({"screening": "results/realdata/screening.parquet"} if REALDATA else None, {}),
+    "realdata_edge_classes": ({"edge_classes": "results/realdata/edge_classes.parquet"} if REALDATA else None, {}),
 }
 TABLES = {k: v for k, v in TABLES.items() if v[0] is not None}
 
@@ -221,6 +233,8 @@ rule chapter_results:
             {
                 "realdata_matches": "results/realdata/matches.parquet",
                 "realdata_coverage": "results/realdata/coverage.parquet",
+                "realdata_screening": "results/realdata/screening.parquet",
+                "realdata_edge_classes": "results/realdata/edge_classes.parquet",
             }
             if REALDATA
             else {}

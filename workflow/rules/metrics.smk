@@ -180,7 +180,7 @@ rule ship_regime_curves:
 
 rule calibration_share:
     input:
-        **({"matches": "results/realdata/matches.parquet"} if REALDATA else {}),
+        **({"screening": "results/realdata/screening.parquet"} if REALDATA else {}),
     output:
         share="results/calibration/share.parquet",
     log:
@@ -202,7 +202,7 @@ rule calibration_share:
 
 rule calibration_rigs:
     input:
-        **({"matches": "results/realdata/matches.parquet"} if REALDATA else {}),
+        **({"screening": "results/realdata/screening.parquet"} if REALDATA else {}),
     output:
         rigs="results/calibration/rigs.parquet",
     log:

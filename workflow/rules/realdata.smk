@@ -40,3 +40,45 @@ rule realdata_coverage:
         ut=canonical(config["methods"]["unscented"]),
     script:
         "../../scripts/realdata_coverage.py"
+
+
+rule realdata_dense:
+    output:
+        dense="results/realdata/dense.parquet",
+    log:
+        "logs/realdata/dense.log",
+    benchmark:
+        "results/benchmarks/realdata/dense.tsv"
+    localrule: True
+    threads: 1
+    resources:
+        mem_mb=3000,
+        runtime=10,
+    params:
+        realdata=canonical(config["realdata"]),
+    script:
+        "../../scripts/realdata_dense.py"
+
+
+rule realdata_screening:
+    input:
+        matches="results/realdata/matches.parquet",
+        dense="results/realdata/dense.parquet",
+    output:
+        screening="results/realdata/screening.parquet",
+        reliability="results/realdata/reliability.parquet",
+        edge_classes="results/realdata/edge_classes.parquet",
+    log:
+        "logs/realdata/screening.log",
+    benchmark:
+        "results/benchmarks/realdata/screening.tsv"
+    localrule: True
+    threads: 1
+    resources:
+        mem_mb=1500,
+        runtime=10,
+    params:
+        realdata=canonical(config["realdata"]),
+        level=config["metrics"]["coverage_level"],
+    script:
+        "../../scripts/realdata_screening.py"

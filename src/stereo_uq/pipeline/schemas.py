@@ -143,5 +143,16 @@ SCHEMAS: dict[str, list[tuple[str, pa.DataType]]] = {
     + _f(["coverage_pixel", "coverage_ensemble", "interval_coverage_pixel", "interval_coverage_ensemble", "theta_focal",
           "theta_baseline", "theta_cx", "theta_cy", "theta_yaw", "theta_pitch", "coverage_level"]),
     "realdata_coverage": _s(["method", "sigma_choice"]) + _i(["scale"]) + _f(["sigma_d_px", "coverage", "coverage_se"])
-    + _i(["matches"]),
+    + _i(["matches", "seeds"]),
+    # stereo_uq.realdata.dense: the matcher's dense grid, every node (rejected ones with NaN measurements)
+    "realdata_dense": _i(["scale"]) + _f(["x_px", "y_px", "d_measured_px", "d_true_px", "z_true_m", "error_px",
+                                          "edge_distance_px"]) + _b(["accepted"]),
+    # stereo_uq.realdata.screening: each sigma recipe fitted on one checkerboard half, measured on the other
+    "realdata_screening": _s(["matcher"]) + _i(["scale", "block_px"]) + _s(["sigma_choice"])
+    + _f(["sigma_d_px", "screen_min_edge_px", "kept_fraction", "coverage", "coverage_se", "median_width_m",
+          "mean_width_m"]) + _i(["matches"]),
+    "realdata_reliability": _s(["matcher"]) + _i(["scale"]) + _s(["sigma_choice"])
+    + _f(["nominal_level", "coverage", "coverage_se", "median_width_m"]),
+    "realdata_edge_classes": _s(["matcher"]) + _i(["scale"]) + _f(["edge_min_px", "edge_max_px"]) + _i(["matches"])
+    + _f(["robust_sigma_d_px", "std_d_px", "frac_abs_gt_1px", "abs_error_q95_px"]),
 }

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["edge_distance"]
+__all__ = ["edge_distance", "estimate_occlusion"]
 
 
 def edge_distance(disparity_px, jump_px: float = 1.0) -> np.ndarray:
@@ -50,3 +50,25 @@ def edge_distance(disparity_px, jump_px: float = 1.0) -> np.ndarray:
     if not edge.any():
         return np.full(d.shape, np.inf)
     return distance_transform_edt(~edge)
+
+
+def estimate_occlusion(truth_px, tol_px: float = 1.0) -> np.ndarray:
+    """``(H, W)`` True where a left pixel is occluded in the right image, by a z-buffer on the left ground
+    truth: every pixel is projected to ``x - d`` on its row, and one whose disparity is more than ``tol_px``
+    below the largest disparity landing on the same right pixel (a nearer surface) is hidden; so is one that
+    lands outside the right image. Pixels without ground truth are False (not judged)."""
+    d = np.asarray(truth_px, dtype=float)
+    if d.ndim != 2:
+        raise ValueError(f"the ground truth must be a 2-D map (H, W), got shape {d.shape}")
+    H, W = d.shape
+    ok = np.isfinite(d) & (d >= 0)
+    rows, cols = np.nonzero(ok)
+    xr = np.rint(cols - d[rows, cols]).astype(np.int64)
+    inside = (xr >= 0) & (xr < W)
+    zbuf = np.full((H, W), -np.inf)
+    np.maximum.at(zbuf, (rows[inside], xr[inside]), d[rows[inside], cols[inside]])
+    hidden = np.ones(rows.size, bool)
+    hidden[inside] = d[rows[inside], cols[inside]] < zbuf[rows[inside], xr[inside]] - tol_px
+    out = np.zeros((H, W), bool)
+    out[rows, cols] = hidden
+    return out

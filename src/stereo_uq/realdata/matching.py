@@ -28,7 +28,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
-__all__ = ["MatcherSettings", "detect_features", "match_features", "ncc_profiles", "REASONS"]
+__all__ = ["MatcherSettings", "detect_features", "match_features", "ncc_profiles", "REASONS", "MATCHER_KEYS"]
+
+#: The config keys of ``realdata`` that are :class:`MatcherSettings` fields.
+MATCHER_KEYS = ("window_px", "max_features", "min_distance_px", "ncc_min", "peak_ratio_max", "lr_max_px")
 
 REASONS = ("", "edge", "ncc", "ambiguous", "left-right")
 

@@ -37,7 +37,7 @@ from stereo_uq.realdata.errors import (
 )
 from stereo_uq.realdata.matching import MatcherSettings, detect_features, match_features
 
-__all__ = ["match_pair", "noise_table", "coverage_table", "SIGMA_CHOICES", "accepted_errors", "rig_of"]
+__all__ = ["match_pair", "search_range", "noise_table", "coverage_table", "SIGMA_CHOICES", "accepted_errors", "rig_of"]
 
 SIGMA_CHOICES = ("robust", "std", "calibrated", "synthetic_gaussian")
 
@@ -45,6 +45,13 @@ SIGMA_CHOICES = ("robust", "std", "calibrated", "synthetic_gaussian")
 def rig_of(pair: StereoPair) -> RectifiedStereo:
     """The left camera's rectified rig; the right camera's principal point is ``cx + doffs``."""
     return RectifiedStereo(focal_px=pair.focal_px, baseline_m=pair.baseline_m, cx=pair.cx, cy=pair.cy)
+
+
+def search_range(pair: StereoPair, margin_px: float) -> tuple[int, int]:
+    """The integer disparity search range: the scene's true range widened by ``margin_px`` on both sides (a
+    matcher told the scene's depth range)."""
+    finite = pair.disparity_px[pair.valid]
+    return max(0, int(np.floor(finite.min() - margin_px))), int(np.ceil(finite.max() + margin_px))
 
 
 def match_pair(pair: StereoPair, scales, settings: MatcherSettings, occlusion_jump_px: float = 1.0,
@@ -60,9 +67,7 @@ def match_pair(pair: StereoPair, scales, settings: MatcherSettings, occlusion_ju
     parts = []
     for s in scales:
         p = downscale(pair, int(s))
-        finite = p.disparity_px[p.valid]
-        d_lo = max(0, int(np.floor(finite.min() - search_margin_px)))
-        d_hi = int(np.ceil(finite.max() + search_margin_px))
+        d_lo, d_hi = search_range(p, search_margin_px)
         pts = detect_features(p.left, settings, (d_hi + h + 1, h + 1, h + 1, h + 1), mask=p.valid)
         if len(pts) < 10:
             raise ValueError(f"realdata: only {len(pts)} features at scale {s}; lower realdata.min_distance_px")
@@ -113,9 +118,14 @@ def _synthetic_disparity(a: pd.DataFrame, pair: StereoPair, sigma_d: float, seed
 
 
 def coverage_table(matches: pd.DataFrame, pair: StereoPair, seed: int, level: float = 0.95,
-                   methods=REAL_METHODS, mc_samples: int = 4096, ut: dict | None = None) -> pd.DataFrame:
+                   methods=REAL_METHODS, mc_samples: int = 4096, ut: dict | None = None,
+                   control_seeds: int = 20) -> pd.DataFrame:
     """Table ``realdata_coverage``: per scale, sigma choice (:data:`SIGMA_CHOICES`) and method, the fraction
-    of accepted matches whose ``level`` depth interval holds the true depth, with its binomial s.e."""
+    of accepted matches whose ``level`` depth interval holds the true depth, with its binomial s.e.; the
+    synthetic-Gaussian control is drawn with ``control_seeds`` seeds and reports their mean coverage with its
+    standard error (the seeds' standard deviation over their square root), ``seeds`` saying how many."""
+    if int(control_seeds) < 1:
+        raise ValueError(f"realdata.control_seeds must be >= 1, got {control_seeds}")
     rows = []
     for s, a in matches[matches["accepted"]].groupby("scale", sort=True):
         p = downscale(pair, int(s))
@@ -126,14 +136,19 @@ def coverage_table(matches: pd.DataFrame, pair: StereoPair, seed: int, level: fl
         sig = {"robust": robust_sigma(e), "std": float(np.std(e, ddof=1)), "calibrated": cal,
                "synthetic_gaussian": robust_sigma(e)}
         key = scenario_seed(seed, f"realdata-{int(s)}")
+        controls = [key] + [scenario_seed(seed, f"realdata-{int(s)}-control-{j}") for j in range(1, int(control_seeds))]
         for choice in SIGMA_CHOICES:
-            d = (_synthetic_disparity(a, p, sig["robust"], key) if choice == "synthetic_gaussian"
-                 else a["d_measured_px"].to_numpy())
+            keys = controls if choice == "synthetic_gaussian" else [key]
             for method in methods:
-                inside = depth_interval_coverage(a["x_px"], a["y_px"], d, a["z_true_m"], rig, p.doffs_px, sig[choice],
-                                                 method, level, mc_samples, key, ut)
-                c = float(np.mean(inside))
+                cov = []
+                for k in keys:
+                    d = (_synthetic_disparity(a, p, sig["robust"], k) if choice == "synthetic_gaussian"
+                         else a["d_measured_px"].to_numpy())
+                    cov.append(np.mean(depth_interval_coverage(a["x_px"], a["y_px"], d, a["z_true_m"], rig, p.doffs_px,
+                                                               sig[choice], method, level, mc_samples, k, ut)))
+                c = float(np.mean(cov))
+                se = float(np.std(cov, ddof=1) / np.sqrt(len(cov))) if len(cov) > 1 else float(coverage_se(c, len(a)))
                 rows.append({"method": method, "sigma_choice": choice, "scale": int(s),
-                             "sigma_d_px": float(np.mean(sig[choice])), "coverage": c,
-                             "coverage_se": float(coverage_se(c, inside.size)), "matches": int(inside.size)})
+                             "sigma_d_px": float(np.mean(sig[choice])), "coverage": c, "coverage_se": se,
+                             "matches": int(len(a)), "seeds": len(keys)})
     return pd.DataFrame(rows)
