@@ -64,7 +64,7 @@ def test_the_mask_gives_non_occluded_statistics_apart(tmp_path, capsys):
     assert main(["noise", "--disparity", str(tmp_path / "mine.png"), "--truth", str(tmp_path / "gt.pfm"), "--mask",
                  str(tmp_path / "mask0nocc.png")]) == 0
     out = capsys.readouterr().out
-    all_px, nonocc = out.split("non-occluded pixels only (--mask):")
+    all_px, nonocc = out.split(f"non-occluded pixels only (occlusion from {tmp_path / 'mask0nocc.png'}):")
     std = lambda text: float(text.split("plain std ")[1].split()[0])  # noqa: E731
     assert std(nonocc) == pytest.approx(0.2, rel=0.1) and std(all_px) > 1.0
     assert int(nonocc.split("\n")[1].split()[0]) == 50 * 70

@@ -233,8 +233,9 @@ def test_the_noise_command_measures_a_dense_map_against_its_truth(tmp_path, caps
     assert n == 80 * (60 - 5 - 2)
     robust = float(out.split("robust (1.4826 MAD) ")[1].split()[0])
     assert robust == pytest.approx(0.3, rel=0.05)
-    sigma_px = float(out.split("sigma_px to use: ")[1].split()[0])
-    assert sigma_px == pytest.approx(0.3 / np.sqrt(2), rel=0.06)  # Gaussian errors: calibrated = robust
+    sigma_px = float(out.split("then sigma_px = ")[1].split()[0])
+    assert sigma_px == pytest.approx(0.3 / np.sqrt(2), rel=0.08)  # Gaussian errors: the screened sigma is the robust one
+    assert "occlusion estimated by a z-buffer on the ground truth" in out
     write_pfm(tmp_path / "small.pfm", truth[:10])
     assert main(["noise", "--disparity", str(tmp_path / "small.pfm"), "--truth", str(tmp_path / "truth.pfm")]) == 2
     assert "80 x 10 px but" in capsys.readouterr().err
@@ -243,17 +244,28 @@ def test_the_noise_command_measures_a_dense_map_against_its_truth(tmp_path, caps
 
 
 def test_advise_takes_its_sigma_from_a_measurement(tmp_path, pair, capsys):
+    """advise --sigma-from takes the recommended sigma that noise prints and the calibration study uses (the
+    screened one), and says that it assumes screening; without the screening table it says what to run."""
     from stereo_uq.cli.main import main
     from stereo_uq.pipeline import store as io
+    from stereo_uq.pipeline.plan import matcher_sigma_px
+    from stereo_uq.realdata.dense import dense_match, screening_tables
     from stereo_uq.realdata.stages import match_pair
 
     m = match_pair(pair, [4], MatcherSettings(max_features=300))
     io.write_table(m, tmp_path / "matches.parquet", "realdata_matches")
-    e = m.loc[m["accepted"], "error_px"].to_numpy()
+    assert main(["advise", "--focal-px", "718.9", "--baseline-m", "0.54", "--sigma-from",
+                 str(tmp_path / "matches.parquet")]) == 2
+    assert "the recommended sigma is the screened one" in capsys.readouterr().err
+    dense = dense_match(pair, [4], MatcherSettings(), 2)
+    screening = screening_tables(m, dense, pair, 0.95, 40, [0, 2, 3, 5, 7], 0.5)[0]
+    io.write_table(screening, tmp_path / "screening.parquet", "realdata_screening")
+    want = screening.query("matcher == 'dense' and sigma_choice == 'screened'")["sigma_d_px"].iloc[0] / np.sqrt(2)
     assert main(["advise", "--focal-px", "718.9", "--baseline-m", "0.54", "--sigma-from",
                  str(tmp_path / "matches.parquet"), "--methods", "inverse_depth", "--samples", "65536"]) == 0
-    out = capsys.readouterr().out
-    assert f"sigma_px = {calibrated_sigma_d(e) / np.sqrt(2):.3f} px, calibrated on" in out
+    out = " ".join(capsys.readouterr().out.split())
+    assert f"sigma_px = {want:.3f} px, the screened sigma of" in out and "it assumes that matches within" in out
+    assert matcher_sigma_px(0.15, tmp_path / "screening.parquet") == pytest.approx(want)
     assert main(["advise", "--focal-px", "718.9", "--baseline-m", "0.54", "--sigma-px", "0.5", "--sigma-from",
                  str(tmp_path / "matches.parquet")]) == 2
     assert "either --sigma-px or --sigma-from" in capsys.readouterr().err

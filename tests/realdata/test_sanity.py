@@ -48,7 +48,7 @@ def test_the_noise_command_refuses_in_one_line_and_leaks_no_warning(tmp_path, ca
     assert main(["noise", "--disparity", str(tmp_path / "x16.pfm"), "--truth", str(tmp_path / "truth.pfm")]) == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and "x16.pfm looks like values about 16 times the truth" in err and "divide" in err
-    write_pfm(tmp_path / "ok.pfm", truth + 0.2)
+    write_pfm(tmp_path / "ok.pfm", truth + 0.2 + np.random.default_rng(3).normal(0, 0.2, truth.shape))
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # inf - inf in the no-truth rows must not warn
         assert main(["noise", "--disparity", str(tmp_path / "ok.pfm"), "--truth", str(tmp_path / "truth.pfm")]) == 0

@@ -2,36 +2,59 @@
 
 Layer: apps. Two ways in:
 
-- ``--pair DIR`` (a Middlebury 2014 folder, or ``skimage_motorcycle``): this project's sparse matcher
-  (:mod:`stereo_uq.realdata.matching`) on the pair, its errors against the ground truth;
-- ``--disparity MINE.pfm --truth disp0.pfm``: your own dense disparity map (any matcher), compared
-  pixel by pixel where both are finite (``MINE`` <= 0 counts as no match).
+- ``--pair DIR`` (a Middlebury 2014 folder, or ``skimage_motorcycle``): this project's matcher in dense mode
+  (:mod:`stereo_uq.realdata.dense`) on the pair, its errors against the ground truth, one scale at a time;
+- ``--disparity MINE --truth GT`` (PFM or KITTI PNG): your own dense disparity map (any matcher), compared
+  pixel by pixel where both are finite (``MINE`` <= 0 counts as no match); ``--calibration`` adds depth and
+  each method's depth intervals; the non-occluded pixels apart (``--mask``, or a z-buffer estimate).
 
-It prints the robust sigma, the tails and the pixel sigma to give a propagator so that its 95 % regions
-hold 95 % of the truth (:func:`stereo_uq.realdata.errors.calibrated_sigma_d` over sqrt(2), independent uL and
-uR), and the robust one beside it. ``advise --sigma-from`` takes the same measurement.
+It prints the robust sigma, the tails and the recommended recipe (:func:`stereo_uq.realdata.recipe.recipe`):
+the screening distance and the screened sigma, with the robust and the globally calibrated sigmas beside it
+and what each covers on held-out pixels. ``advise --sigma-from`` takes the same recommended sigma.
 """
 
 from __future__ import annotations
 
 import sys
+import textwrap
 
 import numpy as np
 
 from stereo_uq.pipeline import store as io
-from stereo_uq.realdata.datasets import load_pair, read_disparity, read_occlusion_mask
-from stereo_uq.realdata.errors import calibrated_sigma_d, error_statistics, sigma_px_of
+from stereo_uq.realdata.datasets import downscale, load_pair, read_disparity, read_middlebury_calib, read_occlusion_mask
+from stereo_uq.realdata.dense import block_px_at, dense_match
+from stereo_uq.realdata.edges import estimate_occlusion
+from stereo_uq.realdata.errors import sigma_px_of
 from stereo_uq.realdata.matching import MatcherSettings
+from stereo_uq.realdata.recipe import RECIPE_DEFAULTS, map_matches, recipe
 from stereo_uq.realdata.sanity import disparity_problem
-from stereo_uq.realdata.stages import accepted_errors, match_pair
 
-__all__ = ["measure", "add_parser", "run", "sigma_from"]
+__all__ = ["measure", "add_parser", "run", "sigma_from", "as_json", "JSON_KEYS"]
 
 
-def _dense_errors(mine_path, truth_path, mask_path=None):
-    """Errors, true disparities and (with ``mask_path``) the non-occluded flags where both maps have a value,
-    after the sanity checks of :func:`stereo_uq.realdata.sanity.disparity_problem` (a map in another
-    convention is refused, naming it). PFM or KITTI 16-bit PNG maps (:func:`read_disparity`)."""
+def _calibration(path) -> tuple[dict, float, float]:
+    """``(rig, cx, cy)`` from a Middlebury ``calib.txt`` or any format of
+    :func:`stereo_uq.geometry.calibration_files.read_calibration`."""
+    from pathlib import Path
+
+    try:
+        head = Path(path).read_text(errors="replace")[:4000]
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot read the calibration ({exc})") from None
+    if "cam0" in head and "baseline" in head:
+        c = read_middlebury_calib(path)
+        return {k: c[k] for k in ("doffs_px", "focal_px", "baseline_m")}, c["cx"], c["cy"]
+    from stereo_uq.geometry.calibration_files import read_calibration
+
+    cal = read_calibration(path)
+    st = cal.stereo
+    return {"doffs_px": cal.doffs_px, "focal_px": st.focal_px, "baseline_m": st.baseline_m}, st.cx, st.cy
+
+
+def _dense_maps(mine_path, truth_path, mask_path=None):
+    """Both maps, after the sanity checks of :func:`stereo_uq.realdata.sanity.disparity_problem` (a map in
+    another convention is refused, naming it), and the non-occluded flags: from ``mask_path`` or, without one,
+    a z-buffer on the ground truth (:func:`stereo_uq.realdata.edges.estimate_occlusion`), and which."""
     mine, truth = read_disparity(mine_path), read_disparity(truth_path)
     if mine.shape != truth.shape:
         raise ValueError(f"{mine_path} is {mine.shape[1]} x {mine.shape[0]} px but {truth_path} is "
@@ -42,110 +65,174 @@ def _dense_errors(mine_path, truth_path, mask_path=None):
     ok = np.isfinite(mine) & (mine > 0) & np.isfinite(truth)
     if ok.sum() < 10:
         raise ValueError(f"{mine_path}: fewer than 10 pixels with both a disparity and ground truth")
-    nonocc = None
-    if mask_path is not None:
-        labels = read_occlusion_mask(mask_path)
-        if labels.shape != truth.shape:
-            raise ValueError(f"{mask_path} is {labels.shape[1]} x {labels.shape[0]} px but {truth_path} is "
-                             f"{truth.shape[1]} x {truth.shape[0]} px")
-        nonocc = (labels == "nonoccluded")[ok]
-    return mine[ok] - truth[ok], truth[ok], nonocc
+    if mask_path is None:
+        return mine, truth, ~estimate_occlusion(truth), "estimated by a z-buffer on the ground truth"
+    labels = read_occlusion_mask(mask_path)
+    if labels.shape != truth.shape:
+        raise ValueError(f"{mask_path} is {labels.shape[1]} x {labels.shape[0]} px but {truth_path} is "
+                         f"{truth.shape[1]} x {truth.shape[0]} px")
+    return mine, truth, labels == "nonoccluded", f"from {mask_path}"
 
 
-def measure(pair: str | None = None, disparity=None, truth=None, scales=(1,), level: float = 0.95, mask=None) -> dict:
-    """The statistics of :func:`stereo_uq.realdata.errors.error_statistics` plus ``sigma_px_calibrated``,
-    ``sigma_px_robust`` and ``source``."""
+def measure(pair: str | None = None, disparity=None, truth=None, scales=(1,), level: float = 0.95, mask=None,
+            calibration=None, settings: dict | None = None) -> dict:
+    """The statistics and the recommended recipe of :func:`stereo_uq.realdata.recipe.recipe`, with ``source``;
+    for ``pair`` one entry per scale in ``per_scale`` (the first also at the top), for a dense map the
+    non-occluded pixels apart under ``nonoccluded``."""
     if (pair is None) == (disparity is None):
         raise ValueError("give either --pair DIR or --disparity MINE.pfm --truth disp0.pfm")
+    cfg = {**RECIPE_DEFAULTS, **(settings or {})}
     if pair is not None:
-        p = load_pair(pair)
-        matches = match_pair(p, scales, MatcherSettings())
-        per_scale = []  # errors in different pixel units are never pooled: one set of statistics per scale
-        for s in sorted(set(int(k) for k in scales)):
-            a = matches[matches["accepted"] & (matches["scale"] == s)]
-            e_s = a["error_px"].to_numpy()
-            if e_s.size < 10:
-                raise ValueError(f"{pair} at 1/{s}: {e_s.size} accepted matches, too few to measure")
-            per_scale.append({**_statistics(e_s, a["d_true_px"].to_numpy(), level), "scale": s})
-        source = f"{p.describe()}; this project's sparse NCC matcher, {len(matches)} candidates"
-        return {**per_scale[0], "per_scale": per_scale, "level": level, "source": source}
+        if calibration is not None:
+            raise ValueError("--calibration goes with --disparity: a --pair folder has its own calib.txt")
+        return _measure_pair(pair, scales, level, cfg)
     if truth is None:
         raise ValueError("--disparity needs --truth (the ground-truth PFM)")
-    e, d_true, nonocc = _dense_errors(disparity, truth, mask)
-    out = {**_statistics(e, d_true, level), "level": level, "source": f"{disparity} against {truth}"}
-    if nonocc is None:
-        out["source"] += " (every pixel with ground truth, occluded ones included: --mask mask0nocc.png separates them)"
-    else:
-        if nonocc.sum() < 10:
-            raise ValueError(f"{mask}: fewer than 10 non-occluded pixels with both a disparity and ground truth")
-        out["nonoccluded"] = _statistics(e[nonocc], d_true[nonocc], level)
+    rig, cx, cy = _calibration(calibration) if calibration is not None else (None, 0.0, 0.0)
+    mine, gt, nonocc, how = _dense_maps(disparity, truth, mask)
+    m = map_matches(mine, gt, rig, cfg["edge_jump_px"])
+    out = {**recipe(m, level, rig, cx, cy, cfg), "level": level,
+           "source": f"{disparity} against {truth} (every pixel with ground truth, occluded ones included)"}
+    keep = nonocc[m["y_px"].astype(int), m["x_px"].astype(int)]
+    if keep.sum() < 40:
+        raise ValueError(f"fewer than 40 non-occluded pixels with both a disparity and ground truth (occlusion {how})")
+    out["nonoccluded"] = {**recipe(m[keep].reset_index(drop=True), level, rig, cx, cy, cfg), "occlusion": how}
     return out
 
 
-def _statistics(e, d_true, level: float) -> dict:
-    """:func:`stereo_uq.realdata.errors.error_statistics` of one set of errors, with the calibrated and the robust
-    pixel sigma."""
-    st, cal = error_statistics(e, d_true), calibrated_sigma_d(e, level)
-    return {**st, "sigma_d_calibrated_px": cal, "sigma_px_calibrated": sigma_px_of(cal),
-            "sigma_px_robust": sigma_px_of(st["robust_sigma_d_px"])}
+def _measure_pair(pair, scales, level, cfg) -> dict:
+    """The project's matcher on a pair: its dense mode gives each scale's statistics and recipe (edge
+    distances from its own map), the corner mode's match count is reported beside."""
+    p = load_pair(pair)
+    settings = MatcherSettings()
+    dense = dense_match(p, sorted(set(int(k) for k in scales)), settings, cfg.get("dense_stride_px", 3),
+                        jump_px=cfg["edge_jump_px"])
+    per_scale = []  # errors in different pixel units are never pooled: one set of statistics per scale
+    for s, g in dense.groupby("scale", sort=True):
+        a = g[g["accepted"] & np.isfinite(g["error_px"])].reset_index(drop=True)
+        if len(a) < 40:
+            raise ValueError(f"{pair} at 1/{s}: {len(a)} dense matches with ground truth, too few to measure")
+        q = downscale(p, int(s))
+        rig = {"doffs_px": q.doffs_px, "focal_px": q.focal_px, "baseline_m": q.baseline_m}
+        block = block_px_at(cfg["checkerboard_block_px"], int(s))
+        per_scale.append({**recipe(a, level, rig, q.cx, q.cy, {**cfg, "checkerboard_block_px": block}), "scale": int(s)})
+    source = (f"{p.describe()}; this project's NCC matcher in dense mode (stride {cfg.get('dense_stride_px', 3)} px), "
+              "edge distances from its own map")
+    return {**per_scale[0], "per_scale": per_scale, "level": level, "source": source}
 
 
 def sigma_from(spec: str, level: float = 0.95) -> tuple[float, str]:
-    """``(sigma_px, what)`` for ``advise --sigma-from``: a ``realdata_matches`` Parquet file of the pipeline
-    (``results/realdata/matches.parquet``), a Middlebury folder or ``skimage_motorcycle``."""
+    """``(sigma_px, what)`` for ``advise --sigma-from``: the recommended (screened) sigma of a
+    ``realdata_screening`` Parquet file of the pipeline (``results/realdata/screening.parquet``; given
+    ``matches.parquet``, the ``screening.parquet`` beside it), a Middlebury folder or ``skimage_motorcycle``."""
+    from pathlib import Path
+
     if spec.endswith(".parquet"):
-        matches, _ = io.read_table(spec, "realdata_matches")
-        cal = calibrated_sigma_d(accepted_errors(matches, int(matches["scale"].min())), level)
-        return sigma_px_of(cal), f"calibrated on {spec}"
+        path = Path(spec)
+        if path.name == "matches.parquet":
+            path = path.with_name("screening.parquet")
+            if not path.exists():
+                raise ValueError(f"--sigma-from {spec}: the recommended sigma is the screened one, in {path} "
+                                 "(rule realdata_screening); run the workflow's real-data rules first")
+        df, _ = io.read_table(str(path), "realdata_screening")
+        r = df[(df["matcher"] == "dense") & (df["sigma_choice"] == "screened")].sort_values("scale").iloc[0]
+        return sigma_px_of(r["sigma_d_px"]), (
+            f"the screened sigma of {path} (dense matches at 1/{int(r['scale'])}): it assumes that matches within "
+            f"{r['screen_min_edge_px']:g} px of a depth edge of the matcher's map are dropped (held-out coverage "
+            f"{r['coverage']:.3f})")
     r = measure(pair=spec, level=level)
-    return r["sigma_px_calibrated"], f"calibrated on {r['source']}"
+    return r["sigma_px_recommended"], (f"the screened sigma on {r['source']}: it assumes that matches within "
+                                       f"{r['screen_min_edge_px']:g} px of a depth edge are dropped")
 
 
 def add_parser(sub) -> None:
     n = sub.add_parser("noise", help="measure a matcher's disparity noise against ground truth", description=(
-        "Measure a stereo matcher's disparity errors against ground truth: either this project's sparse NCC "
-        "matcher on a rectified pair (--pair, a Middlebury 2014 folder or skimage_motorcycle), or your own dense "
-        "disparity map (--disparity MINE.pfm --truth disp0.pfm, compared where both are finite). Prints the robust "
-        "sigma (1.4826 MAD), the plain standard deviation, the tail fractions, and the pixel sigma to give a "
-        "propagator so that its 95 % regions hold 95 % of the truth (advise --sigma-from uses it)."))
+        "Measure a stereo matcher's disparity errors against ground truth: either this project's NCC matcher on a "
+        "rectified pair (--pair, a Middlebury 2014 folder or skimage_motorcycle; its dense mode), or your own dense "
+        "disparity map (--disparity MINE --truth GT, compared where both are finite). Prints the robust sigma "
+        "(1.4826 MAD), the plain standard deviation, the tails, and the recommended recipe: drop the matches near "
+        "a depth edge of the matcher's own map, and give the rest the screened sigma, fitted on one checkerboard "
+        "half of the image and measured on the other (advise --sigma-from uses it); the robust and the globally "
+        "calibrated sigmas beside it, with what each covers."))
     n.add_argument("--pair", metavar="DIR", help="a Middlebury 2014 folder (im0.png, im1.png, disp0.pfm, calib.txt) "
                    "or skimage_motorcycle")
     n.add_argument("--disparity", metavar="MINE", help="your dense disparity map: PFM, or a 16-bit KITTI PNG")
     n.add_argument("--truth", metavar="GT", help="the ground-truth disparity: disp0.pfm / disp0GT.pfm, or a KITTI "
                    "disp_occ_0 / disp_noc_0 PNG")
     n.add_argument("--mask", metavar="mask0nocc.png", help="Middlebury's occlusion mask (255 non-occluded, 128 "
-                   "occluded, 0 unknown): statistics for the non-occluded pixels too")
+                   "occluded, 0 unknown) for the non-occluded statistics; without it occlusion is estimated by a "
+                   "z-buffer on the ground truth")
+    n.add_argument("--calibration", metavar="CALIB", help="with --disparity: the rig (Middlebury calib.txt, KITTI, "
+                   "OpenCV YAML): depth, and each method's held-out depth-interval coverage and width")
     n.add_argument("--scales", type=int, nargs="+", default=[1], help="down-sampling factors for --pair (default 1)")
-    n.add_argument("--level", type=float, default=0.95, help="coverage the calibrated sigma is for (default 0.95)")
+    n.add_argument("--level", type=float, default=0.95, help="coverage the sigmas are fitted for (default 0.95)")
+    n.add_argument("--json", action="store_true", help="print one JSON object instead of text")
+
+
+#: The keys of ``noise --json`` (and of its ``nonoccluded`` object).
+JSON_KEYS = ("matches", "robust_sigma_d_px", "std_d_px", "frac_abs_gt_1px", "excess_kurtosis", "sigma_px_recommended",
+             "screen_min_edge_px", "kept_fraction", "coverage")
+
+
+def as_json(r: dict) -> dict:
+    """The JSON object of a :func:`measure` result: :data:`JSON_KEYS`, ``coverage`` a list of
+    ``{method, sigma_choice, coverage, median_width_m}``, ``nonoccluded`` and ``per_scale`` alike."""
+    pick = lambda d: {k: ([{c: x[c] for c in ("method", "sigma_choice", "coverage", "median_width_m")}  # noqa: E731
+                            for x in d[k]] if k == "coverage" else d[k]) for k in JSON_KEYS}
+    out = {**pick(r), "level": r["level"], "source": r["source"]}
+    if "nonoccluded" in r:
+        out["nonoccluded"] = {**pick(r["nonoccluded"]), "occlusion": r["nonoccluded"]["occlusion"]}
+    if "per_scale" in r:
+        out["per_scale"] = [{**pick(x), "scale": x["scale"]} for x in r["per_scale"]]
+    return out
 
 
 def run(args) -> int:
+    import json
+
     if not 0 < args.level < 1:
         print(f"error: --level must lie in (0, 1), got {args.level}", file=sys.stderr)
         return 2
     try:
         if args.mask and not args.disparity:
             raise ValueError("--mask goes with --disparity and --truth")
-        r = measure(args.pair, args.disparity, args.truth, tuple(args.scales), args.level, args.mask)
+        r = measure(args.pair, args.disparity, args.truth, tuple(args.scales), args.level, args.mask, args.calibration)
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    if args.json:
+        print(json.dumps(as_json(r), allow_nan=False, default=float))
+        return 0
     print(f"{r['source']}")
     for st in r.get("per_scale", [r]):
         if "scale" in st:
             print(f"at 1/{st['scale']} (pixels of that scale):")
         _print_statistics(st, args.level)
     if "nonoccluded" in r:
-        print("non-occluded pixels only (--mask):")
+        print(f"non-occluded pixels only (occlusion {r['nonoccluded']['occlusion']}):")
         _print_statistics(r["nonoccluded"], args.level)
     return 0
 
 
 def _print_statistics(r: dict, level: float) -> None:
     pct = f"{100 * level:g}"
+    cov = {(c["method"], c["sigma_choice"]): c for c in r["coverage"]}
+    lin = lambda choice: cov[("linearised", choice)]["coverage"]  # noqa: E731
     print(f"{r['matches']} matches with ground truth; median error {r['median_error_px']:+.3f} px")
     print(f"disparity sigma: robust (1.4826 MAD) {r['robust_sigma_d_px']:.3f} px, plain std {r['std_d_px']:.3f} px")
     print(f"tails: {100 * r['frac_abs_gt_1px']:.1f} % beyond 1 px, {100 * r['frac_abs_gt_3px']:.1f} % beyond 3 px; "
           f"excess kurtosis {r['excess_kurtosis']:.3g} (0 for a Gaussian)")
-    print(f"sigma_px to use: {r['sigma_px_calibrated']:.3f} px (the {pct} % quantile of |e| over z, / sqrt(2)); "
-          f"the robust sigma_px {r['sigma_px_robust']:.3f} px covers only the core")
+    print(f"recommended: drop the matches within {r['screen_min_edge_px']:g} px of a depth edge of the map "
+          f"({100 * r['kept_fraction']:.0f} % kept),")
+    print(f"  then sigma_px = {r['sigma_px_recommended']:.3f} px")
+    print("\n".join(textwrap.wrap(
+        f"held-out coverage of the linearised {pct} % depth interval (fitted on one half of a checkerboard of "
+        f"{r['block_px']} px squares, measured on the other): screened {lin('screened'):.3f}; beside it, the robust "
+        f"sigma_px {r['sigma_px_robust']:.3f} px covers {lin('robust'):.3f} (the core only), the globally calibrated "
+        f"sigma_px {r['sigma_px_calibrated']:.3f} px (a tail quantile, not a Gaussian's sigma) "
+        f"{lin('calibrated'):.3f}", 97, initial_indent="  ", subsequent_indent="  ")))
+    if cov[("linearised", "robust")]["median_width_m"] is not None:
+        print(f"  {'method':<14} {'sigma choice':<12} {'coverage':>8} {'median width [m]':>17} {'kept':>5}")
+        for c in r["coverage"]:
+            print(f"  {c['method']:<14} {c['sigma_choice']:<12} {c['coverage']:>8.3f} {c['median_width_m']:>17.4g} "
+                  f"{c['kept_fraction']:>5.2f}")

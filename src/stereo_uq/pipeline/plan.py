@@ -17,7 +17,7 @@ from stereo_uq.geometry.noise import noise_model
 from stereo_uq.groundtruth import variance_reduction as vr
 from stereo_uq.groundtruth.settings import MonteCarloSettings
 from stereo_uq.pipeline.store import read_table
-from stereo_uq.realdata.errors import robust_sigma, sigma_px_of
+from stereo_uq.realdata.errors import sigma_px_of
 from stereo_uq.realdata.stages import accepted_errors
 
 __all__ = ["canonical", "scenario_samples", "scenario_noise", "scenario_calibration", "calibrated_scenario",
@@ -201,12 +201,16 @@ def monte_carlo_settings(mc: dict, errors_path=None, empirical_scale: int = 1):
     return MonteCarloSettings.from_dict(values)
 
 
-def matcher_sigma_px(default_px: float, matches_path=None) -> float:
-    """A sub-pixel matcher's pixel sigma: the real matches' robust disparity sigma over sqrt(2) at their finest
-    scale where the real-data rules ran (``matches_path``), else ``default_px`` (config
-    ``calibration_study.matcher_sigma_px``)."""
-    if not matches_path:
+def matcher_sigma_px(default_px: float, screening_path=None) -> float:
+    """A sub-pixel matcher's pixel sigma: where the real-data rules ran (``screening_path``, table
+    ``realdata_screening``), the recommended one that ``noise`` prints and ``advise --sigma-from`` takes (the
+    screened sigma of the dense matches at the finest scale, over sqrt(2): matches near depth edges dropped),
+    else ``default_px`` (config ``calibration_study.matcher_sigma_px``)."""
+    if not screening_path:
         return float(default_px)
 
-    matches, _ = read_table(matches_path, "realdata_matches")
-    return float(sigma_px_of(robust_sigma(accepted_errors(matches, int(matches["scale"].min())))))
+    df, _ = read_table(screening_path, "realdata_screening")
+    r = df[(df["matcher"] == "dense") & (df["sigma_choice"] == "screened")].sort_values("scale")
+    if r.empty:
+        raise ValueError(f"{screening_path}: no screened sigma of the dense matches")
+    return float(sigma_px_of(r["sigma_d_px"].iloc[0]))

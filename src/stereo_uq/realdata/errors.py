@@ -26,9 +26,10 @@ from stereo_uq.evaluation.diagnostics import sample_diagnostics
 from stereo_uq.geometry.noise import pixel_covariance
 from stereo_uq.groundtruth.blocks import iter_blocks
 from stereo_uq.propagation.propagators import linearised, unscented
+from stereo_uq.propagation.undefined import UndefinedAtPoints
 
 __all__ = ["error_statistics", "robust_sigma", "locking_amplitude", "locking_fit", "near_occlusion",
-           "depth_interval_coverage",
+           "depth_interval_coverage", "depth_interval",
            "calibrated_sigma_d", "REAL_METHODS", "sigma_px_of"]
 
 #: Methods whose depth intervals :func:`depth_interval_coverage` builds.
@@ -108,17 +109,16 @@ def calibrated_sigma_d(errors, level: float = 0.95) -> float:
     return float(np.quantile(np.abs(e), level) / stats.norm.ppf(0.5 + level / 2))
 
 
-def depth_interval_coverage(x_px, y_px, d_measured_px, z_true_m, rig, doffs_px: float, sigma_d_px, method: str,
-                            level: float = 0.95, mc_samples: int = 4096, seed=(0,), ut: dict | None = None):
-    """Per match, whether the method's ``level`` depth interval from the measured disparity holds the
-    true depth. ``rig``: a :class:`~stereo_uq.geometry.rectified.RectifiedStereo` of the left camera; the right
-    camera's principal point is ``cx + doffs``, so the pixels are ``(x, y, x - d - doffs, y)``.
-    ``sigma_d_px``: scalar or ``(M,)``. Returns ``(M,)`` bool (False where the method is undefined).
-    """
+def depth_interval(x_px, y_px, d_measured_px, rig, doffs_px: float, sigma_d_px, method: str, level: float = 0.95,
+                   mc_samples: int = 4096, seed=(0,), ut: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """``(lo, hi)`` of each match's ``level`` depth interval from the measured disparity (metres; ``hi`` inf
+    where an inverse-depth interval reaches 1/Z <= 0). ``rig``: a :class:`~stereo_uq.geometry.rectified.RectifiedStereo`
+    of the left camera; the right camera's principal point is ``cx + doffs``, so the pixels are
+    ``(x, y, x - d - doffs, y)``. ``sigma_d_px``: scalar or ``(M,)``. NaN where the method is undefined."""
     from scipy import stats
 
     x, y = np.asarray(x_px, dtype=float), np.asarray(y_px, dtype=float)
-    d, z_true = np.asarray(d_measured_px, dtype=float), np.asarray(z_true_m, dtype=float)
+    d = np.asarray(d_measured_px, dtype=float)
     M = x.size
     pixels = np.column_stack([x, y, x - d - doffs_px, y])
     cov = pixel_covariance(np.broadcast_to(sigma_px_of(sigma_d_px), (M,)))
@@ -126,18 +126,41 @@ def depth_interval_coverage(x_px, y_px, d_measured_px, z_true_m, rig, doffs_px: 
     if method == "linearised":
         m, C = linearised(rig.triangulate, pixels, cov, jacobian=rig.jacobian)
     elif method == "unscented":
-        m, C = unscented(rig.triangulate, pixels, cov, **(ut or {}))
+        m, C = _where_defined(lambda px, cv: unscented(rig.triangulate, px, cv, **(ut or {})), pixels, cov)
     elif method == "inverse_depth":
         m, C = linearised(rig.inverse_depth, pixels, cov, jacobian=rig.inverse_depth_jacobian)
         rho, s = m[:, 2], np.sqrt(C[:, 2, 2])
         lo, hi = rho - k * s, rho + k * s  # rho interval -> Z interval (1/rho is decreasing)
-        return (z_true * hi >= 1) & ((lo <= 0) | (z_true * lo <= 1))
+        with np.errstate(divide="ignore"):
+            return 1.0 / hi, np.where(lo > 0, 1.0 / np.where(lo > 0, lo, 1.0), np.inf)
     elif method == "monte_carlo":
         plan = iter_blocks(pixels, cov, mc_samples, seed, mc_samples)
         q = sample_diagnostics(rig.triangulate, plan, {}, quantiles=(0.5 - level / 2, 0.5 + level / 2))
-        lo, hi = q["depth_quantiles_m"].T
-        return (lo <= z_true) & (z_true <= hi)
+        return tuple(q["depth_quantiles_m"].T)
     else:
         raise ValueError(f"unknown method {method!r}; known: {REAL_METHODS}")
     mz, sz = m[:, 2], np.sqrt(C[:, 2, 2])
-    return np.abs(z_true - mz) <= k * sz
+    return mz - k * sz, mz + k * sz
+
+
+def _where_defined(propagate, pixels, cov):
+    """A propagator's ``(mean, cov)``, NaN at the points where it is undefined (a sigma point at d <= 0: a large
+    sigma on a small disparity), so that their interval holds nothing."""
+    try:
+        return propagate(pixels, cov)
+    except UndefinedAtPoints as exc:
+        ok = np.ones(len(pixels), bool)
+        ok[exc.points] = False
+        m, C = np.full((len(pixels), 3), np.nan), np.full((len(pixels), 3, 3), np.nan)
+        if ok.any():
+            m[ok], C[ok] = propagate(pixels[ok], cov[ok])
+        return m, C
+
+
+def depth_interval_coverage(x_px, y_px, d_measured_px, z_true_m, rig, doffs_px: float, sigma_d_px, method: str,
+                            level: float = 0.95, mc_samples: int = 4096, seed=(0,), ut: dict | None = None):
+    """Per match, whether the method's ``level`` depth interval (:func:`depth_interval`) holds the true depth:
+    ``(M,)`` bool (False where the method is undefined)."""
+    lo, hi = depth_interval(x_px, y_px, d_measured_px, rig, doffs_px, sigma_d_px, method, level, mc_samples, seed, ut)
+    z_true = np.asarray(z_true_m, dtype=float)
+    return (lo <= z_true) & (z_true <= hi)
