@@ -129,12 +129,20 @@ def test_monte_carlo_agrees_with_the_reference_at_every_rectified_point(ci_run):
                                atol=4 * np.sqrt(m["ref_rejected_fraction"].max() / 1e5) + 1e-12)
 
 
-def test_the_calibrated_ensemble_has_coverage_but_no_exact_density(ci_run):
-    """A rig drawn for every sample: no closed-form density (no Hellinger) and no quadrature reference, said
-    in the columns; every method propagated the augmented input and covers the ensemble near 95 %."""
+def test_the_calibrated_ensemble_is_judged_by_both_criteria(ci_run):
+    """A rig drawn for every sample: the Hellinger distance is to the ensemble's mixture density (issue 28,
+    item 1), no quadrature reference (said in the columns); the inverse-depth Gaussian of the augmented input
+    is all but exact (yaw is a disparity offset, focal length and baseline scale 1/Z), the Cartesian ones no
+    nearer than the Gaussian of the ensemble's own moments; every method covers the ensemble near 95 %."""
     (name,) = [n for n, sc in _load_ci()["scenarios"].items() if "calibration" in sc]
     m = pd.read_parquet(ci_run / f"results/metrics/{name}.parquet")
-    assert not m["hellinger_available"].any() and m["hellinger_exact"].isna().all()
+    assert m["hellinger_available"].all() and np.isfinite(m.loc[m["method_valid"], "hellinger_exact"]).all()
+    inv = m[m["method"] == "inverse_depth"]
+    assert (inv["hellinger_exact"] < 3 * inv["hellinger_exact_se"] + 0.005).all(), inv
+    cart = m[(m["method"] != "inverse_depth") & m["method_valid"]]
+    floor = cart["hellinger_exact_mc_gaussian"] - 3 * np.hypot(cart["hellinger_exact_se"],
+                                                               cart["hellinger_exact_mc_gaussian_se"])
+    assert (cart["hellinger_exact"] >= floor).all()
     assert not m["ref_available"].any() and m["ref_mean_z_m"].isna().all()
     lin = m[(m["method"] == "linearised") & m["method_valid"]]
     assert len(lin) and np.all(np.abs(lin["coverage"] - 0.95) < 0.03), lin[["z_true_m", "coverage"]]

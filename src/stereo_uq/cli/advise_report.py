@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from stereo_uq.calibration.share import depth_variance_shares
+from stereo_uq.groundtruth.ensemble import ENSEMBLE_HELLINGER_SAMPLES
 from stereo_uq.evaluation.thresholds import CROSSED_UNDEFINED, NOWHERE, WHOLE_RANGE
 from stereo_uq.geometry.noise import pixel_covariance
 from stereo_uq.geometry.rectified import RectifiedStereo
@@ -38,7 +39,7 @@ def report_lines(df: pd.DataFrame, focal_px: float, baseline_m: float, sigma_px:
                              "a rig for every sample and each method propagates (pixels, rig parameters), so the "
                              "covariances judged include it, and the exact distribution is the ensemble's: the "
                              "mixture over rigs of the exact one given the rig (its Hellinger distance estimated "
-                             "on 65536 samples a point).", 97, subsequent_indent="  ")
+                             f"on {ENSEMBLE_HELLINGER_SAMPLES} samples a point).", 97, subsequent_indent="  ")
     out += [f"a method is trusted while its {100 * level:g} % ellipsoid covers at least {coverage_min:g} of the",
             f"  Monte Carlo samples and its Hellinger distance to the exact distribution is at most "
             f"{hellinger_max:g}"]

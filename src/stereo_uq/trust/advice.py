@@ -160,7 +160,8 @@ def advise(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float = 
     draws a rig for every sample and each method propagates the augmented input (pixels, parameters): the
     covariances judged include the calibration uncertainty, and the Hellinger criterion compares each
     Gaussian with the ensemble's density, the mixture over rigs of the exact density given the rig
-    (:mod:`stereo_uq.groundtruth.ensemble`, estimated on its first 65536 samples per point).
+    (:mod:`stereo_uq.groundtruth.ensemble`, estimated on its first
+    :data:`~stereo_uq.groundtruth.ensemble.ENSEMBLE_HELLINGER_SAMPLES` samples per point).
 
     Returns
     -------
