@@ -32,6 +32,12 @@ def sgbm_files(tmp_path_factory):
     return folder, d, pair
 
 
+@pytest.fixture(scope="module")
+def sgbm_json(sgbm_files):
+    """``noise --json`` on the SGBM map, once for the module's tests (a fresh process, as a user runs it)."""
+    return _noise_json(sgbm_files[0])
+
+
 def _noise_json(folder):
     out = subprocess.run([sys.executable, "-m", "stereo_uq", "noise", "--disparity", str(folder / "sgbm.pfm"),
                           "--truth", str(folder / "disp0.pfm"), "--calibration", str(folder / "calib.txt"), "--json"],
@@ -40,9 +46,9 @@ def _noise_json(folder):
     return json.loads(out.stdout)
 
 
-def test_a_semi_global_matchers_map_gets_honest_numbers_and_a_screened_recipe(sgbm_files):
-    folder, d, pair = sgbm_files
-    r = _noise_json(folder)
+def test_a_semi_global_matchers_map_gets_honest_numbers_and_a_screened_recipe(sgbm_files, sgbm_json):
+    _, d, pair = sgbm_files
+    r = sgbm_json
     # the same pixels, computed here: both maps finite; robust sigma 1.4826 MAD
     ok = np.isfinite(d) & np.isfinite(pair.disparity_px)
     e = (d - pair.disparity_px)[ok]
@@ -69,10 +75,10 @@ def test_a_semi_global_matchers_map_gets_honest_numbers_and_a_screened_recipe(sg
     assert lin["screened"]["median_width_m"] < 0.5 * lin["calibrated"]["median_width_m"]
 
 
-def test_the_json_has_every_key_and_the_non_occluded_pixels_apart(sgbm_files):
+def test_the_json_has_every_key_and_the_non_occluded_pixels_apart(sgbm_json):
     from stereo_uq.cli.noise import JSON_KEYS
 
-    r = _noise_json(sgbm_files[0])
+    r = sgbm_json
     for obj in (r, r["nonoccluded"]):
         assert set(JSON_KEYS) <= set(obj)
         assert {(c["method"], c["sigma_choice"]) for c in obj["coverage"]} == {
