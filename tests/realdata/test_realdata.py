@@ -241,6 +241,11 @@ def test_the_noise_command_measures_a_dense_map_against_its_truth(tmp_path, caps
     assert "80 x 10 px but" in capsys.readouterr().err
     assert main(["noise", "--truth", str(tmp_path / "truth.pfm")]) == 2
     assert "give either --pair" in capsys.readouterr().err
+    (tmp_path / "calib.txt").write_text("not a calibration\n")
+    assert main(["noise", "--disparity", str(tmp_path / "mine.pfm"), "--truth", str(tmp_path / "truth.pfm"),
+                 "--calibration", str(tmp_path / "calib.txt")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "calib.txt: not a calibration format" in err and "Middlebury calib.txt" in err
 
 
 def test_advise_takes_its_sigma_from_a_measurement(tmp_path, pair, capsys):

@@ -46,7 +46,10 @@ def _calibration(path) -> tuple[dict, float, float]:
         return {k: c[k] for k in ("doffs_px", "focal_px", "baseline_m")}, c["cx"], c["cy"]
     from stereo_uq.geometry.calibration_files import read_calibration
 
-    cal = read_calibration(path)
+    try:
+        cal = read_calibration(path)
+    except ValueError as exc:
+        raise ValueError(f"{exc}; or a Middlebury calib.txt (cam0=, cam1=, doffs=, baseline=)") from None
     st = cal.stereo
     return {"doffs_px": cal.doffs_px, "focal_px": st.focal_px, "baseline_m": st.baseline_m}, st.cx, st.cy
 
