@@ -372,3 +372,25 @@ def test_noise_model_sweeps_have_what_their_model_allows(ci_run):
         assert (mc["estimator"] == "plain").all()
     t = pd.read_parquet(ci_run / "results/metrics/depth_student_t.parquet")
     assert (t.loc[t["method_valid"], "hellinger_exact"] > 0.1).all()  # no Gaussian describes a 3-dof t
+
+
+def test_the_full_config_reuses_the_shipped_curves_computed_with_its_settings(tmp_path):
+    """Issue 29: the chapter config's curves are the shipped ones (same settings, seed and estimand), so the
+    full run copies them instead of recomputing the same numbers; other settings, or reuse_shipped: false,
+    compute them."""
+    from stereo_uq.trust.curves import shipped_settings_match
+
+    project = make_project(tmp_path / "p")
+    jobs = lambda out: set(re.findall(r"^(?:local)?rule (\w+):", out, re.M))  # noqa: E731
+    full = snakemake(project, "-n").stdout
+    assert "regime_curves" in jobs(full) and "regime_curves_part" not in jobs(full)
+    again = snakemake(project, "-n", "--config", "regime_curves={reuse_shipped: false}").stdout
+    assert "regime_curves_part" in jobs(again)
+    assert "regime_curves_part" in jobs(snakemake(project, "-n", "--configfile", "config/ci.yaml").stdout)
+    shipped = {"corr_u": [-0.5, 0.0, 0.5, 0.9], "dense": [[3.0, 4.6], [4.5, 6.5], [9.0, 14.0]], "dense_points": 12,
+               "invariance_samples": 262144, "noise_models": [{"dof": 3.0, "model": "student_t"}, {
+                   "model": "contaminated", "outlier_fraction": 0.1, "outlier_scale": 10.0}], "points": 32,
+               "ratio_max": 80.0, "ratio_min": 3.0, "samples": 1048576, "reuse_shipped": True}
+    assert shipped_settings_match(shipped, 20261213, 0.25)
+    assert not shipped_settings_match(dict(shipped, samples=2**19), 20261213, 0.25)
+    assert not shipped_settings_match(shipped, 1, 0.25)

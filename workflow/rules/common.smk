@@ -12,6 +12,7 @@ from stereo_uq.pipeline.configcheck import check_config
 from stereo_uq.pipeline.plan import canonical
 from stereo_uq.pipeline.store import config_sha256, effective_config
 from stereo_uq.geometry.noise import describe_spec
+from stereo_uq.trust.curves import shipped_settings_match
 
 try:
     check_config(config)
@@ -23,8 +24,12 @@ SCENARIOS = list(config["scenarios"])
 CONFIG_SHA256 = config_sha256(config)
 PROVENANCE_CONFIG = f"results/provenance/config-{CONFIG_SHA256[:16]}.json"
 SHARDS = list(range(config["montecarlo"]["shards"]))
+#: Whether rule regime_curves reuses the shipped curves (computed with exactly these settings) instead of its parts.
+CURVES_REUSED = config["regime_curves"]["reuse_shipped"] and shipped_settings_match(
+    config["regime_curves"], config["seed"], config["estimand"]["d_min_px"]
+)
 #: The curve sets of rule regime_curves_part (stereo_uq.pipeline.plan.curve_sets), by index.
-CURVE_PARTS = list(range(len(plan.curve_sets(config["regime_curves"]))))
+CURVE_PARTS = [] if CURVES_REUSED else list(range(len(plan.curve_sets(config["regime_curves"]))))
 METHODS = list(config["methods"]["enabled"])
 GROUPS = plan.scenario_groups(config)
 DEPTH = list(GROUPS.depth)

@@ -135,6 +135,7 @@ rule regime_curves:
         curves=canonical(config["regime_curves"]),
         seed=config["seed"],
         d_min_px=config["estimand"]["d_min_px"],
+        reused=CURVES_REUSED,
     script:
         "../../scripts/regime_curves_merge.py"
 

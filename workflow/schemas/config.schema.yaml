@@ -261,6 +261,7 @@ properties:
         default: [{model: student_t, dof: 3.0}, {model: contaminated, outlier_fraction: 0.1, outlier_scale: 10.0}]
         description: "More pixel noise models with curves of their own (at corr_u = 0; d/sigma_d by the model's scale), the table's noise_model key (ASSUMPTION: the heavy-tailed models of the noise-model sweeps)."
       invariance_samples: {type: integer, minimum: 4096, default: 262144, description: "Monte Carlo samples per point of the invariance table (rule regime_invariance), which measures how far the thresholds move with what the table ignores."}
+      reuse_shipped: {type: boolean, default: true, description: "Where these settings (with the seed and estimand.d_min_px) are exactly those the curves shipped with stereo_uq were computed with, rule regime_curves copies the shipped curves instead of recomputing the same numbers; false recomputes them (before shipping new curves after a change of the code)."}
   calibration_study:
     type: object
     additionalProperties: false

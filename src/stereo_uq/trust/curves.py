@@ -61,7 +61,11 @@ import pandas as pd
 from stereo_uq.evaluation.thresholds import TRUST_CRITERIA, level_column, trust_thresholds
 from stereo_uq.pipeline import store as io
 
-__all__ = ["shipped_curves", "lookup_thresholds", "SHIPPED", "curve_rig", "curves_at", "corr_u_range"]
+__all__ = ["shipped_curves", "lookup_thresholds", "SHIPPED", "curve_rig", "curves_at", "corr_u_range",
+           "shipped_settings_match", "CURVE_SETTINGS_IGNORED"]
+
+#: Keys of the config's ``regime_curves`` that do not change the curves themselves.
+CURVE_SETTINGS_IGNORED = ("reuse_shipped",)
 
 #: The shipped table.
 SHIPPED = Path(__file__).resolve().parent / "data" / "regime_curves.parquet"
@@ -84,6 +88,19 @@ def shipped_curves() -> tuple[pd.DataFrame, dict]:
 @functools.lru_cache(maxsize=1)
 def _read_shipped():
     return io.read_table(SHIPPED, "regime_curves")
+
+
+def shipped_settings_match(curves: dict, seed: int, d_min_px: float) -> bool:
+    """Whether the shipped curves were computed with exactly these settings (the config's ``regime_curves``
+    with its defaults, the seed and the estimand): then the workflow reuses them instead of recomputing the
+    same numbers (the curves are a deterministic function of the settings)."""
+    import json
+
+    want = {k: v for k, v in dict(curves, seed=seed, d_min_px=d_min_px).items() if k not in CURVE_SETTINGS_IGNORED}
+    have = _read_shipped()[1].get("curves", {})
+    have = {k: v for k, v in have.items() if k not in CURVE_SETTINGS_IGNORED}
+    norm = lambda d: json.dumps(json.loads(json.dumps(d, default=float)), sort_keys=True)  # noqa: E731
+    return norm(want) == norm(have)
 
 
 def corr_u_range(curves: pd.DataFrame, noise_model: str = "gaussian") -> tuple[float, float]:
