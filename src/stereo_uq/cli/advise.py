@@ -95,8 +95,9 @@ def add_parser(sub) -> None:
                         "standard deviation is sqrt(dof / (dof - 2)) times it, for contaminated "
                         "sqrt(1 - f + f k^2) times it (f --outlier-fraction, k --outlier-scale)")
     a.add_argument("--sigma-from", metavar="SOURCE", default=None,
-                   help="take --sigma-px from a measurement of a matcher's noise (python -m stereo_uq noise): the "
-                        "pipeline's results/realdata/matches.parquet, a Middlebury folder or skimage_motorcycle")
+                   help="take --sigma-px from a measurement of a matcher's noise (python -m stereo_uq noise): its "
+                        "recommended, screened sigma, which assumes that matches near depth edges are dropped; the "
+                        "pipeline's results/realdata/screening.parquet, a Middlebury folder or skimage_motorcycle")
     a.add_argument("--corr-u", type=float, default=0.0, help="correlation of uL and uR noise (default 0)")
     a.add_argument("--noise-model", choices=["gaussian", "student_t", "contaminated"], default="gaussian",
                    help="pixel noise distribution, --sigma-px its scale (default gaussian); the shipped curves hold "
