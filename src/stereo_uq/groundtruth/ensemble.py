@@ -33,6 +33,7 @@ itself a Gauss-Hermite integral over ``uL`` of the normal probability of ``uR`` 
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -116,7 +117,9 @@ class RigEnsemble:
         out = np.full(len(P), -np.inf)
         ok = P[:, 2] > 0
         if ok.any():
-            out[ok] = self._log_integral(mu, S, P[ok], d_min) - np.log(self.kept_probability(mu, S, d_min))
+            # K is the same for every block of a point: computed once per (point, estimand)
+            kept = _kept_once(self, tuple(mu), tuple(map(tuple, S)), d_min)
+            out[ok] = self._log_integral(mu, S, P[ok], d_min) - np.log(kept)
         if representation == "inverse_depth":
             out = out + 4 * np.log(np.where(ok, P[:, 2], 1.0))  # |dy / d iota| = Z^4
         return out
@@ -210,3 +213,9 @@ class RigEnsemble:
 
         p = ndtr((u_lim - m_r[None, :]) / s_r) if s_r > 0 else (m_r[None, :] < u_lim).astype(float)
         return float(np.mean(p @ weights))
+
+
+@functools.lru_cache(maxsize=1024)
+def _kept_once(ensemble: RigEnsemble, mean: tuple, cov: tuple, d_min_px: float) -> float:
+    """:meth:`RigEnsemble.kept_probability` of one point, cached: the diagnostics ask for it once per block."""
+    return ensemble.kept_probability(np.array(mean), np.array(cov), d_min_px)
