@@ -8,14 +8,14 @@ from stereo_uq.core.joblog import setup_logging
 from stereo_uq.pipeline import store as io
 from stereo_uq.realdata.datasets import load_pair
 from stereo_uq.realdata.dense import dense_match
-from stereo_uq.realdata.matching import MATCHER_KEYS, MatcherSettings
+from stereo_uq.realdata.matching import MatcherSettings
 
 
 def main(out_path, realdata, log_path=None, run_config=None):
     log = setup_logging(log_path)
     pair = load_pair(realdata["dataset"])
     log.info("pair: %s", pair.describe())
-    settings = MatcherSettings(**{k: realdata[k] for k in MATCHER_KEYS})
+    settings = MatcherSettings.from_config(realdata)
     df = dense_match(pair, realdata["scales"], settings, realdata["dense_stride_px"], realdata["search_margin_px"],
                      realdata["edge_jump_px"], log=log)
     io.write_table(df, out_path, "realdata_dense", io.provenance(run_config=run_config, params=realdata,

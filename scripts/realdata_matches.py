@@ -7,7 +7,7 @@ Output: results/realdata/matches.parquet (table `realdata_matches`: every candid
 from stereo_uq.core.joblog import setup_logging
 from stereo_uq.pipeline import store as io
 from stereo_uq.realdata.datasets import load_pair
-from stereo_uq.realdata.matching import MATCHER_KEYS, MatcherSettings
+from stereo_uq.realdata.matching import MatcherSettings
 from stereo_uq.realdata.stages import match_pair
 
 
@@ -15,7 +15,7 @@ def main(out_path, realdata, log_path=None, run_config=None):
     log = setup_logging(log_path)
     pair = load_pair(realdata["dataset"])
     log.info("pair: %s", pair.describe())
-    settings = MatcherSettings(**{k: realdata[k] for k in MATCHER_KEYS})
+    settings = MatcherSettings.from_config(realdata)
     df = match_pair(pair, realdata["scales"], settings, realdata["occlusion_jump_px"], realdata["search_margin_px"],
                     log=log)
     io.write_table(df, out_path, "realdata_matches", io.provenance(run_config=run_config, params=realdata,

@@ -22,7 +22,7 @@ import numpy as np
 
 from stereo_uq.pipeline import store as io
 from stereo_uq.realdata.datasets import downscale, load_pair, read_disparity, read_middlebury_calib, read_occlusion_mask
-from stereo_uq.realdata.dense import block_px_at, dense_match
+from stereo_uq.realdata.dense import block_px_at, dense_match, recommended
 from stereo_uq.realdata.edges import estimate_occlusion
 from stereo_uq.realdata.errors import sigma_px_of
 from stereo_uq.realdata.matching import MatcherSettings
@@ -108,7 +108,7 @@ def _measure_pair(pair, scales, level, cfg) -> dict:
     distances from its own map), the corner mode's match count is reported beside."""
     p = load_pair(pair)
     settings = MatcherSettings()
-    dense = dense_match(p, sorted(set(int(k) for k in scales)), settings, cfg.get("dense_stride_px", 3),
+    dense = dense_match(p, sorted(set(int(k) for k in scales)), settings, cfg["dense_stride_px"],
                         jump_px=cfg["edge_jump_px"])
     per_scale = []  # errors in different pixel units are never pooled: one set of statistics per scale
     for s, g in dense.groupby("scale", sort=True):
@@ -119,7 +119,7 @@ def _measure_pair(pair, scales, level, cfg) -> dict:
         rig = {"doffs_px": q.doffs_px, "focal_px": q.focal_px, "baseline_m": q.baseline_m}
         block = block_px_at(cfg["checkerboard_block_px"], int(s))
         per_scale.append({**recipe(a, level, rig, q.cx, q.cy, {**cfg, "checkerboard_block_px": block}), "scale": int(s)})
-    source = (f"{p.describe()}; this project's NCC matcher in dense mode (stride {cfg.get('dense_stride_px', 3)} px), "
+    source = (f"{p.describe()}; this project's NCC matcher in dense mode (stride {cfg['dense_stride_px']} px), "
               "edge distances from its own map")
     return {**per_scale[0], "per_scale": per_scale, "level": level, "source": source}
 
@@ -137,8 +137,10 @@ def sigma_from(spec: str, level: float = 0.95) -> tuple[float, str]:
             if not path.exists():
                 raise ValueError(f"--sigma-from {spec}: the recommended sigma is the screened one, in {path} "
                                  "(rule realdata_screening); run the workflow's real-data rules first")
-        df, _ = io.read_table(str(path), "realdata_screening")
-        r = df[(df["matcher"] == "dense") & (df["sigma_choice"] == "screened")].sort_values("scale").iloc[0]
+        try:
+            r = recommended(io.read_table(str(path), "realdata_screening")[0])
+        except ValueError as exc:
+            raise ValueError(f"--sigma-from {spec}: {exc}") from None
         return sigma_px_of(r["sigma_d_px"]), (
             f"the screened sigma of {path} (dense matches at 1/{int(r['scale'])}): it assumes that matches within "
             f"{r['screen_min_edge_px']:g} px of a depth edge of the matcher's map are dropped (held-out coverage "

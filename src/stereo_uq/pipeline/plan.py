@@ -209,8 +209,9 @@ def matcher_sigma_px(default_px: float, screening_path=None) -> float:
     if not screening_path:
         return float(default_px)
 
-    df, _ = read_table(screening_path, "realdata_screening")
-    r = df[(df["matcher"] == "dense") & (df["sigma_choice"] == "screened")].sort_values("scale")
-    if r.empty:
-        raise ValueError(f"{screening_path}: no screened sigma of the dense matches")
-    return float(sigma_px_of(r["sigma_d_px"].iloc[0]))
+    from stereo_uq.realdata.dense import recommended
+
+    try:
+        return float(sigma_px_of(recommended(read_table(screening_path, "realdata_screening")[0])["sigma_d_px"]))
+    except ValueError as exc:
+        raise ValueError(f"{screening_path}: {exc}") from None

@@ -16,15 +16,10 @@ import pandas as pd
 
 from stereo_uq.realdata.datasets import StereoPair, downscale
 from stereo_uq.realdata.matching import MatcherSettings, match_features
-from stereo_uq.realdata.screening import (
-    edge_class_rows,
-    matcher_edge_distance,
-    reliability_rows,
-    screening_rows,
-)
+from stereo_uq.realdata.screening import edge_class_rows, matcher_edge_distance, recipe_rows
 from stereo_uq.realdata.stages import search_range
 
-__all__ = ["dense_match", "corner_edge_distance", "screening_tables", "MATCHERS", "block_px_at"]
+__all__ = ["dense_match", "corner_edge_distance", "screening_tables", "MATCHERS", "block_px_at", "recommended"]
 
 #: The project's matcher in its two modes (column ``matcher`` of the screening tables).
 MATCHERS = ("corner", "dense")
@@ -72,16 +67,27 @@ def corner_edge_distance(matches: pd.DataFrame, dense: pd.DataFrame) -> np.ndarr
         rows = np.flatnonzero(matches["scale"].to_numpy() == s)
         if not rows.size:
             continue
-        gx, gy = np.unique(g["x_px"]), np.unique(g["y_px"])
         grid = g.pivot(index="y_px", columns="x_px", values="edge_distance_px").to_numpy()
-        ix = np.clip(np.searchsorted(gx, matches["x_px"].to_numpy()[rows]), 1, gx.size - 1)
-        ix -= np.abs(matches["x_px"].to_numpy()[rows] - gx[ix - 1]) < np.abs(matches["x_px"].to_numpy()[rows] - gx[ix])
-        iy = np.clip(np.searchsorted(gy, matches["y_px"].to_numpy()[rows]), 1, gy.size - 1)
-        iy -= np.abs(matches["y_px"].to_numpy()[rows] - gy[iy - 1]) < np.abs(matches["y_px"].to_numpy()[rows] - gy[iy])
+        iy, ix = (_nearest(np.unique(g[c]), matches[c].to_numpy()[rows]) for c in ("y_px", "x_px"))
         out[rows] = grid[iy, ix]
     if np.isnan(out).any():
         raise ValueError(f"corner matches at scales {sorted(set(matches['scale'][np.isnan(out)]))} have no dense map")
     return out
+
+
+def _nearest(nodes: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """The index of the nearest of the sorted ``nodes`` to each of ``values``."""
+    i = np.clip(np.searchsorted(nodes, values), 1, nodes.size - 1)
+    return i - (np.abs(values - nodes[i - 1]) < np.abs(values - nodes[i]))
+
+
+def recommended(screening: pd.DataFrame) -> pd.Series:
+    """The recommended recipe of a ``realdata_screening`` table: the screened sigma of the dense matches at the
+    finest scale (what ``noise`` prints, ``advise --sigma-from`` and the calibration study take)."""
+    r = screening[(screening["matcher"] == "dense") & (screening["sigma_choice"] == "screened")]
+    if r.empty:
+        raise ValueError("the screening table has no screened sigma of the dense matches")
+    return r.sort_values("scale").iloc[0]
 
 
 def block_px_at(block_px: int, scale: int) -> int:
@@ -105,8 +111,8 @@ def screening_tables(matches: pd.DataFrame, dense: pd.DataFrame, pair: StereoPai
             rig = {"doffs_px": p.doffs_px, "focal_px": p.focal_px, "baseline_m": p.baseline_m}
             block = block_px_at(block_px, int(s))
             key = {"matcher": matcher, "scale": int(s)}
-            screening += [{**key, "block_px": block, **r} for r in screening_rows(g, rig, level, block, distances,
-                                                                                    keep_min)]
-            reliability += [{**key, **r} for r in reliability_rows(g, rig, level, block, distances, keep_min)]
+            rows, points = recipe_rows(g, rig, level, block, distances, keep_min)  # one fit for both tables
+            screening += [{**key, "block_px": block, **r} for r in rows]
+            reliability += [{**key, **r} for r in points]
             classes += [{**key, **r} for r in edge_class_rows(g)]
     return pd.DataFrame(screening), pd.DataFrame(reliability), pd.DataFrame(classes)

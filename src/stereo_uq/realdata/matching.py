@@ -60,6 +60,11 @@ class MatcherSettings:
         if self.lr_max_px < 0:
             raise ValueError(f"realdata.lr_max_px must be >= 0, got {self.lr_max_px}")
 
+    @classmethod
+    def from_config(cls, realdata: dict) -> MatcherSettings:
+        """The settings of the config's ``realdata`` section (its keys of :data:`MATCHER_KEYS`)."""
+        return cls(**{k: realdata[k] for k in MATCHER_KEYS})
+
 
 def detect_features(img: np.ndarray, settings: MatcherSettings, border: tuple[int, int, int, int],
                     mask: np.ndarray | None = None) -> np.ndarray:

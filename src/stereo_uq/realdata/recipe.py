@@ -28,7 +28,7 @@ __all__ = ["recipe", "map_matches", "RECIPE_METHODS", "RECIPE_DEFAULTS", "UNIT_R
 RECIPE_METHODS = tuple(m for m in REAL_METHODS if m != "monte_carlo")
 #: The recipe's settings where no config gives them (the schema's defaults of ``realdata``).
 RECIPE_DEFAULTS = {"checkerboard_block_px": 40, "screen_distances_px": (0, 2, 3, 5, 7, 10, 15), "screen_keep_min": 0.5,
-                   "edge_jump_px": 1.0}
+                   "edge_jump_px": 1.0, "dense_stride_px": 3}
 #: Without a calibration: ``f b = 1`` and no ``doffs``, for which a linearised interval's coverage in depth is
 #: that of any rig with ``doffs = 0`` (``f b`` cancels); its widths mean nothing and are not reported.
 UNIT_RIG = {"doffs_px": 0.0, "focal_px": 1.0, "baseline_m": 1.0}
@@ -51,11 +51,11 @@ def map_matches(mine: np.ndarray, truth: np.ndarray, rig: dict | None, jump_px: 
 def _coverage(held: pd.DataFrame, choices: dict, rig: dict, stereo: RectifiedStereo | None, level: float) -> list:
     """Held-out coverage (and median width, with a real rig) of each method's interval for each sigma choice."""
     out = []
+    st = stereo or RectifiedStereo(1.0, 1.0, 0.0, 0.0)
     for choice in SCREENING_CHOICES:
         sigma, dist = choices[choice]
         keep, s = apply_choice(held, sigma, dist)
         h = held[keep]
-        st = stereo or RectifiedStereo(1.0, 1.0, 0.0, 0.0)
         for method in RECIPE_METHODS if stereo is not None else ("linearised",):
             lo, hi = depth_interval(h["x_px"], h["y_px"], h["d_measured_px"], st, rig["doffs_px"], s, method, level)
             z = h["z_true_m"].to_numpy()

@@ -30,7 +30,7 @@ from stereo_uq.realdata.edges import edge_distance
 from stereo_uq.realdata.errors import robust_sigma
 
 __all__ = ["checkerboard_fit_half", "matcher_edge_distance", "linearised_depth_interval", "sigma_for_level",
-           "choose_screen", "screening_rows", "fitted_choices", "apply_choice", "split", "edge_class_rows",
+           "choose_screen", "recipe_rows", "screening_rows", "fitted_choices", "apply_choice", "split", "edge_class_rows",
            "reliability_rows", "EDGE_CLASSES_PX", "SCREENING_CHOICES", "RELIABILITY_LEVELS"]
 
 #: The sigma choices of table ``realdata_screening``.
@@ -152,29 +152,34 @@ def split(matches: pd.DataFrame, block_px: int):
     return fit, held
 
 
-def screening_rows(matches: pd.DataFrame, rig: dict, level: float, block_px: int, distances,
-                   keep_min: float) -> list[dict]:
-    """Rows of table ``realdata_screening`` for one matcher's accepted matches at one scale: columns
-    ``x_px, y_px, d_measured_px, z_true_m, error_px, edge_distance_px``; ``rig``: ``doffs_px, focal_px,
-    baseline_m`` of that scale."""
+def recipe_rows(matches: pd.DataFrame, rig: dict, level: float, block_px: int, distances, keep_min: float,
+                levels=RELIABILITY_LEVELS) -> tuple[list[dict], list[dict]]:
+    """Rows of tables ``realdata_screening`` and ``realdata_reliability`` for one matcher's accepted matches at
+    one scale (columns ``x_px, y_px, d_measured_px, z_true_m, error_px, edge_distance_px``; ``rig``:
+    ``doffs_px, focal_px, baseline_m`` of that scale), from one fit of the sigma choices: each choice's
+    held-out interval at ``level``, and at each of ``levels`` (the reliability diagram's points)."""
     fit, held = split(matches, block_px)
     sig = fitted_choices(fit, rig, level, distances, keep_min)
-    return [{"sigma_choice": k, **_evaluate(held, s, dist, rig, level)} for k, (s, dist) in sig.items()]
+    screening = [{"sigma_choice": k, **_evaluate(held, s, dist, rig, level)} for k, (s, dist) in sig.items()]
+    reliability = []
+    for k, (s, dist) in sig.items():
+        for v in levels:
+            r = _evaluate(held, s, dist, rig, v)
+            reliability.append({"sigma_choice": k, "nominal_level": float(v), "coverage": r["coverage"],
+                                "coverage_se": r["coverage_se"], "median_width_m": r["median_width_m"]})
+    return screening, reliability
+
+
+def screening_rows(matches: pd.DataFrame, rig: dict, level: float, block_px: int, distances,
+                   keep_min: float) -> list[dict]:
+    """The ``realdata_screening`` rows of :func:`recipe_rows` alone."""
+    return recipe_rows(matches, rig, level, block_px, distances, keep_min, levels=())[0]
 
 
 def reliability_rows(matches: pd.DataFrame, rig: dict, level: float, block_px: int, distances,
                      keep_min: float, levels=RELIABILITY_LEVELS) -> list[dict]:
-    """The reliability diagram's points: per sigma choice (fitted at ``level`` on the fit half) the held-out
-    coverage of the linearised interval at each nominal level."""
-    fit, held = split(matches, block_px)
-    sig = fitted_choices(fit, rig, level, distances, keep_min)
-    rows = []
-    for k, (s, dist) in sig.items():
-        for v in levels:
-            r = _evaluate(held, s, dist, rig, v)
-            rows.append({"sigma_choice": k, "nominal_level": float(v), "coverage": r["coverage"],
-                         "coverage_se": r["coverage_se"], "median_width_m": r["median_width_m"]})
-    return rows
+    """The ``realdata_reliability`` rows of :func:`recipe_rows` alone."""
+    return recipe_rows(matches, rig, level, block_px, distances, keep_min, levels)[1]
 
 
 def edge_class_rows(matches: pd.DataFrame) -> list[dict]:
