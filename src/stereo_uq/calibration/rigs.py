@@ -23,8 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
+from stereo_uq.core.distributions import norm_ppf
 from stereo_uq.evaluation.metrics import chi2_threshold
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, sigma_disparity_px
 from stereo_uq.geometry.noise import pixel_covariance
@@ -51,7 +51,7 @@ def _conditional_coverage(rig, theta, plan, mean, covs, level, d_min_px):
     """Per point of ``plan``: accepted samples and, per region, ellipsoid and depth-interval coverage given
     the rig ``theta``."""
     N = plan.mean.shape[0]
-    thr, zq = chi2_threshold(level, 3), stats.norm.ppf(0.5 + level / 2)
+    thr, zq = chi2_threshold(level, 3), norm_ppf(0.5 + level / 2)
     inv = [np.linalg.inv(C) for C in covs]
     n = np.zeros(N, np.int64)
     ell = np.zeros((len(covs), N), np.int64)
@@ -109,6 +109,8 @@ def rig_study(rig: RectifiedStereo, depths_m, sigma_px_by_choice: dict, sigmas, 
 def quantile_interval(v, q: float, level: float = 0.95) -> tuple[float, float]:
     """A distribution-free ``level`` confidence interval of the ``q`` quantile of the population a sample
     ``v`` was drawn from: the order statistics whose ranks bracket it (the binomial count of draws below it)."""
+    from scipy import stats  # here only: scipy.stats costs about 1 s to import
+
     x = np.sort(np.asarray(v, dtype=float))
     n = x.size
     lo = int(stats.binom.ppf((1 - level) / 2, n, q))  # 0-based index of the lower order statistic

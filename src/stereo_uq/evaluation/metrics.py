@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from stereo_uq.core.distributions import chi2_ppf
 from stereo_uq.groundtruth.montecarlo import MonteCarloMoments, jackknife_se
 
 __all__ = [
@@ -125,11 +126,9 @@ def expected_nees(mu_p, S_p, mu_c, S_c) -> np.ndarray:
 
 def chi2_threshold(level: float, dof: int) -> float:
     """``chi2.ppf(level, dof)``: the squared Mahalanobis radius of the ``level`` ellipsoid."""
-    from scipy import stats  # imported here: scipy.stats costs every pipeline job ~0.5 s at start-up
-
     if not 0 < level < 1:
         raise ValueError(f"coverage level must be in (0, 1), got {level!r}")
-    return float(stats.chi2.ppf(level, dof))
+    return float(chi2_ppf(level, dof))
 
 
 #: Columns produced by :func:`gaussian_metrics`, with units.

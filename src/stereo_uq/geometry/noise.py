@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from stereo_uq.core.distributions import norm_cdf, t_cdf
 from stereo_uq.geometry.estimand import kept_probability
 
 __all__ = ["pixel_covariance", "NoiseModel", "NOISE_MODELS", "GAUSSIAN", "noise_model", "describe_spec"]
@@ -182,15 +183,13 @@ class NoiseModel:
 
     def disparity_cdf(self, t) -> np.ndarray:
         """CDF of the standardised disparity error ``(d - D) / sigma_d`` (elliptical models)."""
-        from scipy import stats
-
         t = np.asarray(t, dtype=float)
         if self.model == "gaussian":
-            return stats.norm.cdf(t)
+            return norm_cdf(t)
         if self.model == "student_t":
-            return stats.t.cdf(t, self.dof)
+            return t_cdf(t, self.dof)
         if self.model == "contaminated":
-            return (1 - self.fraction) * stats.norm.cdf(t) + self.fraction * stats.norm.cdf(t / self.outlier_scale)
+            return (1 - self.fraction) * norm_cdf(t) + self.fraction * norm_cdf(t / self.outlier_scale)
         raise ValueError("the empirical model's disparity error is not standardised: use kept_probability")
 
     def kept_probability(self, disparity_px, sigma_d_px, d_min_px: float) -> np.ndarray:

@@ -22,9 +22,12 @@ conditioning the Monte Carlo applies; they depend on ``d_min`` through
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 
 from stereo_uq.core.checks import broadcast_mean_cov
+from stereo_uq.core.distributions import norm_pdf, norm_sf
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, check_d_min
 from stereo_uq.geometry.rectified import RectifiedStereo
 
@@ -62,7 +65,7 @@ def rectified_moments(stereo: RectifiedStereo, mean, cov, d_min: float = DEFAULT
     p_kept : ndarray, shape (N,)
         ``P(d > d_min)``.
     """
-    from scipy import integrate, stats  # lazily: keeps pipeline start-up fast
+    from scipy import integrate  # lazily: keeps pipeline start-up fast
 
     d_min = check_d_min(d_min, "d_min")
     mu, S = broadcast_mean_cov(mean, cov)
@@ -71,14 +74,14 @@ def rectified_moments(stereo: RectifiedStereo, mean, cov, d_min: float = DEFAULT
     out_m, out_c, kept = np.empty((N, 3)), np.empty((N, 3, 3)), np.empty(N)
     for i in range(N):  # a few quadratures per point; the reference is for tests and checks, not hot paths
         md, sd, mw, gain, cond = _conditional(mu[i], S[i])
-        pdf = stats.norm(md, sd).pdf
+        pdf = partial(norm_pdf, loc=md, scale=sd)  # scipy.stats.norm(md, sd).pdf, without importing scipy.stats
         lo, hi = max(d_min, md - width * sd), md + width * sd
         pts = [p for p in (md - sd, md, md + sd) if lo < p < hi]
 
         def E(g):
             return integrate.quad(lambda d: pdf(d) * g(d), lo, hi, points=pts or None, epsabs=0, epsrel=1e-11, limit=500)[0]
 
-        P = stats.norm.sf(d_min, md, sd)
+        P = norm_sf(d_min, md, sd)
         ew = lambda d: mw + gain * (d - md) - np.array([cx, cy])  # noqa: E731  E[(uL - cx, v_bar - cy) | d]
         first = lambda d: b / d * np.array([*ew(d), f])  # noqa: E731
         m = np.array([E(lambda d, k=k: first(d)[k]) for k in range(3)]) / P

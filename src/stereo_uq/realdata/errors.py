@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from stereo_uq.core.distributions import norm_ppf
 from stereo_uq.evaluation.diagnostics import sample_diagnostics
 from stereo_uq.geometry.noise import pixel_covariance
 from stereo_uq.groundtruth.blocks import iter_blocks
@@ -103,10 +104,8 @@ def sigma_px_of(sigma_d_px):
 def calibrated_sigma_d(errors, level: float = 0.95) -> float:
     """The disparity sigma whose Gaussian ``level`` interval holds ``level`` of ``errors``:
     ``quantile(|e|, level) / z_level`` (an inflated sigma for heavy-tailed errors)."""
-    from scipy import stats
-
     e = np.asarray(errors, dtype=float)
-    return float(np.quantile(np.abs(e), level) / stats.norm.ppf(0.5 + level / 2))
+    return float(np.quantile(np.abs(e), level) / norm_ppf(0.5 + level / 2))
 
 
 def depth_interval(x_px, y_px, d_measured_px, rig, doffs_px: float, sigma_d_px, method: str, level: float = 0.95,
@@ -115,14 +114,12 @@ def depth_interval(x_px, y_px, d_measured_px, rig, doffs_px: float, sigma_d_px, 
     where an inverse-depth interval reaches 1/Z <= 0). ``rig``: a :class:`~stereo_uq.geometry.rectified.RectifiedStereo`
     of the left camera; the right camera's principal point is ``cx + doffs``, so the pixels are
     ``(x, y, x - d - doffs, y)``. ``sigma_d_px``: scalar or ``(M,)``. NaN where the method is undefined."""
-    from scipy import stats
-
     x, y = np.asarray(x_px, dtype=float), np.asarray(y_px, dtype=float)
     d = np.asarray(d_measured_px, dtype=float)
     M = x.size
     pixels = np.column_stack([x, y, x - d - doffs_px, y])
     cov = pixel_covariance(np.broadcast_to(sigma_px_of(sigma_d_px), (M,)))
-    k = stats.norm.ppf(0.5 + level / 2)
+    k = norm_ppf(0.5 + level / 2)
     if method == "linearised":
         m, C = linearised(rig.triangulate, pixels, cov, jacobian=rig.jacobian)
     elif method == "unscented":

@@ -12,9 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from stereo_uq.core.distributions import norm_pdf, norm_sf
 from stereo_uq.geometry.estimand import sigma_disparity_px
-from scipy import stats
-
 from stereo_uq.propagation.propagators import linearised, sigma_points, unscented
 
 __all__ = ["depth_density", "DepthIllustration", "depth_illustration"]
@@ -23,8 +22,8 @@ __all__ = ["depth_density", "DepthIllustration", "depth_illustration"]
 def depth_density(z, fb: float, D: float, sigma_d: float) -> np.ndarray:
     """Exact density of ``Z = fb / d`` for ``d ~ N(D, sigma_d^2)`` truncated to ``d > 0``, at ``z > 0``."""
     z = np.asarray(z, dtype=float)
-    p = stats.norm.pdf(fb / z, D, sigma_d) * fb / z**2
-    return p / stats.norm.sf(0.0, D, sigma_d)
+    p = norm_pdf(fb / z, D, sigma_d) * fb / z**2
+    return p / norm_sf(0.0, D, sigma_d)
 
 
 @dataclass
@@ -48,13 +47,13 @@ class DepthIllustration:
         ax0, ax1 = axes
         ax0.plot(self.d_grid, self.z_curve, "k", lw=1.2, label="$Z = fb/d$")
         ylo, yhi = 0.0, float(np.quantile(self.z_grid, 0.98))
-        pd_ = stats.norm.pdf(self.d_grid, self.D, self.sd)
+        pd_ = norm_pdf(self.d_grid, self.D, self.sd)
         ax0.fill_between(self.d_grid, ylo, ylo + 0.25 * (yhi - ylo) * pd_ / pd_.max(), color="0.8", label="p(d)")
         ax0.set_ylim(ylo, yhi)
         ax0.set_xlabel("disparity d [px]")
         ax0.set_ylabel("depth Z [m]")
         ax1.fill_between(self.z_grid, 0, self.density, color="0.8", label="exact p(Z)")
-        ax1.plot(self.z_grid, stats.norm.pdf(self.z_grid, self.mean, self.std), color=colour, label=label)
+        ax1.plot(self.z_grid, norm_pdf(self.z_grid, self.mean, self.std), color=colour, label=label)
         ax1.axvline(self.fb / self.D, color="k", lw=0.6, ls=":", label="true depth")
         ax1.set_xlabel("depth Z [m]")
         ax1.set_ylabel("density [1/m]")
