@@ -25,7 +25,8 @@ def setup_logging(path=None, level=logging.INFO) -> logging.Logger:
         handlers.append(logging.FileHandler(path, mode="w"))
     logging.basicConfig(level=level, format="%(asctime)s %(levelname)s %(message)s", handlers=handlers, force=True)
     log.setLevel(level)  # a job logs at this level, whatever an earlier caller in the process set
-    logging.getLogger("fontTools").setLevel(logging.WARNING)  # matplotlib's font subsetting, a line per table
+    # matplotlib's font subsetting: a line per table, and a warning about the Computer Modern files' dates
+    logging.getLogger("fontTools").setLevel(logging.ERROR)
     log.info("host %s, SLURM job %s, allocator tuned: %s", platform.node(), os.environ.get("SLURM_JOB_ID", "none"),
              tune_allocator())
     return log
