@@ -2,6 +2,10 @@
 
 Inputs: the scene, the merged MC moments and groups, the propagated tables.
 Output: results/metrics/{scenario}.parquet (table `metrics`).
+
+The rule's job first runs the two steps before this one in the same process (issue 29: one start-up, not
+three): ``montecarlo_merge.main`` (the shards -> the moments and groups) and ``propagate.main`` (the scene ->
+every method's file), each with its own log.
 """
 
 from stereo_uq.core.joblog import setup_logging
@@ -27,7 +31,17 @@ def main(scene_path, moments_path, groups_path, propagated_paths, out_path, mc, 
 
 
 if "snakemake" in globals():
+    import montecarlo_merge  # the rule's scripts folder is on the path
+    import propagate
+
     p = snakemake.params
-    main(snakemake.input.scene, snakemake.input.moments, snakemake.input.groups, list(snakemake.input.propagated),
-         snakemake.output.metrics, dict(p.mc), p.coverage_samples, p.coverage_level, snakemake.log[0],
-         run_config=snakemake.config, errors_path=snakemake.input.get("errors"), empirical_scale=p.empirical_scale)
+    errors = snakemake.input.get("errors")
+    montecarlo_merge.main(list(snakemake.input.shards), snakemake.input.scene, snakemake.output.moments,
+                          snakemake.output.groups, dict(p.merge_mc), p.unstable_rel_se, snakemake.log.montecarlo_merge,
+                          run_config=snakemake.config)
+    prop = {m: snakemake.output[m] for m in p.methods}
+    propagate.main(snakemake.input.scene, prop, {k: dict(v) for k, v in p.method_params.items()}, dict(p.noise), errors,
+                   snakemake.log.propagate, run_config=snakemake.config, calibration=dict(p.calibration))
+    main(snakemake.input.scene, snakemake.output.moments, snakemake.output.groups, list(prop.values()),
+         snakemake.output.metrics, dict(p.mc), p.coverage_samples, p.coverage_level, snakemake.log.metrics,
+         run_config=snakemake.config, errors_path=errors, empirical_scale=p.empirical_scale)

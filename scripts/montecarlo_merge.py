@@ -1,4 +1,4 @@
-"""Rule `montecarlo_merge`: merge a scenario's shards exactly, in block order.
+"""Step 1 of rule `metrics`: merge a scenario's shards exactly, in block order.
 
 Inputs: results/montecarlo/{scenario}/shard-*.parquet and the scene (for the control variate's
 Taylor moments). Outputs:
@@ -28,8 +28,3 @@ def main(shard_paths, scene_path, moments_path, groups_path, mc, unstable_rel_se
         log.info("point %d: %s estimator, variance reduction %.3g (var Z), %.3g (mean Z)", r.point_id, r.estimator,
                  r.variance_reduction_var_z, r.variance_reduction_mean_z)
 
-
-if "snakemake" in globals():
-    p = snakemake.params
-    main(list(snakemake.input.shards), snakemake.input.scene, snakemake.output.moments, snakemake.output.groups,
-         dict(p.mc), p.unstable_rel_se, snakemake.log[0], run_config=snakemake.config)

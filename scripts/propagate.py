@@ -1,4 +1,4 @@
-"""Rule `propagate`: every enabled method on every point of one scenario, one file per method.
+"""Step 2 of rule `metrics`: every enabled method on every point of one scenario, one file per method.
 
 Input: results/scenes/{scenario}.parquet (and the real matches for an empirical noise model). Outputs:
 results/propagated/{scenario}/{method}.parquet for each method (table `propagated`: mean, covariance,
@@ -34,9 +34,3 @@ def main(scene_path, out_paths: dict, method_params: dict, noise=None, errors_pa
         io.write_table(df, out_path, "propagated", prov)
         log.info("%s on %d points: %.3g us per point", method, len(df), 1e6 * df["seconds_per_point"].mean())
 
-
-if "snakemake" in globals():
-    main(snakemake.input.scene, {m: snakemake.output[m] for m in snakemake.output.keys()},
-         {k: dict(v) for k, v in snakemake.params.method_params.items()}, dict(snakemake.params.noise),
-         snakemake.input.get("errors"), snakemake.log[0], run_config=snakemake.config,
-         calibration=dict(snakemake.params.calibration))

@@ -240,6 +240,22 @@ def _calls(cfg, R, out):
         "figure_noise_model_coverage": (lambda m: m.main(
             r(*(f"results/metrics/{n}.parquet" for n in noise_depth)), [describe_spec(_noise(cfg, n)) for n in noise_depth],
             trust_coverage_min=limits["coverage"], **ftargets("noise_model_coverage")), fig("noise_model_coverage")),
+        # a section's job: three members in one process, each as its own rule gave it (same pixels, same text)
+        "draw_section": (lambda m: m.main(
+            {"figure_linearisation_1d": dict(ill, figure="linearisation_1d", page=page),
+             "table_calibration_share": {"caption": _caption("table_calibration_share", cfg), "table": "calibration_share"},
+             "figure_error_vs_noise": {"figure": "error_vs_noise", "page": page}},
+            {n: str(ROOT / "scripts" / f"{n}.py")
+             for n in ("figure_linearisation_1d", "table_calibration_share", "figure_error_vs_noise")},
+            {"table_calibration_share__share": cs, "figure_error_vs_noise__metrics": r("results/metrics/noise.parquet")},
+            {"figure_linearisation_1d__pdf": o(fig("linearisation_1d")[0]),
+             "figure_linearisation_1d__png": o(fig("linearisation_1d")[1]),
+             **{f"table_calibration_share__{e}": o(f"report/tables/calibration_share.{e}") for e in ("csv", "tex", "html")},
+             "figure_error_vs_noise__pdf": o(fig("error_vs_noise")[0]),
+             "figure_error_vs_noise__png": o(fig("error_vs_noise")[1])},
+            {n: o(f"logs/{n}.log") for n in ("figure_linearisation_1d", "table_calibration_share", "figure_error_vs_noise")},
+            o("logs/section.log")),
+            fig("linearisation_1d") + tab("calibration_share") + fig("error_vs_noise")),
     }
     return t
 

@@ -209,7 +209,8 @@ def test_ci_dag_contains_only_ci_scenarios(tmp_path):
     n_scen = len(cfg["scenarios"])
     assert int(counts["montecarlo_shard"]) == n_scen * cfg["montecarlo"]["shards"]
     assert int(counts["scenes"]) == n_scen
-    assert int(counts["propagate"]) == n_scen  # one job per scenario writes every method's file
+    # one job per scenario merges its shards, writes every method's file and judges them (issue 29)
+    assert int(counts["metrics"]) == n_scen and "propagate" not in counts and "montecarlo_merge" not in counts
 
 
 @pytest.mark.parametrize("edit,needle", [
@@ -351,13 +352,14 @@ def test_figures_target_redraws_without_monte_carlo(ci_run, tmp_path):
     out = snakemake(project, "figures", "--cores", "2", "--configfile", "config/ci.yaml").stdout
     assert fig.exists()
     assert "montecarlo_shard" not in out and "rule propagate" not in out and "rule metrics" not in out
-    # editing one plotting script reruns only its figure (and the fragment and PDF that include it)
+    # editing one plotting script redraws only its section (one job, draw_depth, for the depth figures and
+    # table; issue 29) and the fragment and PDF that include it
     script = project / "scripts" / "figure_bias_vs_depth.py"
     script.write_text(script.read_text() + "\n# edited\n")
     dry = snakemake(project, "-n", "--configfile", "config/ci.yaml").stdout
     rules = set(re.findall(r"^rule (\w+):", dry, re.M)) | set(re.findall(r"^localrule (\w+):", dry, re.M))
-    allowed = {"figure_bias_vs_depth", "chapter_results", "chapter", "all"}
-    assert rules <= allowed and "figure_bias_vs_depth" in rules, rules
+    allowed = {"draw_depth", "chapter_results", "chapter", "all"}
+    assert rules <= allowed and "draw_depth" in rules, rules
 
 
 def test_noise_model_sweeps_have_what_their_model_allows(ci_run):

@@ -2,6 +2,7 @@
 # figures.smk). Every per-scenario setting is resolved by the library's
 # config plan (stereo_uq.pipeline.plan), which the config check, the setup table and the tests call too.
 import json
+import os
 import sys
 from types import SimpleNamespace
 
@@ -107,10 +108,6 @@ def coverage_samples(wildcards):
 
 def mc_shards(wildcards):
     return expand("results/montecarlo/{scenario}/shard-{shard}.parquet", scenario=wildcards.scenario, shard=SHARDS)
-
-
-def propagated(wildcards):
-    return expand("results/propagated/{scenario}/{method}.parquet", scenario=wildcards.scenario, method=METHODS)
 
 
 def metrics_targets():

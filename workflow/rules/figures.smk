@@ -1,5 +1,7 @@
-# One rule per figure (rule figure_NAME <-> scripts/figure_NAME.py <-> report/figures/NAME.pdf|png),
-# and one per table. They read only results/, so `snakemake figures` never reruns Monte Carlo.
+# One script per figure (scripts/figure_NAME.py -> report/figures/NAME.pdf|png) and per table
+# (scripts/table_NAME.py -> report/tables/NAME.csv|tex|html); one job per chapter section (rule
+# draw_SECTION) runs its figures' and tables' scripts in one process (scripts/draw_section.py), so that
+# they share one start-up. They read only results/, so `snakemake figures` never reruns Monte Carlo.
 
 
 #: The report's page: figures are drawn at this text width and font size.
@@ -12,14 +14,27 @@ ILLUSTRATION = dict(
     depth_m=config["report"]["illustration_depth_m"],
 )
 
-# name -> (inputs, params, category); a figure whose sweep is absent from the config is skipped
+#: section -> the category of its figures in Snakemake's report; one job draws a section
+SECTIONS = {
+    "propagation_1d": "1 Propagation in one dimension",
+    "scenes": "2 Scenes",
+    "depth": "3 Depth",
+    "noise_rig": "4 Noise and rig",
+    "regime": "5 Regime map",
+    "ut_parameters": "6 UT parameters",
+    "realdata": "8 Real data",
+    "noise_models": "9 Noise models",
+    "calibration": "10 Calibration",
+}
+
+# name -> (inputs, params, section); a figure whose sweep is absent from the config is skipped
 FIGURES = {
-    "linearisation_1d": ({}, ILLUSTRATION, "1 Propagation in one dimension"),
-    "unscented_1d": ({}, canonical(dict(ILLUSTRATION, **config["methods"]["unscented"])), "1 Propagation in one dimension"),
+    "linearisation_1d": ({}, ILLUSTRATION, "propagation_1d"),
+    "unscented_1d": ({}, canonical(dict(ILLUSTRATION, **config["methods"]["unscented"])), "propagation_1d"),
     "scene_layout": (
         {"scenes": expand("results/scenes/{scenario}.parquet", scenario=SCENARIOS)},
         {"image_width_px": config["rig"]["image_width_px"]},
-        "2 Scenes",
+        "scenes",
     ),
     "ellipses_topview": (
         (
@@ -37,31 +52,31 @@ FIGURES = {
             "block_size": config["montecarlo"]["block_size"],
             "level": config["metrics"]["coverage_level"],
         },
-        "3 Depth",
+        "depth",
     ),
-    "bias_vs_depth": ({"metrics": regime_inputs()}, {}, "3 Depth"),
-    "covariance_error_vs_depth": ({"metrics": regime_inputs()}, {}, "3 Depth"),
+    "bias_vs_depth": ({"metrics": regime_inputs()}, {}, "depth"),
+    "covariance_error_vs_depth": ({"metrics": regime_inputs()}, {}, "depth"),
     "divergence_vs_depth": (
         {"metrics": regime_inputs()},
         {"hellinger_max": config["metrics"]["trust_hellinger_max"]},
-        "3 Depth",
+        "depth",
     ),
     "coverage_vs_depth": (
         {"metrics": regime_inputs()},
         {"trust_coverage_min": config["metrics"]["trust_coverage_min"]},
-        "3 Depth",
+        "depth",
     ),
-    "error_vs_noise": ({"metrics": metrics_of("sigma_px")}, {}, "4 Noise and rig"),
-    "error_vs_baseline": ({"metrics": metrics_of("baseline_m")}, {}, "4 Noise and rig"),
+    "error_vs_noise": ({"metrics": metrics_of("sigma_px")}, {}, "noise_rig"),
+    "error_vs_baseline": ({"metrics": metrics_of("baseline_m")}, {}, "noise_rig"),
     "regime_map": (
         {"metrics": rectified_metrics(), "thresholds": "results/regime/thresholds.parquet"} if RECTIFIED_DEPTH else None,
         {"coverage_min": config["metrics"]["trust_coverage_min"], "hellinger_max": config["metrics"]["trust_hellinger_max"]},
-        "5 Regime map",
+        "regime",
     ),
     "ut_parameters": (
         {"study": expand("results/ut_parameters/{scenario}.parquet", scenario=RECTIFIED_DEPTH)},
         {},
-        "6 UT parameters",
+        "ut_parameters",
     ),
     "threshold_vs_limit": (
         {"curves": "results/regime/curves.parquet"},
@@ -70,31 +85,31 @@ FIGURES = {
             "hellinger_max": config["metrics"]["trust_hellinger_max"],
             "level": config["metrics"]["coverage_level"],
         },
-        "5 Regime map",
+        "regime",
     ),
-    "calibration_share": ({"share": "results/calibration/share.parquet"}, {}, "10 Calibration"),
-    "calibration_rigs": ({"rigs": "results/calibration/rigs.parquet"}, {}, "10 Calibration"),
-    "realdata_errors": ({"matches": "results/realdata/matches.parquet"} if REALDATA else None, {}, "8 Real data"),
-    "realdata_locking": ({"matches": "results/realdata/matches.parquet"} if REALDATA else None, {}, "8 Real data"),
+    "calibration_share": ({"share": "results/calibration/share.parquet"}, {}, "calibration"),
+    "calibration_rigs": ({"rigs": "results/calibration/rigs.parquet"}, {}, "calibration"),
+    "realdata_errors": ({"matches": "results/realdata/matches.parquet"} if REALDATA else None, {}, "realdata"),
+    "realdata_locking": ({"matches": "results/realdata/matches.parquet"} if REALDATA else None, {}, "realdata"),
     "realdata_matches": (
         {"matches": "results/realdata/matches.parquet"} if REALDATA else None,
         {"dataset": config["realdata"]["dataset"]},
-        "8 Real data",
+        "realdata",
     ),
     "realdata_coverage": (
         {"coverage": "results/realdata/coverage.parquet"} if REALDATA else None,
         {"level": config["metrics"]["coverage_level"]},
-        "8 Real data",
+        "realdata",
     ),
     "realdata_reliability": (
         {"reliability": "results/realdata/reliability.parquet"} if REALDATA else None,
         {},
-        "8 Real data",
+        "realdata",
     ),
     "realdata_screening": (
         {"screening": "results/realdata/screening.parquet"} if REALDATA else None,
         {"level": config["metrics"]["coverage_level"]},
-        "8 Real data",
+        "realdata",
     ),
     "noise_model_coverage": (
         (
@@ -106,16 +121,16 @@ FIGURES = {
             "models": [describe_spec(scenario_noise(s)) for s in NOISE_DEPTH],
             "trust_coverage_min": config["metrics"]["trust_coverage_min"],
         },
-        "9 Noise models",
+        "noise_models",
     ),
 }
 FIGURES = {k: v for k, v in FIGURES.items() if v[0] is not None and all(v[0].values())}
 
 
-#: name -> (named inputs or None where the config has no such results, params): one rule each,
-#: table_NAME <-> scripts/table_NAME.py <-> report/tables/NAME.csv|tex|html, caption workflow/report/table_NAME.rst.
+#: name -> (named inputs or None where the config has no such results, params, section):
+#: scripts/table_NAME.py -> report/tables/NAME.csv|tex|html, caption workflow/report/table_NAME.rst.
 TABLES = {
-    "setup": ({}, {"config": canonical({k: v for k, v in config.items() if k != "testing"})}),
+    "setup": ({}, {"config": canonical({k: v for k, v in config.items() if k != "testing"})}, "propagation_1d"),
     "runtime": (
         {
             "timing_scene": f"results/scenes/{RECTIFIED_DEPTH[0] if RECTIFIED_DEPTH else SCENARIOS[0]}.parquet",
@@ -129,10 +144,12 @@ TABLES = {
             "methods": {m: method_params(SimpleNamespace(method=m)) for m in METHODS},
             "batch_points": config["report"]["runtime_batch_points"],
         },
+        "scenes",
     ),
     "estimand_sensitivity": (
         {"sensitivity": "results/regime/estimand_sensitivity.parquet"},
         {"focal_px": config["rig"]["focal_px"], "baseline_m": config["rig"]["baseline_m"]},
+        "regime",
     ),
     "accuracy_summary": (
         {"metrics": regime_inputs()} if RECTIFIED_DEPTH else None,
@@ -141,82 +158,87 @@ TABLES = {
                 {"metrics": config["metrics"], "montecarlo": config["montecarlo"], "seed": config["seed"]}
             )
         },
+        "depth",
     ),
-    "regime_map": ({"thresholds": "results/regime/thresholds.parquet"} if RECTIFIED_DEPTH else None, {}),
-    "calibration_share": ({"share": "results/calibration/share.parquet"}, {}),
-    "calibration_rigs": ({"rigs": "results/calibration/rigs.parquet"}, {}),
-    "regime_invariance": ({"invariance": "results/regime/invariance.parquet"}, {}),
-    "realdata_noise": ({"matches": "results/realdata/matches.parquet"} if REALDATA else None, {}),
-    "realdata_coverage": ({"coverage": "results/realdata/coverage.parquet"} if REALDATA else None, {}),
-    "realdata_screening": ({"screening": "results/realdata/screening.parquet"} if REALDATA else None, {}),
-    "realdata_edge_classes": ({"edge_classes": "results/realdata/edge_classes.parquet"} if REALDATA else None, {}),
+    "regime_map": ({"thresholds": "results/regime/thresholds.parquet"} if RECTIFIED_DEPTH else None, {}, "regime"),
+    "calibration_share": ({"share": "results/calibration/share.parquet"}, {}, "calibration"),
+    "calibration_rigs": ({"rigs": "results/calibration/rigs.parquet"}, {}, "calibration"),
+    "regime_invariance": ({"invariance": "results/regime/invariance.parquet"}, {}, "regime"),
+    "realdata_noise": ({"matches": "results/realdata/matches.parquet"} if REALDATA else None, {}, "realdata"),
+    "realdata_coverage": ({"coverage": "results/realdata/coverage.parquet"} if REALDATA else None, {}, "realdata"),
+    "realdata_screening": ({"screening": "results/realdata/screening.parquet"} if REALDATA else None, {}, "realdata"),
+    "realdata_edge_classes": (
+        {"edge_classes": "results/realdata/edge_classes.parquet"} if REALDATA else None,
+        {},
+        "realdata",
+    ),
 }
 TABLES = {k: v for k, v in TABLES.items() if v[0] is not None}
 
 
-for _name, (_inputs, _params, _category) in FIGURES.items():
+def section_members(section):
+    """The section's figures and tables, in drawing order: member name -> (named inputs, outputs, params)."""
+    members = {}
+    for name, (inputs, params, sec) in FIGURES.items():
+        if sec == section:
+            outputs = {
+                "pdf": f"report/figures/{name}.pdf",
+                "png": report(
+                    f"report/figures/{name}.png",
+                    caption=f"../report/{name}.rst",
+                    category=SECTIONS[section],
+                    labels={"figure": name},
+                ),
+            }
+            members[f"figure_{name}"] = (inputs, outputs, dict(params, figure=name, page=PAGE))
+    for name, (inputs, params, sec) in TABLES.items():
+        if sec == section:
+            outputs = {
+                "csv": f"report/tables/{name}.csv",
+                "tex": f"report/tables/{name}.tex",
+                "html": report(
+                    f"report/tables/{name}.html",
+                    caption=f"../report/table_{name}.rst",
+                    category="7 Tables",
+                    labels={"table": name},
+                ),
+            }
+            members[f"table_{name}"] = (inputs, outputs, dict(params, caption=caption_of(f"table_{name}"), table=name))
+    return members
+
+
+def flat(members, part):
+    """One section's inputs or outputs, named MEMBER__KEY (a rule's names are flat)."""
+    return {f"{m}__{k}": v for m, parts in members.items() for k, v in parts[part].items()}
+
+
+for _section in SECTIONS:
+    _members = section_members(_section)
+    if not _members:
+        continue
 
     rule:
         name:
-            f"figure_{_name}"
+            f"draw_{_section}"
         input:
-            **_inputs,
+            **flat(_members, 0),
+            scripts=[os.path.relpath(os.path.join(workflow.basedir, "scripts", f"{m}.py")) for m in _members],
         output:
-            pdf=f"report/figures/{_name}.pdf",
-            png=report(
-                f"report/figures/{_name}.png",
-                caption=f"../report/{_name}.rst",
-                category=_category,
-                labels={"figure": _name},
-            ),
+            **flat(_members, 1),
         log:
-            f"logs/figures/{_name}.log",
+            **{m: f"logs/{m.split('_', 1)[0]}s/{m.split('_', 1)[1]}.log" for m in _members},
+            section=f"logs/draw/{_section}.log",
         benchmark:
-            f"results/benchmarks/figures/{_name}.tsv"
+            f"results/benchmarks/draw/{_section}.tsv"
         localrule: True
         threads: 1
         resources:
             mem_mb=1000,
-            runtime=5,
+            runtime=5 + 2 * len(_members),
         params:
-            **_params,
-            figure=_name,  # bound now; `script:` is resolved per job, after the loop has moved on
-            page=PAGE,
+            members={m: params for m, (_, _, params) in _members.items()},
         script:
-            "../../scripts/figure_{params.figure}.py"
-
-
-for _name, (_inputs, _params) in TABLES.items():
-
-    rule:
-        name:
-            f"table_{_name}"
-        input:
-            **_inputs,
-        output:
-            csv=f"report/tables/{_name}.csv",
-            tex=f"report/tables/{_name}.tex",
-            html=report(
-                f"report/tables/{_name}.html",
-                caption=f"../report/table_{_name}.rst",
-                category="7 Tables",
-                labels={"table": _name},
-            ),
-        log:
-            f"logs/tables/{_name}.log",
-        benchmark:
-            f"results/benchmarks/tables/{_name}.tsv"
-        localrule: True
-        threads: 1
-        resources:
-            mem_mb=500,
-            runtime=5,
-        params:
-            **_params,
-            caption=caption_of(f"table_{_name}"),
-            table=_name,  # bound now, as for the figures
-        script:
-            "../../scripts/table_{params.table}.py"
+            "../../scripts/draw_section.py"
 
 
 rule figures:

@@ -1,21 +1,34 @@
+# One job per scenario after its Monte Carlo shards: merge the shards (scripts/montecarlo_merge.py), propagate
+# every method (scripts/propagate.py), judge them (scripts/metrics.py), in one process (issue 29: the three
+# were three jobs, mostly Python start-up). Each step keeps its outputs and its log.
 rule metrics:
     input:
         unpack(noise_inputs),
+        shards=mc_shards,
         scene="results/scenes/{scenario}.parquet",
+    output:
+        **{m: f"results/propagated/{{scenario}}/{m}.parquet" for m in METHODS},
         moments="results/montecarlo/{scenario}.parquet",
         groups="results/montecarlo/{scenario}/groups.parquet",
-        propagated=propagated,
-    output:
         metrics="results/metrics/{scenario}.parquet",
     log:
-        "logs/metrics/{scenario}.log",
+        montecarlo_merge="logs/montecarlo_merge/{scenario}.log",
+        propagate="logs/propagate/{scenario}.log",
+        metrics="logs/metrics/{scenario}.log",
     benchmark:
         "results/benchmarks/metrics/{scenario}.tsv"
+    priority: 5  # before the figures, which wait for every scenario anyway (issue 29)
     threads: 1
     resources:
         mem_mb=2000,
         runtime=20,
     params:
+        merge_mc=mc_settings("noise", "calibration"),
+        unstable_rel_se=config["metrics"]["unstable_rel_se"],
+        methods=METHODS,
+        method_params={m: method_params(SimpleNamespace(method=m)) for m in METHODS},
+        noise=lambda w: scenario_noise(w.scenario),
+        calibration=lambda w: scenario_calibration(w.scenario),
         mc=mc_settings("groups", "estimator"),
         empirical_scale=lambda w: scenario_noise(w.scenario)["empirical_scale"],
         coverage_samples=coverage_samples,
@@ -105,6 +118,7 @@ rule regime_curves_part:
         "logs/regime_curves/{part}.log",
     benchmark:
         "results/benchmarks/regime_curves/{part}.tsv"
+    priority: 10  # a long chain of small jobs: start it early (issue 29)
     threads: 1
     resources:
         mem_mb=2000,
@@ -126,6 +140,7 @@ rule regime_curves:
         "logs/regime_curves.log",
     benchmark:
         "results/benchmarks/regime_curves.tsv"
+    priority: 10  # a long chain of small jobs: start it early (issue 29)
     localrule: True
     threads: 1
     resources:
@@ -149,6 +164,7 @@ rule regime_invariance:
         "logs/regime_invariance.log",
     benchmark:
         "results/benchmarks/regime_invariance.tsv"
+    priority: 10  # a long chain of small jobs: start it early (issue 29)
     threads: 1
     resources:
         mem_mb=2000,

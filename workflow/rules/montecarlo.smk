@@ -8,6 +8,7 @@ rule montecarlo_shard:
         "logs/montecarlo_shard/{scenario}/shard-{shard}.log",
     benchmark:
         "results/benchmarks/montecarlo_shard/{scenario}/shard-{shard}.tsv"
+    priority: 5  # before the figures, which wait for every scenario anyway (issue 29)
     threads: 1
     resources:
         mem_mb=1000,
@@ -21,26 +22,3 @@ rule montecarlo_shard:
         fail=lambda w: int(w.shard) == config["testing"]["fail_shard"],
     script:
         "../../scripts/montecarlo_shard.py"
-
-
-rule montecarlo_merge:
-    input:
-        shards=mc_shards,
-        scene="results/scenes/{scenario}.parquet",
-    output:
-        moments="results/montecarlo/{scenario}.parquet",
-        groups="results/montecarlo/{scenario}/groups.parquet",
-    log:
-        "logs/montecarlo_merge/{scenario}.log",
-    benchmark:
-        "results/benchmarks/montecarlo_merge/{scenario}.tsv"
-    localrule: True
-    threads: 1
-    resources:
-        mem_mb=1000,
-        runtime=10,
-    params:
-        mc=mc_settings("noise", "calibration"),
-        unstable_rel_se=config["metrics"]["unstable_rel_se"],
-    script:
-        "../../scripts/montecarlo_merge.py"

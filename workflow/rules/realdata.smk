@@ -8,6 +8,7 @@ rule realdata_matches:
         "logs/realdata/matches.log",
     benchmark:
         "results/benchmarks/realdata/matches.tsv"
+    priority: 10  # a long chain of small jobs: start it early (issue 29)
     localrule: True
     threads: 1
     resources:
@@ -28,6 +29,7 @@ rule realdata_coverage:
         "logs/realdata/coverage.log",
     benchmark:
         "results/benchmarks/realdata/coverage.tsv"
+    priority: 10  # a long chain of small jobs: start it early (issue 29)
     localrule: True
     threads: 1
     resources:
@@ -49,6 +51,7 @@ rule realdata_dense:
         "logs/realdata/dense.log",
     benchmark:
         "results/benchmarks/realdata/dense.tsv"
+    priority: 10  # a long chain of small jobs: start it early (issue 29)
     localrule: True
     threads: 1
     resources:
@@ -72,6 +75,7 @@ rule realdata_screening:
         "logs/realdata/screening.log",
     benchmark:
         "results/benchmarks/realdata/screening.tsv"
+    priority: 10  # a long chain of small jobs: start it early (issue 29)
     localrule: True
     threads: 1
     resources:

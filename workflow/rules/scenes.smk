@@ -24,6 +24,7 @@ rule scenes:
         "logs/scenes/{scenario}.log",
     benchmark:
         "results/benchmarks/scenes/{scenario}.tsv"
+    priority: 5  # before the figures, which wait for every scenario anyway (issue 29)
     localrule: True
     threads: 1
     resources:
