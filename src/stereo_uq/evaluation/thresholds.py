@@ -35,6 +35,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from stereo_uq.core.interp import brentq, pchip
 from stereo_uq.geometry.estimand import depth_at_ratio, sigma_disparity_px
 
 __all__ = ["crossing", "trust_thresholds", "regime_table", "CRITERIA", "TRUST_CRITERIA", "INTERVAL_Z", "STATUSES",
@@ -80,9 +81,6 @@ def crossing(x, y, limit: float, bad: str, stencil: tuple[int, int] = (2, 2), li
     points before the first violating one and the ``b`` from it on; ``linear``: the straight line between the
     bracketing points instead (:func:`interpolation_range` compares them).
     """
-    from scipy.interpolate import PchipInterpolator
-    from scipy.optimize import brentq
-
     order = np.argsort(x)[::-1]
     x, y = np.asarray(x, dtype=float)[order], np.asarray(y, dtype=float)[order]
     viol = y < limit if bad == "below" else y > limit
@@ -100,8 +98,8 @@ def crossing(x, y, limit: float, bad: str, stencil: tuple[int, int] = (2, 2), li
     idx = np.arange(max(0, k - stencil[0]), min(x.size, k + stencil[1]))
     idx = idx[np.isfinite(ly[idx]) & (np.abs(ly[idx]) < 600)]
     if not linear and idx.size >= 3 and np.all(np.diff(lx[idx][::-1]) > 0):
-        p = PchipInterpolator(lx[idx][::-1], ly[idx][::-1])
-        g = lambda t: float(p(t)) - ll  # noqa: E731
+        p = pchip(lx[idx][::-1], ly[idx][::-1])  # scipy's PchipInterpolator and brentq, to the last bit
+        g = lambda t: p(t) - ll  # noqa: E731
         if g(lo) * g(hi) < 0:
             return float(np.exp(brentq(g, lo, hi, xtol=1e-12)))
     t = (ll - ly[k - 1]) / (ly[k] - ly[k - 1]) if ly[k] != ly[k - 1] else 0.0
