@@ -125,3 +125,29 @@ def test_sandwich_factor_is_J_S_Jt(rng, shared):
     np.testing.assert_array_equal(C, np.swapaxes(C, 1, 2))
     with pytest.raises(ValueError, match="L must have shape"):
         sandwich_factor(J, L[:3])
+
+
+def test_whiten_rows_equals_scipys_triangular_solve_bit_for_bit():
+    """Issue 29: the diagnostics' Mahalanobis distances moved from scipy.linalg.solve_triangular to a
+    right-side dtrsm (3x faster); the numbers must not move, whatever the points' memory layout."""
+    from scipy.linalg import solve_triangular
+
+    from stereo_uq.core.cholesky import whiten_rows
+
+    rng = np.random.default_rng(11)
+    for t in range(40):
+        m = 3 if t % 4 else 2
+        A = rng.normal(size=(m, m))
+        S = (A @ A.T + 0.1 * np.eye(m)) * 10.0 ** rng.uniform(-6, 6)
+        L = np.linalg.cholesky(S)
+        pts = rng.normal(size=(m, 5000)) * np.sqrt(np.diag(S))[:, None]  # (m, S) as the diagnostics hold them
+        want = solve_triangular(L, pts, lower=True)
+        assert np.array_equal(whiten_rows(L, pts.T).T, want)  # Fortran-ordered rows: read in place
+        assert np.array_equal(whiten_rows(L, np.ascontiguousarray(pts.T)).T, want)  # C-ordered rows
+        # the solve's layout too, so that a reduction over it sums in the same order (einsum does not otherwise)
+        w = whiten_rows(L, pts.T).T
+        assert w.flags["F_CONTIGUOUS"] and np.array_equal(np.einsum("ij,ij->j", w, w), np.einsum("ij,ij->j", want, want))
+    np.testing.assert_allclose(L @ whiten_rows(L, pts.T).T, pts, rtol=1e-10, atol=1e-10 * np.abs(pts).max())
+    assert whiten_rows(L, np.empty((0, m))).shape == (0, m)
+    with pytest.raises(ValueError, match="points"):
+        whiten_rows(L, np.ones((4, m + 1)))

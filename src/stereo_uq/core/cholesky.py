@@ -19,13 +19,16 @@ propagators consume them in that layout. ``np.moveaxis(L, -1, 0)`` is the
 point-major view ``(N, n, n)``.
 
 For ``n > 8`` LAPACK is used instead, after the same validation.
+
+:func:`whiten_rows` applies one factor's inverse to many points (the Mahalanobis distances of Monte
+Carlo samples against a Gaussian).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["cholesky", "CHUNK"]
+__all__ = ["cholesky", "whiten_rows", "CHUNK"]
 
 #: Largest dimension for which the element-wise (vectorised over matrices) kernel is used.
 _SMALL_N = 8
@@ -179,3 +182,21 @@ def _cholesky_in_place(Sc: np.ndarray) -> np.ndarray | None:
                 acc /= Sc[j, j]
         Sc[i, i + 1:] = 0.0
     return None
+
+
+def whiten_rows(L: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``L^-1 b`` for every row ``b`` of ``B`` ``(S, m)``, as rows ``(S, m)``, for one lower factor ``L`` ``(m, m)``.
+
+    The numbers of ``scipy.linalg.solve_triangular(L, B.T, lower=True).T`` (tested bit for bit), by BLAS
+    ``dtrsm`` on the right of ``B`` (``X L^T = B``): about 3x faster for a few thousand rows, where the
+    left-side solve copies ``B.T`` and checks it first. The rows come back C-ordered, so that ``.T`` has the
+    solve's (Fortran) layout: numpy's reductions over it (``einsum``) then sum in the same order as before.
+    """
+    from scipy.linalg.blas import dtrsm  # scipy.linalg only where samples are judged
+
+    B = np.asarray(B, dtype=float)
+    if B.ndim != 2 or B.shape[1] != L.shape[0]:
+        raise ValueError(f"whiten_rows needs points (S, {L.shape[0]}), got {B.shape}")
+    if B.shape[0] == 0:
+        return np.empty_like(B)
+    return np.ascontiguousarray(dtrsm(1.0, np.asarray(L, dtype=float), B, side=1, lower=1, trans_a=1))

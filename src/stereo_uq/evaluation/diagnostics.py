@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from stereo_uq.core.cholesky import whiten_rows
 from stereo_uq.core.perf import one_blas_thread
 from stereo_uq.evaluation.metrics import chi2_threshold
 from stereo_uq.geometry.estimand import to_inverse_depth
@@ -127,9 +128,6 @@ class _Sums:
     """The running sums of :func:`sample_diagnostics` over the blocks of ``N`` points (``K`` blocks each)."""
 
     def __init__(self, gaussians: dict, N: int, K: int, level: float, levels, n_quantiles: int):
-        from scipy.linalg import solve_triangular  # scipy only where samples are judged (job start-up stays cheap)
-
-        self.solve = solve_triangular
         self.gaussians, self.names, self.K = gaussians, list(gaussians), K
         self.thr = chi2_threshold(level, 3)
         self.thr_at = np.array([chi2_threshold(v, 3) for v in levels])
@@ -159,7 +157,7 @@ class _Sums:
     def add_gaussian(self, name: str, i: int, pts: np.ndarray, log_p: dict | None) -> None:
         """One block's samples ``pts`` (3, s) in the Gaussian's representation: coverage and Hellinger sums."""
         gm, _, rep = self.gaussians[name]
-        w = self.solve(self.chol[name][i], pts - np.asarray(gm[i], dtype=float)[:, None], lower=True)
+        w = whiten_rows(self.chol[name][i], pts.T - np.asarray(gm[i], dtype=float)).T
         maha = np.einsum("ij,ij->j", w, w)
         self.inside[name][i] += int(np.count_nonzero(maha <= self.thr))
         if self.thr_at.size:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from stereo_uq.core.cholesky import whiten_rows
 from stereo_uq.core.distributions import norm_cdf, t_cdf
 from stereo_uq.geometry.estimand import kept_probability
 
@@ -204,14 +205,13 @@ class NoiseModel:
     def log_pdf(self, w: np.ndarray, mean: np.ndarray, cov: np.ndarray) -> np.ndarray:
         """Log density at points ``w`` ``(S, m)`` of the elliptical law with location ``mean`` and scale
         ``cov`` (the marginal of an elliptical law is elliptical of the same kind)."""
-        from scipy.linalg import solve_triangular
         from scipy.special import gammaln
 
         if not self.elliptical:
             raise ValueError("the empirical noise model has no density")
         P = np.asarray(w, dtype=float)
         L = np.linalg.cholesky(np.asarray(cov, dtype=float))
-        u = solve_triangular(L, (P - np.asarray(mean, dtype=float)).T, lower=True)
+        u = whiten_rows(L, P - np.asarray(mean, dtype=float)).T
         q = np.einsum("ij,ij->j", u, u)
         m = P.shape[-1]
         logdet = np.log(np.diagonal(L)).sum()

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from stereo_uq.core.cholesky import whiten_rows
 from stereo_uq.geometry.estimand import check_d_min
 from stereo_uq.geometry.noise import GAUSSIAN, NoiseModel
 from stereo_uq.geometry.rectified import RectifiedStereo
@@ -54,11 +55,9 @@ def disparity_coordinates(mean_px, cov_px) -> tuple[np.ndarray, np.ndarray]:
 
 def gaussian_log_density(points, mean, cov) -> np.ndarray:
     """``log N(points; mean, cov)`` for points ``(S, m)`` (any memory layout), mean ``(m,)``, cov ``(m, m)``."""
-    from scipy.linalg import solve_triangular
-
     P = np.asarray(points, dtype=float)
     L = np.linalg.cholesky(np.asarray(cov, dtype=float))
-    z = solve_triangular(L, (P - np.asarray(mean, dtype=float)).T, lower=True)
+    z = whiten_rows(L, P - np.asarray(mean, dtype=float)).T
     m = P.shape[-1]
     return -0.5 * np.einsum("ij,ij->j", z, z) - np.log(np.diagonal(L)).sum() - 0.5 * m * _LOG_2PI
 
