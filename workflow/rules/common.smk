@@ -150,6 +150,42 @@ def figure_targets():
     return [f"report/figures/{n}.{ext}" for n in FIGURES for ext in ("pdf", "png")]
 
 
+def section_members(section):
+    """The section's figures and tables (figures.smk's FIGURES and TABLES), in drawing order: member name -> (named inputs, outputs, params)."""
+    members = {}
+    for name, (inputs, params, sec) in FIGURES.items():
+        if sec == section:
+            outputs = {
+                "pdf": f"report/figures/{name}.pdf",
+                "png": report(
+                    f"report/figures/{name}.png",
+                    caption=f"../report/{name}.rst",
+                    category=SECTIONS[section],
+                    labels={"figure": name},
+                ),
+            }
+            members[f"figure_{name}"] = (inputs, outputs, dict(params, figure=name, page=PAGE))
+    for name, (inputs, params, sec) in TABLES.items():
+        if sec == section:
+            outputs = {
+                "csv": f"report/tables/{name}.csv",
+                "tex": f"report/tables/{name}.tex",
+                "html": report(
+                    f"report/tables/{name}.html",
+                    caption=f"../report/table_{name}.rst",
+                    category="7 Tables",
+                    labels={"table": name},
+                ),
+            }
+            members[f"table_{name}"] = (inputs, outputs, dict(params, caption=caption_of(f"table_{name}"), table=name))
+    return members
+
+
+def flat(members, part):
+    """One section's inputs or outputs, named MEMBER__KEY (a rule's names are flat)."""
+    return {f"{m}__{k}": v for m, parts in members.items() for k, v in parts[part].items()}
+
+
 def caption_of(name):
     """A caption (workflow/report/NAME.rst, rendered with the config as Snakemake's report renders it) as
     LaTeX and as plain text: the one source of a table's or figure's caption."""

@@ -176,42 +176,6 @@ TABLES = {
 TABLES = {k: v for k, v in TABLES.items() if v[0] is not None}
 
 
-def section_members(section):
-    """The section's figures and tables, in drawing order: member name -> (named inputs, outputs, params)."""
-    members = {}
-    for name, (inputs, params, sec) in FIGURES.items():
-        if sec == section:
-            outputs = {
-                "pdf": f"report/figures/{name}.pdf",
-                "png": report(
-                    f"report/figures/{name}.png",
-                    caption=f"../report/{name}.rst",
-                    category=SECTIONS[section],
-                    labels={"figure": name},
-                ),
-            }
-            members[f"figure_{name}"] = (inputs, outputs, dict(params, figure=name, page=PAGE))
-    for name, (inputs, params, sec) in TABLES.items():
-        if sec == section:
-            outputs = {
-                "csv": f"report/tables/{name}.csv",
-                "tex": f"report/tables/{name}.tex",
-                "html": report(
-                    f"report/tables/{name}.html",
-                    caption=f"../report/table_{name}.rst",
-                    category="7 Tables",
-                    labels={"table": name},
-                ),
-            }
-            members[f"table_{name}"] = (inputs, outputs, dict(params, caption=caption_of(f"table_{name}"), table=name))
-    return members
-
-
-def flat(members, part):
-    """One section's inputs or outputs, named MEMBER__KEY (a rule's names are flat)."""
-    return {f"{m}__{k}": v for m, parts in members.items() for k, v in parts[part].items()}
-
-
 for _section in SECTIONS:
     _members = section_members(_section)
     if not _members:
