@@ -32,7 +32,7 @@ estimand:
 montecarlo:
   samples: 100000
   block_size: 8192
-  shards: 2
+  shards: 1               # 100k samples a point: one job each (the results are the same bits for any count)
   groups: 8
   estimator: control_variate
 

@@ -1,4 +1,4 @@
-"""Rules `draw_SECTION`: one job draws a chapter section's figures and tables, one script after another.
+"""Rules `draw_JOB`: one job draws a chapter section's (or a few sections') figures and tables, one script after another.
 
 Every figure and table keeps its own script (``scripts/figure_NAME.py``, ``scripts/table_NAME.py``), its own
 log and its own outputs; this job runs those scripts in one process, so that they share one Python start-up

@@ -30,16 +30,19 @@ def _write(project, cfg, name):
 
 
 def test_sigkill_then_unlock_and_rerun_on_one_core_equals_uninterrupted(ci_run, tmp_path):
-    """Two scenarios' metrics (their Monte Carlo, propagation and metrics jobs) killed mid Monte Carlo, unlocked
-    and resumed on one core: the same bits as the uninterrupted two-core CI run (a scenario's results depend on
-    its own settings and seed only, so the CI run's files are the reference)."""
+    """Two scenarios' metrics (their Monte Carlo, propagation and metrics jobs) in four shards each, killed mid
+    Monte Carlo, unlocked and resumed on one core: the same bits as the uninterrupted two-core CI run in one shard
+    each (a scenario's results depend on its own settings and seed only, not on the shard count or the cores,
+    so the CI run's files are the reference)."""
     scenarios = ("depth", "noise")
     targets = [f"results/metrics/{s}.parquet" for s in scenarios]
     data = [f"{kind}/{s}{suffix}" for s in scenarios for kind, suffix in
             (("montecarlo", ".parquet"), ("propagated", "/*.parquet"), ("metrics", ".parquet"))]
     want = {k: v for p in data for k, v in parquet_contents(ci_run, p).items()}
     run = make_project(tmp_path / "run")
-    cf = "config/ci.yaml"
+    four = yaml.safe_load((run / "config" / "ci.yaml").read_text())
+    four["montecarlo"]["shards"] = 4
+    cf = _write(run, four, "four.yaml")
     proc = subprocess.Popen(SNAKEMAKE + [*targets, "--cores", "2", "--configfile", cf], cwd=run,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     shards = run / "results" / "montecarlo"
@@ -64,7 +67,7 @@ def test_sigkill_then_unlock_and_rerun_on_one_core_equals_uninterrupted(ci_run, 
 
 def test_failing_shard_fails_alone_and_rerun_recomputes_only_it(tmp_path):
     project = make_project(tmp_path / "p")
-    cfg = _config(project)
+    cfg = _config(project, shards=2)
     cfg["testing"] = {"fail_shard": 1}
     targets = [f"results/montecarlo/{s}.parquet" for s in ("depth", "noise")]  # the Monte Carlo is what fails
     proc = snakemake(project, *targets, "--cores", "2", "--keep-going", "--configfile", _write(project, cfg, "f.yaml"),

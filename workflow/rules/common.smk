@@ -150,23 +150,24 @@ def figure_targets():
     return [f"report/figures/{n}.{ext}" for n in FIGURES for ext in ("pdf", "png")]
 
 
-def section_members(section):
-    """The section's figures and tables (figures.smk's FIGURES and TABLES), in drawing order: member name -> (named inputs, outputs, params)."""
+def section_members(sections):
+    """The figures and tables of ``sections`` (figures.smk's FIGURES and TABLES), in drawing order:
+    member name -> (named inputs, outputs, params)."""
     members = {}
     for name, (inputs, params, sec) in FIGURES.items():
-        if sec == section:
+        if sec in sections:
             outputs = {
                 "pdf": f"report/figures/{name}.pdf",
                 "png": report(
                     f"report/figures/{name}.png",
                     caption=f"../report/{name}.rst",
-                    category=SECTIONS[section],
+                    category=SECTIONS[sec],
                     labels={"figure": name},
                 ),
             }
             members[f"figure_{name}"] = (inputs, outputs, dict(params, figure=name, page=PAGE))
     for name, (inputs, params, sec) in TABLES.items():
-        if sec == section:
+        if sec in sections:
             outputs = {
                 "csv": f"report/tables/{name}.csv",
                 "tex": f"report/tables/{name}.tex",

@@ -1,7 +1,7 @@
 # One script per figure (scripts/figure_NAME.py -> report/figures/NAME.pdf|png) and per table
-# (scripts/table_NAME.py -> report/tables/NAME.csv|tex|html); one job per chapter section (rule
-# draw_SECTION) runs its figures' and tables' scripts in one process (scripts/draw_section.py), so that
-# they share one start-up. They read only results/, so `snakemake figures` never reruns Monte Carlo.
+# (scripts/table_NAME.py -> report/tables/NAME.csv|tex|html); one job per chapter section or group of
+# sections (rule draw_JOB, DRAW_JOBS below) runs their figures' and tables' scripts in one process
+# (scripts/draw_section.py), so that they share one start-up. They read only results/, so `snakemake figures` never reruns Monte Carlo.
 
 
 #: The report's page: figures are drawn at this text width and font size.
@@ -14,7 +14,7 @@ ILLUSTRATION = dict(
     depth_m=config["report"]["illustration_depth_m"],
 )
 
-#: section -> the category of its figures in Snakemake's report; one job draws a section
+#: section -> the category of its figures in Snakemake's report
 SECTIONS = {
     "propagation_1d": "1 Propagation in one dimension",
     "scenes": "2 Scenes",
@@ -176,14 +176,28 @@ TABLES = {
 TABLES = {k: v for k, v in TABLES.items() if v[0] is not None}
 
 
-for _section in SECTIONS:
-    _members = section_members(_section)
+#: draw job -> (its sections, priority): the sections whose inputs come early (no Monte Carlo) fill the cores
+#: between the scenarios' jobs (priority 5); the small ones that wait for every scenario share one job, so that
+#: the last seconds hold few start-ups
+DRAW_JOBS = {
+    "propagation_1d": (["propagation_1d"], 1),
+    "realdata": (["realdata"], 1),
+    "calibration": (["calibration"], 1),
+    "depth": (["depth"], 0),
+    "sweeps": (["noise_rig", "ut_parameters", "noise_models", "scenes"], 0),
+    "regime": (["regime"], 0),
+}
+assert sorted(s for secs, _ in DRAW_JOBS.values() for s in secs) == sorted(SECTIONS), "a section without a draw job"
+
+
+for _job, (_sections, _priority) in DRAW_JOBS.items():
+    _members = section_members(_sections)
     if not _members:
         continue
 
     rule:
         name:
-            f"draw_{_section}"
+            f"draw_{_job}"
         input:
             **flat(_members, 0),
             scripts=[os.path.relpath(os.path.join(workflow.basedir, "scripts", f"{m}.py")) for m in _members],
@@ -191,9 +205,10 @@ for _section in SECTIONS:
             **flat(_members, 1),
         log:
             **{m: f"logs/{m.split('_', 1)[0]}s/{m.split('_', 1)[1]}.log" for m in _members},
-            section=f"logs/draw/{_section}.log",
+            section=f"logs/draw/{_job}.log",
         benchmark:
-            f"results/benchmarks/draw/{_section}.tsv"
+            f"results/benchmarks/draw/{_job}.tsv"
+        priority: _priority
         localrule: True
         threads: 1
         resources:

@@ -95,6 +95,7 @@ rule estimand_sensitivity:
         "logs/estimand_sensitivity.log",
     benchmark:
         "results/benchmarks/estimand_sensitivity.tsv"
+    priority: 10  # no Monte Carlo input: start early, not in the figures' minute (issue 29)
     threads: 1
     resources:
         mem_mb=1000,
@@ -204,6 +205,7 @@ rule calibration_share:
         "logs/calibration_share.log",
     benchmark:
         "results/benchmarks/calibration_share.tsv"
+    priority: 10  # no Monte Carlo input: start early, not in the figures' minute (issue 29)
     localrule: True
     threads: 1
     resources:
@@ -226,6 +228,7 @@ rule calibration_rigs:
         "logs/calibration_rigs.log",
     benchmark:
         "results/benchmarks/calibration_rigs.tsv"
+    priority: 10  # no Monte Carlo input: start early, not in the figures' minute (issue 29)
     threads: 1
     resources:
         mem_mb=1000,

@@ -5,6 +5,7 @@ rule provenance_config:
         "logs/provenance_config.log",
     benchmark:
         "results/benchmarks/provenance_config.tsv"
+    priority: 10  # tiny and needed by no job: out of the way at once
     localrule: True
     threads: 1
     resources:
