@@ -1,3 +1,7 @@
+import fcntl
+import os
+import shutil
+
 import numpy as np
 import pytest
 from testdata import KITTI
@@ -17,9 +21,23 @@ def rng():
 
 @pytest.fixture(scope="session")
 def ci_run(tmp_path_factory):
-    """The whole workflow on the CI config, once per session, in a temporary copy of the project."""
+    """The whole workflow on the CI config, once per test run, in a temporary copy of the project.
+
+    Under pytest-xdist (``-n 2``) the workers share one run: the first to need it makes it under a lock in
+    the run's common temporary folder, the others wait for it and read the same files (tests that edit a
+    run copy it first)."""
     from workflow_helpers import make_project, snakemake
 
-    project = make_project(tmp_path_factory.mktemp("ci") / "project")
-    snakemake(project, "--cores", "2", "--configfile", "config/ci.yaml")
+    base = tmp_path_factory.getbasetemp()
+    shared = (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "ci-run"
+    shared.mkdir(exist_ok=True)
+    project, done = shared / "project", shared / "done"
+    with open(shared / "lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not done.exists():
+            if project.exists():
+                shutil.rmtree(project)  # what a worker that failed left behind
+            make_project(project)
+            snakemake(project, "--cores", "2", "--configfile", "config/ci.yaml")
+            done.write_text("complete\n")
     return project
