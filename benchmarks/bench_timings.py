@@ -1,0 +1,92 @@
+"""Every wait the README quotes, measured from fresh processes on this machine, with the machine named.
+
+- the CI config from a fresh clone (``git clone`` of this repository's HEAD into a temporary folder, then
+  ``snakemake --cores 2 --configfile config/ci.yaml``; the virtual environment is this one);
+- (--full) the full chapter config from a fresh clone, the chapter PDF included;
+- the fast tier (``pytest -q -n 2 -m "not workflow"``) and (--suite) the whole suite (``pytest -q -n 2``);
+- ``advise`` (the lookup), ``advise --verify`` and ``advise --sigma-yaw-deg 0.005`` (a calibrated sweep);
+- ``triangulate_with_uncertainty`` on 1e6 points, from a fresh process (imports included).
+
+Targets (issue 29): CI config <= 60 s, full config <= 5 min, fast tier <= 45 s, suite <= 5 min,
+advise --verify <= 3 s, a calibrated advise <= 2 s. The README's "How long things take" quotes this
+script's output; rerun it after a change that could move a number there.
+
+Run from the project root: python benchmarks/bench_timings.py [--full] [--suite]
+"""
+
+import argparse
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _common import machine  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+PY = sys.executable
+RIG = ["--focal-px", "718.9", "--baseline-m", "0.54", "--sigma-px", "0.5"]
+API = """
+import numpy as np
+from stereo_uq import RectifiedStereo, triangulate_with_uncertainty
+rig = RectifiedStereo(focal_px=718.9, baseline_m=0.54, cx=607.2, cy=185.2)
+rng = np.random.default_rng(0)
+z = rng.uniform(3, 60, 1_000_000)
+u = 607.2 + rng.uniform(-300, 300, z.size)
+px = np.column_stack([u, np.full(z.size, 185.2), u - 718.9 * 0.54 / z, np.full(z.size, 185.2)])
+r = triangulate_with_uncertainty(px, rig, pixel_cov=0.25)
+assert r.points.shape == (z.size, 3)
+"""
+
+
+def timed(cmd, cwd=ROOT) -> float:
+    t = time.perf_counter()
+    proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True)
+    if proc.returncode not in (0,):
+        raise SystemExit(f"{' '.join(map(str, cmd))} failed ({proc.returncode}):\n{proc.stdout[-2000:]}\n"
+                         f"{proc.stderr[-2000:]}")
+    return time.perf_counter() - t
+
+
+def fresh_clone(tmp: Path, *config) -> float:
+    dest = tmp / f"clone{len(list(tmp.iterdir()))}"
+    subprocess.run(["git", "clone", "-q", str(ROOT), str(dest)], check=True)
+    return timed([PY, "-m", "snakemake", "--cores", "2", *config], cwd=dest)
+
+
+def best_of(cmd, repeats: int = 3) -> float:
+    return min(timed(cmd) for _ in range(repeats))
+
+
+def main(full: bool, suite: bool):
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        rows.append(("CI config, fresh clone, 2 cores", fresh_clone(tmp, "--configfile", "config/ci.yaml"), 60))
+        if full:
+            rows.append(("full chapter config (PDF included), fresh clone, 2 cores", fresh_clone(tmp), 300))
+    rows.append(("fast tier: pytest -q -n 2 -m 'not workflow'",
+                 timed([PY, "-m", "pytest", "-q", "-n", "2", "-m", "not workflow", "-p", "no:cacheprovider"]), 45))
+    if suite:
+        rows.append(("whole suite: pytest -q -n 2", timed([PY, "-m", "pytest", "-q", "-n", "2", "-p", "no:cacheprovider"]),
+                     300))
+    advise = [PY, "-m", "stereo_uq", "advise", *RIG]
+    rows.append(("advise (the shipped curves' lookup)", best_of(advise), None))
+    rows.append(("advise --verify", best_of(advise + ["--verify"]), 3))
+    rows.append(("advise --sigma-yaw-deg 0.005 (calibrated sweep)", best_of(advise + ["--sigma-yaw-deg", "0.005"], 1), 2))
+    rows.append(("triangulate_with_uncertainty on 1e6 points, fresh process", best_of([PY, "-c", API], 2), None))
+    print(f"machine: {machine()}, {time.strftime('%Y-%m-%d')}")
+    print("| what | seconds | target |")
+    print("| --- | --- | --- |")
+    for what, t, target in rows:
+        verdict = "" if target is None else (f"<= {target} (met)" if t <= target else f"<= {target} (not met)")
+        print(f"| {what} | {t:.1f} | {verdict} |")
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--full", action="store_true", help="also the full chapter config (minutes)")
+    ap.add_argument("--suite", action="store_true", help="also the whole test suite (minutes)")
+    a = ap.parse_args()
+    main(a.full, a.suite)
