@@ -5,11 +5,13 @@
 - (--full) the full chapter config from a fresh clone, the chapter PDF included;
 - the fast tier (``pytest -q -n 2 -m "not workflow"``) and (--suite) the whole suite (``pytest -q -n 2``);
 - ``advise`` (the lookup), ``advise --verify`` and ``advise --sigma-yaw-deg 0.005`` (a calibrated sweep);
-- ``triangulate_with_uncertainty`` on 1e6 points, from a fresh process (imports included).
+- ``triangulate_with_uncertainty`` on 1e6 points, from a fresh process (imports included), and its first call
+  with a calibration sigma (the ensemble sweep it runs).
 
 Targets (issue 29): CI config <= 60 s, full config <= 5 min, fast tier <= 45 s, suite <= 5 min,
-advise --verify <= 3 s, a calibrated advise <= 2 s. The README's "How long things take" quotes this
-script's output; rerun it after a change that could move a number there.
+advise --verify <= 3 s, a calibrated advise and the first calibrated API call <= 2 s. The README's
+"How long things take" quotes this script's output; rerun it after a change that could move a number
+there.
 
 Run from the project root: python benchmarks/bench_timings.py [--full] [--suite]
 """
@@ -37,6 +39,14 @@ u = 607.2 + rng.uniform(-300, 300, z.size)
 px = np.column_stack([u, np.full(z.size, 185.2), u - 718.9 * 0.54 / z, np.full(z.size, 185.2)])
 r = triangulate_with_uncertainty(px, rig, pixel_cov=0.25)
 assert r.points.shape == (z.size, 3)
+"""
+API_CALIBRATED = """
+import numpy as np
+from stereo_uq import RectifiedStereo, triangulate_with_uncertainty
+rig = RectifiedStereo(focal_px=718.9, baseline_m=0.54, cx=607.2, cy=185.2)
+px = np.array([[607.2 + 50, 185.2, 607.2 + 50 - 718.9 * 0.54 / 20, 185.2]])
+r = triangulate_with_uncertainty(px, rig, pixel_cov=0.25, calibration_sigma={"sigma_yaw_deg": 0.005})
+assert r.points.shape == (1, 3)
 """
 
 
@@ -76,6 +86,8 @@ def main(full: bool, suite: bool):
     rows.append(("advise --verify", best_of(advise + ["--verify"]), 3))
     rows.append(("advise --sigma-yaw-deg 0.005 (calibrated sweep)", best_of(advise + ["--sigma-yaw-deg", "0.005"], 1), 2))
     rows.append(("triangulate_with_uncertainty on 1e6 points, fresh process", best_of([PY, "-c", API], 2), None))
+    rows.append(("the first triangulate_with_uncertainty(..., calibration_sigma=...) call, fresh process",
+                 best_of([PY, "-c", API_CALIBRATED], 1), 2))
     print(f"machine: {machine()}, {time.strftime('%Y-%m-%d')}")
     print("| what | seconds | target |")
     print("| --- | --- | --- |")
