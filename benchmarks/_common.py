@@ -1,6 +1,7 @@
 """Shared helpers of the benchmark scripts: timing and a machine description."""
 
 import os
+import subprocess
 import time
 
 
@@ -23,3 +24,18 @@ def machine() -> str:
     from stereo_uq.report.tables import machine_description
 
     return f"{machine_description()}, OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE', 'unset')}"
+
+
+def timed(cmd, cwd=None) -> float:
+    """Wall-clock seconds of one run of the command ``cmd`` (a fresh process); its output if it fails."""
+    t = time.perf_counter()
+    proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise SystemExit(f"{' '.join(map(str, cmd))} failed ({proc.returncode}):\n{proc.stdout[-2000:]}\n"
+                         f"{proc.stderr[-2000:]}")
+    return time.perf_counter() - t
+
+
+def best_of(cmd, repeats: int = 3, cwd=None) -> float:
+    """The best of ``repeats`` :func:`timed` runs of ``cmd``."""
+    return min(timed(cmd, cwd) for _ in range(repeats))

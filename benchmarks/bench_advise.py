@@ -10,20 +10,11 @@ Run: python benchmarks/bench_advise.py [--repeats 3]
 """
 
 import argparse
-import subprocess
 import sys
-import time
+
+from _common import best_of
 
 ARGS = [sys.executable, "-m", "stereo_uq", "advise", "--focal-px", "718.9", "--baseline-m", "0.54", "--sigma-px", "0.5"]
-
-
-def best_of(cmd, repeats):
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        subprocess.run(cmd, check=True, capture_output=True)
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def main():

@@ -24,7 +24,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _common import machine  # noqa: E402
+from _common import best_of, machine, timed  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 PY = sys.executable
@@ -50,23 +50,10 @@ assert r.points.shape == (1, 3)
 """
 
 
-def timed(cmd, cwd=ROOT) -> float:
-    t = time.perf_counter()
-    proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True)
-    if proc.returncode not in (0,):
-        raise SystemExit(f"{' '.join(map(str, cmd))} failed ({proc.returncode}):\n{proc.stdout[-2000:]}\n"
-                         f"{proc.stderr[-2000:]}")
-    return time.perf_counter() - t
-
-
 def fresh_clone(tmp: Path, *config) -> float:
     dest = tmp / f"clone{len(list(tmp.iterdir()))}"
     subprocess.run(["git", "clone", "-q", str(ROOT), str(dest)], check=True)
     return timed([PY, "-m", "snakemake", "--cores", "2", *config], cwd=dest)
-
-
-def best_of(cmd, repeats: int = 3) -> float:
-    return min(timed(cmd) for _ in range(repeats))
 
 
 def main(full: bool, suite: bool):
@@ -77,10 +64,10 @@ def main(full: bool, suite: bool):
         if full:
             rows.append(("full chapter config (PDF included), fresh clone, 2 cores", fresh_clone(tmp), 300))
     rows.append(("fast tier: pytest -q -n 2 -m 'not workflow'",
-                 timed([PY, "-m", "pytest", "-q", "-n", "2", "-m", "not workflow", "-p", "no:cacheprovider"]), 45))
+                 timed([PY, "-m", "pytest", "-q", "-n", "2", "-m", "not workflow", "-p", "no:cacheprovider"], ROOT), 45))
     if suite:
-        rows.append(("whole suite: pytest -q -n 2", timed([PY, "-m", "pytest", "-q", "-n", "2", "-p", "no:cacheprovider"]),
-                     300))
+        suite_cmd = [PY, "-m", "pytest", "-q", "-n", "2", "-p", "no:cacheprovider"]
+        rows.append(("whole suite: pytest -q -n 2", timed(suite_cmd, ROOT), 300))
     advise = [PY, "-m", "stereo_uq", "advise", *RIG]
     rows.append(("advise (the shipped curves' lookup)", best_of(advise), None))
     rows.append(("advise --verify", best_of(advise + ["--verify"]), 3))
