@@ -1,7 +1,8 @@
 # One script per figure (scripts/figure_NAME.py -> report/figures/NAME.pdf|png) and per table
 # (scripts/table_NAME.py -> report/tables/NAME.csv|tex|html); one job per chapter section or group of
 # sections (rule draw_JOB, DRAW_JOBS below) runs their figures' and tables' scripts in one process
-# (scripts/draw_section.py), so that they share one start-up. They read only results/, so `snakemake figures` never reruns Monte Carlo.
+# (scripts/draw_section.py), so that they share one start-up. They read only results/, so
+# `snakemake figures` never reruns Monte Carlo.
 
 
 #: The report's page: figures are drawn at this text width and font size.
