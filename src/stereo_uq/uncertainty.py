@@ -29,7 +29,7 @@ import numpy as np
 import pandas as pd
 
 from stereo_uq.core.cholesky import cholesky
-from stereo_uq.evaluation.thresholds import DEFAULT_LIMITS, NOWHERE, WHOLE_RANGE, trust_thresholds
+from stereo_uq.evaluation.thresholds import DEFAULT_LIMITS, NOWHERE, UNDEFINED, WHOLE_RANGE, trust_thresholds
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX
 from stereo_uq.geometry.noise import pixel_covariance
 from stereo_uq.geometry.models import build_model
@@ -89,7 +89,7 @@ def trusted_from(thresholds: pd.DataFrame, method: str, d_over_sigma_d) -> np.nd
     x = np.asarray(d_over_sigma_d, dtype=float)
     if r["status"] == WHOLE_RANGE:
         return x >= r["range_min"]
-    if r["status"] == NOWHERE:
+    if r["status"] in (NOWHERE, UNDEFINED):
         return np.zeros(x.shape, bool)
     return x >= r["threshold_high"]
 
@@ -367,8 +367,9 @@ def _choose(method: str, thr: pd.DataFrame, dsd: np.ndarray, M: int):
         for j in reversed(range(len(COST_ORDER))):  # the cheapest trusted method wins
             code[trust[COST_ORDER[j]]] = j
         trusted = code >= 0
-        verdict = thr[thr["criterion"] == "verdict"].set_index("method")["threshold"]
-        code[~trusted] = COST_ORDER.index(min(COST_ORDER, key=lambda m: verdict[m]))
+        v = thr[thr["criterion"] == "verdict"].set_index("method")
+        defined = [m for m in COST_ORDER if v.loc[m, "status"] != UNDEFINED] or list(COST_ORDER[:1])  # linearisation
+        code[~trusted] = COST_ORDER.index(min(defined, key=lambda m: v.loc[m, "threshold"]))
     elif method == "inverse_depth":
         code, trusted = np.full(M, len(COST_ORDER), dtype=np.int8), np.ones(M, bool)
     else:
@@ -382,7 +383,7 @@ def _propagate_chosen(model, pv, cv, shared: bool, code, trusted, trust: dict, i
     where every point is inverse depth."""
     M = idx.size
     mean = C = None
-    fell_back = 0
+    fell_back, reasons = 0, set()
     for j, m in enumerate(COST_ORDER):
         rows = np.flatnonzero(code == j)
         if not rows.size:
@@ -404,7 +405,8 @@ def _propagate_chosen(model, pv, cv, shared: bool, code, trusted, trust: dict, i
                                                        "linearised", 0, warn=False)
             code[bad], trusted[bad] = 0, trust["linearised"][bad]
             fell_back += bad.size
-    if fell_back:
-        log.warning("triangulate_with_uncertainty: the chosen method is undefined at %d of %d points (a sigma point "
-                    "or node with disparity <= 0); linearisation used there", fell_back, N)
+            reasons.update(f"{m}: {r}" for r in failure[failure != ""])
+    if fell_back:  # the propagators' own reasons (a sigma point with d <= 0, too many quadrature nodes, ...)
+        log.warning("triangulate_with_uncertainty: the chosen method is undefined at %d of %d points (%s); "
+                    "linearisation used there", fell_back, N, "; ".join(sorted(reasons)[:3]))
     return mean, C

@@ -2,7 +2,15 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from stereo_uq.evaluation.thresholds import CRITERIA, INTERVAL_Z, crossing, regime_table, trust_thresholds
+from stereo_uq.evaluation.thresholds import (
+    CRITERIA,
+    INTERVAL_Z,
+    NOWHERE,
+    UNDEFINED,
+    crossing,
+    regime_table,
+    trust_thresholds,
+)
 
 LIMITS = {"coverage": 0.9, "hellinger": 0.1, "kl": 0.01}
 
@@ -76,6 +84,20 @@ def test_undefined_points_fail_and_missing_metrics_raise():
         trust_thresholds(bad, LIMITS)
     with pytest.raises(ValueError, match="limits lack"):
         trust_thresholds(df, {"coverage": 0.9})
+
+
+def test_a_method_undefined_at_every_point_is_undefined_not_untrusted():
+    """No Gaussian anywhere on the sweep (Gauss-Hermite's grid on a many-parameter input) is its own status:
+    "not trusted anywhere" would claim a comparison that was never made."""
+    x = np.array([50.0, 20.0, 8.0, 4.0])
+    nan = [np.nan] * 4
+    df = _sweep(x, coverage=nan, coverage_se=nan, hellinger_exact=nan, hellinger_exact_se=nan, kl_mc_method_nats=nan,
+                kl_mc_method_nats_se=nan, method_valid=[False] * 4)
+    out = trust_thresholds(df, LIMITS).set_index("criterion")
+    assert (out["status"] == UNDEFINED).all()
+    # one defined point that fails the limit: measured, and not trusted anywhere
+    fails = _sweep(x, coverage=[0.5, np.nan, np.nan, np.nan], method_valid=[True, False, False, False])
+    assert trust_thresholds(fails, LIMITS).set_index("criterion").loc["coverage", "status"] == NOWHERE
 
 
 def test_regime_table_depths():

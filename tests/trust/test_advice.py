@@ -247,3 +247,26 @@ def test_a_calibrated_verdict_keeps_both_criteria_and_shows_pixel_noise_alone(ca
     row = next(line for line in out.splitlines() if line.strip().startswith("linearised") and line.count(" m") == 2)
     calibrated, alone = (float(v) for v in row.replace(" m", "").split()[1:3])
     assert abs(calibrated / alone - 1) < 0.1 and 40 < alone < 60
+
+
+def test_a_method_with_no_gaussian_on_the_input_is_undefined_not_untrusted():
+    """Four rig parameters make Gauss-Hermite's input 8-dimensional: 5**8 nodes, more than the propagator
+    accepts, so it has no Gaussian at any point. advise says so, gives it no depth and does not count its
+    missing check as a disagreement (it printed "not trusted even at 9.15 m" and "DISAGREES" with NaNs)."""
+    from stereo_uq.cli.advise_report import report_lines
+    from stereo_uq.evaluation.thresholds import UNDEFINED
+    from stereo_uq.propagation.calibrated import CalibrationSigmas
+    from stereo_uq.propagation.propagators import gauss_hermite
+
+    with pytest.raises(ValueError, match="too many"):  # the propagator's own refusal, independent of advise
+        gauss_hermite(lambda x: x[..., :3], np.zeros(8), np.eye(8))
+    cal = CalibrationSigmas(sigma_focal_px=1.0, sigma_baseline_m=0.0005, sigma_cx_px=0.3, sigma_yaw_deg=0.005)
+    df, thr = advise(718.9, 0.54, 0.5, methods=["gauss_hermite", "linearised"], samples=65536, n_ratios=4,
+                     calibration=cal)
+    gh, lin = df.set_index("method").loc["gauss_hermite"], df.set_index("method").loc["linearised"]
+    assert (thr.loc[thr["method"] == "gauss_hermite", "status"] == UNDEFINED).all()
+    assert np.isnan(gh["max_depth_m"]) and gh["check_consistent"] is None
+    assert lin["status"] != UNDEFINED and lin["check_consistent"] and 30 < lin["max_depth_m"] < 70
+    out = "\n".join(report_lines(df, 718.9, 0.54, 0.5, 0.5 * np.sqrt(2), 0.25, 0.9, 0.1, 0.95, cal))
+    assert "gauss_hermite  undefined: no Gaussian on this input (n = 8: 4 pixels, 4 rig parameters)" in out
+    assert "all agree (1 not checked: undefined)" in out and "DISAGREES" not in out and "not trusted" not in out

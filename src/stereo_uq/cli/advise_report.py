@@ -15,7 +15,7 @@ import pandas as pd
 
 from stereo_uq.calibration.share import depth_variance_shares
 from stereo_uq.groundtruth.ensemble import ENSEMBLE_HELLINGER_SAMPLES
-from stereo_uq.evaluation.thresholds import CROSSED_UNDEFINED, NOWHERE, WHOLE_RANGE
+from stereo_uq.evaluation.thresholds import CROSSED_UNDEFINED, NOWHERE, UNDEFINED, WHOLE_RANGE
 from stereo_uq.geometry.noise import pixel_covariance
 from stereo_uq.geometry.rectified import RectifiedStereo
 from stereo_uq.propagation.calibrated import CalibrationSigmas
@@ -50,6 +50,8 @@ def report_lines(df: pd.DataFrame, focal_px: float, baseline_m: float, sigma_px:
         if r.status == WHOLE_RANGE:
             out.append(f"  {r.method:<14} trusted over the whole range tested: to Z = {r.max_depth_m:.4g} m "
                        f"(d/sigma_d = {r.d_over_sigma_d_min:.2g})")
+        elif r.status == UNDEFINED:
+            out.append(f"  {r.method:<14} undefined: no Gaussian on this input {_undefined_why(cal)}")
         elif r.status == NOWHERE:
             out.append(f"  {r.method:<14} not trusted even at Z = {r.max_depth_m:.4g} m "
                        f"(d/sigma_d = {r.d_over_sigma_d_min:.3g})")
@@ -76,11 +78,17 @@ def report_lines(df: pd.DataFrame, focal_px: float, baseline_m: float, sigma_px:
         out.append("looked up in the curves shipped with stereo_uq (no Monte Carlo run); --verify adds an")
         out.append("  independent Monte Carlo check at each method's limit (a few seconds)")
         return out
-    agree = df["check_consistent"].all()
-    out.append("independent Monte Carlo check at each method's limit: " + ("all agree" if agree else "DISAGREES"))
+    checked = df[df["status"] != UNDEFINED]
+    agree = checked["check_consistent"].astype(bool).all()
+    skipped = f" ({len(df) - len(checked)} not checked: undefined)" if len(checked) < len(df) else ""
+    out.append("independent Monte Carlo check at each method's limit: " + ("all agree" if agree else "DISAGREES")
+               + skipped)
     for r in df.itertuples():
-        note = f"{r.method}: {'agrees' if r.check_consistent else 'DISAGREES'}; {r.check_note}; " \
-               f"KL {r.check_kl_nats:.3g} nats"
+        if r.status == UNDEFINED:
+            note = f"{r.method}: not checked; {r.check_note}"
+        else:
+            note = f"{r.method}: {'agrees' if r.check_consistent else 'DISAGREES'}; {r.check_note}; " \
+                   f"KL {r.check_kl_nats:.3g} nats"
         out += textwrap.wrap(note, 97, initial_indent="  ", subsequent_indent="    ")
     return out
 
@@ -102,6 +110,13 @@ def _beyond_lines(noise) -> list[str]:
         subsequent_indent="  ")
 
 
+def _undefined_why(cal: CalibrationSigmas) -> str:
+    """The input's dimension, which is why a method can have no Gaussian at all (Gauss-Hermite's tensor grid
+    grows as order**n, with n = 4 pixels + the rig parameters drawn)."""
+    n = 4 + len(cal.active)
+    return f"(n = {n}: 4 pixels, {n - 4} rig parameters)" if n > 4 else "(n = 4 pixels)"
+
+
 def _pixel_only_lines(df: pd.DataFrame, pixel_only) -> list[str]:
     """Pixel noise alone beside the calibrated verdict, under the same criteria (method -> max depth)."""
     if pixel_only is None or not len(pixel_only):
@@ -110,13 +125,15 @@ def _pixel_only_lines(df: pd.DataFrame, pixel_only) -> list[str]:
            f"  {'method':<14} {'with calibration':>18} {'pixel noise alone':>19}"]
     for r in df.itertuples():
         alone = f"{pixel_only.get(r.method, np.nan):.4g} m"
-        out.append(f"  {r.method:<14} {f'{r.max_depth_m:.4g} m':>18} {alone:>19}")
+        mine = "undefined" if r.status == UNDEFINED else f"{r.max_depth_m:.4g} m"
+        out.append(f"  {r.method:<14} {mine:>18} {alone:>19}")
     return out
 
 
 def _calibration_lines(df, focal_px, baseline_m, sigma_px, cal) -> list[str]:
     """The calibration's share of var(Z) at each method's depth (linearised, on axis), and one rig's warning."""
     rig = RectifiedStereo(focal_px, baseline_m)
+    df = df[df["status"] != UNDEFINED]  # no depth to judge the share at
     z = df["max_depth_m"].to_numpy(dtype=float)
     x = rig.project(np.column_stack([np.zeros_like(z), np.zeros_like(z), z]))
     share = 1 - depth_variance_shares(rig, x, pixel_covariance(np.full(z.size, sigma_px)), cal.as_dict())["pixels"]

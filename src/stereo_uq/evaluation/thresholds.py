@@ -39,8 +39,8 @@ from stereo_uq.core.interp import brentq, pchip
 from stereo_uq.geometry.estimand import depth_at_ratio, sigma_disparity_px
 
 __all__ = ["crossing", "trust_thresholds", "regime_table", "CRITERIA", "TRUST_CRITERIA", "INTERVAL_Z", "STATUSES",
-           "interpolation_range", "CROSSED", "CROSSED_UNDEFINED", "WHOLE_RANGE", "NOWHERE", "CURVE_LEVELS", "level_column",
-           "DEFAULT_LIMITS"]
+           "interpolation_range", "CROSSED", "CROSSED_UNDEFINED", "WHOLE_RANGE", "NOWHERE", "UNDEFINED",
+           "CURVE_LEVELS", "level_column", "DEFAULT_LIMITS"]
 
 #: criterion -> (metric column, s.e. column, "below"/"above": which side of the limit is a violation, role)
 CRITERIA = {
@@ -54,8 +54,9 @@ DEFAULT_LIMITS = {"coverage": 0.9, "hellinger": 0.1, "kl": 0.05}
 #: Half-width of the threshold interval in standard errors of the metric.
 INTERVAL_Z = 2.0
 #: The status of a threshold: the one home of these strings (compare with the names, never with literals).
-CROSSED, CROSSED_UNDEFINED, WHOLE_RANGE, NOWHERE = STATUSES = (
-    "crossed", "crossed (method undefined beyond)", "trusted over the whole range", "not trusted anywhere in the range")
+CROSSED, CROSSED_UNDEFINED, WHOLE_RANGE, NOWHERE, UNDEFINED = STATUSES = (
+    "crossed", "crossed (method undefined beyond)", "trusted over the whole range", "not trusted anywhere in the range",
+    "method undefined over the whole range")
 
 
 #: Ellipsoid levels whose coverage the shipped curves hold (:mod:`stereo_uq.trust.curves`).
@@ -117,6 +118,8 @@ def interpolation_range(x, y, limit: float, bad: str) -> tuple[float, float]:
 
 
 def _status(x, y, valid, lim, bad) -> str:
+    if not np.any(valid):  # no Gaussian at any point (e.g. too many quadrature nodes): not "untrusted"
+        return UNDEFINED
     viol = (y < lim) if bad == "below" else (y > lim)
     if not viol.any():
         return WHOLE_RANGE

@@ -15,7 +15,7 @@ from collections.abc import Callable
 import numpy as np
 import pandas as pd
 
-from stereo_uq.evaluation.thresholds import CROSSED, CROSSED_UNDEFINED, NOWHERE, WHOLE_RANGE
+from stereo_uq.evaluation.thresholds import CROSSED, CROSSED_UNDEFINED, NOWHERE, UNDEFINED, WHOLE_RANGE
 from stereo_uq.pipeline.store import atomic_path, config_hash
 from stereo_uq.report.labels import METHOD_LABELS, METHOD_SHORT, method_label
 from stereo_uq.report.numfmt import interval, latex_escape, number, value_se
@@ -194,7 +194,7 @@ def write_table_files(df: pd.DataFrame, csv_path, tex_path, html_path, columns: 
 # ------------------------------------------------------------------ what a reader sees of each table
 _SHORT_BY_LABEL = {METHOD_LABELS[k]: v for k, v in METHOD_SHORT.items()}
 _SHORT_STATUS = {CROSSED: "crossed", CROSSED_UNDEFINED: "undefined beyond",
-                 WHOLE_RANGE: "whole range", NOWHERE: "nowhere"}
+                 WHOLE_RANGE: "whole range", NOWHERE: "nowhere", UNDEFINED: "undefined"}
 _NUMBER = re.compile(r"-?\d+\.\d+(?:e[-+]?\d+)?|-?\d+e[-+]?\d+")
 
 
@@ -244,7 +244,10 @@ _BOUND_BELOW = {WHOLE_RANGE: True, NOWHERE: False}
 
 def _threshold_cells(r, latex: bool, value: str) -> str:
     """A threshold (``value = "threshold"``) or its depth (``"depth_m"``) with its interval; a bound where the
-    sweep's range limits it. Depth falls as d/sigma_d rises, so its bound points the other way."""
+    sweep's range limits it. Depth falls as d/sigma_d rises, so its bound points the other way. A method with no
+    Gaussian anywhere on the sweep has neither."""
+    if r["status"] == UNDEFINED:
+        return "undefined"
     if r["status"] in _BOUND_BELOW:
         below = _BOUND_BELOW[r["status"]] == (value == "threshold")
         n = number(r[value], 3, latex)

@@ -28,6 +28,7 @@ from stereo_uq.evaluation.thresholds import (
     DEFAULT_LIMITS,
     NOWHERE,
     TRUST_CRITERIA,
+    UNDEFINED,
     trust_thresholds,
 )
 from stereo_uq.geometry.calibration_files import check_rig_range
@@ -143,6 +144,9 @@ def looked_up(focal_px: float, baseline_m: float, sigma_px: float, methods, cove
 def _in_depth(method: str, v: pd.Series, fb: float, sd: float) -> dict:
     """A method's verdict row (of :func:`stereo_uq.evaluation.thresholds.trust_thresholds`) as depths: the rule
     ``Z* = f b / (k sigma_d)``, its interval (the interval of ``k`` reversed) and what binds."""
+    if v["status"] == UNDEFINED:  # no Gaussian at any point of the sweep: no depth, no threshold
+        return {"method": method, "max_depth_m": np.nan, "max_depth_low_m": np.nan, "max_depth_high_m": np.nan,
+                "d_over_sigma_d_min": np.nan, "binding_criterion": "", "status": v["status"]}
     return {"method": method, "max_depth_m": fb / (v["threshold"] * sd),
             "max_depth_low_m": fb / (v["threshold_high"] * sd),
             "max_depth_high_m": fb / (v["threshold_low"] * sd), "d_over_sigma_d_min": v["threshold"],
@@ -202,12 +206,19 @@ def _boundary_check(focal_px, baseline_m, sigma_px, corr_u, methods, verdict: pd
     """:func:`advise`'s table: per method its verdict (``verdict``, indexed by method) in depths, and a fresh
     Monte Carlo run at each method's boundary that checks it (:func:`_check`)."""
     fb, sd = focal_px * baseline_m, sigma_disparity_px(sigma_px, corr_u)
-    t_star = verdict.loc[methods, "threshold"].to_numpy(dtype=float)
-    check = sweep(focal_px, baseline_m, sigma_px, t_star, corr_u, methods, samples, seed, level, d_min_px, **kw)
+    defined = [m for m in methods if verdict.loc[m, "status"] != UNDEFINED]
+    t_star = verdict.loc[defined, "threshold"].to_numpy(dtype=float)
+    check = sweep(focal_px, baseline_m, sigma_px, t_star, corr_u, defined, samples, seed, level, d_min_px,
+                  **kw) if defined else None
     out = []
-    for j, name in enumerate(methods):
+    for name in methods:
         depth = _in_depth(name, verdict.loc[name], fb, sd)
-        row = check[check["method"] == name].iloc[j]
+        if name not in defined:  # nothing to check: the method gives no Gaussian on this input
+            out.append({**depth, "check_coverage": np.nan, "check_hellinger": np.nan, "check_kl_nats": np.nan,
+                        "check_consistent": None, "check_note": "undefined on this input at every point of the "
+                                                                "sweep: no Gaussian to check"})
+            continue
+        row = check[check["method"] == name].iloc[defined.index(name)]
         ok, note = _check(row, limits, depth["binding_criterion"], depth["status"], criteria)
         out.append({**depth, "check_coverage": row["coverage"], "check_hellinger": row["hellinger_exact"],
                     "check_kl_nats": row["kl_mc_method_nats"], "check_consistent": ok, "check_note": note})
