@@ -4,9 +4,11 @@
   ``snakemake --cores 2 --configfile config/ci.yaml``; the virtual environment is this one);
 - (--full) the full chapter config from a fresh clone, the chapter PDF included;
 - the fast tier (``pytest -q -n 2 -m "not workflow"``) and (--suite) the whole suite (``pytest -q -n 2``);
-- ``advise`` (the lookup), ``advise --verify`` and ``advise --sigma-yaw-deg 0.005`` (a calibrated sweep);
+- ``advise`` (the lookup), ``advise --verify``, ``advise --sigma-yaw-deg 0.005`` (the calibrated curves' lookup),
+  the same with a focal-length sigma and ``--verify`` (a calibrated Monte Carlo check), and one beyond the
+  calibrated curves (``--sigma-yaw-deg 0.05``: an ensemble sweep);
 - ``triangulate_with_uncertainty`` on 1e6 points, from a fresh process (imports included), and its first call
-  with a calibration sigma (the ensemble sweep it runs).
+  with a calibration sigma (looked up in the calibrated curves).
 
 Targets (issue 29): CI config <= 60 s, full config <= 5 min, fast tier <= 45 s, suite <= 5 min,
 advise --verify <= 3 s, a calibrated advise and the first calibrated API call <= 2 s. The README's
@@ -71,10 +73,15 @@ def main(full: bool, suite: bool):
     advise = [PY, "-m", "stereo_uq", "advise", *RIG]
     rows.append(("advise (the shipped curves' lookup)", best_of(advise), None))
     rows.append(("advise --verify", best_of(advise + ["--verify"]), 3))
-    rows.append(("advise --sigma-yaw-deg 0.005 (calibrated sweep)", best_of(advise + ["--sigma-yaw-deg", "0.005"], 1), 2))
+    rows.append(("advise --sigma-yaw-deg 0.005 (the calibrated curves' lookup)",
+                 best_of(advise + ["--sigma-yaw-deg", "0.005"]), 2))
+    rows.append(("advise --sigma-yaw-deg 0.005 --sigma-focal-px 1 --verify", best_of(
+        advise + ["--sigma-yaw-deg", "0.005", "--sigma-focal-px", "1", "--verify"], 1), None))
+    rows.append(("advise --sigma-yaw-deg 0.05 (beyond the calibrated curves: an ensemble sweep)",
+                 best_of(advise + ["--sigma-yaw-deg", "0.05"], 1), None))
     rows.append(("triangulate_with_uncertainty on 1e6 points, fresh process", best_of([PY, "-c", API], 2), None))
     rows.append(("the first triangulate_with_uncertainty(..., calibration_sigma=...) call, fresh process",
-                 best_of([PY, "-c", API_CALIBRATED], 1), 2))
+                 best_of([PY, "-c", API_CALIBRATED]), 2))
     print(f"machine: {machine()}, {time.strftime('%Y-%m-%d')}")
     print("| what | seconds | target |")
     print("| --- | --- | --- |")

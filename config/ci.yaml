@@ -105,6 +105,7 @@ regime_curves:
   corr_u: [0.0, 0.5]
   noise_models: [{model: student_t, dof: 3.0}]
   invariance_samples: 16384
+  calibration: {yaw_ratios: [0.5], input_dims: [5, 10], samples: 16384}
 
 realdata:
   scales: [1, 2]

@@ -151,6 +151,10 @@ regime_curves:            # the table advise looks its answers up in (rule ship_
     - {model: student_t, dof: 3.0}
     - {model: contaminated, outlier_fraction: 0.1, outlier_scale: 10.0}
   invariance_samples: 262144      # the table regime_invariance: what the curves ignore, measured
+  calibration:                    # the calibrated curves: calibrated answers looked up, not swept
+    yaw_ratios: [0.1, 0.2, 0.35, 0.5, 0.75, 1.0]   # ASSUMPTION: f sigma_yaw / sigma_d of well to poorly calibrated rigs
+    input_dims: [5, 6, 7, 8, 9, 10]                # 4 pixels and one to six rig parameters
+    samples: 262144
 
 realdata:                 # the noise model against a real pair (ASSUMPTION: this matcher stands for yours)
   dataset: skimage_motorcycle

@@ -30,7 +30,6 @@ import pandas as pd
 
 from stereo_uq.core.cholesky import cholesky
 from stereo_uq.evaluation.thresholds import DEFAULT_LIMITS, NOWHERE, UNDEFINED, WHOLE_RANGE, trust_thresholds
-from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX
 from stereo_uq.geometry.noise import pixel_covariance
 from stereo_uq.geometry.models import build_model
 from stereo_uq.geometry.rectified import RectifiedStereo
@@ -39,8 +38,7 @@ from stereo_uq.propagation.calibrated import CalibrationSigmas, calibrated
 from stereo_uq.propagation.methods import method_call, propagate_points
 from stereo_uq.propagation.propagators import linearised
 from stereo_uq.propagation.registry import COST_ORDER
-from stereo_uq.trust.advice import lookup_applies
-from stereo_uq.trust.curves import lookup_thresholds, shipped_curves
+from stereo_uq.trust.advice import shipped_regime
 from stereo_uq.trust.sweeps import sweep
 
 log = logging.getLogger("stereo_uq")
@@ -92,12 +90,6 @@ def trusted_from(thresholds: pd.DataFrame, method: str, d_over_sigma_d) -> np.nd
     if r["status"] in (NOWHERE, UNDEFINED):
         return np.zeros(x.shape, bool)
     return x >= r["threshold_high"]
-
-
-@functools.lru_cache(maxsize=16)
-def _shipped_thresholds(corr_u: float = 0.0) -> pd.DataFrame:
-    return lookup_thresholds(shipped_curves()[0], DEFAULT_LIMITS["coverage"], DEFAULT_LIMITS["hellinger"],
-                             corr_u=corr_u)
 
 
 @functools.lru_cache(maxsize=16)
@@ -350,12 +342,13 @@ def _thresholds_for(thresholds, rig: RectifiedStereo, cv: np.ndarray, cal) -> tu
         return read_table(thresholds, "regime")[0], f"the pipeline's regime table {thresholds}"
     sig = float(np.median(np.sqrt(0.5 * (cv[..., 0, 0] + cv[..., 2, 2]))))
     corr = float(np.median(cv[..., 0, 2] / np.sqrt(cv[..., 0, 0] * cv[..., 2, 2])))
-    why = lookup_applies(round(corr, 6), 0.95, DEFAULT_D_MIN_PX, float(np.median(rig.sigma_disparity(cv))), cal)
-    if not why:
-        return _shipped_thresholds(round(corr, 6)), "the curves shipped with stereo_uq (looked up)"
-    thr, source = _quick_thresholds(rig.focal_px, rig.baseline_m, round(sig, 6), round(corr, 6),
-                                    tuple(sorted(cal.as_dict().items())))
-    return thr, source + f"; outside the shipped curves: {why}"
+    thr, source = shipped_regime(rig.focal_px, rig.baseline_m, float(np.median(rig.sigma_disparity(cv))),
+                                 round(corr, 6), cal)
+    if thr is not None:
+        return thr, source
+    thr, quick = _quick_thresholds(rig.focal_px, rig.baseline_m, round(sig, 6), round(corr, 6),
+                                   tuple(sorted(cal.as_dict().items())))
+    return thr, quick + f"; outside the shipped curves: {source}"
 
 
 def _choose(method: str, thr: pd.DataFrame, dsd: np.ndarray, M: int):

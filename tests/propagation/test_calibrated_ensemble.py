@@ -228,12 +228,12 @@ def test_a_rigs_numbers_do_not_depend_on_how_many_rigs_are_drawn():
 
 def test_triangulate_with_uncertainty_includes_the_calibration_sigmas():
     from stereo_uq import triangulate_with_uncertainty
-    from stereo_uq.uncertainty import _shipped_thresholds
+    from stereo_uq.trust.advice import _shipped_regime
 
     rig = RectifiedStereo(**KITTI)
     x = rig.project(np.column_stack([np.full(4, 1.0), np.zeros(4), [5.0, 10.0, 20.0, 40.0]]))
     sig = {"sigma_yaw_deg": 0.005, "sigma_baseline_m": 0.0005, "sigma_focal_px": 0.5}
-    thr = _shipped_thresholds()  # given, so that no sweep runs: the covariance is what is tested here
+    thr = _shipped_regime(0.0, 0.0, 4)  # given, so that no sweep runs: the covariance is what is tested here
     r = triangulate_with_uncertainty(x, rig, 0.15, method="linearised", thresholds=thr, calibration_sigma=sig)
     r0 = triangulate_with_uncertainty(x, rig, 0.15, method="linearised", thresholds=thr)
     want = depth_variance_shares(rig, x, pixel_covariance(np.full(4, 0.15)), sig)["var_z_m2"]
@@ -258,11 +258,13 @@ def test_triangulate_with_uncertainty_includes_the_calibration_sigmas():
 def test_advise_with_calibration_flags_sweeps_and_says_so(capsys):
     from stereo_uq.cli.main import main
 
+    # a yaw of 0.03 deg is 1.8 sigma_d: beyond the calibrated curves (they hold f sigma_yaw / sigma_d <= 1)
     assert main(["advise", "--focal-px", "718", "--baseline-m", "0.54", "--sigma-px", "0.15", "--sigma-yaw-deg",
-                 "0.005", "--sigma-baseline-m", "0.0005", "--samples", "65536", "--methods", "linearised"]) == 0
+                 "0.03", "--sigma-baseline-m", "0.0005", "--samples", "65536", "--methods", "linearised"]) == 0
     out = capsys.readouterr().out
     text = " ".join(out.split())
-    assert "outside the shipped curves (calibration uncertainty (baseline 0.0005 m, yaw 0.005 deg)" in text
+    assert ("outside the shipped curves (calibration uncertainty (baseline 0.0005 m, yaw 0.03 deg): f sigma_yaw / "
+            "sigma_d = 1.77: the calibrated curves hold it up to 1)") in text
     assert "calibration uncertainty included" in text and "the mixture over rigs of the exact one given the rig" in text
     assert "coverage alone" not in text
     assert "calibration's share of var(Z) (linearised): linearised" in text

@@ -261,6 +261,25 @@ properties:
         default: [{model: student_t, dof: 3.0}, {model: contaminated, outlier_fraction: 0.1, outlier_scale: 10.0}]
         description: "More pixel noise models with curves of their own (at corr_u = 0; d/sigma_d by the model's scale), the table's noise_model key (ASSUMPTION: the heavy-tailed models of the noise-model sweeps)."
       invariance_samples: {type: integer, minimum: 4096, default: 262144, description: "Monte Carlo samples per point of the invariance table (rule regime_invariance), which measures how far the thresholds move with what the table ignores."}
+      calibration:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: "The calibrated curves: Gaussian pixel noise (corr_u = 0) with the rig's yaw drawn for every sample, tabulated by the yaw ratio f sigma_psi / sigma_d and by the dimension n of the input the methods propagate (4 pixels and the rig parameters drawn; the sigma-point methods spread their points by sqrt(n)), so that advise and triangulate_with_uncertainty look a calibrated answer up instead of running a sweep. The other parameters enter within the bounds of stereo_uq.trust.curves.CALIBRATION_BOUNDS, measured by the invariance table."
+        properties:
+          yaw_ratios:
+            type: array
+            items: {type: number, exclusiveMinimum: 0, maximum: 5}
+            uniqueItems: true
+            default: [0.1, 0.2, 0.35, 0.5, 0.75, 1.0]
+            description: "The yaw ratios f sigma_psi / sigma_d tabulated besides 0 (ASSUMPTION: a well to a poorly calibrated rig against a sub-pixel to a pixel matcher; the lookup interpolates linearly and sweeps above the largest)."
+          input_dims:
+            type: array
+            items: {type: integer, minimum: 5, maximum: 10}
+            uniqueItems: true
+            default: [5, 6, 7, 8, 9, 10]
+            description: "The input dimensions n tabulated (one to six rig parameters); empty: no calibrated curves."
+          samples: {type: integer, minimum: 4096, default: 262144, description: "Monte Carlo samples per point of a calibrated set (its Hellinger distance is judged on the first stereo_uq.groundtruth.ensemble.ENSEMBLE_HELLINGER_SAMPLES of them)."}
       reuse_shipped: {type: boolean, default: true, description: "Where these settings (with the seed and estimand.d_min_px) are exactly those the curves shipped with stereo_uq were computed with, rule regime_curves copies the shipped curves instead of recomputing the same numbers; false recomputes them (before shipping new curves after a change of the code)."}
   calibration_study:
     type: object

@@ -21,6 +21,7 @@ from stereo_uq.geometry.noise import NoiseModel
 from stereo_uq.propagation.calibrated import CalibrationSigmas
 from stereo_uq.propagation.registry import METHODS
 from stereo_uq.trust.advice import _checked_inputs, advise, looked_up, lookup_applies, verify_lookup
+from stereo_uq.trust.curves import calibrated_key, shipped_curves
 
 __all__ = ["add_parser", "run", "CRITERIA_HELP", "CALIBRATION_FLAGS"]
 
@@ -159,7 +160,7 @@ def _answer(args, cal, noise) -> pd.DataFrame:
     methods, d_min = _checked_inputs(args.focal_px, args.baseline_m, args.sigma_px, args.corr_u, args.methods,
                                      args.d_min_px)
     why = lookup_applies(args.corr_u, args.coverage_level, d_min, sigma_disparity_px(args.sigma_px, args.corr_u),
-                         cal, noise.key)
+                         cal, noise.key, args.focal_px, args.baseline_m)
     if not noise.is_gaussian and cal.any:
         raise ValueError(f"--noise-model {args.noise_model} with calibration sigmas: calibration uncertainty is drawn "
                          "with Gaussian pixel noise only")
@@ -172,11 +173,16 @@ def _answer(args, cal, noise) -> pd.DataFrame:
                        calibration=cal, noise=noise)
         return df
     if args.verify:
-        return verify_lookup(args.focal_px, args.baseline_m, args.sigma_px, methods, args.coverage_min,
-                             args.hellinger_max, args.coverage_level, args.corr_u, noise, args.samples,
-                             d_min_px=d_min, kl_max=args.kl_max)[0]
-    return looked_up(args.focal_px, args.baseline_m, args.sigma_px, methods, args.coverage_min, args.hellinger_max,
-                     args.coverage_level, args.corr_u, noise.key)[0]
+        df = verify_lookup(args.focal_px, args.baseline_m, args.sigma_px, methods, args.coverage_min,
+                           args.hellinger_max, args.coverage_level, args.corr_u, noise, args.samples,
+                           d_min_px=d_min, kl_max=args.kl_max, calibration=cal)[0]
+    else:
+        df = looked_up(args.focal_px, args.baseline_m, args.sigma_px, methods, args.coverage_min, args.hellinger_max,
+                       args.coverage_level, args.corr_u, noise.key, calibration=cal)[0]
+    if cal.any:  # which calibrated curves answered (report_lines says so)
+        df.attrs["calibrated_curves"] = calibrated_key(shipped_curves()[0], cal, args.focal_px, args.baseline_m,
+                                                       sigma_disparity_px(args.sigma_px, args.corr_u))[:2]
+    return df
 
 
 def run(args) -> int:

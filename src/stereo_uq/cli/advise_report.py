@@ -34,12 +34,7 @@ def report_lines(df: pd.DataFrame, focal_px: float, baseline_m: float, sigma_px:
     out = [f"rig: f = {focal_px:g} px, b = {baseline_m:g} m; pixel noise sigma = {sigma_px:.3g} px "
            f"(disparity sigma_d = {sigma_d:.3g} px)",
            f"estimand: matches with disparity d > {d_min_px:g} px (depth Z < {fb / d_min_px:.4g} m)"]
-    if cal.any:
-        out += textwrap.wrap(f"calibration uncertainty included: {cal.describe()} (one sigma). The Monte Carlo draws "
-                             "a rig for every sample and each method propagates (pixels, rig parameters), so the "
-                             "covariances judged include it, and the exact distribution is the ensemble's: the "
-                             "mixture over rigs of the exact one given the rig (its Hellinger distance estimated "
-                             f"on {ENSEMBLE_HELLINGER_SAMPLES} samples a point).", 97, subsequent_indent="  ")
+    out += _calibration_header(df, cal)
     out += [f"a method is trusted while its {100 * level:g} % ellipsoid covers at least {coverage_min:g} of the",
             f"  Monte Carlo samples and its Hellinger distance to the exact distribution is at most "
             f"{hellinger_max:g}"]
@@ -108,6 +103,26 @@ def _beyond_lines(noise) -> list[str]:
         "keep the non-Gaussian shape (the Monte Carlo samples, or the empirical noise model of the workflow); or "
         "inflate sigma until the ellipsoid covers, at the cost of a region wider than the core needs.", 97,
         subsequent_indent="  ")
+
+
+def _calibration_header(df: pd.DataFrame, cal: CalibrationSigmas) -> list[str]:
+    """What the calibrated answer came from: the calibrated curves (``df.attrs["calibrated_curves"]``, their yaw
+    ratio and input dimension) or an ensemble sweep."""
+    if not cal.any:
+        return []
+    if "calibrated_curves" in df.attrs:
+        q, n = df.attrs["calibrated_curves"]
+        return textwrap.wrap(f"calibration uncertainty included: {cal.describe()} (one sigma). Looked up in the "
+                             f"calibrated curves shipped with stereo_uq at f sigma_yaw / sigma_d = {q:.3g} and an input "
+                             f"of n = {n} (4 pixels, {n - 4} rig parameters): their Monte Carlo drew the yaw for every "
+                             "sample, the methods propagated an input of that dimension, and the other parameters lie "
+                             "within the bounds the table regime_invariance measures (stereo_uq.trust.curves).", 97,
+                             subsequent_indent="  ")
+    return textwrap.wrap(f"calibration uncertainty included: {cal.describe()} (one sigma). The Monte Carlo draws "
+                         "a rig for every sample and each method propagates (pixels, rig parameters), so the "
+                         "covariances judged include it, and the exact distribution is the ensemble's: the "
+                         "mixture over rigs of the exact one given the rig (its Hellinger distance estimated "
+                         f"on {ENSEMBLE_HELLINGER_SAMPLES} samples a point).", 97, subsequent_indent="  ")
 
 
 def _undefined_why(cal: CalibrationSigmas) -> str:

@@ -157,15 +157,23 @@ def curve_sets(regime_curves: dict) -> list[dict]:
     """The curve sets the rule ``regime_curves`` measures (config ``regime_curves``): Gaussian noise at every
     ``corr_u`` of the grid, and each configured elliptical noise model at ``corr_u = 0``; each a dict with
     ``noise`` (the model's config section), ``corr_u``, ``key`` (``noise_model`` key, ``corr_u``) and
-    ``stream`` (the seed's name: the Gaussian uncorrelated set keeps the historical ``regime_curves``)."""
+    ``stream`` (the seed's name: the Gaussian uncorrelated set keeps the historical ``regime_curves``). With
+    ``calibration.input_dims``, one more set per yaw ratio ``f sigma_psi / sigma_d`` (0 and each of
+    ``calibration.yaw_ratios``, Gaussian, ``corr_u = 0``) with ``yaw_ratio``, ``input_dims`` and ``samples``: the
+    calibrated curves (:func:`stereo_uq.trust.curve_study.measure_curves`)."""
     sets = []
     for c in regime_curves.get("corr_u", [0.0]):
         sets.append({"noise": {"model": "gaussian"}, "corr_u": float(c)})
     for spec in regime_curves.get("noise_models", []):
         sets.append({"noise": dict(spec), "corr_u": 0.0})
+    cal = regime_curves.get("calibration", {})
+    for q in ([0.0] + list(cal.get("yaw_ratios", []))) if cal.get("input_dims") else []:
+        sets.append({"noise": {"model": "gaussian"}, "corr_u": 0.0, "yaw_ratio": float(q),
+                     "input_dims": [int(n) for n in cal["input_dims"]], "samples": int(cal["samples"])})
     keys = set()
     for st in sets:
-        st["key"] = f"{noise_model(st['noise']).key}|corr_u={st['corr_u']:g}"
+        st["key"] = f"{noise_model(st['noise']).key}|corr_u={st['corr_u']:g}" + (
+            f"|yaw_ratio={st['yaw_ratio']:g}" if "input_dims" in st else "")
         if st["key"] in keys:
             raise ValueError(f"regime_curves: the curve set {st['key']} is listed twice")
         keys.add(st["key"])

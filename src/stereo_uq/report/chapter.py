@@ -327,6 +327,12 @@ def invariance_sentence(inv: pd.DataFrame) -> str:
     cu = q == "corr_u"
     if cu.any():
         parts.append(_corr_u_clause(inv, cu))
+    bounds = q == "calibration bounds, f sigma_yaw/sigma_d"
+    if bounds.any():
+        parts.append("with calibration uncertainty the curves are keyed by the yaw ratio $f\\sigma_\\psi/\\sigma_d$ and "
+                     "the input's dimension $n$ too (the sigma-point methods place their points $\\sqrt{n}$ standard "
+                     "deviations out), and every other rig parameter at the bound the lookup accepts moves the thresholds "
+                     f"by at most {largest(bounds)} ($\\sigma_{{c_x}}$ alone: {largest(q == 'sigma_cx/sigma_d')})")
     seed = q == "seed"
     if seed.any():
         parts.append(f"between two seeds the same thresholds differ by up to {largest(seed)}, the Monte Carlo floor")

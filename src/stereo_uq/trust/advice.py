@@ -18,6 +18,8 @@ within its limit, each within 3 combined standard errors.
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pandas as pd
 
@@ -35,12 +37,12 @@ from stereo_uq.geometry.calibration_files import check_rig_range
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, check_d_min, sigma_disparity_px
 from stereo_uq.propagation.calibrated import CalibrationSigmas
 from stereo_uq.propagation.registry import METHODS
-from stereo_uq.trust.curves import corr_u_range, lookup_thresholds, shipped_curves
+from stereo_uq.trust.curves import calibrated_key, corr_u_range, lookup_thresholds, shipped_curves
 from stereo_uq.trust.sweeps import SWEEP_BLOCK as _BLOCK
 from stereo_uq.trust.sweeps import SWEEP_GROUPS as _GROUPS
 from stereo_uq.trust.sweeps import sweep
 
-__all__ = ["check_limits", "verify_lookup", "advise", "looked_up", "lookup_applies"]
+__all__ = ["check_limits", "verify_lookup", "advise", "looked_up", "lookup_applies", "shipped_regime"]
 
 def _tolerance(tol: float) -> str:
     """`` (+- t)`` with two significant digits; nothing where the tolerance is 0 (an exact value)."""
@@ -104,12 +106,20 @@ def _checked_inputs(focal_px, baseline_m, sigma_px, corr_u, methods, d_min_px) -
 
 
 def lookup_applies(corr_u: float, level: float, d_min_px: float, sigma_d: float, calibration=None,
-                   noise_model: str = "gaussian") -> str:
-    """Why the shipped curves cannot answer (an empty string where they can)."""
+                   noise_model: str = "gaussian", focal_px: float | None = None,
+                   baseline_m: float | None = None) -> str:
+    """Why the shipped curves cannot answer (an empty string where they can). With calibration sigmas the rig
+    (``focal_px``, ``baseline_m``) is needed: the calibrated curves are keyed by ratios of them
+    (:func:`stereo_uq.trust.curves.calibrated_key`)."""
     cal = CalibrationSigmas.from_mapping(calibration)
-    if cal.any:
-        return f"calibration uncertainty ({cal.describe()}): the curves are for pixel noise alone"
     curves = shipped_curves()[0]
+    if cal.any:
+        if not noise_model == "gaussian":
+            return f"calibration uncertainty ({cal.describe()}) with {noise_model} pixel noise"
+        why = ("the rig is not given" if focal_px is None or baseline_m is None else
+               calibrated_key(curves, cal, focal_px, baseline_m, sigma_d, corr_u)[2])
+        if why:
+            return f"calibration uncertainty ({cal.describe()}): {why}"
     if noise_model not in set(curves["noise_model"]):
         return f"noise model {noise_model}: the curves hold {sorted(set(curves['noise_model']))}"
     lo, hi = corr_u_range(curves, noise_model)
@@ -123,17 +133,47 @@ def lookup_applies(corr_u: float, level: float, d_min_px: float, sigma_d: float,
     return ""
 
 
+def shipped_regime(focal_px: float, baseline_m: float, sigma_d: float, corr_u: float = 0.0,
+                   calibration=None) -> tuple[pd.DataFrame | None, str]:
+    """The regime table (:func:`~stereo_uq.evaluation.thresholds.trust_thresholds` rows) of the shipped curves at the
+    chapter's limits and level for Gaussian pixel noise of this correlation and, with ``calibration`` sigmas, the
+    calibrated curves of this rig, with where it came from; ``(None, why)`` where the curves cannot answer."""
+    cal = CalibrationSigmas.from_mapping(calibration)
+    why = lookup_applies(corr_u, 0.95, DEFAULT_D_MIN_PX, sigma_d, cal, focal_px=focal_px, baseline_m=baseline_m)
+    if why:
+        return None, why
+    if not cal.any:
+        return _shipped_regime(corr_u, 0.0, 4), "the curves shipped with stereo_uq (looked up)"
+    q, n, _ = calibrated_key(shipped_curves()[0], cal, focal_px, baseline_m, sigma_d)
+    return (_shipped_regime(0.0, round(q, 6), n), "the calibrated curves shipped with stereo_uq (looked up at "
+            f"f sigma_yaw / sigma_d = {q:.3g}, n = {n} inputs)")
+
+
+@functools.lru_cache(maxsize=16)
+def _shipped_regime(corr_u: float, yaw_ratio: float, input_dim: int) -> pd.DataFrame:
+    return lookup_thresholds(shipped_curves()[0], DEFAULT_LIMITS["coverage"], DEFAULT_LIMITS["hellinger"],
+                             corr_u=corr_u, yaw_ratio=yaw_ratio, input_dim=input_dim)
+
+
 def looked_up(focal_px: float, baseline_m: float, sigma_px: float, methods, coverage_min: float,
               hellinger_max: float, level: float = 0.95, corr_u: float = 0.0,
-              noise_model: str = "gaussian") -> tuple[pd.DataFrame, pd.DataFrame, dict]:
+              noise_model: str = "gaussian", calibration=None) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
     """:func:`advise`'s table from the shipped curves (:mod:`stereo_uq.trust.curves`), without a Monte Carlo run:
     ``(verdict, thresholds, provenance)``; the ``check_*`` columns are empty (``advise --verify`` fills them).
     ``corr_u`` is interpolated between the tabulated correlations; ``noise_model`` is a
-    :attr:`stereo_uq.geometry.noise.NoiseModel.key` of the table (``sigma_px`` is then the model's scale)."""
+    :attr:`stereo_uq.geometry.noise.NoiseModel.key` of the table (``sigma_px`` is then the model's scale); with
+    ``calibration`` sigmas, the calibrated curves at this rig's yaw ratio and input dimension
+    (:func:`stereo_uq.trust.curves.calibrated_key`; :func:`lookup_applies` says whether they answer)."""
     check_limits(coverage_min, level)
     curves, prov = shipped_curves()
+    q, n = 0.0, 4
+    cal = CalibrationSigmas.from_mapping(calibration)
+    if cal.any:
+        q, n, why = calibrated_key(curves, cal, focal_px, baseline_m, sigma_disparity_px(sigma_px, corr_u), corr_u)
+        if why:
+            raise ValueError(f"calibration uncertainty ({cal.describe()}): {why}")
     thr = lookup_thresholds(curves[curves["method"].isin(methods)], coverage_min, hellinger_max, level, corr_u,
-                            noise_model)
+                            noise_model, yaw_ratio=q, input_dim=n)
     v = thr[thr["criterion"] == "verdict"].set_index("method")
     fb, sd = focal_px * baseline_m, sigma_disparity_px(sigma_px, corr_u)
     out = [{**_in_depth(m, v.loc[m], fb, sd), "check_coverage": np.nan, "check_hellinger": np.nan,
@@ -227,14 +267,18 @@ def _boundary_check(focal_px, baseline_m, sigma_px, corr_u, methods, verdict: pd
 
 def verify_lookup(focal_px: float, baseline_m: float, sigma_px: float, methods, coverage_min: float,
                   hellinger_max: float, level: float = 0.95, corr_u: float = 0.0, noise=None, samples: int = 200_000,
-                  seed: int = 1, d_min_px: float = DEFAULT_D_MIN_PX, kl_max: float = DEFAULT_LIMITS["kl"]):
+                  seed: int = 1, d_min_px: float = DEFAULT_D_MIN_PX, kl_max: float = DEFAULT_LIMITS["kl"],
+                  calibration=None):
     """The shipped curves' answer (:func:`looked_up`) checked on this rig: a fresh Monte Carlo run at each
-    method's looked-up boundary, under ``noise`` (default Gaussian), ``(verdict, thresholds)`` as :func:`advise`.
-    One point per method instead of a sweep: seconds, not a minute."""
+    method's looked-up boundary, under ``noise`` (default Gaussian) and ``calibration`` (the rig drawn for every
+    sample), ``(verdict, thresholds)`` as :func:`advise`. One point per method instead of a sweep: seconds, not
+    a minute."""
     methods, d_min_px = _checked_inputs(focal_px, baseline_m, sigma_px, corr_u, methods, d_min_px)
     key = "gaussian" if noise is None else noise.key
-    _, thr, _ = looked_up(focal_px, baseline_m, sigma_px, methods, coverage_min, hellinger_max, level, corr_u, key)
+    cal = CalibrationSigmas.from_mapping(calibration)
+    _, thr, _ = looked_up(focal_px, baseline_m, sigma_px, methods, coverage_min, hellinger_max, level, corr_u, key,
+                          calibration=cal)
     verdict = thr[thr["criterion"] == "verdict"].set_index("method")
     limits = {"coverage": coverage_min, "hellinger": hellinger_max, "kl": kl_max}
     return _boundary_check(focal_px, baseline_m, sigma_px, corr_u, methods, verdict, limits, tuple(CRITERIA), samples,
-                           seed, level, d_min_px, noise=noise), thr
+                           seed, level, d_min_px, noise=noise, calibration=cal), thr

@@ -43,6 +43,19 @@ Monte Carlo floor. Write ``x = (uL, vL, uR, vR)``, ``v_bar = (vL + vR) / 2``, ``
   accepts ``d_min / sigma_d <= 1`` and the invariance table measures the thresholds' shift there.
 - **The noise model.** Each elliptical model configured (``regime_curves.noise_models``) has curves of
   its own (``d / sigma_d`` by the model's scale), keyed by :attr:`stereo_uq.geometry.noise.NoiseModel.key`.
+- **Calibration uncertainty.** With rig-parameter sigmas every method propagates the augmented input (the
+  pixels and the ``k`` parameters drawn, ``n = 4 + k``) and the exact distribution is the ensemble's mixture
+  over rigs (:mod:`stereo_uq.groundtruth.ensemble`). The yaw is a disparity offset ``f psi (1 + a^2)``
+  (:mod:`stereo_uq.propagation.calibrated`; ``a`` the right pixel's normalised column, ~0 on axis), so it enters
+  as the ratio ``f sigma_psi / sigma_d``, the key ``yaw_ratio`` of the calibrated curves (Gaussian noise,
+  ``corr_u = 0``, on axis like every curve; linear interpolation between the tabulated ratios). The sigma-point
+  methods depend on ``n`` itself: their points sit ``sqrt(n)`` standard deviations out, so the UT's and
+  cubature's Hellinger distances grow with ``n`` at a fixed yaw, and Gauss-Hermite's ``5**n`` nodes exceed the
+  propagator's cap from ``n = 8`` (undefined there). So ``n`` is the second key, each made up by inert parameters
+  (:func:`stereo_uq.trust.curve_study.inert_added`). The other parameters enter within
+  :data:`CALIBRATION_BOUNDS` (the reasons are there), which the invariance table measures at the bounds;
+  beyond them, above the largest yaw ratio or at ``corr_u != 0``, :func:`calibrated_key` says why and a quick
+  calibrated sweep answers instead.
 
 So a few curves per method and criterion answer every rectified rig: the shipped table
 ``data/regime_curves.parquet`` (made by the rules ``regime_curves_part`` and ``regime_curves`` and copied
@@ -60,9 +73,11 @@ import pandas as pd
 
 from stereo_uq.evaluation.thresholds import TRUST_CRITERIA, level_column, trust_thresholds
 from stereo_uq.pipeline import store as io
+from stereo_uq.propagation.calibrated import CalibrationSigmas
 
 __all__ = ["shipped_curves", "lookup_thresholds", "SHIPPED", "curve_rig", "curves_at", "corr_u_range",
-           "shipped_settings_match", "CURVE_SETTINGS_IGNORED"]
+           "shipped_settings_match", "CURVE_SETTINGS_IGNORED", "CALIBRATION_BOUNDS", "calibration_ratios",
+           "calibrated_key"]
 
 #: Keys of the config's ``regime_curves`` that do not change the curves themselves.
 CURVE_SETTINGS_IGNORED = ("reuse_shipped",)
@@ -97,7 +112,10 @@ def shipped_settings_match(curves: dict, seed: int, d_min_px: float) -> bool:
     import json
 
     want = {k: v for k, v in dict(curves, seed=seed, d_min_px=d_min_px).items() if k not in CURVE_SETTINGS_IGNORED}
-    have = _read_shipped()[1].get("curves", {})
+    try:
+        have = _read_shipped()[1].get("curves", {})
+    except io.CorruptTableError:  # written by another version of the schema: recompute, then ship anew
+        return False
     have = {k: v for k, v in have.items() if k not in CURVE_SETTINGS_IGNORED}
     norm = lambda d: json.dumps(json.loads(json.dumps(d, default=float)), sort_keys=True)  # noqa: E731
     return norm(want) == norm(have)
@@ -109,41 +127,101 @@ def corr_u_range(curves: pd.DataFrame, noise_model: str = "gaussian") -> tuple[f
     return (float(c.min()), float(c.max())) if len(c) else (np.nan, np.nan)
 
 
-def curves_at(curves: pd.DataFrame, corr_u: float = 0.0, noise_model: str = "gaussian") -> pd.DataFrame:
-    """The curves of one noise model at one ``corr_u``: a tabulated one, or linear interpolation between the
-    two neighbouring tabulated values (every column of coverage, Hellinger and their standard errors; the
-    grids share their ``d / sigma_d``). Outside the tabulated range, an error saying the range."""
+def curves_at(curves: pd.DataFrame, corr_u: float = 0.0, noise_model: str = "gaussian", yaw_ratio: float = 0.0,
+              input_dim: int = 4) -> pd.DataFrame:
+    """The curves of one noise model at one ``corr_u`` (pixel noise alone, ``input_dim = 4``) or, for a calibrated
+    input of ``input_dim`` dimensions, at one yaw ratio ``f sigma_psi / sigma_d`` (Gaussian, ``corr_u = 0``): a
+    tabulated one, or linear interpolation between the two neighbouring tabulated values (every column of
+    coverage, Hellinger and their standard errors; the grids share their ``d / sigma_d``). Outside the tabulated
+    range, an error saying the range."""
     g = curves[curves["noise_model"] == noise_model]
     if g.empty:
         raise ValueError(f"the curves hold no noise model {noise_model!r}; they hold "
                          f"{sorted(set(curves['noise_model']))}")
-    grid = np.unique(g["corr_u"].to_numpy(dtype=float))
-    if not grid[0] - 1e-12 <= corr_u <= grid[-1] + 1e-12:
-        raise ValueError(f"corr_u = {corr_u:g} is outside the curves' range [{grid[0]:g}, {grid[-1]:g}] for "
-                         f"{noise_model}")
-    j = int(np.clip(np.searchsorted(grid, corr_u), 1, max(grid.size - 1, 1)))
+    dims = g["input_dim"].to_numpy() if "input_dim" in g else np.full(len(g), 4)
+    if input_dim == 4:
+        return _between(g[dims == 4], "corr_u", corr_u, noise_model)
+    g = g[(dims == input_dim) & (g["corr_u"] == 0.0)]
+    if g.empty or corr_u != 0.0:
+        raise ValueError(f"the calibrated curves hold input dimensions {sorted(set(dims[dims > 4].tolist()))} of "
+                         f"Gaussian noise at corr_u = 0, not n = {input_dim} at corr_u = {corr_u:g}")
+    return _between(g, "yaw_ratio", yaw_ratio, f"{noise_model} at n = {input_dim}")
+
+
+def _between(g: pd.DataFrame, key: str, value: float, what: str) -> pd.DataFrame:
+    """:func:`curves_at` along one key column (``corr_u`` or ``yaw_ratio``) of curves ``g`` that differ only in it."""
+    grid = np.unique(g[key].to_numpy(dtype=float))
+    if not grid[0] - 1e-12 <= value <= grid[-1] + 1e-12:
+        raise ValueError(f"{key} = {value:g} is outside the curves' range [{grid[0]:g}, {grid[-1]:g}] for {what}")
+    j = int(np.clip(np.searchsorted(grid, value), 1, max(grid.size - 1, 1)))
     order = ["method", "variant", "d_over_sigma_d"]
-    if grid.size == 1 or np.isclose(corr_u, grid[j - 1]) or np.isclose(corr_u, grid[min(j, grid.size - 1)]):
-        near = grid[np.argmin(np.abs(grid - corr_u))]
-        return g[g["corr_u"] == near].sort_values(order, kind="stable").reset_index(drop=True)
-    lo, hi = (g[g["corr_u"] == grid[k]].sort_values(order, kind="stable").reset_index(drop=True) for k in (j - 1, j))
+    if grid.size == 1 or np.isclose(value, grid[j - 1]) or np.isclose(value, grid[min(j, grid.size - 1)]):
+        near = grid[np.argmin(np.abs(grid - value))]
+        return g[g[key] == near].sort_values(order, kind="stable").reset_index(drop=True)
+    lo, hi = (g[g[key] == grid[k]].sort_values(order, kind="stable").reset_index(drop=True) for k in (j - 1, j))
     if not (lo[["method", "variant", "d_over_sigma_d"]].equals(hi[["method", "variant", "d_over_sigma_d"]])):
-        raise ValueError("the curves of neighbouring corr_u do not share their d/sigma_d grid")
-    w = (corr_u - grid[j - 1]) / (grid[j] - grid[j - 1])
+        raise ValueError(f"the curves of neighbouring {key} do not share their d/sigma_d grid")
+    w = (value - grid[j - 1]) / (grid[j] - grid[j - 1])
     out = lo.copy()
     for c in [c for c in lo.columns if c.startswith(("coverage_", "hellinger_exact"))]:
         out[c] = (1 - w) * lo[c] + w * hi[c]
     out["method_valid"] = lo["method_valid"] & hi["method_valid"]
-    out["corr_u"] = float(corr_u)
+    out[key] = float(value)
     return out
 
 
+#: The calibration the calibrated curves answer for besides the yaw they tabulate: each rig parameter's sigma as a
+#: dimensionless ratio and the largest the lookup accepts. The table ``regime_invariance`` measures the thresholds'
+#: shift with every one at its bound at once (and a yaw ratio of 0.5), and with sigma_cx alone, against the Monte
+#: Carlo floor. cy moves Y only, linearly given d: an output map, exact for every method as sigma_v is (module
+#: docstring); the pitch the same to first order in its angle; cx moves X as corr_u does (exact for the truth and
+#: linearisation, not for sigma points); f scales Z, and b all of X, Y and Z, by 1 plus a Gaussian of relative sigma
+#: sigma_f / f or sigma_b / b, against the pixel noise's sigma_d / d >= 1 / 80 on the curves' grid.
+CALIBRATION_BOUNDS = {"sigma_f/f": 3e-3, "sigma_b/b": 3e-3, "sigma_cx/sigma_d": 0.5, "sigma_cy/sigma_d": 2.0,
+                      "f sigma_pitch/sigma_d": 1.0}
+
+
+def calibration_ratios(calibration, focal_px: float, baseline_m: float, sigma_d: float) -> dict:
+    """The dimensionless ratios of rig-parameter sigmas the calibrated curves are keyed by (``f sigma_yaw/sigma_d``)
+    or bounded in (:data:`CALIBRATION_BOUNDS`)."""
+    cal = CalibrationSigmas.from_mapping(calibration)
+    return {"f sigma_yaw/sigma_d": focal_px * np.radians(cal.sigma_yaw_deg) / sigma_d,
+            "sigma_f/f": cal.sigma_focal_px / focal_px, "sigma_b/b": cal.sigma_baseline_m / baseline_m,
+            "sigma_cx/sigma_d": cal.sigma_cx_px / sigma_d, "sigma_cy/sigma_d": cal.sigma_cy_px / sigma_d,
+            "f sigma_pitch/sigma_d": focal_px * np.radians(cal.sigma_pitch_deg) / sigma_d}
+
+
+def calibrated_key(curves: pd.DataFrame, calibration, focal_px: float, baseline_m: float, sigma_d: float,
+                   corr_u: float = 0.0) -> tuple[float, int, str]:
+    """``(yaw_ratio, input_dim, why)`` of a calibrated question: the calibrated curves it is looked up in, and why
+    they cannot answer it (an empty string where they can)."""
+    cal = CalibrationSigmas.from_mapping(calibration)
+    r = calibration_ratios(cal, focal_px, baseline_m, sigma_d)
+    q, n = r["f sigma_yaw/sigma_d"], 4 + len(cal.active)
+    dims = curves["input_dim"].to_numpy() if "input_dim" in curves else np.full(len(curves), 4)
+    held = curves[dims > 4]
+    if held.empty:
+        return q, n, "the curves hold no calibrated sets"
+    if abs(corr_u) > 1e-12:
+        return q, n, f"corr_u = {corr_u:g}: the calibrated curves are for corr_u = 0"
+    if n not in set(held["input_dim"]):
+        return q, n, f"n = {n} inputs: the calibrated curves hold n in {sorted(set(held['input_dim']))}"
+    top = float(held["yaw_ratio"].max())
+    if q > top + 1e-12:
+        return q, n, f"f sigma_yaw / sigma_d = {q:.3g}: the calibrated curves hold it up to {top:g}"
+    over = [f"{k} = {r[k]:.3g} > {b:g}" for k, b in CALIBRATION_BOUNDS.items() if r[k] > b]
+    if over:
+        return q, n, "beyond the calibrated curves' bounds: " + ", ".join(over)
+    return q, n, ""
+
+
 def lookup_thresholds(curves: pd.DataFrame, coverage_min: float, hellinger_max: float,
-                      level: float = 0.95, corr_u: float = 0.0, noise_model: str = "gaussian") -> pd.DataFrame:
+                      level: float = 0.95, corr_u: float = 0.0, noise_model: str = "gaussian", yaw_ratio: float = 0.0,
+                      input_dim: int = 4) -> pd.DataFrame:
     """Per method, the threshold ``k`` in ``d / sigma_d`` of each trust criterion and the verdict, with
     intervals (:func:`stereo_uq.evaluation.thresholds.trust_thresholds` on the curves of ``noise_model`` at ``corr_u``,
-    :func:`curves_at`, for these limits)."""
-    curves = curves_at(curves, corr_u, noise_model)
+    or the calibrated ones at ``yaw_ratio`` and ``input_dim``, :func:`curves_at`, for these limits)."""
+    curves = curves_at(curves, corr_u, noise_model, yaw_ratio, input_dim)
     col = level_column(level)
     if col not in curves.columns:
         have = sorted(float(c.split("_")[1]) / 1000 for c in curves.columns if c.startswith("coverage_")

@@ -1,0 +1,109 @@
+"""The calibrated curves (issue 29, item 4): a calibrated answer looked up like pixel noise, by the yaw ratio
+f sigma_psi / sigma_d and the input's dimension n, within bounds for the other rig parameters."""
+
+import logging
+
+import numpy as np
+import pytest
+
+from stereo_uq.geometry.rectified import RectifiedStereo
+from stereo_uq.propagation.calibrated import CalibrationSigmas, calibrated
+from stereo_uq.propagation.methods import method_call
+from stereo_uq.propagation.registry import SIGMA_POINT_METHODS
+from stereo_uq.trust.curve_study import inert_added, measure_curves
+from stereo_uq.trust.curves import CALIBRATION_BOUNDS, calibrated_key, shipped_curves
+
+RIG = dict(focal_px=1400.0, baseline_m=0.3, sigma_px=0.5)
+
+
+def test_inert_parameters_fill_the_input_and_change_no_gaussian_but_the_sigma_point_ones():
+    """Inert parameters only add dimensions: linearisation's covariance is that of the yaw alone to 1e-9, while
+    the unscented transform's, whose points sit at sqrt(n) sigma, moves."""
+    cal = inert_added({"sigma_yaw_deg": 0.01}, 7)
+    assert len(cal.active) == 3 and cal.sigma_yaw_deg == 0.01
+    assert len(inert_added({}, 10).active) == 6
+    with pytest.raises(ValueError, match="input_dim 11"):
+        inert_added({}, 11)
+    with pytest.raises(ValueError, match="input_dim 5"):
+        inert_added({"sigma_yaw_deg": 0.01, "sigma_cx_px": 0.1}, 5)
+    rig = RectifiedStereo(700.0, 0.5, 320.0, 240.0)
+    from stereo_uq.geometry.models import build_model
+
+    model = build_model("rectified", 700.0, 0.5, 320.0, 240.0)
+    mu = rig.project(np.array([[0.3, 0.1, 12.0]]))
+    S = np.eye(4)[None] * 0.25
+    covs = {}
+    for n in (5, 8):
+        m_n, mu_n, S_n = calibrated(model, mu, S, inert_added({"sigma_yaw_deg": 0.01}, n))
+        for name in ("linearised", "unscented"):
+            fn, func, kw, _ = method_call(m_n, name)
+            covs[name, n] = fn(func, mu_n, S_n, **kw)[1][0]
+    assert np.allclose(covs["linearised", 5], covs["linearised", 8], rtol=1e-9, atol=0)
+    assert not np.allclose(covs["unscented", 5], covs["unscented", 8], rtol=1e-3, atol=0)
+
+
+def test_calibrated_curves_depend_on_n_through_the_sigma_point_methods_only():
+    ratios = np.geomspace(30.0, 4.0, 4)
+    df = measure_curves(ratios, 8192, 3, input_dims=[5, 8], yaw_ratio=0.3, block_size=8192)
+    assert set(df["input_dim"]) == {5, 8} and np.allclose(df["yaw_ratio"], 0.3)
+    cols = ["coverage_950", "hellinger_exact"]
+    for m, g in df.groupby("method"):
+        a, b = (g[g["input_dim"] == n].sort_values("d_over_sigma_d")[cols].to_numpy() for n in (5, 8))
+        if m == "gauss_hermite":  # 5**8 nodes: more than the propagator accepts
+            assert g.loc[g["input_dim"] == 8, "method_valid"].eq(False).all() and np.isnan(b).all()
+        elif m in SIGMA_POINT_METHODS:
+            assert not np.allclose(a, b)
+        else:
+            assert np.array_equal(a, b)
+    # without calibration the curves are those of pixel noise alone, to the bit
+    plain = measure_curves(ratios, 8192, 3, block_size=8192)
+    again = measure_curves(ratios, 8192, 3, block_size=8192, input_dims=[4])
+    assert plain.equals(again) and set(plain["input_dim"]) == {4} and (plain["yaw_ratio"] == 0).all()
+
+
+def test_calibrated_key_says_why_the_curves_cannot_answer():
+    curves = shipped_curves()[0]
+    f, b, sd = RIG["focal_px"], RIG["baseline_m"], RIG["sigma_px"] * np.sqrt(2)
+    yaw = {"sigma_yaw_deg": 0.005}
+    q, n, why = calibrated_key(curves, yaw, f, b, sd)
+    assert why == "" and n == 5 and q == pytest.approx(f * np.radians(0.005) / sd)
+    assert "corr_u = 0.3" in calibrated_key(curves, yaw, f, b, sd, corr_u=0.3)[2]
+    assert "the calibrated curves hold it up to" in calibrated_key(curves, {"sigma_yaw_deg": 0.1}, f, b, sd)[2]
+    too_wide = {"sigma_focal_px": 3 * CALIBRATION_BOUNDS["sigma_f/f"] * f}
+    assert "sigma_f/f = 0.009 > 0.003" in calibrated_key(curves, too_wide, f, b, sd)[2]
+
+
+def test_a_calibrated_answer_is_looked_up_and_agrees_with_a_calibrated_sweep(capsys):
+    """The lookup's thresholds against an independent calibrated Monte Carlo sweep on this rig (the ensemble's
+    density, other seeds, another d/sigma_d grid): the two intervals overlap for every method; and the API's first
+    calibrated call looks up too."""
+    from stereo_uq import triangulate_with_uncertainty
+    from stereo_uq.cli.main import main
+    from stereo_uq.trust.advice import advise, looked_up
+
+    cal = CalibrationSigmas(sigma_yaw_deg=0.005, sigma_focal_px=1.0)
+    methods = ["linearised", "unscented"]
+    look, thr_look, _ = looked_up(RIG["focal_px"], RIG["baseline_m"], RIG["sigma_px"], methods, 0.9, 0.1,
+                                  calibration=cal)
+    logging.getLogger("stereo_uq").setLevel(logging.ERROR)
+    _, thr_sweep = advise(RIG["focal_px"], RIG["baseline_m"], RIG["sigma_px"], methods=methods, samples=65536,
+                          n_ratios=16, calibration=cal, seed=7)
+    v_look = thr_look[thr_look["criterion"] == "verdict"].set_index("method")
+    v_sweep = thr_sweep[thr_sweep["criterion"] == "verdict"].set_index("method")
+    for m in methods:
+        lo = max(v_look.loc[m, "threshold_low"], v_sweep.loc[m, "threshold_low"])
+        hi = min(v_look.loc[m, "threshold_high"], v_sweep.loc[m, "threshold_high"])
+        assert lo <= hi, (m, v_look.loc[m, ["threshold_low", "threshold_high"]].tolist(),
+                          v_sweep.loc[m, ["threshold_low", "threshold_high"]].tolist())
+    assert main(["advise", "--focal-px", "1400", "--baseline-m", "0.3", "--sigma-px", "0.5", "--sigma-yaw-deg",
+                 "0.005", "--sigma-focal-px", "1", "--methods", *methods]) == 0
+    out = capsys.readouterr().out
+    text = " ".join(out.split())
+    assert "outside the shipped curves" not in out and "Looked up in the calibrated curves" in text
+    assert "an input of n = 6 (4 pixels, 2 rig parameters)" in text and "to compare like with like" in out
+    rig = RectifiedStereo(RIG["focal_px"], RIG["baseline_m"], 640.0, 240.0)
+    px = rig.project(np.array([[0.5, 0.2, 10.0], [0.5, 0.2, 150.0]]))
+    r = triangulate_with_uncertainty(px, rig, 0.25, calibration_sigma=cal.as_dict())
+    assert "calibrated curves shipped" in r.thresholds_source and "n = 6 inputs" in r.thresholds_source
+    depth = look.set_index("method")["max_depth_m"]
+    assert r.trusted[0] and not r.trusted[1] and 10 < depth["linearised"] < 150
