@@ -75,8 +75,8 @@ def main(full: bool, suite: bool):
     rows.append(("advise --verify", best_of(advise + ["--verify"]), 3))
     rows.append(("advise --sigma-yaw-deg 0.005 (the calibrated curves' lookup)",
                  best_of(advise + ["--sigma-yaw-deg", "0.005"]), 2))
-    rows.append(("advise --sigma-yaw-deg 0.005 --sigma-focal-px 1 --verify", best_of(
-        advise + ["--sigma-yaw-deg", "0.005", "--sigma-focal-px", "1", "--verify"], 1), None))
+    rows.append(("advise --sigma-yaw-deg 0.005 --sigma-focal-px 0.5 --verify", best_of(
+        advise + ["--sigma-yaw-deg", "0.005", "--sigma-focal-px", "0.5", "--verify"], 1), None))
     rows.append(("advise --sigma-yaw-deg 0.05 (beyond the calibrated curves: an ensemble sweep)",
                  best_of(advise + ["--sigma-yaw-deg", "0.05"], 1), None))
     rows.append(("triangulate_with_uncertainty on 1e6 points, fresh process", best_of([PY, "-c", API], 2), None))

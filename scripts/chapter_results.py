@@ -12,6 +12,7 @@ from stereo_uq.pipeline.store import atomic_path
 from stereo_uq.propagation.registry import COST_ORDER
 from stereo_uq.report.chapter import key_numbers, results_fragment
 from stereo_uq.report.numfmt import latex_escape
+from stereo_uq.trust.curves import CALIBRATED_COVERAGE_MAX
 
 
 def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, tables, settings, all_metrics_paths=(),
@@ -61,7 +62,8 @@ def main(thresholds_path, metrics_paths, mc_paths, out_path, figures, captions, 
     if invariance_path:
         from stereo_uq.report.chapter import invariance_sentence
 
-        summary += "\n\n" + invariance_sentence(io.read_table(invariance_path, "regime_invariance")[0])
+        summary += "\n\n" + invariance_sentence(io.read_table(invariance_path, "regime_invariance")[0],
+                                                 CALIBRATED_COVERAGE_MAX)
     if share_path:
         from stereo_uq.calibration.share import share_summary
         from stereo_uq.report.chapter import footnote_sentence

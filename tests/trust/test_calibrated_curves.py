@@ -70,7 +70,12 @@ def test_calibrated_key_says_why_the_curves_cannot_answer():
     assert "corr_u = 0.3" in calibrated_key(curves, yaw, f, b, sd, corr_u=0.3)[2]
     assert "the calibrated curves hold it up to" in calibrated_key(curves, {"sigma_yaw_deg": 0.1}, f, b, sd)[2]
     too_wide = {"sigma_focal_px": 3 * CALIBRATION_BOUNDS["sigma_f/f"] * f}
-    assert "sigma_f/f = 0.009 > 0.003" in calibrated_key(curves, too_wide, f, b, sd)[2]
+    assert "sigma_f/f = 0.003 > 0.001" in calibrated_key(curves, too_wide, f, b, sd)[2]
+    from stereo_uq.trust.advice import lookup_applies
+
+    assert lookup_applies(0.0, 0.95, 0.25, sd, yaw, focal_px=f, baseline_m=b) == ""
+    tight = lookup_applies(0.0, 0.95, 0.25, sd, yaw, focal_px=f, baseline_m=b, coverage_min=0.94)
+    assert "--coverage-min 0.94 > 0.9" in tight
 
 
 def test_a_calibrated_answer_is_looked_up_and_agrees_with_a_calibrated_sweep(capsys):

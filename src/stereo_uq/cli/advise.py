@@ -160,7 +160,7 @@ def _answer(args, cal, noise) -> pd.DataFrame:
     methods, d_min = _checked_inputs(args.focal_px, args.baseline_m, args.sigma_px, args.corr_u, args.methods,
                                      args.d_min_px)
     why = lookup_applies(args.corr_u, args.coverage_level, d_min, sigma_disparity_px(args.sigma_px, args.corr_u),
-                         cal, noise.key, args.focal_px, args.baseline_m)
+                         cal, noise.key, args.focal_px, args.baseline_m, args.coverage_min)
     if not noise.is_gaussian and cal.any:
         raise ValueError(f"--noise-model {args.noise_model} with calibration sigmas: calibration uncertainty is drawn "
                          "with Gaussian pixel noise only")

@@ -302,8 +302,10 @@ def _corr_u_clause(inv: pd.DataFrame, cu) -> str:
     return text + ", so it is tabulated"
 
 
-def invariance_sentence(inv: pd.DataFrame) -> str:
-    """What the shipped curves ignore and tabulate, with the numbers of table ``regime_invariance`` (LaTeX)."""
+def invariance_sentence(inv: pd.DataFrame, calibrated_coverage_max: float = 0.9) -> str:
+    """What the shipped curves ignore and tabulate, with the numbers of table ``regime_invariance`` (LaTeX);
+    ``calibrated_coverage_max``: the largest coverage limit a calibrated lookup accepts
+    (:data:`stereo_uq.trust.curves.CALIBRATED_COVERAGE_MAX`)."""
     def largest(mask, methods=None):
         g = inv[mask & (inv["method"].isin(methods) if methods else True)]
         v = g["shift_rel"].abs().max()
@@ -329,10 +331,14 @@ def invariance_sentence(inv: pd.DataFrame) -> str:
         parts.append(_corr_u_clause(inv, cu))
     bounds = q == "calibration bounds, f sigma_yaw/sigma_d"
     if bounds.any():
+        ok = (inv["criterion"] != "coverage") | (inv["limit"] <= calibrated_coverage_max + 1e-12)
         parts.append("with calibration uncertainty the curves are keyed by the yaw ratio $f\\sigma_\\psi/\\sigma_d$ and "
                      "the input's dimension $n$ too (the sigma-point methods place their points $\\sqrt{n}$ standard "
                      "deviations out), and every other rig parameter at the bound the lookup accepts moves the thresholds "
-                     f"by at most {largest(bounds)} ($\\sigma_{{c_x}}$ alone: {largest(q == 'sigma_cx/sigma_d')})")
+                     f"by at most {largest(bounds & ok)} ($\\sigma_{{c_x}}$ alone: "
+                     f"{largest((q == 'sigma_cx/sigma_d') & ok)}) at coverage limits up to {calibrated_coverage_max:g}, "
+                     f"the largest a calibrated lookup accepts (at {inv.loc[bounds & ~ok, 'limit'].max():g}: "
+                     f"{largest(bounds & ~ok)})")
     seed = q == "seed"
     if seed.any():
         parts.append(f"between two seeds the same thresholds differ by up to {largest(seed)}, the Monte Carlo floor")

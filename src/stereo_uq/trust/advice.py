@@ -37,7 +37,13 @@ from stereo_uq.geometry.calibration_files import check_rig_range
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, check_d_min, sigma_disparity_px
 from stereo_uq.propagation.calibrated import CalibrationSigmas
 from stereo_uq.propagation.registry import METHODS
-from stereo_uq.trust.curves import calibrated_key, corr_u_range, lookup_thresholds, shipped_curves
+from stereo_uq.trust.curves import (
+    CALIBRATED_COVERAGE_MAX,
+    calibrated_key,
+    corr_u_range,
+    lookup_thresholds,
+    shipped_curves,
+)
 from stereo_uq.trust.sweeps import SWEEP_BLOCK as _BLOCK
 from stereo_uq.trust.sweeps import SWEEP_GROUPS as _GROUPS
 from stereo_uq.trust.sweeps import sweep
@@ -107,10 +113,11 @@ def _checked_inputs(focal_px, baseline_m, sigma_px, corr_u, methods, d_min_px) -
 
 def lookup_applies(corr_u: float, level: float, d_min_px: float, sigma_d: float, calibration=None,
                    noise_model: str = "gaussian", focal_px: float | None = None,
-                   baseline_m: float | None = None) -> str:
+                   baseline_m: float | None = None, coverage_min: float = DEFAULT_LIMITS["coverage"]) -> str:
     """Why the shipped curves cannot answer (an empty string where they can). With calibration sigmas the rig
     (``focal_px``, ``baseline_m``) is needed: the calibrated curves are keyed by ratios of them
-    (:func:`stereo_uq.trust.curves.calibrated_key`)."""
+    (:func:`stereo_uq.trust.curves.calibrated_key`), and they answer for coverage limits up to
+    :data:`~stereo_uq.trust.curves.CALIBRATED_COVERAGE_MAX`."""
     cal = CalibrationSigmas.from_mapping(calibration)
     curves = shipped_curves()[0]
     if cal.any:
@@ -118,6 +125,9 @@ def lookup_applies(corr_u: float, level: float, d_min_px: float, sigma_d: float,
             return f"calibration uncertainty ({cal.describe()}) with {noise_model} pixel noise"
         why = ("the rig is not given" if focal_px is None or baseline_m is None else
                calibrated_key(curves, cal, focal_px, baseline_m, sigma_d, corr_u)[2])
+        if not why and coverage_min > CALIBRATED_COVERAGE_MAX:
+            why = (f"--coverage-min {coverage_min:g} > {CALIBRATED_COVERAGE_MAX:g}: nearer the nominal level the "
+                   "calibrated curves' bounds are not measured to hold")
         if why:
             return f"calibration uncertainty ({cal.describe()}): {why}"
     if noise_model not in set(curves["noise_model"]):

@@ -76,8 +76,8 @@ from stereo_uq.pipeline import store as io
 from stereo_uq.propagation.calibrated import CalibrationSigmas
 
 __all__ = ["shipped_curves", "lookup_thresholds", "SHIPPED", "curve_rig", "curves_at", "corr_u_range",
-           "shipped_settings_match", "CURVE_SETTINGS_IGNORED", "CALIBRATION_BOUNDS", "calibration_ratios",
-           "calibrated_key"]
+           "shipped_settings_match", "CURVE_SETTINGS_IGNORED", "CALIBRATION_BOUNDS", "CALIBRATED_COVERAGE_MAX",
+           "calibration_ratios", "calibrated_key"]
 
 #: Keys of the config's ``regime_curves`` that do not change the curves themselves.
 CURVE_SETTINGS_IGNORED = ("reuse_shipped",)
@@ -176,9 +176,14 @@ def _between(g: pd.DataFrame, key: str, value: float, what: str) -> pd.DataFrame
 #: Carlo floor. cy moves Y only, linearly given d: an output map, exact for every method as sigma_v is (module
 #: docstring); the pitch the same to first order in its angle; cx moves X as corr_u does (exact for the truth and
 #: linearisation, not for sigma points); f scales Z, and b all of X, Y and Z, by 1 plus a Gaussian of relative sigma
-#: sigma_f / f or sigma_b / b, against the pixel noise's sigma_d / d >= 1 / 80 on the curves' grid.
-CALIBRATION_BOUNDS = {"sigma_f/f": 3e-3, "sigma_b/b": 3e-3, "sigma_cx/sigma_d": 0.5, "sigma_cy/sigma_d": 2.0,
-                      "f sigma_pitch/sigma_d": 1.0}
+#: sigma_f / f or sigma_b / b, against the pixel noise's sigma_d / d >= 1 / 80 on the curves' grid. (At twice these
+#: bounds, f and b at three times, the unscented transform's and cubature's thresholds moved beyond the floor.)
+CALIBRATION_BOUNDS = {"sigma_f/f": 1e-3, "sigma_b/b": 1e-3, "sigma_cx/sigma_d": 0.25, "sigma_cy/sigma_d": 1.0,
+                      "f sigma_pitch/sigma_d": 0.5}
+#: The largest coverage limit a calibrated lookup accepts: nearer the ellipsoid's nominal level the sigma-point
+#: methods' coverage crosses its limit so flatly that the bounded parameters move the threshold beyond the floor
+#: (the invariance table's calibrated rows at the limit 0.94).
+CALIBRATED_COVERAGE_MAX = 0.9
 
 
 def calibration_ratios(calibration, focal_px: float, baseline_m: float, sigma_d: float) -> dict:
