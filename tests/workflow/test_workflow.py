@@ -392,7 +392,11 @@ def test_the_full_config_reuses_the_shipped_curves_computed_with_its_settings(tm
     shipped = {"corr_u": [-0.5, 0.0, 0.5, 0.9], "dense": [[3.0, 4.6], [4.5, 6.5], [9.0, 14.0]], "dense_points": 12,
                "invariance_samples": 262144, "noise_models": [{"dof": 3.0, "model": "student_t"}, {
                    "model": "contaminated", "outlier_fraction": 0.1, "outlier_scale": 10.0}], "points": 32,
-               "ratio_max": 80.0, "ratio_min": 3.0, "samples": 1048576, "reuse_shipped": True}
+               "ratio_max": 80.0, "ratio_min": 3.0, "samples": 1048576, "reuse_shipped": True,
+               "calibration": {"input_dims": [5, 6, 7, 8, 9, 10], "samples": 262144,
+                               "yaw_ratios": [0.1, 0.2, 0.35, 0.5, 0.75, 1.0]}}
     assert shipped_settings_match(shipped, 20261213, 0.25)
+    assert not shipped_settings_match(dict(shipped, calibration={"yaw_ratios": [0.5], "input_dims": [5],
+                                                                 "samples": 262144}), 20261213, 0.25)
     assert not shipped_settings_match(dict(shipped, samples=2**19), 20261213, 0.25)
     assert not shipped_settings_match(shipped, 1, 0.25)
