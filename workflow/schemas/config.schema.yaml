@@ -349,7 +349,7 @@ properties:
       illustration_depth_m: {type: number, exclusiveMinimum: 0, default: 100.0, description: "Depth of the one-dimensional illustrations (chapter Figs. 3.1-3.2 redone), metres."}
       text_width_pt: {type: number, minimum: 200, maximum: 700, default: 455.24, description: "Text width of the thesis page in TeX points (1/72.27 in); every figure is drawn this wide and report/chapter3.tex uses it. Default: A4 with 2.5 cm margins (16 cm)."}
       font_size_pt: {enum: [10, 11, 12], default: 11, description: "Body font size of the thesis in points: figure labels use it (tick labels and legends one point less) and report/chapter3.tex is set in it."}
-      runtime_batch_points: {type: integer, minimum: 1000, maximum: 10000000, default: 100000, description: "Points in the one vectorised call per method that the runtime table times (the depth sweep's points, repeated): per-point costs of a batch this size, not of the few points a sweep has."}
+      runtime_batch_points: {type: integer, minimum: 1000, maximum: 10000000, default: 100000, description: "Points in the one vectorised call per method that the runtime table times (the depth sweep's points, repeated): per-point costs of a batch this size, not of the few points a sweep has; fewer for a method whose call would take over 0.5 s (the table says how many)."}
   testing:
     type: object
     additionalProperties: false

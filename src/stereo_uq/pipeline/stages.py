@@ -228,8 +228,9 @@ def runtime_benchmark(scene: pd.DataFrame, methods: dict, batch_points: int, rep
 
     The points are the scene's points where the method is defined, repeated in order to the batch size
     (the per-point cost of a batch, which is what a user who propagates a frame of features pays;
-    a sweep's few points measure call overhead instead). ``methods``: name -> parameters. Best of
-    ``repeats`` calls.
+    a sweep's few points measure call overhead instead); a method whose call would take longer than
+    :data:`RUNTIME_CALL_SECONDS` gets a smaller batch (its row says how many). ``methods``: name -> parameters.
+    Best of ``repeats`` calls.
 
     Returns
     -------
@@ -248,14 +249,31 @@ def runtime_benchmark(scene: pd.DataFrame, methods: dict, batch_points: int, rep
         ok = np.flatnonzero(failure == "")
         if not ok.size:
             raise ValueError(f"{method} is undefined at every point of the scene: nothing to time")
-        take = np.resize(ok, batch_points)
+        n = _batch_for(fn, func, mu[ok], cov[ok], kw, batch_points)
+        take = np.resize(ok, n)
         m_b, c_b = np.ascontiguousarray(mu[take]), np.ascontiguousarray(cov[take])
         best = np.inf
         for _ in range(max(1, repeats)):
             t0 = time.perf_counter()
             fn(func, m_b, c_b, **kw)
             best = min(best, time.perf_counter() - t0)
-        out.append({"method": method, "batch_points": int(batch_points), "seconds": best,
-                    "microseconds_per_point": 1e6 * best / batch_points})
-        log.info("%s: %.3g us per point on a batch of %d", method, 1e6 * best / batch_points, batch_points)
+        out.append({"method": method, "batch_points": int(n), "seconds": best, "microseconds_per_point": 1e6 * best / n})
+        log.info("%s: %.3g us per point on a batch of %d", method, 1e6 * best / n, n)
     return pd.DataFrame(out)
+
+
+#: The longest a runtime benchmark's call may take: a costlier method is timed on fewer points (issue 29:
+#: Gauss-Hermite's 625 nodes on 1e5 points were 3.5 GB of arrays and 15 s of a figure job).
+RUNTIME_CALL_SECONDS = 0.5
+
+
+def _batch_for(fn, func, mu, cov, kw, batch_points: int) -> int:
+    """``batch_points``, or fewer (at least 1000) where a 1000-point call projects the batch beyond
+    :data:`RUNTIME_CALL_SECONDS`: a per-point cost on a batch of thousands, without the swap of a huge one."""
+    probe = min(batch_points, 1000)
+    take = np.resize(np.arange(len(mu)), probe)
+    t0 = time.perf_counter()
+    fn(func, np.ascontiguousarray(mu[take]), np.ascontiguousarray(cov[take]), **kw)
+    per_point = (time.perf_counter() - t0) / probe
+    return int(batch_points if per_point * batch_points <= RUNTIME_CALL_SECONDS
+               else max(probe, RUNTIME_CALL_SECONDS / per_point))

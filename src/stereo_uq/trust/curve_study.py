@@ -211,8 +211,12 @@ def invariance_table(curves: pd.DataFrame, ratios, samples: int, seed: int, d_mi
             ref_cal = curves_at(curves, 0.0, "gaussian", q, n)
         except ValueError:
             continue
-        other = measure_curves(ratios, samples, seed, d_min_px=d_min_px, stream="regime_invariance",
+        # every other point of the grid: the ensemble's density is dear, and both sides share the coarser grid
+        other = measure_curves(np.asarray(ratios)[::2], samples, seed, d_min_px=d_min_px, stream="regime_invariance",
                                calibration=sigmas, yaw_ratio=q, input_dims=[n])
+        ref_cal = ref_cal[ref_cal["d_over_sigma_d"].isin(set(other["d_over_sigma_d"]))]
+        if len(ref_cal) != len(other):
+            raise ValueError("the calibrated invariance rows' grid is not a subset of the curves' grid")
         out.append(threshold_shifts(ref_cal, other, quantity, value, "bounded", level))
     return pd.concat(out, ignore_index=True)
 
