@@ -6,7 +6,7 @@
 - the fast tier (``pytest -q -n 2 -m "not workflow"``) and (--suite) the whole suite (``pytest -q -n 2``);
 - ``advise`` (the lookup), ``advise --verify``, ``advise --sigma-yaw-deg 0.005`` (the calibrated curves' lookup),
   the same with a focal-length sigma and ``--verify`` (a calibrated Monte Carlo check), and one beyond the
-  calibrated curves (``--sigma-yaw-deg 0.05``: an ensemble sweep);
+  calibrated curves (``--sigma-yaw-deg 0.1``: an ensemble sweep);
 - ``triangulate_with_uncertainty`` on 1e6 points, from a fresh process (imports included), and its first call
   with a calibration sigma (looked up in the calibrated curves).
 
@@ -77,8 +77,8 @@ def main(full: bool, suite: bool):
                  best_of(advise + ["--sigma-yaw-deg", "0.005"]), 2))
     rows.append(("advise --sigma-yaw-deg 0.005 --sigma-focal-px 0.5 --verify", best_of(
         advise + ["--sigma-yaw-deg", "0.005", "--sigma-focal-px", "0.5", "--verify"], 1), None))
-    rows.append(("advise --sigma-yaw-deg 0.05 (beyond the calibrated curves: an ensemble sweep)",
-                 best_of(advise + ["--sigma-yaw-deg", "0.05"], 1), None))
+    rows.append(("advise --sigma-yaw-deg 0.1 (beyond the calibrated curves: an ensemble sweep)",
+                 best_of(advise + ["--sigma-yaw-deg", "0.1"], 1), None))
     rows.append(("triangulate_with_uncertainty on 1e6 points, fresh process", best_of([PY, "-c", API], 2), None))
     rows.append(("the first triangulate_with_uncertainty(..., calibration_sigma=...) call, fresh process",
                  best_of([PY, "-c", API_CALIBRATED]), 2))
