@@ -10,10 +10,10 @@ every point and is the one to use there.
 
 The thresholds come from a regime table, either the pipeline's own ``results/regime/thresholds.parquet``
 (``thresholds=PATH`` or a DataFrame), or, by default, from the curves shipped with the library
-(:mod:`stereo_uq.trust.curves`: a lookup, interpolated in the uL-uR correlation), and where those do not apply
-(a correlation outside the table, calibration uncertainty) from a quick sweep on the rig and noise given
-(:func:`stereo_uq.trust.sweeps.sweep`: about
-5-10 s, once per rig and noise in a process). A method counts as
+(:mod:`stereo_uq.trust.curves`: a lookup, interpolated in the uL-uR correlation and, with calibration
+uncertainty, in the yaw ratio f sigma_yaw / sigma_d), and where those do not apply (a correlation outside the
+table, calibration sigmas beyond the calibrated curves' bounds) from a quick sweep on the rig and noise given
+(:func:`stereo_uq.trust.sweeps.sweep`: about 5-10 s, once per rig and noise in a process). A method counts as
 trusted at ``d / sigma_d >= threshold_high``, the cautious end of its threshold's interval; where a
 method was trusted over the whole swept range, down to the smallest ``d / sigma_d`` swept.
 """
@@ -208,10 +208,11 @@ def triangulate_with_uncertainty(pixels, rig: RectifiedStereo, pixel_cov, method
         One-sigma uncertainties of the rig's parameters, with the keys of the config's ``noise.calibration``
         (``sigma_focal_px``, ``sigma_baseline_m``, ``sigma_cx_px``, ``sigma_cy_px``, ``sigma_yaw_deg``,
         ``sigma_pitch_deg``; missing keys are 0). Every covariance (the methods' and the inverse-depth one)
-        then includes them: each method propagates the augmented input (pixels, parameters). The shipped
-        curves are for pixel noise alone, so the thresholds come from a quick sweep that draws a rig for every
-        sample, judged by both criteria (the Hellinger distance to the ensemble's mixture density,
-        :mod:`stereo_uq.groundtruth.ensemble`). ``calibration`` in the result says so.
+        then includes them: each method propagates the augmented input (pixels, parameters). The thresholds
+        are looked up in the shipped calibrated curves (keyed by f sigma_yaw / sigma_d and the input
+        dimension), the other parameters within :data:`stereo_uq.trust.curves.CALIBRATION_BOUNDS`; beyond
+        them a quick sweep draws a rig for every sample (the Hellinger distance to the ensemble's mixture
+        density, :mod:`stereo_uq.groundtruth.ensemble`). ``calibration`` and ``thresholds_source`` say so.
     edge_distance_px : (N,), optional
         Each point's distance (px) to the nearest depth edge of the matcher's own map; or give
         ``disparity_map`` (H, W) and it is computed (:func:`stereo_uq.realdata.screening.matcher_edge_distance`
