@@ -6,8 +6,8 @@ report/figures/ellipses_topview.pdf/.png.
 """
 
 import numpy as np
-from scipy import stats
 
+from stereo_uq.core.distributions import chi2_ppf
 from stereo_uq.core.joblog import setup_logging
 from stereo_uq.groundtruth.montecarlo import iter_blocks
 from stereo_uq.groundtruth.seeding import scenario_seed
@@ -29,7 +29,7 @@ def main(scene_path, moments_path, propagated_paths, pdf, png, seed, samples, bl
     # the points nearest to these d / sigma_d: near-linear, mild, strong and extreme non-linearity
     dsd = scene["d_over_sigma_d"].to_numpy()
     picks = np.unique([int(np.argmin(np.abs(np.log(dsd / t)))) for t in (100.0, 20.0, 8.0, 4.0)])
-    r2 = stats.chi2.ppf(level, 2)
+    r2 = chi2_ppf(level, 2)
     fig, axes = plotting.subplots(1, len(picks), aspect=0.55)
     axes = np.atleast_1d(axes)
     model = dict((int(i), m) for rows, m in rig_groups(scene) for i in rows)

@@ -5,8 +5,8 @@ Input: results/realdata/matches.parquet. Outputs: report/figures/realdata_errors
 """
 
 import numpy as np
-from scipy import stats
 
+from stereo_uq.core.distributions import norm_pdf, norm_ppf
 from stereo_uq.core.joblog import setup_logging
 from stereo_uq.pipeline import store as io
 from stereo_uq.realdata.errors import robust_sigma
@@ -30,7 +30,7 @@ def main(matches_path, pdf, png, page=None, log_path=None):
         counts, _ = np.histogram(np.clip(e, -LIM, LIM), bins)
         ax.stairs(counts, bins, color="0.45", fill=True, alpha=0.6, label="matches")
         xx = np.linspace(-LIM, LIM, 400)
-        ax.plot(xx, e.size * (bins[1] - bins[0]) * stats.norm.pdf(xx, np.median(e), sr), color=plotting.MC_COLOUR,
+        ax.plot(xx, e.size * (bins[1] - bins[0]) * norm_pdf(xx, np.median(e), sr), color=plotting.MC_COLOUR,
                 label="Gaussian of the robust sigma")
         ax.set_yscale("log")
         ax.set_ylim(0.5, None)
@@ -39,7 +39,7 @@ def main(matches_path, pdf, png, page=None, log_path=None):
         q = np.sort(e / sr)
         p = (np.arange(1, q.size + 1) - 0.5) / q.size
         ax = axes[1, j]
-        ax.plot(stats.norm.ppf(p), q, ".", ms=2, color="0.3", label="errors / robust sigma")
+        ax.plot(norm_ppf(p), q, ".", ms=2, color="0.3", label="errors / robust sigma")
         ax.plot([-4, 4], [-4, 4], color=plotting.MC_COLOUR, label="Gaussian of the robust sigma")
         ax.set_yscale("symlog", linthresh=3)  # the core linear, the tails (tens of sigmas) compressed
         ax.set_xlabel("normal quantile")

@@ -43,6 +43,12 @@ def test_student_t_cdf_equals_scipy_stats(dof):
     _same(dist.t_cdf(X, dof), stats.t.cdf(X, dof))
 
 
+@pytest.mark.parametrize("n,p", [(1, 0.5), (7, 0.95), (200, 0.5), (200, 0.95), (4096, 0.05), (100000, 0.3)])
+def test_binomial_quantiles_equal_scipy_stats(n, p):
+    _same(dist.binom_ppf(Q, n, p), stats.binom.ppf(Q, n, p))
+    assert float(dist.binom_ppf(0.975, n, p)) == float(stats.binom.ppf(0.975, n, p))
+
+
 def test_the_closed_forms_hold():
     """Independent of scipy: Phi(0) = 1/2, the 2-dof chi-square quantile is -2 ln(1 - q), the normal density
     integrates to 1 and peaks at 1/sqrt(2 pi)."""
@@ -51,3 +57,10 @@ def test_the_closed_forms_hold():
     x = np.linspace(-12, 12, 200001)
     np.testing.assert_allclose(np.trapezoid(dist.norm_pdf(x, 0.3, 1.7), x), 1.0, rtol=1e-9)
     assert dist.norm_pdf(0.0) == 1 / np.sqrt(2 * np.pi)
+    # the binomial quantile is the smallest count whose cumulative probability reaches q (summed exactly)
+    from math import comb
+
+    n, p = 30, 0.37
+    cdf = np.cumsum([comb(n, k) * p**k * (1 - p) ** (n - k) for k in range(n + 1)])
+    for q in (0.01, 0.025, 0.3, 0.5, 0.975, 0.99):
+        assert dist.binom_ppf(q, n, p) == np.argmax(cdf >= q)

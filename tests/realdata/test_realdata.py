@@ -20,6 +20,7 @@ from stereo_uq.realdata.errors import (
     calibrated_sigma_d,
     depth_interval_coverage,
     error_statistics,
+    excess_kurtosis,
     locking_amplitude,
     near_occlusion,
     robust_sigma,
@@ -274,3 +275,18 @@ def test_advise_takes_its_sigma_from_a_measurement(tmp_path, pair, capsys):
     assert main(["advise", "--focal-px", "718.9", "--baseline-m", "0.54", "--sigma-px", "0.5", "--sigma-from",
                  str(tmp_path / "matches.parquet")]) == 2
     assert "either --sigma-px or --sigma-from" in capsys.readouterr().err
+
+
+def test_excess_kurtosis_equals_scipy_stats_and_its_closed_forms():
+    """The real-data table's kurtosis without scipy.stats: the same bits as scipy.stats.kurtosis on matcher-like
+    samples (a Gaussian core plus outliers, an offset median), and 0 / -1.2 / 3 for a large normal, uniform
+    and Laplace sample."""
+    rng = np.random.default_rng(5)
+    for e in (rng.standard_normal(50), 0.3 + 0.2 * rng.standard_t(3, 20000),
+              np.concatenate([0.1 * rng.standard_normal(5000), rng.uniform(-40, 40, 60)]), 1e3 + rng.laplace(size=999)):
+        assert excess_kurtosis(e) == float(stats.kurtosis(e, fisher=True))
+    n = 2_000_000
+    assert abs(excess_kurtosis(rng.standard_normal(n))) < 0.02
+    assert abs(excess_kurtosis(rng.uniform(size=n)) + 1.2) < 0.01
+    assert abs(excess_kurtosis(rng.laplace(size=n)) - 3.0) < 0.1
+

@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from stereo_uq.core.distributions import norm_ppf
+from stereo_uq.core.distributions import binom_ppf, norm_ppf
 from stereo_uq.evaluation.metrics import chi2_threshold
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, sigma_disparity_px
 from stereo_uq.geometry.noise import pixel_covariance
@@ -109,12 +109,10 @@ def rig_study(rig: RectifiedStereo, depths_m, sigma_px_by_choice: dict, sigmas, 
 def quantile_interval(v, q: float, level: float = 0.95) -> tuple[float, float]:
     """A distribution-free ``level`` confidence interval of the ``q`` quantile of the population a sample
     ``v`` was drawn from: the order statistics whose ranks bracket it (the binomial count of draws below it)."""
-    from scipy import stats  # here only: scipy.stats costs about 1 s to import
-
     x = np.sort(np.asarray(v, dtype=float))
     n = x.size
-    lo = int(stats.binom.ppf((1 - level) / 2, n, q))  # 0-based index of the lower order statistic
-    hi = int(stats.binom.ppf((1 + level) / 2, n, q))
+    lo = int(binom_ppf((1 - level) / 2, n, q))  # 0-based index of the lower order statistic
+    hi = int(binom_ppf((1 + level) / 2, n, q))
     return float(x[max(lo - 1, 0)]), float(x[min(hi, n - 1)])
 
 

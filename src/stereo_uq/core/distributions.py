@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["norm_pdf", "norm_cdf", "norm_sf", "norm_ppf", "chi2_ppf", "t_cdf"]
+__all__ = ["norm_pdf", "norm_cdf", "norm_sf", "norm_ppf", "chi2_ppf", "t_cdf", "binom_ppf"]
 
 _NORM_PDF_C = np.sqrt(2 * np.pi)
 
@@ -55,3 +55,16 @@ def t_cdf(x, dof):
     from scipy.special import stdtr
 
     return stdtr(np.asarray(dof, dtype=float), np.asarray(x, dtype=float))
+
+
+def binom_ppf(q, n, p):
+    """``scipy.stats.binom.ppf(q, n, p)`` for ``0 < q < 1``: the smallest count ``k`` with
+    ``P(K <= k) >= q``, from the continuous inverse ``bdtrik`` rounded up and checked one below."""
+    from scipy.special import bdtr, bdtrik
+
+    q, p = np.asarray(q, dtype=float), np.asarray(p, dtype=float)
+    n = np.asarray(n, dtype=np.int64)  # bdtr takes an integer count
+    vals = np.ceil(bdtrik(q, n.astype(float), p))
+    below = np.maximum(vals - 1, 0)
+    out = np.where(bdtr(below, n, p) >= q, below, vals)
+    return out[()] if out.ndim == 0 else out

@@ -29,7 +29,7 @@ from stereo_uq.groundtruth.blocks import iter_blocks
 from stereo_uq.propagation.propagators import linearised, unscented
 from stereo_uq.propagation.undefined import UndefinedAtPoints
 
-__all__ = ["error_statistics", "robust_sigma", "locking_amplitude", "locking_fit", "near_occlusion",
+__all__ = ["error_statistics", "excess_kurtosis", "robust_sigma", "locking_amplitude", "locking_fit", "near_occlusion",
            "depth_interval_coverage", "depth_interval",
            "calibrated_sigma_d", "REAL_METHODS", "sigma_px_of"]
 
@@ -61,10 +61,20 @@ def locking_amplitude(errors, d_true) -> float:
     return float(np.hypot(a, b))
 
 
+def excess_kurtosis(e) -> float:
+    """The sample's excess kurtosis ``m4 / m2**2 - 3`` (biased central moments), computed as
+    ``scipy.stats.kurtosis(e)`` does, to the last bit, without importing scipy.stats (about 1 s)."""
+    e = np.asarray(e, dtype=float)
+    dev = e - e.mean(keepdims=True)
+    m2 = np.mean(dev**2)
+    m4 = np.mean((dev**2) ** 2)
+    if m2 <= (np.finfo(float).resolution * e.mean()) ** 2:
+        return float("nan")  # no spread: undefined, as scipy.stats says
+    return float(m4 / m2**2.0 - 3)
+
+
 def error_statistics(errors, d_true=None) -> dict:
     """The table ``realdata_noise``'s statistics of disparity errors ``(M,)`` (pixels)."""
-    from scipy import stats
-
     e = np.asarray(errors, dtype=float)
     e = e[np.isfinite(e)]
     if e.size < 10:
@@ -76,7 +86,7 @@ def error_statistics(errors, d_true=None) -> dict:
         "std_d_px": float(np.std(e, ddof=1)),
         "frac_abs_gt_1px": float(np.mean(np.abs(e) > 1)),
         "frac_abs_gt_3px": float(np.mean(np.abs(e) > 3)),
-        "excess_kurtosis": float(stats.kurtosis(e, fisher=True)),
+        "excess_kurtosis": excess_kurtosis(e),
         "locking_amplitude_px": locking_amplitude(e, d_true) if d_true is not None else float("nan"),
     }
 
