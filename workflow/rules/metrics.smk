@@ -54,6 +54,7 @@ rule ut_parameters:
         "logs/ut_parameters/{scenario}.log",
     benchmark:
         "results/benchmarks/ut_parameters/{scenario}.tsv"
+    priority: 5  # with the scenarios: the longest draw job waits for it (issue 29)
     localrule: True
     threads: 1
     resources:
