@@ -177,15 +177,15 @@ TABLES = {
 TABLES = {k: v for k, v in TABLES.items() if v[0] is not None}
 
 
-#: draw job -> (its sections, priority): the sections whose inputs come early (no Monte Carlo) fill the cores
-#: between the scenarios' jobs (priority 5); the small ones that wait for every scenario share one job, so that
-#: the last seconds hold few start-ups
+#: draw job -> (its sections, priority): the small sections that wait for every scenario share one job, so that
+#: the last seconds hold few start-ups; the scenarios' jobs (priority 5) go first, then the draw jobs longest
+#: first, so that the two cores end together (the sweeps job is the longest)
 DRAW_JOBS = {
-    "propagation_1d": (["propagation_1d"], 1),
+    "sweeps": (["noise_rig", "ut_parameters", "noise_models", "scenes"], 2),
     "realdata": (["realdata"], 1),
-    "calibration": (["calibration"], 1),
-    "depth": (["depth"], 0),
-    "sweeps": (["noise_rig", "ut_parameters", "noise_models", "scenes"], 0),
+    "depth": (["depth"], 1),
+    "propagation_1d": (["propagation_1d"], 0),
+    "calibration": (["calibration"], 0),
     "regime": (["regime"], 0),
 }
 assert sorted(s for secs, _ in DRAW_JOBS.values() for s in secs) == sorted(SECTIONS), "a section without a draw job"

@@ -77,6 +77,7 @@ rule regime:
         "logs/regime.log",
     benchmark:
         "results/benchmarks/regime.tsv"
+    priority: 5  # with the scenarios: a draw job waits for it (issue 29)
     localrule: True
     threads: 1
     resources:
