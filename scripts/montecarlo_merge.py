@@ -13,10 +13,14 @@ from stereo_uq.pipeline import store as io
 from stereo_uq.pipeline.stages import mc_merge, shard_table
 
 
-def main(shard_paths, scene_path, moments_path, groups_path, mc, unstable_rel_se, log_path=None, run_config=None):
+def main(shard_paths, scene_path, moments_path, groups_path, mc, unstable_rel_se, log_path=None, run_config=None,
+         drawn=None):
+    """``drawn``: the blocks the metrics job drew itself (a shard table), merged with the shards'."""
     log = setup_logging(log_path)
     settings = MonteCarloSettings.from_dict(mc)
     shards = [io.read_table(p, shard_table(settings.estimator))[0] for p in shard_paths]
+    if drawn is not None:
+        shards.append(drawn)
     scene, _ = io.read_table(scene_path, "scene")
     moments, grp = mc_merge(shards, scene, settings, unstable_rel_se)
     params = dict(mc, unstable_rel_se=unstable_rel_se)

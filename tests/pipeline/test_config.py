@@ -85,3 +85,19 @@ def test_validate_fills_the_geometry_default():
     cfg = yaml.safe_load((ROOT / "config" / "ci.yaml").read_text())
     validate(cfg, str(SCHEMA))
     assert all("geometry" in sc for sc in cfg["scenarios"].values())
+
+
+def test_the_metrics_job_draws_the_blocks_its_diagnostics_judge_where_they_are_all_of_them():
+    """plan.fused_diagnostics: the full config's plain-estimator scenarios (slow geometries, noise models, the
+    calibrated sweep: 1,048,576 samples, judged on 1e6 = all 16 blocks) draw their blocks once, in the metrics
+    job; the control-variate scenarios and every CI scenario (their diagnostics judge fewer blocks) do not."""
+    from stereo_uq.pipeline.plan import fused_diagnostics, scenario_estimator
+
+    for name, expect in (("config.yaml", True), ("ci.yaml", False)):
+        cfg = yaml.safe_load((ROOT / "config" / name).read_text())
+        validate(cfg, str(SCHEMA))
+        fused = {s for s in cfg["scenarios"] if fused_diagnostics(cfg, s)}
+        plain = {s for s in cfg["scenarios"] if scenario_estimator(cfg, s) == "plain"}
+        assert fused == (plain if expect else set()), (name, fused, plain)
+    cfg["metrics"]["coverage_samples"] = cfg["scenarios"]["verged_dlt"]["samples"]
+    assert fused_diagnostics(cfg, "verged_dlt") and not fused_diagnostics(cfg, "depth")

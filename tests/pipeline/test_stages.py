@@ -145,3 +145,26 @@ def test_ut_parameter_study_default_combination_equals_the_unscented_rows(scene,
     for k in ("kl_mc_method_nats", "forstner", "mean_err_z_m", "kl_mc_method_nats_se"):
         np.testing.assert_array_equal(default[k], rows[k], err_msg=k)
     assert len(study) == 2 * len(scene) and study["method_valid"].all()
+
+
+def test_fused_diagnostics_reuse_the_moments_samples_bit_for_bit(scene, merged):
+    """Where the diagnostics judge every block, the metrics job draws them once (the shards draw none): the
+    moments from those blocks and the metrics from the kept images equal the two-pass route's, every bit."""
+    shards, (moments, groups) = merged
+    kept = {}
+    drawn = pipeline.mc_shard(scene, MC, 1, 0, keep=kept)
+    empty = [pipeline.mc_shard(scene, MC, 2, s, blocks=[]) for s in range(2)]
+    assert all(len(e) == 0 for e in empty)
+    m_f, g_f = pipeline.mc_merge(empty + [drawn], scene, MC, 0.1)
+    pd.testing.assert_frame_equal(m_f, moments)
+    pd.testing.assert_frame_equal(g_f, groups)
+    assert sorted(kept) == [(p, k) for p in scene_inputs(scene)[0] for k in range(SAMPLES // BLOCK)]
+    props = [pipeline.propagate_scene(scene, "linearised", {}), pipeline.propagate_scene(scene, "unscented", {})]
+    two_pass = pipeline.scene_metrics(scene, moments, groups, props, MC, SAMPLES, 0.95)
+    fused = pipeline.scene_metrics(scene, m_f, g_f, props, MC, SAMPLES, 0.95, triangulated=kept)
+    pd.testing.assert_frame_equal(fused, two_pass)
+    assert two_pass["coverage"].notna().any()
+    with pytest.raises(ValueError, match="only the plain estimator"):
+        pipeline.mc_shard(scene, MC_CV, 1, 0, keep={})
+    with pytest.raises(KeyError):  # a block the kept images do not hold is not silently drawn
+        pipeline.scene_metrics(scene, m_f, g_f, props, MC, SAMPLES, 0.95, triangulated={})

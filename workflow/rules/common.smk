@@ -106,6 +106,11 @@ def coverage_samples(wildcards):
     return plan.coverage_samples(config, wildcards.scenario)
 
 
+def fused(wildcards):
+    """Whether the scenario's metrics job draws its blocks (its diagnostics judge all of them; the shards draw none)."""
+    return plan.fused_diagnostics(config, wildcards.scenario)
+
+
 def mc_shards(wildcards):
     return expand("results/montecarlo/{scenario}/shard-{shard}.parquet", scenario=wildcards.scenario, shard=SHARDS)
 

@@ -33,6 +33,7 @@ rule metrics:
         empirical_scale=lambda w: scenario_noise(w.scenario)["empirical_scale"],
         coverage_samples=coverage_samples,
         coverage_level=config["metrics"]["coverage_level"],
+        fused=fused,
     script:
         "../../scripts/metrics.py"
 

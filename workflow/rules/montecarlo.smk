@@ -16,6 +16,7 @@ rule montecarlo_shard:
     params:
         mc=mc_settings("groups"),
         shards=config["montecarlo"]["shards"],
+        fused=fused,
         empirical_scale=lambda w: scenario_noise(w.scenario)["empirical_scale"],
         # fault injection for tests: True only for the chosen shard, so that clearing it
         # changes the params of that shard alone

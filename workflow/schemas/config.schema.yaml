@@ -122,7 +122,7 @@ properties:
     properties:
       samples: {type: integer, minimum: 1000, default: 10000000, description: "Samples per point (accepted + rejected)."}
       block_size: {type: integer, minimum: 256, maximum: 4194304, default: 65536, description: "Samples per seeded block; fixes the random stream and bounds memory."}
-      shards: {type: integer, minimum: 1, maximum: 1024, default: 4, description: "Jobs per scenario; results do not depend on it."}
+      shards: {type: integer, minimum: 1, maximum: 1024, default: 4, description: "Jobs per scenario; results do not depend on it. A plain-estimator scenario whose diagnostics judge all of its blocks (metrics.coverage_samples >= its samples) has them drawn once by its metrics job, and its shards are empty."}
       groups: {type: integer, minimum: 2, maximum: 256, default: 16, description: "Jackknife groups of blocks for MC uncertainty of every metric."}
       estimator: {enum: [plain, control_variate], default: control_variate, description: "Monte Carlo estimator of the moments: plain, or antithetic pairs with a second-order Taylor control variate (rectified scenarios; per point it falls back to plain where that is more precise; other geometries use plain)."}
   methods:

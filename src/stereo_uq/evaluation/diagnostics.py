@@ -38,7 +38,7 @@ def coverage_se(coverage, n) -> np.ndarray:
 @one_blas_thread
 def sample_diagnostics(func, plan: mc.BlockPlan, gaussians: dict, level: float = 0.95,
                        quantiles=(0.025, 0.5, 0.975), exact=None, d_min_px: float | None = None,
-                       levels=(), hellinger_blocks: int | None = None) -> dict:
+                       levels=(), hellinger_blocks: int | None = None, triangulated: dict | None = None) -> dict:
     """Coverage, exact Hellinger distance, depth quantiles and inverse-depth block statistics.
 
     Parameters
@@ -64,6 +64,10 @@ def sample_diagnostics(func, plan: mc.BlockPlan, gaussians: dict, level: float =
     hellinger_blocks : int, optional
         Judge the Hellinger distance on each point's first ``hellinger_blocks`` blocks only (default: all);
         its ``n`` is ``n_hellinger``.
+    triangulated : dict, optional
+        ``(point_id, block) -> list of (3, s)`` finite ``func`` values of the block's samples, as
+        :func:`stereo_uq.groundtruth.montecarlo.block_statistics` keeps them (``keep``): used instead of drawing
+        and triangulating the block again (every block of ``plan`` must be there).
 
     Returns
     -------
@@ -84,8 +88,12 @@ def sample_diagnostics(func, plan: mc.BlockPlan, gaussians: dict, level: float =
         i = blk.i
         if blk.first_of_point:
             depths = []
-        yT = np.asarray(func(blk.samples(out=buf).T)).T
-        yT = yT[:, np.isfinite(yT).all(axis=0)]  # (3, s) accepted samples
+        if triangulated is not None:
+            parts = triangulated[(blk.point_id, blk.k)]
+            yT = parts[0] if len(parts) == 1 else np.concatenate(parts, axis=1)
+        else:
+            yT = np.asarray(func(blk.samples(out=buf).T)).T
+            yT = yT[:, np.isfinite(yT).all(axis=0)]  # (3, s) accepted samples
         iT = to_inverse_depth(yT, axis=0)
         acc.add_counts(i, blk.k, blk.size, iT)
         log_p = None

@@ -99,7 +99,8 @@ def _reduce_sub_block(yT: np.ndarray, ones: np.ndarray, mean_out: np.ndarray, m2
 
 @one_blas_thread
 def block_statistics(func, mean, cov, n_samples: int, seed, block_size: int = DEFAULT_BLOCK_SIZE,
-                     blocks=None, point_ids=None, progress=None, noise: NoiseModel = GAUSSIAN) -> BlockStats:
+                     blocks=None, point_ids=None, progress=None, noise: NoiseModel = GAUSSIAN,
+                     keep: dict | None = None) -> BlockStats:
     """Draw the given blocks of every point and reduce each to mergeable statistics.
 
     Parameters
@@ -110,6 +111,10 @@ def block_statistics(func, mean, cov, n_samples: int, seed, block_size: int = DE
         As :func:`iter_blocks`.
     progress : callable, optional
         Called as ``progress(points_done, samples_done)`` after each point.
+    keep : dict, optional
+        Filled with ``(point_id, block) -> [(m, s) finite func values of each sub-block]``: the samples'
+        images, for a caller that judges the same samples again (the metrics job's diagnostics,
+        :func:`stereo_uq.evaluation.diagnostics.sample_diagnostics`'s ``triangulated``) without drawing them twice.
 
     Returns
     -------
@@ -137,6 +142,8 @@ def block_statistics(func, mean, cov, n_samples: int, seed, block_size: int = DE
                 # sub-block statistics of one batch of blocks
                 scount, smean, sm2 = (np.zeros((BATCH, T), np.int64), np.zeros((BATCH, T, m)),
                                       np.zeros((BATCH, T, m, m)))
+            if keep is not None:  # a copy of the finite columns: the reduction centres yT in place
+                keep.setdefault((blk.point_id, blk.k), []).append(yT[:, np.isfinite(yT).all(axis=0)])
             c = scount[jj, t] = _reduce_sub_block(yT, ones, smean[jj, t], sm2[jj, t], (blk.k, blk.point_id))
             rejected[i, blk.j] += xT.shape[1] - c
             done += xT.shape[1]

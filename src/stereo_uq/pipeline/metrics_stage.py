@@ -109,11 +109,12 @@ def _density_of(model, settings: MonteCarloSettings):
 
 def scene_diagnostics(scene: pd.DataFrame, res: mc.MonteCarloMoments, gauss: Gaussians,
                       settings: MonteCarloSettings, coverage_samples: int, level: float,
-                      reference: bool = True) -> SceneDiagnostics:
+                      reference: bool = True, triangulated: dict | None = None) -> SceneDiagnostics:
     """Coverage, exact Hellinger distance (rectified rigs), depth quantiles, inverse-depth moments and
     the quadrature reference, rig group by rig group, from the run's first ``coverage_samples`` samples
     (:func:`stereo_uq.evaluation.diagnostics.sample_diagnostics`). An undefined method gets a placeholder unit
-    Gaussian there; its values are discarded by :func:`metrics_table`."""
+    Gaussian there; its values are discarded by :func:`metrics_table`. ``triangulated``: those samples' images,
+    kept when the same job drew them for the moments (:func:`stereo_uq.pipeline.plan.fused_diagnostics`)."""
     name = scene["scenario"].iloc[0]
     pids, mu, cov = scene_inputs(scene)
     N, keys = len(scene), gauss.keys
@@ -133,7 +134,7 @@ def scene_diagnostics(scene: pd.DataFrame, res: mc.MonteCarloMoments, gauss: Gau
         model, mu_r, cov_r = calibrated(model, mu[rows], cov[rows], settings.calibration)
         plan = settings.plan(mu_r, cov_r, key, pids[rows], blocks)
         d = sample_diagnostics(model.conditioned(settings.d_min_px), plan, g_rows, level=level, exact=exact,
-                               d_min_px=settings.d_min_px, hellinger_blocks=h_blocks)
+                               d_min_px=settings.d_min_px, hellinger_blocks=h_blocks, triangulated=triangulated)
         for k in keys:
             out.coverage[k][rows] = d["coverage"][k]
         if exact is not None:
@@ -219,7 +220,7 @@ def metrics_table(scene: pd.DataFrame, res: mc.MonteCarloMoments, unstable: np.n
 
 def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFrame,
                   propagated: list[pd.DataFrame], settings: MonteCarloSettings, coverage_samples: int,
-                  level: float, reference: bool = True) -> pd.DataFrame:
+                  level: float, reference: bool = True, triangulated: dict | None = None) -> pd.DataFrame:
     """Every metric per point x method (and variant) with its MC uncertainty, on the declared estimand.
 
     Rows where the method is undefined (``valid = False`` in its propagated
@@ -249,7 +250,7 @@ def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFr
     if not np.array_equal(np.sort(mc_df["point_id"].to_numpy()), scene_inputs(scene)[0]):
         raise ValueError(f"scenario {name}: Monte Carlo table does not match the scene's points")
     gauss = Gaussians.from_tables(propagated)
-    diag = scene_diagnostics(scene, res, gauss, settings, coverage_samples, level, reference)
+    diag = scene_diagnostics(scene, res, gauss, settings, coverage_samples, level, reference, triangulated)
     unstable = mc_df.sort_values("point_id")["moments_unstable"].to_numpy()
     return metrics_table(scene, res, unstable, gauss, diag, level, settings.d_min_px, reference, settings.noise,
                          settings.calibration)

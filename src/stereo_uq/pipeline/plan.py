@@ -21,7 +21,8 @@ from stereo_uq.realdata.errors import sigma_px_of
 from stereo_uq.realdata.stages import accepted_errors
 
 __all__ = ["canonical", "scenario_samples", "scenario_noise", "scenario_calibration", "calibrated_scenario",
-           "effective_estimator", "scenario_estimator", "mc_settings", "coverage_samples", "ScenarioGroups",
+           "effective_estimator", "scenario_estimator", "mc_settings", "coverage_samples", "fused_diagnostics",
+           "ScenarioGroups",
            "scenario_groups", "curve_ratios", "curve_sets", "load_empirical_errors", "monte_carlo_settings",
            "scene_noise", "matcher_sigma_px", "NOISE_KEYS", "MC_SETTINGS_KEYS"]
 
@@ -102,6 +103,16 @@ def coverage_samples(config: dict, name: str) -> int:
     """Coverage and quantiles use the run's first blocks: ``metrics.coverage_samples``, at most the scenario's
     samples."""
     return min(config["metrics"]["coverage_samples"], scenario_samples(config, name))
+
+
+def fused_diagnostics(config: dict, name: str) -> bool:
+    """Whether the scenario's metrics job draws its Monte Carlo blocks itself: with the plain estimator the
+    diagnostics judge the run's own first blocks, and where those are all of its blocks (``coverage_samples``
+    >= the scenario's samples, as for the slow geometries and the noise-model sweeps) drawing them in the
+    shards too would triangulate every sample twice. The shards then draw none; the results are the same bits."""
+    bs = config["montecarlo"]["block_size"]
+    n_blocks = -(-scenario_samples(config, name) // bs)
+    return scenario_estimator(config, name) == "plain" and -(-coverage_samples(config, name) // bs) >= n_blocks
 
 
 @dataclass(frozen=True)

@@ -59,9 +59,13 @@ def _taylor_inputs(scene: pd.DataFrame, d_min_px: float):
     return eq, eqq, c, p
 
 
-def mc_shard(scene: pd.DataFrame, settings: MonteCarloSettings, shards: int, shard: int) -> pd.DataFrame:
+def mc_shard(scene: pd.DataFrame, settings: MonteCarloSettings, shards: int, shard: int, blocks=None,
+             keep: dict | None = None) -> pd.DataFrame:
     """Per point, the mergeable statistics of the blocks of one shard, on the declared estimand
     ``d > settings.d_min_px`` (samples outside it are rejected and counted).
+
+    ``blocks`` (default: the shard's, :meth:`MonteCarloSettings.shard_blocks`) overrides which blocks are drawn;
+    ``keep`` (plain estimator) collects the samples' images (:func:`stereo_uq.groundtruth.montecarlo.block_statistics`).
 
     ``settings.estimator = "plain"`` gives table ``mc_shard``; ``"control_variate"`` (rectified scenes)
     draws antithetic blocks and gives table ``mc_shard_cv``: the plain statistics of those samples plus
@@ -71,7 +75,9 @@ def mc_shard(scene: pd.DataFrame, settings: MonteCarloSettings, shards: int, sha
     if settings.estimator == "control_variate" and geometries != {"rectified"}:
         raise ValueError(f"the control-variate estimator needs a rectified scene, got geometry {sorted(geometries)}")
     name = scene["scenario"].iloc[0]
-    blocks = settings.shard_blocks(shards, shard)
+    blocks = settings.shard_blocks(shards, shard) if blocks is None else np.asarray(blocks, dtype=np.int64)
+    if keep is not None and settings.estimator != "plain":
+        raise ValueError("keep: only the plain estimator draws the samples the diagnostics judge")
     pids, mu, cov = scene_inputs(scene)
     parts = []
     t0 = time.perf_counter()
@@ -94,7 +100,7 @@ def mc_shard(scene: pd.DataFrame, settings: MonteCarloSettings, shards: int, sha
                 frames.cv_stats_frame(pids[rows], cv), on=["point_id", "block"], validate="1:1")
         else:
             st = mc.block_statistics(func, *args, blocks=blocks, point_ids=pids[rows], progress=progress,
-                                     noise=settings.noise)
+                                     noise=settings.noise, keep=keep)
             frame = frames.block_stats_frame(pids[rows], "block", blocks, st)
         done[0] += rows.size
         parts.append(frame)

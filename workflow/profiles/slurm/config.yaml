@@ -27,5 +27,5 @@ set-resources:
     mem_mb: 500
     runtime: 20
   metrics:
-    mem_mb: 1000
+    mem_mb: 2000  # 650 MB max_rss on the full config (2026-12-20): a fused scenario's job holds its samples' images
     runtime: 20
