@@ -107,3 +107,26 @@ def test_depth_illustration_gaussians_are_the_propagators():
     z = fb / pts
     mean = 0.5 * (z[1] + z[2])  # W_m0 = 0, W_i = 1/2
     assert ut.mean == pytest.approx(mean, rel=1e-12) and ut.mean > ill.mean  # the UT sees the upward bias
+
+
+def test_the_runtime_tables_monte_carlo_rate_counts_only_shards_that_draw(tmp_path):
+    """Samples per second of the Monte Carlo row: the samples the timed shard jobs drew over their seconds; a
+    config whose every scenario is drawn by its metrics job (plan.fused_diagnostics) times no shard and has no
+    Monte Carlo row rather than a rate of nothing."""
+    import pandas as pd
+
+    from stereo_uq.report.tables import mc_benchmark_rows, runtime_table
+
+    paths = []
+    for k, s in enumerate((2.0, 3.0)):
+        p = tmp_path / "montecarlo_shard" / "depth" / f"shard-{k}.tsv"
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_text(f"s\th:m:s\tmax_rss\n{s}\t0:00:0{int(s)}\t100\n")
+        paths.append(str(p))
+    timings = pd.DataFrame({"method": ["linearised"], "batch_points": [1000], "microseconds_per_point": [0.1]})
+    bench = mc_benchmark_rows(paths, {"depth": 10}, {"depth": 1000})
+    t = runtime_table(timings, bench, "a machine").set_index("what")
+    assert t.loc["Monte Carlo (a shard job)", "mc_samples_per_second"] == 10 * 1000 / 5.0
+    assert t.loc["Monte Carlo (a shard job)", "batch_points"] == 5  # points per shard job
+    none = runtime_table(timings, mc_benchmark_rows([], {}, {}), "a machine")
+    assert list(none["what"]) == list(t.index[:1]) and none["mc_samples_per_second"].isna().all()

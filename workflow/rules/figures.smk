@@ -136,8 +136,11 @@ TABLES = {
         {
             "timing_scene": f"results/scenes/{RECTIFIED_DEPTH[0] if RECTIFIED_DEPTH else SCENARIOS[0]}.parquet",
             "scenes": expand("results/scenes/{scenario}.parquet", scenario=SCENARIOS),
+            # the shards that draw: a fused scenario's samples are drawn by its metrics job (plan.fused_diagnostics)
             "bench": expand(
-                "results/benchmarks/montecarlo_shard/{scenario}/shard-{shard}.tsv", scenario=SCENARIOS, shard=SHARDS
+                "results/benchmarks/montecarlo_shard/{scenario}/shard-{shard}.tsv",
+                scenario=[s for s in SCENARIOS if not plan.fused_diagnostics(config, s)],
+                shard=SHARDS,
             ),
         },
         {

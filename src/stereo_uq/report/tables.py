@@ -80,7 +80,9 @@ def accuracy_summary(metrics: pd.DataFrame) -> pd.DataFrame:
 
 def mc_benchmark_rows(bench_paths, scene_sizes: dict, samples: dict) -> pd.DataFrame:
     """Per Monte Carlo shard job: ``scenario``, wall seconds ``s``, ``points`` and ``samples`` it computed, from
-    Snakemake's benchmark files ``.../montecarlo_shard/{scenario}/shard-{k}.tsv``."""
+    Snakemake's benchmark files ``.../montecarlo_shard/{scenario}/shard-{k}.tsv`` (none: an empty table)."""
+    if not bench_paths:
+        return pd.DataFrame({"scenario": [], "s": [], "points": [], "samples": []})
     rows = []
     for path in bench_paths:
         scenario = Path(path).parent.name
@@ -101,6 +103,8 @@ def runtime_table(timings: pd.DataFrame, mc_bench: pd.DataFrame, machine: str) -
         rows.append({"what": method_label(r.method), "batch_points": int(r.batch_points),
                      "microseconds_per_point": r.microseconds_per_point, "mc_samples_per_second": np.nan,
                      "machine": machine})
+    if not len(mc_bench):  # every scenario's samples drawn by its metrics job: no shard job to time
+        return pd.DataFrame(rows)
     rate = mc_bench["samples"].sum() / mc_bench["s"].sum()
     rows.append({"what": "Monte Carlo (a shard job)",
                  "batch_points": int(round(mc_bench["points"].mean())),  # points per shard job
