@@ -41,7 +41,7 @@ if "snakemake" in globals():
     if p.fused:  # the diagnostics judge every block: draw them once, here (the shards drew none)
         kept = {}
         setup_logging(snakemake.log.montecarlo_merge).info(
-            "drawing all %d blocks here for the moments and the diagnostics", dict(p.mc)["samples"])
+            "drawing all %d samples a point here, for the moments and the diagnostics", dict(p.mc)["samples"])
         settings = monte_carlo_settings(dict(p.mc, estimator="plain"), errors, p.empirical_scale)
         drawn = mc_shard(io.read_table(snakemake.input.scene, "scene")[0], settings, 1, 0, keep=kept)
     montecarlo_merge.main(list(snakemake.input.shards), snakemake.input.scene, snakemake.output.moments,
