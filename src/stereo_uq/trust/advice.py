@@ -121,7 +121,7 @@ def lookup_applies(corr_u: float, level: float, d_min_px: float, sigma_d: float,
     cal = CalibrationSigmas.from_mapping(calibration)
     curves = shipped_curves()[0]
     if cal.any:
-        if not noise_model == "gaussian":
+        if noise_model != "gaussian":
             return f"calibration uncertainty ({cal.describe()}) with {noise_model} pixel noise"
         why = ("the rig is not given" if focal_px is None or baseline_m is None else
                calibrated_key(curves, cal, focal_px, baseline_m, sigma_d, corr_u)[2])
