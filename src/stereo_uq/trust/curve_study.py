@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from stereo_uq.core.grid import grid_index
 from stereo_uq.evaluation.diagnostics import coverage_se, sample_diagnostics
 from stereo_uq.evaluation.thresholds import CROSSED, CURVE_LEVELS, TRUST_CRITERIA, level_column
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, sigma_disparity_px
@@ -214,7 +215,14 @@ def invariance_table(curves: pd.DataFrame, ratios, samples: int, seed: int, d_mi
         # every other point of the grid: the ensemble's density is dear, and both sides share the coarser grid
         other = measure_curves(np.asarray(ratios)[::2], samples, seed, d_min_px=d_min_px, stream="regime_invariance",
                                calibration=sigmas, yaw_ratio=q, input_dims=[n])
-        ref_cal = ref_cal[ref_cal["d_over_sigma_d"].isin(set(other["d_over_sigma_d"]))]
+        # keyed by index into the curves' grid, not by float equality: the shipped curves were computed on
+        # another machine, whose geomspace may differ in the last bit (stereo_uq.core.grid)
+        grid = np.unique(ref_cal["d_over_sigma_d"].to_numpy(dtype=float))
+        try:
+            on = grid[grid_index(np.unique(other["d_over_sigma_d"].to_numpy(dtype=float)), grid, what="d/sigma_d")]
+        except ValueError as exc:
+            raise ValueError(f"the calibrated invariance rows' grid is not a subset of the curves' grid: {exc}") from None
+        ref_cal = ref_cal[ref_cal["d_over_sigma_d"].isin(on)]
         if len(ref_cal) != len(other):
             raise ValueError("the calibrated invariance rows' grid is not a subset of the curves' grid")
         out.append(threshold_shifts(ref_cal, other, quantity, value, "bounded", level))

@@ -71,6 +71,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from stereo_uq.core.grid import same_grid
 from stereo_uq.evaluation.thresholds import TRUST_CRITERIA, level_column, trust_thresholds
 from stereo_uq.pipeline import store as io
 from stereo_uq.propagation.calibrated import CalibrationSigmas
@@ -159,7 +160,8 @@ def _between(g: pd.DataFrame, key: str, value: float, what: str) -> pd.DataFrame
         near = grid[np.argmin(np.abs(grid - value))]
         return g[g[key] == near].sort_values(order, kind="stable").reset_index(drop=True)
     lo, hi = (g[g[key] == grid[k]].sort_values(order, kind="stable").reset_index(drop=True) for k in (j - 1, j))
-    if not (lo[["method", "variant", "d_over_sigma_d"]].equals(hi[["method", "variant", "d_over_sigma_d"]])):
+    if not (lo[["method", "variant"]].equals(hi[["method", "variant"]])
+            and same_grid(lo["d_over_sigma_d"], hi["d_over_sigma_d"])):  # within GRID_RTOL: parts may come from two hosts
         raise ValueError(f"the curves of neighbouring {key} do not share their d/sigma_d grid")
     w = (value - grid[j - 1]) / (grid[j] - grid[j - 1])
     out = lo.copy()
