@@ -10,17 +10,14 @@ all of its blocks (``fused``: plan.fused_diagnostics) the shard draws none and t
 from stereo_uq.core.joblog import setup_logging
 from stereo_uq.pipeline import store as io
 from stereo_uq.pipeline.plan import monte_carlo_settings
-from stereo_uq.pipeline.stages import mc_shard, shard_table
+from stereo_uq.pipeline.montecarlo_stage import mc_shard, shard_table
 
 
-def main(scene_path, out_path, shard, shards, mc, fail=False, log_path=None, run_config=None, errors_path=None,
+def main(scene_path, out_path, shard, shards, mc, log_path=None, run_config=None, errors_path=None,
          empirical_scale=1, fused=False):
     log = setup_logging(log_path)
     settings = monte_carlo_settings(mc, errors_path, empirical_scale)
     scene, _ = io.read_table(scene_path, "scene")
-    if fail:
-        log.error("testing.fail_shard = %d: shard %d fails on purpose", shard, shard)
-        raise RuntimeError(f"testing.fail_shard = {shard}: shard {shard} fails on purpose")
     log.info("scenario %s shard %d/%d: %d points x %d samples (block %d), estimand d > %g px, %s estimator, %s noise, "
              "calibration uncertainty: %s", scene["scenario"].iloc[0], shard, shards, len(scene), settings.samples,
              settings.block_size, settings.d_min_px, settings.estimator, settings.noise.describe(),
@@ -37,6 +34,6 @@ def main(scene_path, out_path, shard, shards, mc, fail=False, log_path=None, run
 
 if "snakemake" in globals():
     p = snakemake.params
-    main(snakemake.input.scene, snakemake.output.shard, int(snakemake.wildcards.shard), p.shards, dict(p.mc), p.fail,
+    main(snakemake.input.scene, snakemake.output.shard, int(snakemake.wildcards.shard), p.shards, dict(p.mc),
          snakemake.log[0], run_config=snakemake.config, errors_path=snakemake.input.get("errors"),
          empirical_scale=p.empirical_scale, fused=p.fused)

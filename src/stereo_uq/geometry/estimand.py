@@ -30,13 +30,11 @@ import math
 
 import numpy as np
 
-__all__ = ["DEFAULT_D_MIN_PX", "check_d_min", "sigma_disparity_px", "depth_at_ratio", "kept_probability",
-           "to_inverse_depth", "INVERSE_DEPTH_AXES"]
+__all__ = ["sigma_px_of", "DEFAULT_D_MIN_PX", "check_d_min", "sigma_disparity_px", "depth_at_ratio", "kept_probability",
+           "to_inverse_depth"]
 
 #: Default ``estimand.d_min_px``: a quarter pixel (the reasons are in the setup table).
 DEFAULT_D_MIN_PX = 0.25
-#: Names of the inverse-depth coordinates, with units.
-INVERSE_DEPTH_AXES = ("alpha = X/Z [1]", "beta = Y/Z [1]", "rho = 1/Z [1/m]")
 
 
 def check_d_min(d_min_px: float, what: str = "estimand.d_min_px") -> float:
@@ -61,6 +59,14 @@ def sigma_disparity_px(sigma_px, corr_u=0.0):
         raise ValueError(f"corr_u must lie in (-1, 1), got {corr_u!r}")
     out = s * np.sqrt(2.0 * (1.0 - c))
     return float(out) if out.ndim == 0 else out
+
+
+
+def sigma_px_of(sigma_d_px):
+    """The isotropic pixel sigma whose disparity sigma is ``sigma_d_px`` (independent uL, uR): the inverse of
+    :func:`sigma_disparity_px`; a float, or an array for an array."""
+    s = np.asarray(sigma_d_px, dtype=float) / np.sqrt(2.0)
+    return float(s) if s.ndim == 0 else s
 
 
 def depth_at_ratio(focal_px: float, baseline_m: float, d_over_sigma_d, sigma_d_px):

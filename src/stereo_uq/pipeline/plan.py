@@ -17,19 +17,17 @@ from stereo_uq.geometry.noise import noise_model
 from stereo_uq.groundtruth import variance_reduction as vr
 from stereo_uq.groundtruth.settings import MonteCarloSettings
 from stereo_uq.pipeline.store import read_table
-from stereo_uq.realdata.errors import sigma_px_of
-from stereo_uq.realdata.stages import accepted_errors
+from stereo_uq.geometry.estimand import sigma_px_of
+from stereo_uq.realdata.selection import accepted_errors, recommended
 
 __all__ = ["canonical", "scenario_samples", "scenario_noise", "scenario_calibration", "calibrated_scenario",
            "effective_estimator", "scenario_estimator", "mc_settings", "coverage_samples", "fused_diagnostics",
            "ScenarioGroups",
            "scenario_groups", "curve_ratios", "curve_sets", "load_empirical_errors", "monte_carlo_settings",
-           "scene_noise", "matcher_sigma_px", "NOISE_KEYS", "MC_SETTINGS_KEYS"]
+           "scene_noise", "matcher_sigma_px", "NOISE_KEYS"]
 
 #: The keys of a scenario's noise model (config ``noise``, overlaid by ``scenarios.NAME.noise_model``).
 NOISE_KEYS = ("model", "dof", "outlier_fraction", "outlier_scale", "empirical_scale")
-#: The fields of :func:`mc_settings` (a stage drops those it does not use, so that changing them does not rerun it).
-MC_SETTINGS_KEYS = ("seed", "samples", "block_size", "groups", "d_min_px", "estimator", "noise", "calibration")
 
 
 def canonical(obj):
@@ -227,8 +225,6 @@ def matcher_sigma_px(default_px: float, screening_path=None) -> float:
     else ``default_px`` (config ``calibration_study.matcher_sigma_px``)."""
     if not screening_path:
         return float(default_px)
-
-    from stereo_uq.realdata.dense import recommended
 
     try:
         return float(sigma_px_of(recommended(read_table(screening_path, "realdata_screening")[0])["sigma_d_px"]))

@@ -19,10 +19,10 @@ from stereo_uq.geometry.estimand import kept_probability
 from stereo_uq.geometry.noise import GAUSSIAN, NoiseModel
 from stereo_uq.groundtruth import montecarlo as mc
 from stereo_uq.groundtruth import variance_reduction as vr
-from stereo_uq.groundtruth.seeding import scenario_seed
 from stereo_uq.groundtruth.settings import MonteCarloSettings
 from stereo_uq.pipeline import frames, schemas
 from stereo_uq.pipeline.metrics_stage import scene_metrics
+from stereo_uq.pipeline.montecarlo_stage import mc_shard, shard_table
 from stereo_uq.pipeline.plan import effective_estimator
 from stereo_uq.pipeline.scenes import rig_groups, scene_inputs
 from stereo_uq.propagation.calibrated import calibrated
@@ -40,11 +40,6 @@ log = logging.getLogger("stereo_uq")
 
 
 
-def shard_table(estimator: str) -> str:
-    """The table name of a Monte Carlo shard: ``mc_shard`` (plain) or ``mc_shard_cv`` (control variate)."""
-    return {"plain": "mc_shard", "control_variate": "mc_shard_cv"}[estimator]
-
-
 def _taylor_inputs(scene: pd.DataFrame, d_min_px: float):
     """Per point of a rectified scene: ``E[q~]``, ``E[q~ q~^T]``, the centre ``f(mu)`` and ``P(d > d_min)``."""
     pids, mu, cov = scene_inputs(scene)
@@ -57,54 +52,6 @@ def _taylor_inputs(scene: pd.DataFrame, d_min_px: float):
         eq[rows], eqq[rows] = vr.taylor_moments(mq, cq, c[rows])
         p[rows] = kept_probability(st.disparity(mu[rows]), st.sigma_disparity(cov[rows]), d_min_px)
     return eq, eqq, c, p
-
-
-def mc_shard(scene: pd.DataFrame, settings: MonteCarloSettings, shards: int, shard: int, blocks=None,
-             keep: dict | None = None) -> pd.DataFrame:
-    """Per point, the mergeable statistics of the blocks of one shard, on the declared estimand
-    ``d > settings.d_min_px`` (samples outside it are rejected and counted).
-
-    ``blocks`` (default: the shard's, :meth:`MonteCarloSettings.shard_blocks`) overrides which blocks are drawn;
-    ``keep`` (plain estimator) collects the samples' images (:func:`stereo_uq.groundtruth.montecarlo.block_statistics`).
-
-    ``settings.estimator = "plain"`` gives table ``mc_shard``; ``"control_variate"`` (rectified scenes)
-    draws antithetic blocks and gives table ``mc_shard_cv``: the plain statistics of those samples plus
-    the control-variate terms (:mod:`stereo_uq.groundtruth.variance_reduction`).
-    """
-    geometries = set(scene["geometry"])
-    if settings.estimator == "control_variate" and geometries != {"rectified"}:
-        raise ValueError(f"the control-variate estimator needs a rectified scene, got geometry {sorted(geometries)}")
-    name = scene["scenario"].iloc[0]
-    blocks = settings.shard_blocks(shards, shard) if blocks is None else np.asarray(blocks, dtype=np.int64)
-    if keep is not None and settings.estimator != "plain":
-        raise ValueError("keep: only the plain estimator draws the samples the diagnostics judge")
-    pids, mu, cov = scene_inputs(scene)
-    parts = []
-    t0 = time.perf_counter()
-    total = len(scene) * int(mc.block_sizes(settings.samples, settings.block_size)[blocks].sum())
-    done = [0]
-
-    def progress(points_done, samples_done):
-        log.info("scenario %s shard %d: %d/%d points, %d/%d samples, %.1f s",
-                 name, shard, done[0] + points_done, len(scene), samples_done, total, time.perf_counter() - t0)
-
-    key = scenario_seed(settings.seed, name)
-    for rows, model in rig_groups(scene):
-        model, mu_r, cov_r = calibrated(model, mu[rows], cov[rows], settings.calibration)
-        func = model.conditioned(settings.d_min_px)
-        args = (mu_r, cov_r, settings.samples, key, settings.block_size)
-        if settings.estimator == "control_variate":
-            st, cv = vr.cv_block_statistics(func, model.jacobian(mu[rows]), model.hessian(mu[rows]), *args,
-                                            blocks=blocks, point_ids=pids[rows], progress=progress)
-            frame = frames.block_stats_frame(pids[rows], "block", blocks, st).merge(
-                frames.cv_stats_frame(pids[rows], cv), on=["point_id", "block"], validate="1:1")
-        else:
-            st = mc.block_statistics(func, *args, blocks=blocks, point_ids=pids[rows], progress=progress,
-                                     noise=settings.noise, keep=keep)
-            frame = frames.block_stats_frame(pids[rows], "block", blocks, st)
-        done[0] += rows.size
-        parts.append(frame)
-    return pd.concat(parts, ignore_index=True).sort_values(["point_id", "block"], kind="stable").reset_index(drop=True)
 
 
 def mc_merge(shards: list[pd.DataFrame], scene: pd.DataFrame, settings: MonteCarloSettings,
@@ -156,11 +103,10 @@ def propagate_scene(scene: pd.DataFrame, method: str, params: dict, variant: str
                     noise: NoiseModel = GAUSSIAN, calibration=None) -> pd.DataFrame:
     """Propagate every point of a scene with one method (table ``propagated``).
 
-    ``seconds_per_point`` is the wall-clock time of the vectorised call on the valid
-    points of the point's rig group divided by their number (best of 3 repeats).
-    Where the method is undefined at a point (it raises ``ValueError``, e.g. a sigma
-    point or quadrature node with d <= 0) the row has ``valid = False``, the reason
-    in ``failure``, and NaN moments and time; the other points are unaffected.
+    No wall-clock column: a data table is the same bits on every run (each method's speed is the benchmark
+    table ``runtime``'s, :func:`runtime_benchmark`). Where the method is undefined at a point (it raises
+    ``ValueError``, e.g. a sigma point or quadrature node with d <= 0) the row has ``valid = False``, the reason
+    in ``failure``, and NaN moments; the other points are unaffected.
     Under a non-Gaussian pixel noise model the propagators get
     :meth:`stereo_uq.geometry.noise.NoiseModel.propagation_covariance` of the scene's covariance (its scale).
     With ``calibration`` (:class:`stereo_uq.propagation.calibrated.CalibrationSigmas` or its mapping) the method
@@ -176,18 +122,17 @@ def propagate_scene(scene: pd.DataFrame, method: str, params: dict, variant: str
         cov = noise.propagation_covariance(cov)[0]
     N = len(scene)
     mean_y, cov_y = np.full((N, 3), np.nan), np.full((N, 3, 3), np.nan)
-    secs, failure = np.full(N, np.nan), np.full(N, "", dtype=object)
+    failure = np.full(N, "", dtype=object)
     rep = "cartesian"
     for rows, model in rig_groups(scene):
         model, mu_r, cov_r = calibrated(model, mu[rows], cov[rows], calibration)
         fn, func, kw, rep = method_call(model, method, params)
-        mean_y[rows], cov_y[rows], secs[rows], failure[rows] = propagate_points(fn, func, mu_r, cov_r, kw,
-                                                                                 pids[rows], method)
+        mean_y[rows], cov_y[rows], _, failure[rows] = propagate_points(fn, func, mu_r, cov_r, kw, pids[rows], method,
+                                                                        repeats=0)
     out = pd.DataFrame({"point_id": pids, "method": method, "variant": variant, "representation": rep})
     for a, c in enumerate(schemas.vec_columns("mean")):
         out[c] = mean_y[:, a]
     out = out.assign(**schemas.cov_to_columns(cov_y, "cov"))
-    out["seconds_per_point"] = secs
     out["valid"] = failure == ""
     out["failure"] = failure.astype(str)
     return out

@@ -18,6 +18,7 @@ from stereo_uq.realdata.datasets import StereoPair, downscale
 from stereo_uq.realdata.matching import MatcherSettings, match_features
 from stereo_uq.realdata.screening import edge_class_rows, matcher_edge_distance, recipe_rows
 from stereo_uq.realdata.stages import search_range
+from stereo_uq.realdata.selection import recommended  # noqa: F401 (its home; re-exported here)
 
 __all__ = ["dense_match", "corner_edge_distance", "screening_tables", "MATCHERS", "block_px_at", "recommended"]
 
@@ -79,15 +80,6 @@ def _nearest(nodes: np.ndarray, values: np.ndarray) -> np.ndarray:
     """The index of the nearest of the sorted ``nodes`` to each of ``values``."""
     i = np.clip(np.searchsorted(nodes, values), 1, nodes.size - 1)
     return i - (np.abs(values - nodes[i - 1]) < np.abs(values - nodes[i]))
-
-
-def recommended(screening: pd.DataFrame) -> pd.Series:
-    """The recommended recipe of a ``realdata_screening`` table: the screened sigma of the dense matches at the
-    finest scale (what ``noise`` prints, ``advise --sigma-from`` and the calibration study take)."""
-    r = screening[(screening["matcher"] == "dense") & (screening["sigma_choice"] == "screened")]
-    if r.empty:
-        raise ValueError("the screening table has no screened sigma of the dense matches")
-    return r.sort_values("scale").iloc[0]
 
 
 def block_px_at(block_px: int, scale: int) -> int:

@@ -24,6 +24,7 @@ import numpy as np
 
 from stereo_uq.core.distributions import norm_ppf
 from stereo_uq.evaluation.diagnostics import sample_diagnostics
+from stereo_uq.geometry.estimand import sigma_px_of  # noqa: F401 (its home; re-exported here)
 from stereo_uq.geometry.noise import pixel_covariance
 from stereo_uq.groundtruth.blocks import iter_blocks
 from stereo_uq.propagation.propagators import linearised, unscented
@@ -102,13 +103,6 @@ def near_occlusion(disparity_px: np.ndarray, xs, ys, half: int, jump_px: float =
     with np.errstate(invalid="ignore"):
         spread = np.nanmax(win, axis=(1, 2)) - np.nanmin(win, axis=(1, 2))
     return missing | (spread > jump_px)
-
-
-def sigma_px_of(sigma_d_px):
-    """The isotropic pixel sigma whose disparity sigma is ``sigma_d_px`` (independent uL, uR): the inverse of
-    :func:`stereo_uq.geometry.estimand.sigma_disparity_px`; a float, or an array for an array."""
-    s = np.asarray(sigma_d_px, dtype=float) / np.sqrt(2.0)
-    return float(s) if s.ndim == 0 else s
 
 
 def calibrated_sigma_d(errors, level: float = 0.95) -> float:

@@ -35,6 +35,7 @@ from stereo_uq.realdata.errors import (
     robust_sigma,
     sigma_px_of,
 )
+from stereo_uq.realdata.selection import accepted_errors  # noqa: F401 (its home; re-exported here)
 from stereo_uq.realdata.matching import MatcherSettings, detect_features, match_features
 
 __all__ = ["match_pair", "search_range", "noise_table", "coverage_table", "SIGMA_CHOICES", "accepted_errors", "rig_of"]
@@ -84,16 +85,6 @@ def match_pair(pair: StereoPair, scales, settings: MatcherSettings, occlusion_ju
                      int(df["accepted"].sum()), d_lo, d_hi)
         parts.append(df)
     return pd.concat(parts, ignore_index=True)
-
-
-def accepted_errors(matches: pd.DataFrame, scale: int | None = None) -> np.ndarray:
-    """The disparity errors (px) of the accepted matches (at one scale, or all)."""
-    m = matches[matches["accepted"]]
-    if scale is not None:
-        if int(scale) not in set(m["scale"]):
-            raise ValueError(f"no accepted matches at scale {scale}; scales: {sorted(set(matches['scale']))}")
-        m = m[m["scale"] == int(scale)]
-    return m["error_px"].to_numpy(dtype=float)
 
 
 def noise_table(matches: pd.DataFrame) -> pd.DataFrame:
