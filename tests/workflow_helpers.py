@@ -24,20 +24,18 @@ def make_project(dest: Path) -> Path:
     return dest
 
 
-def snakemake(project: Path, *args, check=True, timeout=600, umask=0o022):
-    """Run snakemake in ``project`` under ``umask`` (the common 022 by default, whatever the caller's)."""
+def snakemake(project: Path, *args, check=True, timeout=600, umask=0o022, env=None):
+    """Run snakemake in ``project`` under ``umask`` (the common 022 by default, whatever the caller's); ``env``:
+    variables added to this process's environment."""
     proc = subprocess.run(SNAKEMAKE + list(args), cwd=project, capture_output=True, text=True, timeout=timeout,
-                          preexec_fn=lambda: os.umask(umask))
+                          preexec_fn=lambda: os.umask(umask), env=None if env is None else {**os.environ, **env})
     if check and proc.returncode != 0:
         raise AssertionError(f"snakemake {' '.join(args)} failed ({proc.returncode}):\n{proc.stdout[-4000:]}\n"
                              f"{proc.stderr[-6000:]}")
     return proc
 
 
-def parquet_contents(project: Path, pattern: str, drop=("seconds_per_point",)) -> dict:
-    """Data (not metadata) of every Parquet file matching ``pattern``, wall-clock columns dropped."""
-    out = {}
-    for p in sorted((project / "results").glob(pattern)):
-        df = pd.read_parquet(p)
-        out[str(p.relative_to(project))] = df.drop(columns=[c for c in drop if c in df.columns])
-    return out
+def parquet_contents(project: Path, pattern: str) -> dict:
+    """Data (not metadata) of every Parquet file matching ``pattern``, every column (no data table has a
+    wall-clock one: runtimes are the benchmark table's)."""
+    return {str(p.relative_to(project)): pd.read_parquet(p) for p in sorted((project / "results").glob(pattern))}

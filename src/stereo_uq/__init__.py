@@ -16,4 +16,5 @@ import lazy_loader as _lazy
 
 __getattr__, __dir__, __all__ = _lazy.attach_stub(__name__, __file__)
 
+#: The version, single-sourced here (pyproject.toml reads it); provenance adds a hash of the source beside it.
 __version__ = "0.1.0"

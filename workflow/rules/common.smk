@@ -3,11 +3,11 @@
 # config plan (stereo_uq.pipeline.plan), which the config check, the setup table and the tests call too.
 import json
 import os
-import sys
 from types import SimpleNamespace
 
 from snakemake.exceptions import WorkflowError
 
+from stereo_uq.core.sourcehash import code_sha256
 from stereo_uq.pipeline import plan
 from stereo_uq.pipeline.configcheck import check_config
 from stereo_uq.pipeline.plan import canonical
@@ -46,6 +46,13 @@ wildcard_constraints:
     shard=r"\d+",
     part=r"\d+",
     method="|".join(METHODS),
+
+
+def code_of(*scripts):
+    """SHA-256 of the library code that the rule scripts ``scripts`` (names under scripts/) can run, and of the
+    package data beside it (stereo_uq.core.sourcehash.code_sha256): a parameter of every rule, so that Snakemake's
+    params rerun trigger reruns exactly the jobs whose code changed (the scripts themselves: the code trigger)."""
+    return code_sha256(*(os.path.join(workflow.basedir, "scripts", f"{s}.py") for s in scripts))
 
 
 def scenario_config(wildcards):
@@ -112,6 +119,9 @@ def fused(wildcards):
 
 
 def mc_shards(wildcards):
+    """The scenario's shard files; none where its metrics job draws every block itself (fused diagnostics)."""
+    if plan.fused_diagnostics(config, wildcards.scenario):
+        return []
     return expand("results/montecarlo/{scenario}/shard-{shard}.parquet", scenario=wildcards.scenario, shard=SHARDS)
 
 
@@ -198,7 +208,7 @@ def caption_of(name):
     from stereo_uq.report.chapter import render_caption, rst_to_latex, rst_to_text
 
     with open(workflow.source_path(f"../report/{name}.rst")) as fh:
-        rst = render_caption(fh.read(), {k: v for k, v in config.items() if k != "testing"})
+        rst = render_caption(fh.read(), dict(config))
     return {"tex": rst_to_latex(rst), "text": rst_to_text(rst)}
 
 
@@ -215,18 +225,17 @@ def chapter_targets():
 
 
 def pdf_targets():
-    """report/chapter3.pdf where pdflatex can build it; otherwise a note (the rest of the workflow runs)."""
+    """report/chapter3.pdf where the config asks for it (report.chapter_pdf): the DAG is the config's, whatever
+    the machine has; without pdflatex that choice stops the run before any job, naming the key."""
     import shutil
 
-    if not RECTIFIED_DEPTH:
+    if not (RECTIFIED_DEPTH and config["report"]["chapter_pdf"]):
         return []
     if shutil.which("pdflatex") is None:
-        print(
-            "note: pdflatex is not on the PATH, so report/chapter3.pdf is not built; install TeX Live "
-            "(Debian: texlive-latex-base texlive-latex-recommended), then run `snakemake --cores 2 chapter`",
-            file=sys.stderr,
+        raise WorkflowError(
+            "invalid config: report.chapter_pdf = true, but pdflatex is not on the PATH: install TeX Live (Debian: "
+            "texlive-latex-base texlive-latex-recommended) or run with --config report='{chapter_pdf: false}'"
         )
-        return []
     return ["report/chapter3.pdf"]
 
 

@@ -131,7 +131,7 @@ FIGURES = {k: v for k, v in FIGURES.items() if v[0] is not None and all(v[0].val
 #: name -> (named inputs or None where the config has no such results, params, section):
 #: scripts/table_NAME.py -> report/tables/NAME.csv|tex|html, caption workflow/report/table_NAME.rst.
 TABLES = {
-    "setup": ({}, {"config": canonical({k: v for k, v in config.items() if k != "testing"})}, "propagation_1d"),
+    "setup": ({}, {"config": canonical(dict(config))}, "propagation_1d"),
     "runtime": (
         {
             "timing_scene": f"results/scenes/{RECTIFIED_DEPTH[0] if RECTIFIED_DEPTH else SCENARIOS[0]}.parquet",
@@ -219,6 +219,8 @@ for _job, (_sections, _priority) in DRAW_JOBS.items():
             mem_mb=1000,
             runtime=5 + 2 * len(_members),
         params:
+            # the library code the scripts run: a change of it reruns the job (params trigger)
+            code=code_of("draw_section", *_members),
             members={m: params for m, (_, _, params) in _members.items()},
         script:
             "../../scripts/draw_section.py"
@@ -267,6 +269,8 @@ rule chapter_results:
         mem_mb=500,
         runtime=5,
     params:
+        # the library code the scripts run: a change of it reruns the job (params trigger)
+        code=code_of("chapter_results"),
         figures=list(FIGURES),
         captions={n: caption_of(n)["tex"] for n in FIGURES},
         tables=table_names(),
@@ -307,6 +311,8 @@ rule chapter:
         mem_mb=1000,
         runtime=10,
     params:
+        # the library code the scripts run: a change of it reruns the job (params trigger)
+        code=code_of("chapter"),
         page=PAGE,
     script:
         "../../scripts/chapter.py"

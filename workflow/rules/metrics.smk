@@ -23,6 +23,8 @@ rule metrics:
         mem_mb=2000,
         runtime=20,
     params:
+        # the library code the scripts run: a change of it reruns the job (params trigger)
+        code=code_of("metrics", "montecarlo_merge", "propagate"),
         merge_mc=mc_settings("noise", "calibration"),
         unstable_rel_se=config["metrics"]["unstable_rel_se"],
         methods=METHODS,
@@ -62,6 +64,8 @@ rule ut_parameters:
         mem_mb=1000,
         runtime=10,
     params:
+        # the library code the scripts run: a change of it reruns the job (params trigger)
+        code=code_of("ut_parameters"),
         alpha=config["methods"]["ut_sweep"]["alpha"],
         beta=config["methods"]["ut_sweep"]["beta"],
         kappa=config["methods"]["ut_sweep"]["kappa"],
@@ -85,6 +89,8 @@ rule regime:
         mem_mb=500,
         runtime=5,
     params:
+        # the library code the scripts run: a change of it reruns the job (params trigger)
+        code=code_of("regime"),
         limits=trust_limits(),
         rig=canonical(default_rig()),
     script:
@@ -104,6 +110,8 @@ rule estimand_sensitivity:
         mem_mb=1000,
         runtime=20,
     params:
+        # the library code the scripts run: a change of it reruns the job (params trigger)
+        code=code_of("estimand_sensitivity"),
         d_min_px=config["estimand"]["sensitivity_d_min_px"],
         samples=config["estimand"]["sensitivity_samples"],
         seed=config["seed"],
@@ -128,6 +136,8 @@ rule regime_curves_part:
         mem_mb=2000,
         runtime=30,
     params:
+        # the library code the scripts run: a change of it reruns the job (params trigger)
+        code=code_of("regime_curves"),
         curves=canonical(config["regime_curves"]),
         seed=config["seed"],
         d_min_px=config["estimand"]["d_min_px"],
@@ -151,6 +161,8 @@ rule regime_curves:
         mem_mb=1000,
         runtime=5,
     params:
+        # the library code the scripts run: a change of it reruns the job (params trigger)
+        code=code_of("regime_curves_merge"),
         curves=canonical(config["regime_curves"]),
         seed=config["seed"],
         d_min_px=config["estimand"]["d_min_px"],
@@ -174,6 +186,8 @@ rule regime_invariance:
         mem_mb=2000,
         runtime=30,
     params:
+        # the library code the scripts run: a change of it reruns the job (params trigger)
+        code=code_of("regime_invariance"),
         curves=canonical(config["regime_curves"]),
         seed=config["seed"],
         d_min_px=config["estimand"]["d_min_px"],
@@ -215,6 +229,8 @@ rule calibration_share:
         mem_mb=500,
         runtime=5,
     params:
+        # the library code the scripts run: a change of it reruns the job (params trigger)
+        code=code_of("calibration_share"),
         study=canonical(config["calibration_study"]),
         rig=canonical({k: config["rig"][k] for k in ("focal_px", "baseline_m", "cx", "cy")}),
         sigma_px=config["noise"]["sigma_px"],
@@ -237,6 +253,8 @@ rule calibration_rigs:
         mem_mb=1000,
         runtime=20,
     params:
+        # the library code the scripts run: a change of it reruns the job (params trigger)
+        code=code_of("calibration_rigs"),
         study=canonical(config["calibration_study"]),
         rig=canonical({k: config["rig"][k] for k in ("focal_px", "baseline_m", "cx", "cy")}),
         sigma_px=config["noise"]["sigma_px"],

@@ -14,12 +14,11 @@ rule montecarlo_shard:
         mem_mb=1000,
         runtime=60,
     params:
+        # the library code the scripts run: a change of it reruns the job (params trigger)
+        code=code_of("montecarlo_shard"),
         mc=mc_settings("groups"),
         shards=config["montecarlo"]["shards"],
         fused=fused,
         empirical_scale=lambda w: scenario_noise(w.scenario)["empirical_scale"],
-        # fault injection for tests: True only for the chosen shard, so that clearing it
-        # changes the params of that shard alone
-        fail=lambda w: int(w.shard) == config["testing"]["fail_shard"],
     script:
         "../../scripts/montecarlo_shard.py"

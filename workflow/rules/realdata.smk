@@ -15,6 +15,8 @@ rule realdata_matches:
         mem_mb=1500,
         runtime=10,
     params:
+        # the library code the scripts run: a change of it reruns the job (params trigger)
+        code=code_of("realdata_matches"),
         realdata=canonical(config["realdata"]),
     script:
         "../../scripts/realdata_matches.py"
@@ -36,6 +38,8 @@ rule realdata_coverage:
         mem_mb=1500,
         runtime=10,
     params:
+        # the library code the scripts run: a change of it reruns the job (params trigger)
+        code=code_of("realdata_coverage"),
         realdata=canonical(config["realdata"]),
         seed=config["seed"],
         level=config["metrics"]["coverage_level"],
@@ -58,6 +62,8 @@ rule realdata_dense:
         mem_mb=3000,
         runtime=10,
     params:
+        # the library code the scripts run: a change of it reruns the job (params trigger)
+        code=code_of("realdata_dense"),
         realdata=canonical(config["realdata"]),
     script:
         "../../scripts/realdata_dense.py"
@@ -82,6 +88,8 @@ rule realdata_screening:
         mem_mb=1500,
         runtime=10,
     params:
+        # the library code the scripts run: a change of it reruns the job (params trigger)
+        code=code_of("realdata_screening"),
         realdata=canonical(config["realdata"]),
         level=config["metrics"]["coverage_level"],
     script:

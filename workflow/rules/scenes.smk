@@ -12,6 +12,8 @@ rule provenance_config:
         mem_mb=200,
         runtime=1,
     params:
+        # the library code the scripts run: a change of it reruns the job (params trigger)
+        code=code_of("provenance_config"),
         config=canonical(effective_config(config)),
         sha256=CONFIG_SHA256,
     script:
@@ -32,6 +34,8 @@ rule scenes:
         mem_mb=500,
         runtime=5,
     params:
+        # the library code the scripts run: a change of it reruns the job (params trigger)
+        code=code_of("scenes"),
         name=lambda w: w.scenario,
         config=scenario_config,
         seed=config["seed"],

@@ -23,6 +23,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from stereo_uq.core.sourcehash import source_sha256
 from stereo_uq.pipeline.schemas import SCHEMA_VERSION, SCHEMAS
 
 __all__ = [
@@ -72,9 +73,13 @@ def current_umask() -> int:
 
 
 def package_versions() -> dict[str, str]:
-    """Versions of the packages that determine results."""
-    out = {"python": platform.python_version()}
-    for pkg in ("stereo_uq", "numpy", "scipy", "pandas", "pyarrow", "snakemake", "matplotlib"):
+    """Versions of the packages that determine results: ``stereo_uq`` is its ``__version__`` (the one source of
+    the version; pyproject.toml reads it) and ``stereo_uq_source_sha256`` the hash of its source and data files
+    (:func:`stereo_uq.core.sourcehash.source_sha256`: the version alone does not change with the code)."""
+    from stereo_uq import __version__
+
+    out = {"python": platform.python_version(), "stereo_uq": __version__, "stereo_uq_source_sha256": source_sha256()}
+    for pkg in ("numpy", "scipy", "pandas", "pyarrow", "snakemake", "matplotlib"):
         try:
             out[pkg] = importlib_metadata.version(pkg.replace("_", "-"))
         except importlib_metadata.PackageNotFoundError:
@@ -89,8 +94,8 @@ def config_hash(config: dict) -> str:
 
 
 def effective_config(config: dict) -> dict:
-    """The config a run used, as recorded: everything but the test-suite's fault injection (``testing``)."""
-    return {k: v for k, v in config.items() if k != "testing"}
+    """The config a run used, as recorded (a plain copy of its top level)."""
+    return dict(config)
 
 
 def config_sha256(config: dict) -> str:
