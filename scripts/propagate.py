@@ -2,7 +2,7 @@
 
 Input: results/scenes/{scenario}.parquet (and the real matches for an empirical noise model). Outputs:
 results/propagated/{scenario}/{method}.parquet for each method (table `propagated`: mean, covariance,
-seconds per point).
+where each method is defined; no timing: the runtime table is the benchmark).
 """
 
 from stereo_uq.core.joblog import setup_logging
@@ -32,5 +32,5 @@ def main(scene_path, out_paths: dict, method_params: dict, noise=None, errors_pa
         prov = io.provenance(run_config=run_config, params={"method": method, **params, "noise": model.describe(),
                                                             "calibration": cal.as_dict()})
         io.write_table(df, out_path, "propagated", prov)
-        log.info("%s on %d points: %.3g us per point", method, len(df), 1e6 * df["seconds_per_point"].mean())
+        log.info("%s on %d points: %d defined", method, len(df), int(df["valid"].sum()))
 

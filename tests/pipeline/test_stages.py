@@ -85,11 +85,11 @@ def test_propagate_scene_equals_the_propagator_and_isolates_undefined_points(sce
     gh = pipeline.propagate_scene(scene, "gauss_hermite", {"order": 5})
     assert gh["valid"].tolist() == [True, True, False]
     assert "not finite at the Gauss-Hermite nodes of point 2" in gh["failure"].iloc[2]
-    assert np.isnan(gh.loc[2, ["mean_z_m", "cov_zz_m2", "seconds_per_point"]].to_numpy(dtype=float)).all()
+    assert np.isnan(gh.loc[2, ["mean_z_m", "cov_zz_m2"]].to_numpy(dtype=float)).all()
     m, C = gauss_hermite(model.triangulate, mu[:2], cov[:2], order=5)
     np.testing.assert_array_equal(gh.loc[:1, ["mean_x_m", "mean_y_m", "mean_z_m"]].to_numpy(), m)
     np.testing.assert_array_equal(gh.loc[:1, "cov_xz_m2"].to_numpy(), C[:, 0, 2])
-    assert (gh.loc[:1, "seconds_per_point"] > 0).all()
+    assert not any("second" in c for c in gh.columns)  # no wall-clock column: the table is the same bits every run
     ut = pipeline.propagate_scene(scene, "unscented", {"alpha": 1.0, "beta": 2.0, "kappa": 0.0})
     m, C = unscented(model.triangulate, mu, cov, alpha=1.0, beta=2.0, kappa=0.0)
     np.testing.assert_array_equal(ut[["mean_x_m", "mean_y_m", "mean_z_m"]].to_numpy(), m)

@@ -291,8 +291,7 @@ def _same(script: str, old: Path, new: Path):
         return
     if new.suffix == ".parquet":
         a, b = pd.read_parquet(old), pd.read_parquet(new)
-        drop = [c for c in ("seconds_per_point",) if c in a.columns]
-        pd.testing.assert_frame_equal(b.drop(columns=drop), a.drop(columns=drop), obj=f"{script}: {new.name}")
+        pd.testing.assert_frame_equal(b, a, obj=f"{script}: {new.name}")  # every column: no wall-clock one
     elif new.suffix == ".png":
         assert (matplotlib.image.imread(new) == matplotlib.image.imread(old)).all(), f"{script}: {new.name} differs"
     elif new.suffix in (".csv", ".tex", ".html", ".json"):

@@ -106,7 +106,6 @@ SCHEMAS: dict[str, list[tuple[str, pa.DataType]]] = {
                    ("representation", pa.string())]
     + _f(vec_columns("mean"))
     + _f(cov_columns("cov"))
-    + _f(["seconds_per_point"])
     + [("valid", pa.bool_()), ("failure", pa.string())],
     # pipeline.scene_metrics: point x method, in the order that function builds its columns
     "metrics": _s(["scenario"]) + _i(["point_id"]) + _s(["sweep"]) + _f(["sweep_value"]) + _s(["geometry"])
