@@ -62,9 +62,10 @@ def main(full: bool, suite: bool):
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        rows.append(("CI config, fresh clone, 2 cores", fresh_clone(tmp, "--configfile", "config/ci.yaml"), 60))
+        rows.append(("CI config, fresh clone, 2 cores", fresh_clone(tmp, "--configfile", "config/ci.yaml"), 50))
         if full:
-            rows.append(("full chapter config (PDF included), fresh clone, 2 cores", fresh_clone(tmp), 300))
+            rows.append(("full chapter config (PDF included), fresh clone, 2 cores",
+                         fresh_clone(tmp, "--config", "report={chapter_pdf: true}"), 300))
     rows.append(("fast tier: pytest -q -n 2 -m 'not workflow'",
                  timed([PY, "-m", "pytest", "-q", "-n", "2", "-m", "not workflow", "-p", "no:cacheprovider"], ROOT), 45))
     if suite:

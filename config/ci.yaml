@@ -115,6 +115,7 @@ realdata:
 
 report:
   runtime_batch_points: 20000
+  chapter_pdf: true       # the compiled chapter is part of what CI checks (.ci/run installs pdflatex)
 
 calibration_study:        # footnote 1 tested. ASSUMPTIONS: one-sigma parameter uncertainties of the order a stereo
                           # calibration reports (OpenCV's stdDeviationsIntrinsics; repeated calibrations' spread)

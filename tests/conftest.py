@@ -26,8 +26,12 @@ def ci_run(tmp_path_factory):
     Under pytest-xdist (``-n 2``) the workers share one run: the first to need it makes it under a lock in
     the run's common temporary folder, the others wait for it and read the same files (tests that edit a
     run copy it first)."""
+    import shutil as _shutil
+
     from workflow_helpers import make_project, snakemake
 
+    if _shutil.which("pdflatex") is None and not os.environ.get("CI"):  # config/ci.yaml compiles the chapter
+        pytest.skip("pdflatex is not installed (config/ci.yaml sets report.chapter_pdf; .ci/run installs TeX Live)")
     base = tmp_path_factory.getbasetemp()
     shared = (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "ci-run"
     shared.mkdir(exist_ok=True)

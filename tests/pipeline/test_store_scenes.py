@@ -33,7 +33,6 @@ def test_round_trip_with_provenance(tmp_path):
     pd.testing.assert_frame_equal(back, df)
     assert prov["params_hash"] == io.config_hash({"block": 4}) and prov["seed"] == 1 and prov["shard"] == 0
     assert prov["config_sha256"] == io.config_sha256(CONFIG) and len(prov["config_sha256"]) == 64
-    assert io.config_sha256({**CONFIG, "testing": {"fail_shard": 1}}) == prov["config_sha256"]  # not part of a run's config
     assert prov["package_versions"]["numpy"] == np.__version__
     assert [f.name for f in p.parent.iterdir()] == ["shard.parquet"]  # no temp file left
 

@@ -65,10 +65,26 @@ def test_sigkill_then_unlock_and_rerun_on_one_core_equals_uninterrupted(ci_run, 
         pd.testing.assert_frame_equal(got[k], want[k], check_exact=True, obj=k)
 
 
+#: Fault injection, the test's own (nothing of it is in the workflow): prepended to the project copy's shard script,
+#: it makes the job of the shard named in the file FAIL_SHARD raise. Clearing the file changes no code and no
+#: parameter, so that the rerun may recompute only the shard that failed.
+_INJECT = """\
+import pathlib as _pathlib
+
+if "snakemake" in globals() and _pathlib.Path("FAIL_SHARD").is_file() \\
+        and _pathlib.Path("FAIL_SHARD").read_text().strip() == snakemake.wildcards.shard:
+    _pathlib.Path(snakemake.log[0]).parent.mkdir(parents=True, exist_ok=True)
+    _pathlib.Path(snakemake.log[0]).write_text(f"shard {snakemake.wildcards.shard} fails on purpose\\n")
+    raise RuntimeError(f"shard {snakemake.wildcards.shard} fails on purpose (FAIL_SHARD)")
+"""
+
+
 def test_failing_shard_fails_alone_and_rerun_recomputes_only_it(tmp_path):
     project = make_project(tmp_path / "p")
+    script = project / "scripts" / "montecarlo_shard.py"
+    script.write_text(_INJECT + script.read_text())
+    (project / "FAIL_SHARD").write_text("1\n")
     cfg = _config(project, shards=2)
-    cfg["testing"] = {"fail_shard": 1}
     targets = [f"results/montecarlo/{s}.parquet" for s in ("depth", "noise")]  # the Monte Carlo is what fails
     proc = snakemake(project, *targets, "--cores", "2", "--keep-going", "--configfile", _write(project, cfg, "f.yaml"),
                      check=False)
@@ -79,8 +95,8 @@ def test_failing_shard_fails_alone_and_rerun_recomputes_only_it(tmp_path):
         assert (project / f"results/montecarlo/{scenario}/shard-0.parquet").exists()
         assert not (project / f"results/montecarlo/{scenario}/shard-1.parquet").exists()
     before = {p: p.stat().st_mtime_ns for p in (project / "results").rglob("shard-0.parquet")}
-    cfg["testing"] = {"fail_shard": -1}
-    fixed = _write(project, cfg, "fixed.yaml")
+    (project / "FAIL_SHARD").unlink()
+    fixed = _write(project, cfg, "f.yaml")
     dry = snakemake(project, *targets, "-n", "--configfile", fixed).stdout
     assert "shard=0" not in dry and "shard=1" in dry
     snakemake(project, *targets, "--cores", "2", "--configfile", fixed)

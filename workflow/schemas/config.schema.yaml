@@ -9,7 +9,7 @@ definitions:
   point_params:
     type: object
     additionalProperties: false
-    description: Point parameters a scenario may override (see stereo_uq.scenes.POINT_PARAMS).
+    description: Point parameters a scenario may override (see stereo_uq.pipeline.scenes.POINT_PARAMS).
     properties:
       depth_m: {type: number, exclusiveMinimum: 0, description: "True depth Z of the point, metres."}
       lateral_m: {type: number, description: "True lateral position X of the point (right positive), metres."}
@@ -246,7 +246,7 @@ properties:
         minItems: 1
         uniqueItems: true
         default: [-0.5, 0.0, 0.5, 0.9]
-        description: "The uL-uR noise correlations the Gaussian curves are tabulated at (ASSUMPTION: the range users' matchers have; must include 0). It moves the sigma-point methods' thresholds (stereo_uq.curves); the lookup interpolates linearly between these values and falls back to a sweep outside them."
+        description: "The uL-uR noise correlations the Gaussian curves are tabulated at (ASSUMPTION: the range users' matchers have; must include 0). It moves the sigma-point methods' thresholds (stereo_uq.trust.curves); the lookup interpolates linearly between these values and falls back to a sweep outside them."
       noise_models:
         type: array
         items:
@@ -349,11 +349,5 @@ properties:
       illustration_depth_m: {type: number, exclusiveMinimum: 0, default: 100.0, description: "Depth of the one-dimensional illustrations (chapter Figs. 3.1-3.2 redone), metres."}
       text_width_pt: {type: number, minimum: 200, maximum: 700, default: 455.24, description: "Text width of the thesis page in TeX points (1/72.27 in); every figure is drawn this wide and report/chapter3.tex uses it. Default: A4 with 2.5 cm margins (16 cm)."}
       font_size_pt: {enum: [10, 11, 12], default: 11, description: "Body font size of the thesis in points: figure labels use it (tick labels and legends one point less) and report/chapter3.tex is set in it."}
+      chapter_pdf: {type: boolean, default: false, description: "Whether the default target compiles report/chapter3.pdf (needs pdflatex: Debian texlive-latex-base texlive-latex-recommended). A choice of the config, not of the machine: true without pdflatex stops before any job with this key named; the target `chapter` builds the PDF either way."}
       runtime_batch_points: {type: integer, minimum: 1000, maximum: 10000000, default: 100000, description: "Points in the one vectorised call per method that the runtime table times (the depth sweep's points, repeated): per-point costs of a batch this size, not of the few points a sweep has; fewer for a method whose call would take over 0.5 s (the table says how many)."}
-  testing:
-    type: object
-    additionalProperties: false
-    default: {}
-    description: Fault injection for the test-suite; leave unset.
-    properties:
-      fail_shard: {type: integer, minimum: -1, default: -1, description: "Shard index whose job raises on purpose (-1 none)."}
