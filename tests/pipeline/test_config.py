@@ -101,3 +101,28 @@ def test_the_metrics_job_draws_the_blocks_its_diagnostics_judge_where_they_are_a
         assert fused == (plain if expect else set()), (name, fused, plain)
     cfg["metrics"]["coverage_samples"] = cfg["scenarios"]["verged_dlt"]["samples"]
     assert fused_diagnostics(cfg, "verged_dlt") and not fused_diagnostics(cfg, "depth")
+
+
+def test_every_library_name_the_schema_cites_exists():
+    """The schema's descriptions cite library names (``stereo_uq.trust.curves.CALIBRATION_BOUNDS``); a move of the
+    module must not leave them naming nothing (issue 37: ``stereo_uq.scenes.POINT_PARAMS``, ``stereo_uq.curves``)."""
+    import importlib
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[2] / "workflow" / "schemas" / "config.schema.yaml").read_text()
+    cited = sorted(set(re.findall(r"stereo_uq(?:\.\w+)+", text)))
+    assert cited
+    for name in cited:
+        parts = name.split(".")
+        for k in range(len(parts), 0, -1):  # the longest importable prefix, then attributes
+            try:
+                obj = importlib.import_module(".".join(parts[:k]))
+            except ModuleNotFoundError:
+                continue
+            for attr in parts[k:]:
+                assert hasattr(obj, attr), f"the schema cites {name}, which does not exist"
+                obj = getattr(obj, attr)
+            break
+        else:
+            raise AssertionError(f"the schema cites {name}, which does not exist")

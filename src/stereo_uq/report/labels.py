@@ -5,20 +5,12 @@ from __future__ import annotations
 
 from stereo_uq.propagation.registry import REFERENCE, REGISTRY
 
-__all__ = ["METHOD_LABELS", "METHOD_SHORT", "method_label", "short_label", "CRITERION_LABELS"]
+__all__ = ["METHOD_LABELS", "METHOD_SHORT", "method_label", "short_label"]
 
 #: method -> its label in tables and captions
 METHOD_LABELS = {m.name: m.label for m in (*REGISTRY.values(), REFERENCE)}
 #: method -> its short label for figure legends (the captions and tables give the full names)
 METHOD_SHORT = {m.name: m.legend for m in (*REGISTRY.values(), REFERENCE)}
-
-#: criterion of :data:`stereo_uq.evaluation.thresholds.CRITERIA` (and ``verdict``) -> label
-CRITERION_LABELS = {
-    "coverage": "coverage",
-    "hellinger": "Hellinger (exact)",
-    "kl": "KL(MC || method)",
-    "verdict": "verdict",
-}
 
 
 def method_label(method: str, variant: str = "default") -> str:
