@@ -64,3 +64,17 @@ def test_the_literal_check_finds_a_second_registry(tmp_path):
     p = tmp_path / "x.py"
     p.write_text('LABELS = {"linearised": "EKF", "unscented": "UKF", "cubature": "CKF"}\n')
     assert _method_literals(p) == [("x.py", 1)]
+
+
+def test_the_configurable_methods_are_the_methods_with_a_section_in_the_schema():
+    """The workflow passes ``methods.<name>`` to the methods the registry marks configurable; the schema's sections
+    of ``methods`` are exactly those (a method given a section the registry ignores would silently get none)."""
+    from pathlib import Path
+
+    import yaml
+
+    from stereo_uq.propagation.registry import REGISTRY
+
+    schema = yaml.safe_load((Path(__file__).resolve().parents[2] / "workflow/schemas/config.schema.yaml").read_text())
+    sections = set(schema["properties"]["methods"]["properties"]) & set(REGISTRY)
+    assert sections == {n for n, m in REGISTRY.items() if m.configurable} == {"unscented", "gauss_hermite"}

@@ -17,6 +17,7 @@ from snakemake.utils import validate
 from stereo_uq.geometry.noise import describe_spec
 from stereo_uq.pipeline import plan
 from stereo_uq.pipeline import store as io
+from stereo_uq.propagation.registry import method_info
 from stereo_uq.pipeline.configcheck import prepare_config
 from stereo_uq.pipeline.plan import curve_sets
 from stereo_uq.report.chapter import render_caption, rst_to_latex, rst_to_text
@@ -57,7 +58,7 @@ def _calls(cfg, R, out):
               estimator=cfg["montecarlo"]["estimator"])
     no = lambda *keys: {k: v for k, v in mc.items() if k not in keys}  # noqa: E731
     methods = cfg["methods"]["enabled"]
-    mp = lambda m: dict(cfg["methods"].get(m, {})) if m in ("unscented", "gauss_hermite") else {}  # noqa: E731
+    mp = lambda m: dict(cfg["methods"].get(m, {})) if method_info(m).configurable else {}  # noqa: E731
     r = lambda *p: [str(x) for x in p]  # noqa: E731  inputs: relative to the run's folder, the working directory
     o = lambda p: str(out / p)  # noqa: E731
     scene, moments, groups = f"results/scenes/{s}.parquet", f"results/montecarlo/{s}.parquet", \

@@ -9,6 +9,7 @@ from snakemake.exceptions import WorkflowError
 
 from stereo_uq.core.sourcehash import code_sha256
 from stereo_uq.pipeline import plan
+from stereo_uq.propagation.registry import method_info
 from stereo_uq.pipeline.configcheck import check_config
 from stereo_uq.pipeline.plan import canonical
 from stereo_uq.pipeline.store import config_sha256, effective_config
@@ -69,7 +70,7 @@ def scenario_config(wildcards):
 
 def method_params(wildcards):
     m = wildcards.method
-    return canonical(dict(config["methods"].get(m, {})) if m in ("unscented", "gauss_hermite") else {})
+    return canonical(dict(config["methods"].get(m, {})) if method_info(m).configurable else {})
 
 
 def trust_limits():

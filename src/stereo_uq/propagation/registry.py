@@ -33,6 +33,9 @@ class MethodInfo:
     colour: str
     linestyle: object
     marker: str
+    #: whether the config's ``methods.<name>`` section holds the method's parameters (the UT's alpha, beta, kappa;
+    #: Gauss-Hermite's order), which the workflow passes to it
+    configurable: bool = False
 
 
 _M = MethodInfo
@@ -42,7 +45,7 @@ REGISTRY: dict[str, MethodInfo] = {m.name: m for m in (
        marker="o"),
     _M("unscented", label="Unscented (UKF)", prose="the unscented transform", legend="unscented (UKF)", abbrev="UT",
        macro="UT", representation="cartesian", sigma_points=True, cost_rank=1, colour="#0072B2", linestyle="--",
-       marker="s"),
+       marker="s", configurable=True),
     _M("second_order", label="Second-order Taylor", prose="second order", legend="2nd-order Taylor", abbrev="2nd",
        macro="SecondOrder", representation="cartesian", sigma_points=False, cost_rank=3, colour="#009E73",
        linestyle="-.", marker="^"),
@@ -50,7 +53,7 @@ REGISTRY: dict[str, MethodInfo] = {m.name: m for m in (
        representation="cartesian", sigma_points=True, cost_rank=2, colour="#CC79A7", linestyle=":", marker="D"),
     _M("gauss_hermite", label="Gauss-Hermite", prose="Gauss-Hermite", legend="Gauss-Hermite", abbrev="GH",
        macro="GaussHermite", representation="cartesian", sigma_points=True, cost_rank=4, colour="#E69F00",
-       linestyle=(0, (5, 1, 1, 1)), marker="v"),
+       linestyle=(0, (5, 1, 1, 1)), marker="v", configurable=True),
     _M("inverse_depth", label="Inverse depth (linearised)", prose="the inverse-depth Gaussian", legend="inverse depth",
        abbrev="Inv.", macro="InverseDepth", representation="inverse_depth", sigma_points=False, cost_rank=None,
        colour="#56B4E9", linestyle=(0, (1, 1)), marker="P"),
