@@ -16,8 +16,7 @@ import hashlib
 import re
 from pathlib import Path
 
-__all__ = ["PACKAGE", "package_root", "source_files", "source_sha256", "import_closure", "code_sha256",
-           "file_sha256"]
+__all__ = ["PACKAGE", "package_root", "source_files", "source_sha256", "import_closure", "code_sha256"]
 
 #: The package whose source is hashed.
 PACKAGE = "stereo_uq"
@@ -30,11 +29,6 @@ _DATA = (".parquet", ".mplstyle")
 def package_root() -> Path:
     """The folder of the ``stereo_uq`` package that ``import stereo_uq`` loads."""
     return Path(__file__).resolve().parents[1]
-
-
-def file_sha256(path) -> str:
-    """SHA-256 (64 hex digits) of one file's bytes."""
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def source_files(root: Path | None = None) -> list[Path]:
