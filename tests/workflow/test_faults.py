@@ -52,7 +52,7 @@ def test_sigkill_then_unlock_and_rerun_on_one_core_equals_uninterrupted(ci_run, 
     os.killpg(proc.pid, signal.SIGKILL)  # the workflow and its running jobs, mid Monte Carlo
     proc.wait()
     n_shards = len(list(shards.rglob("shard-*.parquet")))
-    total = sum(len(list((ci_run / "results" / "montecarlo" / s).glob("shard-*.parquet"))) for s in scenarios)
+    total = four["montecarlo"]["shards"] * len(scenarios)  # this run's shards (the CI run's one a scenario is not it)
     assert 0 < n_shards < total, "kill came too late"
     for p in (run / "results").rglob("*.parquet"):  # every Parquet file that exists is complete and readable
         pd.read_parquet(p)
