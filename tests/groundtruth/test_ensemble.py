@@ -91,7 +91,7 @@ def test_yaw_mixture_equals_quadrature_over_yaw():
     K = np.trapezoid(kept_psi * norm.pdf(psi, 0, s_psi), psi)
     want = np.log(dens) - np.log(K)
     ens = RigEnsemble(RIG, sig)
-    np.testing.assert_allclose(ens.kept_probability(mu, S, D_MIN), K, rtol=2e-4)
+    np.testing.assert_allclose(ens.kept_probability(mu, S, D_MIN), K, rtol=1e-6)  # a quadrature, not rig draws
     np.testing.assert_allclose(ens.log_density(mu, S, y, D_MIN), want, atol=1e-3)
 
 
@@ -216,9 +216,26 @@ def test_correlated_kept_probability_against_brute_force():
     theta = rng.multivariate_normal(np.zeros(6), sig.covariance, size=n, method="eigh")
     kept = np.isfinite(triangulate_perturbed(RIG, x, theta, D_MIN)).all(axis=1).mean()
     K = RigEnsemble(RIG, sig).kept_probability(mu, S, D_MIN)
-    # K's own fixed rig draws carry an error of about 1e-3 (issue 36); near the centre only the yaw moves the
-    # corrected disparity, so the correlation hardly moves K: this checks the correlated draws, not their effect
-    assert abs(K - kept) < 4 * np.sqrt(kept * (1 - kept) / n) + 2e-3
+    # K is a quadrature now (issue 36: 2048 fixed rig draws had left an error of about 1e-3): Monte Carlo's alone
+    assert abs(K - kept) < 4 * np.sqrt(kept * (1 - kept) / n)
+
+
+@pytest.mark.parametrize("sig", [CalibrationSigmas(sigma_yaw_deg=0.056), CalibrationSigmas(sigma_focal_px=14.0),
+                                 CalibrationSigmas(sigma_focal_px=14.0, sigma_cx_px=0.3, sigma_yaw_deg=0.03,
+                                                   sigma_baseline_m=0.01, sigma_pitch_deg=0.05)])
+def test_kept_probability_is_a_converged_quadrature(sig):
+    """K's rule has converged (twice the nodes moves it by < 1e-10), and with the yaw alone it is the normal
+    probability of the disparity shifted by f psi to within the tan's curvature (~1e-7 at these angles)."""
+    from scipy.stats import norm
+
+    mu, S = _point(1.2)
+    ens = RigEnsemble(RIG, sig)
+    K = ens.kept_probability(mu, S, D_MIN)
+    assert abs(ens.kept_probability(mu, S, D_MIN, nodes=48) - K) < 1e-10
+    if sig.active == (4,):
+        a = (mu[2] - RIG.cx) / RIG.focal_px  # the yaw's offset is f (1 + a^2) psi
+        d, sd = mu[0] - mu[2], np.sqrt(S[0, 0] + S[2, 2] + (RIG.focal_px * (1 + a * a) * np.radians(0.056)) ** 2)
+        assert abs(K - norm.cdf((d - D_MIN) / sd)) < 1e-5
 
 
 def test_every_parameter_correlated_the_density_integrates_to_one():
@@ -262,3 +279,33 @@ def test_per_rig_draws_have_the_correlated_covariance():
     t = df[["theta_focal", "theta_baseline", "theta_yaw"]].to_numpy()
     r = np.corrcoef(t.T)
     assert abs(r[1, 2] - 0.9) < 0.02 and abs(r[0, 1]) < 0.06
+
+
+@pytest.mark.parametrize("sig", [CalibrationSigmas(sigma_yaw_deg=0.2),
+                                 CalibrationSigmas(sigma_focal_px=14.0, sigma_cx_px=3.0, sigma_yaw_deg=0.1,
+                                                   correlation=_corr({(0, 4): 0.5, (2, 4): -0.4}))])
+def test_kept_probability_with_a_yaw_wider_than_the_pixels(sig):
+    """A yaw whose offset f sigma_psi is several pixel sigmas: K is integrated in closed form over the yaw (given f and
+    cx) instead of over uR, where Gauss-Hermite over the yaw had erred by up to 3e-2 (a step function of it); against
+    brute-force Monte Carlo, and the other rule's value where both converge."""
+    mu, S = _point(3.3)
+    n = 1_000_000
+    rng = np.random.default_rng(11)
+    x = rng.multivariate_normal(mu, S, size=n)
+    theta = rng.multivariate_normal(np.zeros(6), sig.covariance, size=n, method="eigh")
+    kept = np.isfinite(triangulate_perturbed(RIG, x, theta, D_MIN)).all(axis=1).mean()
+    ens = RigEnsemble(RIG, sig)
+    K = ens.kept_probability(mu, S, D_MIN)
+    assert abs(K - kept) < 4 * np.sqrt(kept * (1 - kept) / n)
+    assert abs(ens.kept_probability(mu, S, D_MIN, nodes=12) - K) < 1e-10
+
+
+def test_kept_probability_rules_agree_where_both_converge():
+    """The yaw's offset equal to the pixel sigma, where kept_probability switches rules: closed form over uR
+    (Gauss-Hermite over the yaw, many nodes) and closed form over the yaw give the same K."""
+    for ratio in (1.2, 2.0, 4.0):
+        mu, S = _point(ratio)
+        ens = RigEnsemble(RIG, CalibrationSigmas(sigma_yaw_deg=np.degrees(np.sqrt(S[2, 2]) / RIG.focal_px)))
+        over_ur = ens.kept_probability(mu, S, D_MIN, nodes=96)  # f sigma_psi = s_r is not above it: this rule
+        over_yaw = ens._kept_over_yaw(mu, S, D_MIN, 24)
+        assert abs(over_ur - over_yaw) < 1e-9

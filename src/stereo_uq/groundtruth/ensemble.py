@@ -27,8 +27,12 @@ Without calibration it is exact for any ``J`` (the integrand is then exactly Gau
 against :func:`stereo_uq.groundtruth.density.log_density`. The Hellinger estimate built on it
 (:func:`stereo_uq.groundtruth.density.hellinger_terms`) is consistent as the samples and ``J`` grow; its bias
 from ``sqrt`` of an estimate is of the order of the weights' relative variance over ``J``, tested to lie far
-inside the Monte Carlo error. ``K`` is the mean over fixed draws of ``theta`` of ``P(d* > d_min | theta)``,
-itself a Gauss-Hermite integral over ``uL`` of the normal probability of ``uR`` given ``uL``.
+inside the Monte Carlo error. ``K = E_theta[P(d* > d_min | theta)]`` is a deterministic quadrature: only the focal
+length, cx and the yaw move the corrected disparity, so it is a tensor Gauss-Hermite rule over those of them that are
+drawn (:data:`KEPT_THETA_NODES` nodes each, their marginal covariance) and over ``uL``, of the normal probability of
+``uR`` given ``uL`` (issue 36: fixed random rig draws had left an error of about 1e-3 in ``K``, which alone sets the
+inverse-depth Gaussian's Hellinger distance near its limit; tested against a finer rule and brute-force Monte
+Carlo).
 """
 
 from __future__ import annotations
@@ -42,7 +46,7 @@ from stereo_uq.geometry.estimand import check_d_min
 from stereo_uq.geometry.rectified import RectifiedStereo
 from stereo_uq.propagation.calibrated import CalibrationSigmas, corrected_row
 
-__all__ = ["RigEnsemble", "IMPORTANCE_DRAWS", "ENSEMBLE_HELLINGER_SAMPLES"]
+__all__ = ["RigEnsemble", "IMPORTANCE_DRAWS", "ENSEMBLE_HELLINGER_SAMPLES", "KEPT_THETA_NODES"]
 
 #: Importance draws per sample (antithetic pairs of fixed standard normals).
 IMPORTANCE_DRAWS = 4
@@ -50,8 +54,11 @@ IMPORTANCE_DRAWS = 4
 #: distance: the estimate costs a few microseconds a sample, and 65536 samples give it a standard error of a
 #: few thousandths near the default limit 0.1.
 ENSEMBLE_HELLINGER_SAMPLES = 65536
-#: Draws of theta for the kept probability K (antithetic pairs), and Gauss-Hermite nodes over uL.
-_KEPT_DRAWS, _KEPT_NODES = 2048, 32
+#: Gauss-Hermite nodes per drawn parameter that moves the corrected disparity (f, cx, yaw) in the kept probability K;
+#: and over uL.
+KEPT_THETA_NODES, _KEPT_NODES = 24, 32
+#: The parameters (indices into PARAMETERS) that move the corrected disparity uL - uR*: f, cx and the yaw.
+_DISPARITY_PARAMETERS = (0, 2, 4)
 #: Fixed seed of the standard normals above: the estimate is a deterministic function of the samples.
 _SEED = 20261217
 _LOG_2PI = np.log(2 * np.pi)
@@ -206,27 +213,70 @@ class RigEnsemble:
         s_new = -ndtri(kept[:, None] * ndtr(-along))  # the quantile of `along`, on the kept side only
         return eps + (s_new - along)[..., None] * unit[:, None, :], log_ndtr(-lim)
 
-    def kept_probability(self, mean_px, cov_px, d_min_px: float) -> float:
-        """``K = E_theta[P(uL - uR* > d_min | theta)]``: fixed antithetic draws of theta, Gauss-Hermite over ``uL``
-        and the normal probability of ``uR`` given ``uL`` below ``h^-1(uL - d_min)`` (``h`` increasing)."""
-        mu, S = np.asarray(mean_px, dtype=float), np.asarray(cov_px, dtype=float)
-        sig_t = self.sigmas.theta_sigmas[list(self.active)]
-        normals = _antithetic_normals(_KEPT_DRAWS, sig_t.size, _SEED + 1)
-        cov_t, corr = self._theta_cov()
-        theta = _theta6(self.active, normals @ np.linalg.cholesky(cov_t).T if corr else normals * sig_t)
-        nodes, weights = np.polynomial.hermite_e.hermegauss(_KEPT_NODES)
-        weights = weights / weights.sum()
-        s_l = np.sqrt(S[0, 0])
-        uL = mu[0] + s_l * nodes  # (n,)
-        slope = S[0, 2] / S[0, 0]
-        m_r = mu[2] + slope * (uL - mu[0])
-        s_r = np.sqrt(max(S[2, 2] - slope * S[0, 2], 0.0))
-        f, cx = self.rig.focal_px + theta[:, 0:1], self.rig.cx + theta[:, 2:3]
-        u_lim = corrected_row(uL[None, :] - d_min_px, f, cx, -theta[:, 4:5])[0]  # uR < u_lim keeps the sample
+    def kept_probability(self, mean_px, cov_px, d_min_px: float, nodes: int = KEPT_THETA_NODES) -> float:
+        """``K = E_theta[P(uL - uR* > d_min | theta)]`` by a deterministic rule (module docstring): Gauss-Hermite
+        over ``uL`` and over the drawn parameters among f, cx and the yaw (``nodes`` each, their marginal
+        covariance; the others do not move ``d*``), with one variable integrated in closed form, the one whose
+        spread in px is the larger (the other would make the integrand a steep step): ``uR`` given ``uL``
+        (keep while ``uR < h^-1(uL - d_min)``, ``h`` increasing), or the yaw given the rest (keep while
+        ``psi > atan((uR - cx') / f') - atan((uL - d_min - cx') / f')``, Gauss-Hermite over ``uR`` too)."""
         from scipy.special import ndtr
 
+        mu, S = np.asarray(mean_px, dtype=float), np.asarray(cov_px, dtype=float)
+        slope = S[0, 2] / S[0, 0]
+        s_r = np.sqrt(max(S[2, 2] - slope * S[0, 2], 0.0))
+        if 4 in self.active and self.rig.focal_px * np.sqrt(self.sigmas.covariance[4, 4]) > s_r:
+            return self._kept_over_yaw(mu, S, float(d_min_px), int(nodes))
+        t_nodes, t_weights = self._kept_theta([j for j in _DISPARITY_PARAMETERS if j in self.active], int(nodes))
+        gh, gw = _normal_rule(_KEPT_NODES)
+        uL = mu[0] + np.sqrt(S[0, 0]) * gh  # (n,)
+        m_r = mu[2] + slope * (uL - mu[0])
+        f, cx = self.rig.focal_px + t_nodes[:, 0:1], self.rig.cx + t_nodes[:, 2:3]
+        u_lim = corrected_row(uL[None, :] - d_min_px, f, cx, -t_nodes[:, 4:5])[0]  # uR < u_lim keeps the sample
         p = ndtr((u_lim - m_r[None, :]) / s_r) if s_r > 0 else (m_r[None, :] < u_lim).astype(float)
-        return float(np.mean(p @ weights))
+        return float(t_weights @ (p @ gw))
+
+    def _kept_over_yaw(self, mu, S, d_min_px: float, nodes: int) -> float:
+        """:meth:`kept_probability` with the yaw integrated in closed form given f and cx (its conditional normal),
+        Gauss-Hermite over ``(uL, uR)`` jointly and over the drawn f and cx."""
+        from scipy.special import ndtr
+
+        rest = [j for j in (0, 2) if j in self.active]
+        t_nodes, t_weights = self._kept_theta(rest, nodes)
+        C = self.sigmas.covariance
+        if rest:  # the yaw given f and cx: mean A theta_rest, variance C_yy - A C_ry
+            A = np.linalg.solve(C[np.ix_(rest, rest)], C[np.ix_(rest, [4])]).ravel()
+            m_psi = t_nodes[:, rest] @ A
+            s_psi = np.sqrt(max(C[4, 4] - float(C[4, rest] @ A), 0.0))
+        else:
+            m_psi, s_psi = np.zeros(1), np.sqrt(C[4, 4])
+        gh, gw = _normal_rule(_KEPT_NODES)
+        L = np.linalg.cholesky(S[np.ix_([0, 2], [0, 2])])
+        e = np.stack(np.meshgrid(gh, gh, indexing="ij"), axis=-1).reshape(-1, 2)
+        w = np.outer(gw, gw).ravel()
+        uv = mu[[0, 2]] + e @ L.T  # (n^2, 2): uL, uR
+        f, cx = self.rig.focal_px + t_nodes[:, 0:1], self.rig.cx + t_nodes[:, 2:3]
+        psi_star = np.arctan((uv[None, :, 1] - cx) / f) - np.arctan((uv[None, :, 0] - d_min_px - cx) / f)
+        p = ndtr((m_psi[:, None] - psi_star) / s_psi) if s_psi > 0 else (m_psi[:, None] > psi_star).astype(float)
+        return float(t_weights @ (p @ w))
+
+    def _kept_theta(self, act: list, nodes: int) -> tuple[np.ndarray, np.ndarray]:
+        """The rule's rig nodes ``(M, 6)`` and weights ``(M,)`` (summing to 1) over the parameters ``act`` in their
+        marginal covariance; one node at the nominal rig for none."""
+        if not act:
+            return np.zeros((1, 6)), np.ones(1)
+        x, w = _normal_rule(nodes)
+        e = np.stack(np.meshgrid(*([x] * len(act)), indexing="ij"), axis=-1).reshape(-1, len(act))
+        wt = np.prod(np.stack(np.meshgrid(*([w] * len(act)), indexing="ij"), axis=-1).reshape(-1, len(act)), axis=1)
+        t = np.zeros((e.shape[0], 6))
+        t[:, act] = e @ np.linalg.cholesky(self.sigmas.covariance[np.ix_(act, act)]).T
+        return t, wt
+
+
+def _normal_rule(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Hermite nodes and weights (summing to 1) of the standard normal."""
+    x, w = np.polynomial.hermite_e.hermegauss(n)
+    return x, w / w.sum()
 
 
 @functools.lru_cache(maxsize=1024)
