@@ -79,3 +79,21 @@ def test_an_exact_value_at_an_interpolated_threshold_agrees_within_the_interpola
     i = np.searchsorted(x, 10.0)
     y = np.interp(10.0, x[i - 1:i + 1], bent.sort_values("d_over_sigma_d")["hellinger_exact"].to_numpy()[i - 1:i + 1])
     assert _interpolation_tolerance(bent, "m", "hellinger", 10.0, y) > 1e-4
+
+
+def test_a_calibrated_lookup_is_resolved_by_verify_and_one_moved_off_it_is_caught():
+    """Issue 36: --verify had judged the ensemble's Hellinger distance on 65536 samples whatever it drew, so it could
+    not resolve a calibrated interval ("cannot tell"); it judges every sample now, raised until its tolerance is
+    within half the interval, and a calibrated lookup moved 15 % off disagrees."""
+    cal = {"sigma_yaw_deg": 0.01, "sigma_focal_px": 7.0}  # yaw ratio 0.35, scale ratio 0.005 on this rig
+    kw = dict(**RIG, methods=["linearised"], coverage_min=0.9, hellinger_max=0.1, calibration=cal)
+    df, thr = verify_lookup(**kw)
+    r = df.iloc[0]
+    assert r["check_consistent"] is not None and bool(r["check_consistent"]), r["check_note"]
+    moved = thr.copy()
+    row = (moved["method"] == "linearised") & (moved["criterion"] == "verdict")
+    for c in ("threshold", "threshold_low", "threshold_high"):
+        moved.loc[row, c] *= 1.15
+    bad = verify_lookup(**kw, thresholds=moved)[0]
+    said = bad["check_consistent"].iloc[0]
+    assert said is not None and not bool(said), bad["check_note"].iloc[0]

@@ -16,6 +16,7 @@ import numpy as np
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, check_d_min
 from stereo_uq.geometry.noise import GAUSSIAN, NoiseModel, noise_model
 from stereo_uq.groundtruth import montecarlo as mc
+from stereo_uq.groundtruth.ensemble import ENSEMBLE_HELLINGER_SAMPLES
 from stereo_uq.groundtruth.variance_reduction import ESTIMATORS
 from stereo_uq.propagation.calibrated import NO_CALIBRATION, CalibrationSigmas
 
@@ -47,6 +48,11 @@ class MonteCarloSettings:
         Uncertainty of the rig's parameters (``noise.calibration``, :mod:`stereo_uq.propagation.calibrated`): where
         any sigma is non-zero, every sample draws a rig as well as pixels, in the same seeded blocks (the
         augmented input ``(pixels, theta)``); Gaussian pixel noise and the plain estimator only.
+    ensemble_hellinger_samples : int
+        With calibration uncertainty, the samples per point (whole blocks from the first) the Hellinger distance is
+        judged on: the ensemble's density is an estimate dearer than the draw
+        (:data:`~stereo_uq.groundtruth.ensemble.ENSEMBLE_HELLINGER_SAMPLES` by default; ``advise --verify`` and the
+        calibrated curves take every sample).
     """
 
     seed: int
@@ -57,9 +63,10 @@ class MonteCarloSettings:
     estimator: str = "plain"
     noise: NoiseModel = GAUSSIAN
     calibration: CalibrationSigmas = NO_CALIBRATION
+    ensemble_hellinger_samples: int = ENSEMBLE_HELLINGER_SAMPLES
 
     def __post_init__(self):
-        for name in ("seed", "samples", "block_size", "groups"):
+        for name in ("seed", "samples", "block_size", "groups", "ensemble_hellinger_samples"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
                 raise ValueError(f"montecarlo settings: {name} must be an integer, got {v!r}")
@@ -69,6 +76,9 @@ class MonteCarloSettings:
         mc.block_sizes(self.samples, self.block_size)  # samples >= 1, block_size >= 2
         if self.groups < 2:
             raise ValueError(f"montecarlo settings: groups must be >= 2, got {self.groups}")
+        if self.ensemble_hellinger_samples < 2:
+            raise ValueError(f"montecarlo settings: ensemble_hellinger_samples must be >= 2, got "
+                             f"{self.ensemble_hellinger_samples}")
         object.__setattr__(self, "d_min_px", check_d_min(self.d_min_px))
         if self.estimator not in ESTIMATORS:
             raise ValueError(f"montecarlo settings: estimator must be one of {ESTIMATORS}, got {self.estimator!r}")

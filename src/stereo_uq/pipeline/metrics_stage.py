@@ -17,7 +17,7 @@ from stereo_uq.evaluation.diagnostics import coverage_se, sample_diagnostics
 from stereo_uq.evaluation.metrics import CARTESIAN_ONLY, metrics_where_defined
 from stereo_uq.geometry.noise import GAUSSIAN
 from stereo_uq.groundtruth import montecarlo as mc
-from stereo_uq.groundtruth.ensemble import ENSEMBLE_HELLINGER_SAMPLES, RigEnsemble
+from stereo_uq.groundtruth.ensemble import RigEnsemble
 from stereo_uq.groundtruth.reference import rectified_moments
 from stereo_uq.groundtruth.seeding import scenario_seed
 from stereo_uq.groundtruth.settings import MonteCarloSettings
@@ -104,7 +104,7 @@ def _density_of(model, settings: MonteCarloSettings):
         return None, None
     if not settings.calibration.any:
         return model.rectified, None
-    return RigEnsemble(model.rectified, settings.calibration), -(-ENSEMBLE_HELLINGER_SAMPLES // settings.block_size)
+    return RigEnsemble(model.rectified, settings.calibration), -(-settings.ensemble_hellinger_samples // settings.block_size)
 
 
 def scene_diagnostics(scene: pd.DataFrame, res: mc.MonteCarloMoments, gauss: Gaussians,
@@ -232,7 +232,7 @@ def scene_metrics(scene: pd.DataFrame, mc_df: pd.DataFrame, groups_df: pd.DataFr
     Hellinger distance between the exact distribution (:mod:`stereo_uq.groundtruth.density`)
     and the method's Gaussian, estimated from the same samples (with calibration uncertainty the exact
     distribution is the mixture over rigs, :mod:`stereo_uq.groundtruth.ensemble`, judged on the first
-    :data:`~stereo_uq.groundtruth.ensemble.ENSEMBLE_HELLINGER_SAMPLES` samples); elsewhere it is
+    ``settings.ensemble_hellinger_samples`` samples); elsewhere it is
     NaN with ``hellinger_available = False``. ``hellinger_exact_mc_gaussian`` is
     the same distance for the Gaussian of the MC moments: the floor no Cartesian
     Gaussian can go below. ``reference = False`` skips the quadrature reference moments

@@ -66,7 +66,7 @@ def sweep_scene(focal_px: float, baseline_m: float, sigma_px: float, ratios, cor
                 lateral_m: float = 0.0, height_m: float = 0.0, axis_offset: float = 0.0) -> pd.DataFrame:
     """A scene of points at the given ``d / sigma_d`` (on the optical axis unless offset) on a rig wide
     enough for every one of them; ``axis_offset``: every point at the normalised image coordinate ``X / Z = a``
-    (dimensionless) instead of at a fixed ``lateral_m``."""
+    (dimensionless), shifted by ``lateral_m`` (``lateral_m = baseline_m`` puts it at ``a`` in the right image)."""
     sd = sigma_disparity_px(sigma_px, corr_u)
     depths = depth_at_ratio(focal_px, baseline_m, np.asarray(ratios, dtype=float), sd)
     a = float(axis_offset)
@@ -82,9 +82,9 @@ def sweep_scene(focal_px: float, baseline_m: float, sigma_px: float, ratios, cor
     }
     if not a:
         return build_scene("advise", config)
-    parts = []  # one point per depth, each at X = a Z, on the same rig
+    parts = []  # one point per depth, each at X = a Z (+ lateral_m), on the same rig
     for z in depths:
-        config["defaults"] = {"depth_m": float(z), "lateral_m": a * float(z), "height_m": height_m}
+        config["defaults"] = {"depth_m": float(z), "lateral_m": lateral_m + a * float(z), "height_m": height_m}
         config["scenarios"]["advise"]["values"] = [float(z)]
         parts.append(build_scene("advise", config))
     out = pd.concat(parts, ignore_index=True)
@@ -94,16 +94,20 @@ def sweep_scene(focal_px: float, baseline_m: float, sigma_px: float, ratios, cor
 
 def sweep(focal_px: float, baseline_m: float, sigma_px: float, ratios, corr_u: float = 0.0, methods=None,
           samples: int = 200_000, seed: int = 1, level: float = 0.95, d_min_px: float = DEFAULT_D_MIN_PX,
-          unstable_rel_se: float = 0.1, calibration=None, noise=None, axis_offset: float = 0.0) -> pd.DataFrame:
+          unstable_rel_se: float = 0.1, calibration=None, noise=None, axis_offset: float = 0.0,
+          hellinger_samples: int | None = None) -> pd.DataFrame:
     """The metrics table (:func:`stereo_uq.pipeline.stages.scene_metrics`) of on-axis points at the given d / sigma_d;
     with ``calibration`` sigmas (:class:`stereo_uq.propagation.calibrated.CalibrationSigmas`) the Monte Carlo draws a
     rig for every sample and the methods propagate the augmented input; ``noise`` is the pixel noise model
     (:class:`~stereo_uq.geometry.noise.NoiseModel`, default Gaussian; ``sigma_px`` is its scale); ``axis_offset``:
-    the points at ``X / Z = a`` instead of on the axis (an off-axis check)."""
+    the points at ``X / Z = a`` instead of on the axis (an off-axis check); ``hellinger_samples``: with calibration,
+    the samples a point's Hellinger distance is judged on (default
+    :data:`~stereo_uq.groundtruth.ensemble.ENSEMBLE_HELLINGER_SAMPLES`; ``advise --verify`` takes all)."""
     methods = list(methods or METHODS)
     scene = sweep_scene(focal_px, baseline_m, sigma_px, ratios, corr_u, axis_offset=axis_offset)
     settings = MonteCarloSettings(seed, samples, SWEEP_BLOCK, SWEEP_GROUPS, d_min_px, calibration=calibration,
-                                  noise=GAUSSIAN if noise is None else noise)
+                                  noise=GAUSSIAN if noise is None else noise,
+                                  **({} if hellinger_samples is None else {"ensemble_hellinger_samples": hellinger_samples}))
     mc_df, groups_df = mc_merge([mc_shard(scene, settings, 1, 0)], scene, settings, unstable_rel_se)
     # a method undefined at far sweep points is expected: the table flags it (failure), no log line per point
     prop = [propagate_scene(scene, m, {}, noise=settings.noise, calibration=settings.calibration, warn=False)

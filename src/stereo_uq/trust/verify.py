@@ -9,7 +9,8 @@ agrees). So the truth outside the printed interval puts one end on the wrong sid
 
 That decides only if the check's tolerance is narrower than the interval: its crossing, located to ``+- 3 se``
 over the criterion's slope between the ends, must lie within half the interval's width. Where it does not, the
-samples are raised to what would (up to :data:`MAX_SAMPLES` per point) and the check runs again; where even that
+samples are raised to what would (up to :data:`MAX_SAMPLES` per point, :data:`MAX_ENSEMBLE_SAMPLES` with calibration
+uncertainty, whose Hellinger distance is then judged on every sample) and the check runs again; where even that
 cannot tell, it says so (``check_consistent`` None) instead of agreeing. Methods trusted over the whole range or
 nowhere, and undefined ones, are checked at their one point as before (:func:`stereo_uq.trust.advice.advise`'s
 boundary check).
@@ -26,10 +27,13 @@ from stereo_uq.propagation.calibrated import CalibrationSigmas
 from stereo_uq.trust.advice import _boundary_check, _check_samples, _checked_inputs, _in_depth, _passes, looked_up
 from stereo_uq.trust.sweeps import SWEEP_BLOCK, SWEEP_GROUPS, sweep
 
-__all__ = ["verify_lookup", "bracket_check", "MAX_SAMPLES", "RESOLUTION"]
+__all__ = ["verify_lookup", "bracket_check", "MAX_SAMPLES", "MAX_ENSEMBLE_SAMPLES", "RESOLUTION"]
 
 #: The most Monte Carlo samples per point the check raises itself to.
 MAX_SAMPLES = 4 * 1024 * 1024
+#: The same with calibration uncertainty, where every sample's Hellinger term needs the ensemble's density (about
+#: 8 microseconds a sample): the check judges the distance on all its samples, not the pipeline's first 65536.
+MAX_ENSEMBLE_SAMPLES = 1024 * 1024
 #: The check decides where its crossing is located to within this fraction of the printed interval's width.
 RESOLUTION = 0.5
 
@@ -76,11 +80,12 @@ def bracket_check(near: pd.Series, far: pd.Series, k_near: float, k_far: float, 
     return ok, "; ".join(notes), resolution  # a side beyond its tolerance is a miss at any resolution
 
 
-def _samples_for(samples: int, resolution: float, width: float) -> int:
-    """The samples that would locate the crossing to :data:`RESOLUTION` of the width (se falls as 1/sqrt(n))."""
+def _samples_for(samples: int, resolution: float, width: float, cap: int = MAX_SAMPLES) -> int:
+    """The samples that would locate the crossing to :data:`RESOLUTION` of the width (se falls as 1/sqrt(n)), at
+    most ``cap``."""
     need = samples * (resolution / (RESOLUTION * width)) ** 2 * 1.2
     step = SWEEP_BLOCK * SWEEP_GROUPS
-    return int(min(MAX_SAMPLES, max(samples, -(-need // step) * step)))
+    return int(min(cap, max(samples, -(-need // step) * step)))
 
 
 def verify_lookup(focal_px: float, baseline_m: float, sigma_px: float, methods, coverage_min: float,
@@ -109,6 +114,7 @@ def verify_lookup(focal_px: float, baseline_m: float, sigma_px: float, methods, 
         for r in single.to_dict("records"):
             out[r["method"]] = {**r, "check_samples": samples if verdict.loc[r["method"], "status"] != UNDEFINED else 0}
     fb, sd = focal_px * baseline_m, sigma_disparity_px(sigma_px, corr_u)
+    cap = MAX_ENSEMBLE_SAMPLES if cal.any else MAX_SAMPLES
     for m in crossed:
         v = verdict.loc[m]
         depth = _in_depth(m, v, fb, sd)
@@ -116,14 +122,14 @@ def verify_lookup(focal_px: float, baseline_m: float, sigma_px: float, methods, 
         n = samples
         while True:
             rows = sweep(focal_px, baseline_m, sigma_px, [k_near, k_far], corr_u, [m], n, seed, level, d_min_px,
-                         calibration=cal, noise=noise).sort_values("point_id")
+                         calibration=cal, noise=noise, hellinger_samples=n if cal.any else None).sort_values("point_id")
             near, far = rows.iloc[0], rows.iloc[1]
             ok, note, res = bracket_check(near, far, k_near, k_far, limits, depth["binding_criterion"],
                                           lambda k: fb / (k * sd))
             width = k_near - k_far
-            if ok is not None or n >= MAX_SAMPLES or not np.isfinite(res) or width <= 0:
+            if ok is not None or n >= cap or not np.isfinite(res) or width <= 0:
                 break
-            n = _samples_for(n, res, width)
+            n = _samples_for(n, res, width, cap)
         out[m] = {**depth, "check_coverage": near["coverage"], "check_hellinger": near["hellinger_exact"],
                   "check_kl_nats": near["kl_mc_method_nats"], "check_consistent": ok,
                   "check_note": f"{note} ({n} samples a point)", "check_samples": n}
