@@ -5,6 +5,8 @@
 - (--full) the full chapter config from a fresh clone, the chapter PDF included;
 - the fast tier (``pytest -q -n 2 -m "not workflow"``) and (--suite) the whole suite (``pytest -q -n 2``);
 - ``advise`` (the lookup), ``advise --verify``, ``advise --sigma-yaw-deg 0.005`` (the calibrated curves' lookup),
+  a realistic focal-length, baseline and yaw sigma (the calibrated curves' scale ratio) against the ensemble sweep
+  the same question took before (the ratio printed),
   the same with a focal-length sigma and ``--verify`` (a calibrated Monte Carlo check), and one beyond the
   calibrated curves (``--sigma-yaw-deg 0.1``: an ensemble sweep);
 - ``triangulate_with_uncertainty`` on 1e6 points, from a fresh process (imports included), and its first call
@@ -76,6 +78,14 @@ def main(full: bool, suite: bool):
     rows.append(("advise --verify", best_of(advise + ["--verify"]), 3))
     rows.append(("advise --sigma-yaw-deg 0.005 (the calibrated curves' lookup)",
                  best_of(advise + ["--sigma-yaw-deg", "0.005"]), 2))
+    realistic = ["--sigma-focal-px", "0.8", "--sigma-baseline-m", "0.001", "--sigma-yaw-deg", "0.02"]
+    rows.append(("advise " + " ".join(realistic) + " (f and b by the curves' scale ratio)",
+                 best_of(advise + realistic), 2))
+    sweep_same = (f"from stereo_uq.trust.advice import advise; advise({RIG[1]}, {RIG[3]}, {RIG[5]}, "
+                  "calibration={'sigma_focal_px': 0.8, 'sigma_baseline_m': 0.001, 'sigma_yaw_deg': 0.02})")
+    rows.append(("the same by the ensemble sweep it took before the scale ratio was keyed (baseline of the ratio)",
+                 best_of([PY, "-c", sweep_same], 1), None))
+    rows.append(("ratio of the two rows above, sweep / lookup (x, not seconds)", rows[-1][1] / rows[-2][1], None))
     rows.append(("advise --sigma-yaw-deg 0.005 --sigma-focal-px 0.5 --verify", best_of(
         advise + ["--sigma-yaw-deg", "0.005", "--sigma-focal-px", "0.5", "--verify"], 1), None))
     rows.append(("advise --sigma-yaw-deg 0.1 (beyond the calibrated curves: an ensemble sweep)",

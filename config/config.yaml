@@ -154,6 +154,9 @@ regime_curves:            # the table advise looks its answers up in (rule ship_
   calibration:                    # the calibrated curves: calibrated answers looked up, not swept
     yaw_ratios: [0.1, 0.2, 0.35, 0.5, 0.75, 1.0]   # ASSUMPTION: f sigma_yaw / sigma_d of well to poorly calibrated rigs
     input_dims: [5, 6, 7, 8, 9, 10]                # 4 pixels and one to six rig parameters
+    scale_ratios: [0.005, 0.01, 0.02]              # ASSUMPTION: sqrt((sigma_f/f)^2 + (sigma_b/b)^2) to 2 % (a small chessboard set)
+    scale_yaw_ratios: [0.0, 0.2, 0.5, 1.0]         # the yaw ratios tabulated at each scale ratio
+    scale_axis_offsets: [0.5]                      # the scale sets again off the axis (f's lateral error)
     samples: 262144
 
 realdata:                 # the noise model against a real pair (ASSUMPTION: this matcher stands for yours)

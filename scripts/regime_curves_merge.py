@@ -1,6 +1,6 @@
 """Rule `regime_curves`: the curve sets of rule `regime_curves_part` as one table, keyed by noise_model and
-corr_u, and the calibrated ones by yaw_ratio and input_dim (the table advise and triangulate_with_uncertainty look
-their answers up in, once shipped).
+corr_u, and the calibrated ones by yaw_ratio, scale_ratio and input_dim (the table advise and
+triangulate_with_uncertainty look their answers up in, once shipped).
 
 Inputs: results/regime/curves/{part}.parquet, none where the curves shipped with stereo_uq were computed with
 exactly these settings (they are copied then: the same numbers, without the hours). Output:
@@ -29,8 +29,9 @@ def main(part_paths, out_path, curves, seed, d_min_px, log_path=None, run_config
         return
     parts = [io.read_table(p, "regime_curves")[0] for p in part_paths]
     df = pd.concat(parts, ignore_index=True)
-    # a set: a noise model at one corr_u, or a calibrated set (input_dim > 4) at one yaw ratio
-    keys = df.assign(calibrated=df["input_dim"] > 4)[["noise_model", "corr_u", "yaw_ratio", "calibrated"]]
+    # a set: a noise model at one corr_u, or a calibrated set (input_dim > 4) at one yaw ratio and scale ratio
+    keys = df.assign(calibrated=df["input_dim"] > 4)[["noise_model", "corr_u", "yaw_ratio", "scale_ratio", "axis_offset",
+                                                      "calibrated"]]
     keys = keys.drop_duplicates()
     if len(keys) != len(parts):
         raise ValueError(f"regime_curves: {len(parts)} parts hold {len(keys)} distinct curve sets")

@@ -311,11 +311,33 @@ def test_the_calibrated_text_says_what_was_done(capsys):
     flags = ["advise", "--focal-px", "718.856", "--baseline-m", "0.5372", "--sigma-px", "0.5"]
     assert main(flags + ["--sigma-focal-px", "0.7"]) == 0
     out = " ".join(capsys.readouterr().out.split())
-    assert "drew the yaw" not in out and "drew no rig" in out
+    assert "drew the yaw" not in out and "drew the focal length" in out  # a scale ratio of 0.00097, interpolated
     assert "each Monte Carlo sample's point is triangulated by its own drawn rig" in out
     assert "with calibration uncertainty linearised in the rig's parameters" in out
     assert main(flags + ["--sigma-yaw-deg", "0.005"]) == 0
     assert "their Monte Carlo drew the yaw for every sample" in " ".join(capsys.readouterr().out.split())
+    assert main(flags + ["--sigma-cx-px", "0.1"]) == 0
+    assert "no yaw or scale sigma, so these are the pixel-noise curves" in " ".join(capsys.readouterr().out.split())
     assert main(flags) == 0
     out = " ".join(capsys.readouterr().out.split())
     assert "exact for a rectified rig under Gaussian pixel noise" in out and "not exact" not in out
+
+
+def test_like_with_like_says_what_a_method_trusted_nowhere_reaches():
+    """Issue 36: a method not trusted even at the nearest depth tested was listed in the like-with-like table at that
+    depth, as if it were its largest trusted depth; it is "< Z" now, "whole range" is ">= Z", and the shares print
+    without an exponent."""
+    import pandas as pd
+
+    from stereo_uq.cli.advise_report import _percent, _pixel_only_lines
+    from stereo_uq.evaluation.thresholds import CROSSED, NOWHERE, WHOLE_RANGE
+
+    df = pd.DataFrame({"method": ["linearised", "inverse_depth"], "status": [NOWHERE, CROSSED],
+                       "max_depth_m": [15.17, 24.55]})
+    alone = pd.DataFrame({"max_depth_m": [78.64, 303.4], "status": [CROSSED, WHOLE_RANGE]},
+                         index=["linearised", "inverse_depth"])
+    lines = _pixel_only_lines(df, alone)
+    assert lines[2].split() == ["linearised", "<", "15.17", "m", "78.64", "m"]
+    assert lines[3].split() == ["inverse_depth", "24.55", "m", ">=", "303.4", "m"]
+    assert "nearest depth tested" in lines[-1]
+    assert [_percent(x) for x in (0.9999, 0.5, 0.0052)] == ["100 %", "50 %", "0.52 %"]

@@ -6,12 +6,13 @@ import logging
 import numpy as np
 import pytest
 
+from stereo_uq.evaluation.thresholds import WHOLE_RANGE
 from stereo_uq.geometry.rectified import RectifiedStereo
 from stereo_uq.propagation.calibrated import CalibrationSigmas, calibrated
 from stereo_uq.propagation.methods import method_call
 from stereo_uq.propagation.registry import SIGMA_POINT_METHODS
 from stereo_uq.trust.curve_study import inert_added, measure_curves
-from stereo_uq.trust.curves import CALIBRATION_BOUNDS, calibrated_key, shipped_curves
+from stereo_uq.trust.curves import CALIBRATION_BOUNDS, calibrated_key, calibrated_scales, shipped_curves
 
 RIG = dict(focal_px=1400.0, baseline_m=0.3, sigma_px=0.5)
 
@@ -65,12 +66,18 @@ def test_calibrated_key_says_why_the_curves_cannot_answer():
     curves = shipped_curves()[0]
     f, b, sd = RIG["focal_px"], RIG["baseline_m"], RIG["sigma_px"] * np.sqrt(2)
     yaw = {"sigma_yaw_deg": 0.005}
-    q, n, why = calibrated_key(curves, yaw, f, b, sd)
-    assert why == "" and n == 5 and q == pytest.approx(f * np.radians(0.005) / sd)
-    assert "corr_u = 0.3" in calibrated_key(curves, yaw, f, b, sd, corr_u=0.3)[2]
-    assert "the calibrated curves hold it up to" in calibrated_key(curves, {"sigma_yaw_deg": 0.1}, f, b, sd)[2]
-    too_wide = {"sigma_focal_px": 3 * CALIBRATION_BOUNDS["sigma_f/f"] * f}
-    assert "sigma_f/f = 0.003 > 0.001" in calibrated_key(curves, too_wide, f, b, sd)[2]
+    key = calibrated_key(curves, yaw, f, b, sd)
+    assert key.why == "" and key.input_dim == 5 and key.yaw_ratio == pytest.approx(f * np.radians(0.005) / sd)
+    assert key.scale_ratio == 0
+    assert "corr_u = 0.3" in calibrated_key(curves, yaw, f, b, sd, corr_u=0.3).why
+    assert "the calibrated curves hold it up to" in calibrated_key(curves, {"sigma_yaw_deg": 0.1}, f, b, sd).why
+    top = calibrated_scales(curves, 6)[-1]
+    both = calibrated_key(curves, {"sigma_focal_px": 0.6 * top * f, "sigma_baseline_m": 0.8 * top * b}, f, b, sd)
+    assert both.why == "" and both.scale_ratio == pytest.approx(top) and both.input_dim == 6  # hypot(0.6, 0.8) = 1
+    too_wide = calibrated_key(curves, {"sigma_focal_px": 3 * top * f}, f, b, sd).why
+    assert f"sqrt((sigma_f/f)^2 + (sigma_b/b)^2) = {3 * top:.3g}: the calibrated curves hold it up to {top:g}" in too_wide
+    wide_cx = calibrated_key(curves, {"sigma_cx_px": 2 * CALIBRATION_BOUNDS["sigma_cx/sigma_d"] * sd}, f, b, sd).why
+    assert "sigma_cx/sigma_d = 0.5 > 0.25" in wide_cx
     from stereo_uq.trust.advice import lookup_applies
 
     assert lookup_applies(0.0, 0.95, 0.25, sd, yaw, focal_px=f, baseline_m=b) == ""
@@ -105,10 +112,52 @@ def test_a_calibrated_answer_is_looked_up_and_agrees_with_a_calibrated_sweep(cap
     out = capsys.readouterr().out
     text = " ".join(out.split())
     assert "outside the shipped curves" not in out and "Looked up in the calibrated curves" in text
-    assert "an input of n = 6 (4 pixels, 2 rig parameters)" in text and "to compare like with like" in out
+    assert "an input of n = 6 (4 pixels, 2 rig parameters;" in text and "to compare like with like" in out
     rig = RectifiedStereo(RIG["focal_px"], RIG["baseline_m"], 640.0, 240.0)
     px = rig.project(np.array([[0.5, 0.2, 10.0], [0.5, 0.2, 150.0]]))
     r = triangulate_with_uncertainty(px, rig, pixel_sigma=0.25, calibration_sigma=cal.as_dict())
     assert "calibrated curves shipped" in r.thresholds_source and "n = 6 inputs" in r.thresholds_source
     depth = look.set_index("method")["max_depth_m"]
     assert r.trusted[0] and not r.trusted[1] and 10 < depth["linearised"] < 150
+
+
+def test_on_the_axis_the_focal_length_and_the_baseline_act_through_their_scale_ratio_alone():
+    """The scale ratio key (issue 36): on the axis f scales the depth and b all of (X, Y, Z) by 1 + their error, and X,
+    Y are near 0 there, so f drawn at sigma_f / f = s, b drawn at sigma_b / b = s and both at s / sqrt(2) give the
+    same criteria (common random numbers: the same standard normals, to within their Monte Carlo error)."""
+    ratios = np.geomspace(40.0, 5.0, 4)
+    s, f, b = 0.02, 718.856, 0.5372  # the curve rig's
+    kw = dict(block_size=16384, input_dims=[6])
+    f_only = measure_curves(ratios, 16384, 4, calibration={"sigma_focal_px": s * f}, **kw)
+    b_only = measure_curves(ratios, 16384, 4, calibration={"sigma_baseline_m": s * b}, **kw)
+    split = measure_curves(ratios, 16384, 4, calibration={"sigma_focal_px": s * f / np.sqrt(2),
+                                                          "sigma_baseline_m": s * b / np.sqrt(2)}, **kw)
+    assert np.allclose(f_only["scale_ratio"], s) and np.allclose(split["scale_ratio"], s)
+    for other in (b_only, split):
+        for col in ("coverage_950", "hellinger_exact"):
+            se = np.hypot(f_only[col + "_se"], other[col + "_se"])
+            assert np.all(np.abs(f_only[col] - other[col]) < 4 * se + 2e-3), col
+
+
+@pytest.mark.parametrize("yaw_deg", [0.01, 0.048, 0.05, 0.056])
+def test_inverse_depth_under_a_yaw_is_looked_up_where_its_closed_form_says(yaw_deg):
+    """Issue 36: with the yaw a shift of the disparity, the inverse-depth Gaussian is exact but for the estimand's
+    truncation, so its Hellinger distance is sqrt(1 - sqrt(K)) with K = Phi((d - d_min) / sqrt(sigma_d^2 +
+    (f sigma_yaw)^2)): its threshold in closed form. The lookup (whose K had come from 2048 rig draws, biased by
+    1e-3, with a zero-width interval) must hold it in its interval (KITTI rig, 0.5 px)."""
+    from scipy.optimize import brentq
+    from scipy.stats import norm
+
+    from stereo_uq.trust.advice import looked_up
+
+    f, b, s = 718.856, 0.5372, 0.5
+    sd, d_min = s * np.sqrt(2), 0.25
+    tot = np.hypot(sd, f * np.radians(yaw_deg))
+    k = brentq(lambda k: np.sqrt(1 - np.sqrt(norm.cdf((k * sd - d_min) / tot))) - 0.1, 1.0, 30.0)
+    thr = looked_up(f, b, s, ["inverse_depth"], 0.9, 0.1, calibration={"sigma_yaw_deg": yaw_deg})[1]
+    v = thr[(thr["criterion"] == "verdict")].iloc[0]
+    if k < v["range_min"]:  # nearer than the curves reach: trusted over their whole range
+        assert v["status"] == WHOLE_RANGE
+        return
+    assert v["threshold_low"] <= k <= v["threshold_high"], (k, v[["threshold", "threshold_low", "threshold_high"]])
+    assert abs(v["threshold"] - k) < 0.01 * k

@@ -150,7 +150,8 @@ def test_the_ship_rule_writes_the_file_the_library_reads():
 
 def test_the_shipped_curves_carry_the_hash_of_the_code_that_measured_them(monkeypatch, capsys, tmp_path):
     """Issue 37: the shipped file records the measuring code's hash; advise warns when the installed code differs,
-    and not when it is the same. The hash is of curve_study and its import closure: an edit there changes it."""
+    and not when it is the same. The hash is of curve_measure and its import closure: an edit there changes it (and
+    not an edit of the lookup, trust/curves.py)."""
     import shutil
 
     from stereo_uq.cli.main import main
@@ -158,7 +159,7 @@ def test_the_shipped_curves_carry_the_hash_of_the_code_that_measured_them(monkey
     from stereo_uq.trust import curves as cv
 
     df, prov = cv.shipped_curves()
-    assert len(prov["measuring_code_sha256"]) == 64 and "fe53e68" in prov["measuring_code_note"]
+    assert len(prov["measuring_code_sha256"]) == 64 and "re-measured" in prov["measuring_code_note"]
     def edited(name, rel):  # a fresh copy per state: the hashes are cached per file for a process
         copy = tmp_path / name / "stereo_uq"
         shutil.copytree(package_root(), copy, ignore=shutil.ignore_patterns("__pycache__"))
@@ -169,6 +170,7 @@ def test_the_shipped_curves_carry_the_hash_of_the_code_that_measured_them(monkey
     assert edited("same", None) == cv.measuring_code_sha256()
     assert edited("mc", "groundtruth/montecarlo.py") != cv.measuring_code_sha256()  # measure_curves draws with it
     assert edited("cli", "cli/noise.py") == cv.measuring_code_sha256()  # outside the closure
+    assert edited("lookup", "trust/curves.py") == cv.measuring_code_sha256()
     flags = ["advise", "--focal-px", "718.9", "--baseline-m", "0.54", "--sigma-px", "0.5"]
     for stamped, warned in ((cv.measuring_code_sha256(), False), ("0" * 64, True), (None, True)):
         p = {k: v for k, v in prov.items() if k != "measuring_code_sha256"}

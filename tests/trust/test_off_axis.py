@@ -92,7 +92,8 @@ def test_inert_parameters_are_looked_up_in_the_pixel_only_curves_for_methods_tha
 
     methods = ["linearised", "second_order", "inverse_depth", "unscented"]
     alone = looked_up(F, B, S, methods, 0.9, 0.1)[0].set_index("method")
-    for sig in ({"sigma_focal_px": 0.7}, {"sigma_baseline_m": 0.0005}, {"sigma_cx_px": 0.17, "sigma_pitch_deg": 0.028}):
+    # (the focal length and baseline are keyed by their scale ratio now, not inert: test_calibrated_curves)
+    for sig in ({"sigma_cx_px": 0.17}, {"sigma_pitch_deg": 0.028}, {"sigma_cx_px": 0.17, "sigma_cy_px": 0.5}):
         cal = looked_up(F, B, S, methods, 0.9, 0.1, calibration=CalibrationSigmas(**sig))[0].set_index("method")
         for m in methods:
             same = np.allclose(cal.loc[m, ["max_depth_m", "max_depth_low_m", "max_depth_high_m"]].to_numpy(float),
@@ -147,3 +148,75 @@ def test_the_calibrated_interval_holds_the_interpolation_in_the_yaw_ratio():
     assert wide["threshold_low"] <= min(r["threshold_low"], quad)
     assert wide["threshold_high"] >= max(r["threshold_high"], quad)
     assert wide["threshold_high"] - wide["threshold_low"] > r["threshold_high"] - r["threshold_low"]
+
+
+def test_off_the_axis_the_focal_lengths_error_is_looked_up_in_the_cautious_of_both_sets():
+    """Issue 36: off the axis the focal length's error moves Z and not X, a lateral error pixel noise does not see.
+    With sigma_f / f = 0.02 a Monte Carlo of points at a = 0.5 (an independent sweep, other seeds and grid) crosses
+    within the off-axis lookup's interval; the per-point API takes that lookup for such points and the on-axis one
+    near the axis, where |a| sigma_f is within a tenth of the pixels' lateral sigma."""
+    from stereo_uq.trust.curves import LATERAL_ON_AXIS, lateral_ratio
+
+    cal = CalibrationSigmas(sigma_focal_px=0.02 * F)
+    v = looked_up(F, B, S, ["linearised"], 0.9, 0.1, calibration=cal, off_axis=True)[1]
+    off = v[(v["criterion"] == "verdict") & (v["method"] == "linearised")].iloc[0]
+    m = sweep(F, B, S, np.geomspace(16, 8, 8), methods=["linearised"], samples=131072, seed=9, calibration=cal,
+              axis_offset=0.5)
+    r = trust_thresholds(m, DEFAULT_LIMITS)
+    r = r[(r["criterion"] == "verdict") & (r["method"] == "linearised")].iloc[0]
+    assert r["threshold_low"] <= off["threshold_high"] and off["threshold_low"] <= r["threshold_high"], (r, off)
+    axis = looked_up(F, B, S, ["linearised"], 0.9, 0.1, calibration=cal)[1]
+    axis = axis[(axis["criterion"] == "verdict") & (axis["method"] == "linearised")].iloc[0]
+    assert off["threshold"] >= axis["threshold"]  # the cautious of the two
+    S4 = np.eye(4) * S**2
+    near = 0.5 * LATERAL_ON_AXIS * (S / np.sqrt(2)) / cal.sigma_focal_px  # |a| at half the limit
+    assert lateral_ratio(near, cal.sigma_focal_px, S4) == pytest.approx(LATERAL_ON_AXIS / 2)
+    rig = RectifiedStereo(F, B, 600.0, 180.0)
+    P = np.array([[B + near * 20.0, 0.0, 20.0], [B + 0.5 * 20.0, 0.0, 20.0]])  # a in the right image: X = b + a Z
+    res = triangulate_with_uncertainty(rig.project(P), rig, pixel_sigma=S, calibration_sigma=cal.as_dict(),
+                                       method="linearised")
+    assert "2 sources" in res.thresholds_source and "more cautious of the on- and off-axis" in res.thresholds_source
+
+
+def test_cautious_thresholds_take_the_larger_threshold_and_the_interval_of_the_maximum():
+    import pandas as pd
+
+    from stereo_uq.evaluation.thresholds import CROSSED, NOWHERE, WHOLE_RANGE
+    from stereo_uq.trust.curves import cautious_thresholds
+
+    def t(rows):
+        return pd.DataFrame([dict(method=m, criterion="verdict", status=st, threshold=k, threshold_low=lo,
+                                  threshold_high=hi, range_min=3.0) for m, st, k, lo, hi in rows])
+    a = t([("x", CROSSED, 10.0, 9.0, 11.0), ("y", WHOLE_RANGE, 3.0, 3.0, 3.0), ("z", CROSSED, 5.0, 4.0, 6.0)])
+    b = t([("x", CROSSED, 10.5, 8.0, 12.0), ("y", CROSSED, 4.0, 3.5, 4.5), ("z", NOWHERE, np.nan, np.nan, np.nan)])
+    c = cautious_thresholds(a, b).set_index("method")
+    assert c.loc["x", ["threshold", "threshold_low", "threshold_high"]].tolist() == [10.5, 9.0, 12.0]
+    assert c.loc["y", "status"] == CROSSED and c.loc["y", "threshold"] == 4.0
+    assert c.loc["z", "status"] == NOWHERE
+
+
+def test_the_calibrated_interval_holds_the_interpolation_in_the_scale_ratio():
+    """Between tabulated scale ratios the curves are interpolated linearly (after the yaw ratio along each); the
+    interval holds the quadratic's answer through the three nearest tabulated scale ratios too, and at a tabulated
+    scale ratio the lookup is that row's."""
+    from stereo_uq.trust.curves import calibrated_scales, lookup_thresholds, shipped_curves
+
+    curves = shipped_curves()[0]
+    lin = curves[curves["method"] == "linearised"]
+
+    def verdict(t):
+        return t[(t["method"] == "linearised") & (t["criterion"] == "verdict")].iloc[0]
+
+    grid = calibrated_scales(lin, 6)
+    assert grid.size >= 3 and grid[0] == 0
+    look = lambda s, widen=True: verdict(lookup_thresholds(lin, 0.9, 0.1, 0.95, yaw_ratio=0.5, input_dim=6,  # noqa: E731
+                                                           scale_ratio=s, widen=widen))
+    s = 0.5 * (grid[1] + grid[2])
+    wide, plain = look(s), look(s, widen=False)
+    ks = [look(g)["threshold"] for g in grid[:3]]
+    quad = np.polyval(np.polyfit(grid[:3], ks, 2), s)
+    assert min(ks[1], ks[2]) - 1e-9 <= plain["threshold"] <= max(ks[1], ks[2]) + 1e-9
+    assert wide["threshold_low"] <= min(plain["threshold_low"], quad)
+    assert wide["threshold_high"] >= max(plain["threshold_high"], quad)
+    at = look(grid[1])
+    assert at["threshold"] == look(grid[1], widen=False)["threshold"]

@@ -265,7 +265,7 @@ properties:
         type: object
         additionalProperties: false
         default: {}
-        description: "The calibrated curves: Gaussian pixel noise (corr_u = 0) with the rig's yaw drawn for every sample, tabulated by the yaw ratio f sigma_psi / sigma_d and by the dimension n of the input the methods propagate (4 pixels and the rig parameters drawn; the sigma-point methods spread their points by sqrt(n)), so that advise and triangulate_with_uncertainty look a calibrated answer up instead of running a sweep. The other parameters enter within the bounds of stereo_uq.trust.curves.CALIBRATION_BOUNDS, measured by the invariance table."
+        description: "The calibrated curves: Gaussian pixel noise (corr_u = 0) with the rig's yaw drawn for every sample, tabulated by the yaw ratio f sigma_psi / sigma_d, by the scale ratio sqrt((sigma_f / f)^2 + (sigma_b / b)^2) and by the dimension n of the input the methods propagate (4 pixels and the rig parameters drawn; the sigma-point methods spread their points by sqrt(n)), so that advise and triangulate_with_uncertainty look a calibrated answer up instead of running a sweep. The other parameters enter within the bounds of stereo_uq.trust.curves.CALIBRATION_BOUNDS, measured by the invariance table."
         properties:
           yaw_ratios:
             type: array
@@ -279,7 +279,25 @@ properties:
             uniqueItems: true
             default: [5, 6, 7, 8, 9, 10]
             description: "The input dimensions n tabulated (one to six rig parameters); empty: no calibrated curves."
-          samples: {type: integer, minimum: 4096, default: 262144, description: "Monte Carlo samples per point of a calibrated set (its Hellinger distance is judged on the first stereo_uq.groundtruth.ensemble.ENSEMBLE_HELLINGER_SAMPLES of them)."}
+          scale_ratios:
+            type: array
+            items: {type: number, exclusiveMinimum: 0, maximum: 0.1}
+            uniqueItems: true
+            default: [0.005, 0.01, 0.02]
+            description: "The scale ratios s = sqrt((sigma_f / f)^2 + (sigma_b / b)^2) tabulated besides 0 (ASSUMPTION: to 2 % of f or b, what a calibration from a small chessboard set gives). On the axis f and b move the depth alone, by the factor (1 + df / f)(1 + db / b), so to second order only s matters (the invariance table measures f against b); each set draws the focal length at sigma_f / f = s. The lookup interpolates in s between these and 0, and sweeps above the largest."
+          scale_yaw_ratios:
+            type: array
+            items: {type: number, minimum: 0, maximum: 5}
+            uniqueItems: true
+            default: [0.0, 0.2, 0.5, 1.0]
+            description: "The yaw ratios of the sets at each scale ratio (must include 0 and the largest of yaw_ratios for every yaw ratio to be answered at every scale)."
+          scale_axis_offsets:
+            type: array
+            items: {type: number, exclusiveMinimum: 0, maximum: 1}
+            uniqueItems: true
+            default: [0.5]
+            description: "Each scale-ratio set again with the points off the axis, at a = (u_R - c_x) / f in the right image. Off the axis the focal length's error moves the depth but not X: a lateral error that grows with a sigma_f until it swamps the pixels' lateral noise, after which a larger a changes nothing (an output map). triangulate_with_uncertainty and advise's off-axis columns take the more cautious of the on-axis and these sets wherever |a| sigma_f exceeds a tenth of the pixels' lateral sigma (stereo_uq.trust.curves)."
+          samples: {type: integer, minimum: 4096, default: 262144, description: "Monte Carlo samples per point of a calibrated set; its Hellinger distance is judged on every one of them (the pipeline's calibrated scenarios judge it on their first stereo_uq.groundtruth.ensemble.ENSEMBLE_HELLINGER_SAMPLES)."}
       reuse_shipped: {type: boolean, default: true, description: "Where these settings (with the seed and estimand.d_min_px) are exactly those the curves shipped with stereo_uq were computed with, rule regime_curves copies the shipped curves instead of recomputing the same numbers; false recomputes them (before shipping new curves after a change of the code)."}
   calibration_study:
     type: object

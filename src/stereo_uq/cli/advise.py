@@ -18,12 +18,12 @@ from stereo_uq.core.perf import tune_allocator
 from stereo_uq.evaluation.thresholds import DEFAULT_LIMITS, UNDEFINED
 from stereo_uq.geometry.calibration_files import read_calibration, read_rig_covariance
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, sigma_disparity_px
-from stereo_uq.geometry.noise import NoiseModel
+from stereo_uq.geometry.noise import NoiseModel, pixel_covariance
 from stereo_uq.propagation.calibrated import CalibrationSigmas
 from stereo_uq.propagation.registry import METHODS
 from stereo_uq.trust.advice import _checked_inputs, advise, looked_up, lookup_applies
 from stereo_uq.trust.verify import verify_lookup
-from stereo_uq.trust.curves import calibrated_key, curves_code_note, shipped_curves
+from stereo_uq.trust.curves import LATERAL_ON_AXIS, calibrated_key, curves_code_note, lateral_ratio, shipped_frame
 
 __all__ = ["add_parser", "run", "CRITERIA_HELP", "CALIBRATION_FLAGS"]
 
@@ -126,7 +126,8 @@ def add_parser(sub) -> None:
                    help="limit of the reported KL(MC || method), nats (default %(default)s)")
     a.add_argument("--verify", action="store_true",
                    help="check the answer looked up in the shipped curves with a fresh Monte Carlo run on this rig at "
-                        "each method's boundary (a few seconds)")
+                        "each method's boundary (a few seconds; with calibration sigmas up to a few minutes: the "
+                        "ensemble's density at every sample, enough samples to resolve the printed interval)")
     for flag, key, what in CALIBRATION_FLAGS:
         a.add_argument(flag, type=float, default=0.0, dest=key,
                        help=f"one-sigma uncertainty of the rig's {what} (default 0: an exactly known rig); any non-zero "
@@ -185,8 +186,9 @@ def _answer(args, cal, noise) -> pd.DataFrame:
     curves do not apply)."""
     methods, d_min = _checked_inputs(args.focal_px, args.baseline_m, args.sigma_px, args.corr_u, args.methods,
                                      args.d_min_px)
+    off = _lateral(args, cal, args.axis_offset)
     why = lookup_applies(args.corr_u, args.coverage_level, d_min, sigma_disparity_px(args.sigma_px, args.corr_u),
-                         cal, noise.key, args.focal_px, args.baseline_m, args.coverage_min)
+                         cal, noise.key, args.focal_px, args.baseline_m, args.coverage_min, off_axis=off)
     if not noise.is_gaussian and cal.any:
         raise ValueError(f"--noise-model {args.noise_model} with calibration sigmas: calibration uncertainty is drawn "
                          "with Gaussian pixel noise only")
@@ -202,15 +204,18 @@ def _answer(args, cal, noise) -> pd.DataFrame:
     if note:
         print(f"warning: {note}", file=sys.stderr, flush=True)
     if args.verify:
+        if off:
+            print("note: --verify's Monte Carlo is on the axis with the off-axis yaw; the focal length's lateral error "
+                  "off the axis is not in it (it checks the on-axis lookup)", flush=True)
         df = verify_lookup(args.focal_px, args.baseline_m, args.sigma_px, methods, args.coverage_min,
                            args.hellinger_max, args.coverage_level, args.corr_u, noise, args.samples,
                            d_min_px=d_min, kl_max=args.kl_max, calibration=cal)[0]
     else:
         df = looked_up(args.focal_px, args.baseline_m, args.sigma_px, methods, args.coverage_min, args.hellinger_max,
-                       args.coverage_level, args.corr_u, noise.key, calibration=cal)[0]
+                       args.coverage_level, args.corr_u, noise.key, calibration=cal, off_axis=off)[0]
     if cal.any:  # which calibrated curves answered (report_lines says so)
-        df.attrs["calibrated_curves"] = calibrated_key(shipped_curves()[0], cal, args.focal_px, args.baseline_m,
-                                                       sigma_disparity_px(args.sigma_px, args.corr_u))[:2]
+        df.attrs["calibrated_curves"] = calibrated_key(shipped_frame(), cal, args.focal_px, args.baseline_m,
+                                                       sigma_disparity_px(args.sigma_px, args.corr_u))
     return df
 
 
@@ -234,15 +239,20 @@ def run(args) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     sd = sigma_disparity_px(args.sigma_px, args.corr_u)
-    if on_axis.sigma_yaw_deg > 0:
-        where = ("on the optical axis (a = 0)" if args.axis_offset == 0 else
-                 f"at a = (u - cx) / f = {args.axis_offset:g}: the yaw sigma x {1 + args.axis_offset ** 2:.3g}, "
-                 f"{on_axis.sigma_yaw_deg:g} -> {cal.sigma_yaw_deg:.4g} deg")
-        print(f"the table is for a point {where}")
+    varies = on_axis.sigma_yaw_deg > 0 or on_axis.sigma_focal_px > 0  # what acts differently off the axis
+    if varies:
+        where = "on the optical axis (a = 0)" if args.axis_offset == 0 else f"at a = (u - cx) / f = {args.axis_offset:g}"
+        if args.axis_offset and on_axis.sigma_yaw_deg > 0:
+            where += (f": the yaw sigma x {1 + args.axis_offset ** 2:.3g}, {on_axis.sigma_yaw_deg:g} -> "
+                      f"{cal.sigma_yaw_deg:.4g} deg")
+        if _lateral(args, on_axis, args.axis_offset) and not args.verify:
+            where += ("; the focal length's error a lateral one there: the more cautious of the on- and off-axis "
+                      "scale sets")
+        print(textwrap.fill(f"the table is for a point {where}", 97, subsequent_indent="  "))
     for line in report_lines(df, args.focal_px, args.baseline_m, args.sigma_px, sd, args.d_min_px,
                              args.coverage_min, args.hellinger_max, args.coverage_level, cal, noise, beside):
         print(line)
-    if on_axis.sigma_yaw_deg > 0 and args.axis_offset == 0 and not args.verify:
+    if varies and args.axis_offset == 0 and not args.verify:
         for line in _off_axis_lines(args, on_axis, list(df["method"]), noise):
             print(line)
     return 0
@@ -252,23 +262,37 @@ def run(args) -> int:
 OFF_AXIS = (0.5, 0.8)
 
 
+def _lateral(args, cal: CalibrationSigmas, a: float) -> bool:
+    """Whether, at ``a = (u - cx) / f``, the focal length's error is a lateral error the on-axis curves do not hold
+    (:data:`~stereo_uq.trust.curves.LATERAL_ON_AXIS`)."""
+    if not (cal.sigma_focal_px > 0 and a):
+        return False
+    cov = pixel_covariance(np.array([args.sigma_px]), args.corr_u)[0]
+    return bool(lateral_ratio(a, cal.sigma_focal_px, cov) > LATERAL_ON_AXIS)
+
+
 def _off_axis_lines(args, cal: CalibrationSigmas, methods, noise) -> list[str]:
-    """Each method's depth at |a| = 0.5 and 0.8, looked up at the off-axis yaw ratio where the curves hold it."""
+    """Each method's depth at |a| = 0.5 and 0.8, looked up at the off-axis yaw ratio and, with a focal-length sigma,
+    in the more cautious of the on- and off-axis scale sets, where the curves hold them."""
     sd = sigma_disparity_px(args.sigma_px, args.corr_u)
-    out = ["off the axis the yaw's disparity offset grows as f (1 + a^2) psi, a = (u - cx) / f: looked up",
-           "  at the off-axis yaw ratio, max depth [m] [interval] (--axis-offset A: one point's whole table):",
+    why = (["the yaw's disparity offset grows as f (1 + a^2) psi, a = (u - cx) / f (looked up at the off-axis yaw "
+            "ratio)"] if cal.sigma_yaw_deg > 0 else []) + (
+        ["the focal length's error is a lateral one (the more cautious of the on- and off-axis scale sets)"]
+        if cal.sigma_focal_px > 0 else [])
+    out = textwrap.wrap("off the axis " + "; ".join(why) + ": max depth [m] [interval] (--axis-offset A: one point's "
+                        "whole table):", 97, subsequent_indent="  ") + [
            f"  {'method':<14} " + " ".join(f"{'|a| = ' + format(a, 'g'):>24}" for a in OFF_AXIS)]
     cols, notes = [], []
     for a in OFF_AXIS:
-        c = cal.off_axis(a)
+        c, off = cal.off_axis(a), _lateral(args, cal, a)
         why = lookup_applies(args.corr_u, args.coverage_level, args.d_min_px, sd, c, noise.key, args.focal_px,
-                             args.baseline_m, args.coverage_min)
+                             args.baseline_m, args.coverage_min, off_axis=off)
         if why:
             cols.append(None)
             notes.append(f"  |a| = {a:g}: beyond the shipped curves ({why}); --axis-offset {a:g} runs its sweep")
             continue
         v = looked_up(args.focal_px, args.baseline_m, args.sigma_px, methods, args.coverage_min, args.hellinger_max,
-                      args.coverage_level, args.corr_u, noise.key, calibration=c)[0].set_index("method")
+                      args.coverage_level, args.corr_u, noise.key, calibration=c, off_axis=off)[0].set_index("method")
         cols.append(v)
     for m in methods:
         cells = []
@@ -285,11 +309,11 @@ def _off_axis_lines(args, cal: CalibrationSigmas, methods, noise) -> list[str]:
 
 
 def _pixel_only(args, df: pd.DataFrame):
-    """The pixel-noise-only answer beside a calibrated one (method -> max depth), under the same criteria,
-    looked up where the curves apply (else None), so that a reader compares like with like."""
+    """The pixel-noise-only answer beside a calibrated one (per method its ``max_depth_m`` and ``status``), under the
+    same criteria, looked up where the curves apply (else None), so that a reader compares like with like."""
     methods = list(df["method"])
     sd = sigma_disparity_px(args.sigma_px, args.corr_u)
     if lookup_applies(args.corr_u, args.coverage_level, args.d_min_px, sd):
         return None
     return looked_up(args.focal_px, args.baseline_m, args.sigma_px, methods, args.coverage_min, args.hellinger_max,
-                     args.coverage_level, args.corr_u)[0].set_index("method")["max_depth_m"]
+                     args.coverage_level, args.corr_u)[0].set_index("method")[["max_depth_m", "status"]]

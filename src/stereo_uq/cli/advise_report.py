@@ -28,7 +28,8 @@ def report_lines(df: pd.DataFrame, focal_px: float, baseline_m: float, sigma_px:
                  calibration=None, noise=None, pixel_only=None) -> list[str]:
     """What ``advise`` prints, for a reader who has not read the chapter: every line under 100 characters.
     ``noise``: the pixel noise model (:class:`~stereo_uq.geometry.noise.NoiseModel`; None: Gaussian);
-    ``pixel_only``: with calibration sigmas, method -> max depth of pixel noise alone (the same criteria)."""
+    ``pixel_only``: with calibration sigmas, pixel noise alone under the same criteria (per method its
+    ``max_depth_m`` and ``status``)."""
     cal = CalibrationSigmas.from_mapping(calibration)
     fb = focal_px * baseline_m
     out = [f"rig: f = {focal_px:g} px, b = {baseline_m:g} m; pixel noise sigma = {sigma_px:.3g} px "
@@ -70,9 +71,11 @@ def report_lines(df: pd.DataFrame, focal_px: float, baseline_m: float, sigma_px:
         out += _pixel_only_lines(df, pixel_only)
     out += _beyond_lines(noise, cal)
     if df["check_consistent"].isna().all():
-        out.append("looked up in the curves shipped with stereo_uq (no Monte Carlo run); --verify adds an")
-        out.append("  independent Monte Carlo check at each method's limit (a few seconds)")
-        return out
+        cost = ("up to a few minutes with calibration sigmas: it judges the ensemble's density at every sample, with "
+                "enough samples to resolve the printed interval" if cal.any else "a few seconds")
+        return out + textwrap.wrap("looked up in the curves shipped with stereo_uq (no Monte Carlo run); --verify adds "
+                                   f"an independent Monte Carlo check at each method's limit ({cost})", 97,
+                                   subsequent_indent="  ")
     checked = df[df["status"] != UNDEFINED]
     said = [_said(v) for v in checked["check_consistent"]]
     summary = "DISAGREES" if "DISAGREES" in said else ("cannot tell for every method" if "cannot tell" in said
@@ -124,21 +127,27 @@ def _calibration_header(df: pd.DataFrame, cal: CalibrationSigmas) -> list[str]:
         return []
     return _calibration_source(df, cal) + textwrap.wrap(
         "the estimand under calibration: each Monte Carlo sample's point is triangulated by its own drawn rig and "
-        "kept where the disparity that rig's yaw corrects exceeds d_min (the nominal rig's reading of the same "
+        "kept where the disparity that rig's yaw corrects exceeds d_min, because your rig is one draw of the "
+        "calibration's distribution and your points are read through it (the nominal rig's reading of the same "
         "pixels differs from it by the rig's error, which the covariances judged include).", 97,
         subsequent_indent="  ")
 
 
 def _calibration_source(df: pd.DataFrame, cal: CalibrationSigmas) -> list[str]:
-    """Where the calibrated answer came from (:func:`_calibration_header`)."""
+    """Where the calibrated answer came from (:func:`_calibration_header`): the calibrated curves' key
+    (``df.attrs["calibrated_curves"]``, a :class:`~stereo_uq.trust.curves.CalibratedKey`), or an ensemble sweep."""
     if "calibrated_curves" in df.attrs:
-        q, n = df.attrs["calibrated_curves"]
+        key = df.attrs["calibrated_curves"]
+        q, n, sc = key.yaw_ratio, key.input_dim, key.scale_ratio
+        drew = [w for w, on in (("the yaw", q > 0), ("the focal length (standing in for f and b)", sc > 0)) if on]
+        keyed = f"f sigma_yaw / sigma_d = {q:.3g}" + (f", sqrt((sigma_f/f)^2 + (sigma_b/b)^2) = {sc:.3g}" if sc > 0 else "")
         return textwrap.wrap(f"calibration uncertainty included: {cal.describe()} (one sigma). Looked up in the "
-                             f"calibrated curves shipped with stereo_uq at f sigma_yaw / sigma_d = {q:.3g} and an input "
-                             f"of n = {n} (4 pixels, {n - 4} rig parameters): "
-                             + ("their Monte Carlo drew the yaw for every sample, " if q > 0 else
-                                "no yaw sigma, so their Monte Carlo drew no rig (the parameters are inert within "
-                                "their bounds), ")
+                             f"calibrated curves shipped with stereo_uq at {keyed} and an input of n = {n} (4 pixels, "
+                             f"{n - 4} rig parameters; interpolated linearly between tabulated values, the "
+                             "interpolation's error in the interval): "
+                             + (f"their Monte Carlo drew {' and '.join(drew)} for every sample, " if drew else
+                                "no yaw or scale sigma, so these are the pixel-noise curves (the parameters are inert "
+                                "within their bounds), ")
                              + "the methods propagated an input of that dimension, and the other parameters lie "
                              "within the bounds the table regime_invariance measures (stereo_uq.trust.curves).", 97,
                              subsequent_indent="  ")
@@ -157,16 +166,42 @@ def _undefined_why(cal: CalibrationSigmas) -> str:
 
 
 def _pixel_only_lines(df: pd.DataFrame, pixel_only) -> list[str]:
-    """Pixel noise alone beside the calibrated verdict, under the same criteria (method -> max depth)."""
+    """Pixel noise alone beside the calibrated verdict, under the same criteria (``pixel_only``: per method its
+    ``max_depth_m`` and ``status``). A method trusted nowhere in the range gets "< Z" (its depth, if any, is nearer
+    than the nearest point tested), one trusted over the whole range ">= Z"."""
     if pixel_only is None or not len(pixel_only):
         return []
     out = ["the same rig with pixel noise alone (looked up, the same criteria), to compare like with like:",
            f"  {'method':<14} {'with calibration':>18} {'pixel noise alone':>19}"]
+    bounds = False
     for r in df.itertuples():
-        alone = f"{pixel_only.get(r.method, np.nan):.4g} m"
-        mine = "undefined" if r.status == UNDEFINED else f"{r.max_depth_m:.4g} m"
+        alone = (_depth_cell(pixel_only.loc[r.method, "status"], pixel_only.loc[r.method, "max_depth_m"])
+                 if r.method in pixel_only.index else "-")
+        mine = _depth_cell(r.status, r.max_depth_m)
+        bounds |= any(c.startswith(("<", ">")) for c in (mine, alone))
         out.append(f"  {r.method:<14} {mine:>18} {alone:>19}")
+    if bounds:
+        out.append("  (< Z: not trusted even at the nearest depth tested, Z; >= Z: trusted over the whole range, to Z)")
     return out
+
+
+def _depth_cell(status: str, depth_m: float) -> str:
+    """A method's largest trusted depth as a table cell, by its status."""
+    if status == UNDEFINED:
+        return "undefined"
+    if status == NOWHERE:
+        return f"< {depth_m:.4g} m"
+    if status == WHOLE_RANGE:
+        return f">= {depth_m:.4g} m"
+    return f"{depth_m:.4g} m"
+
+
+def _percent(share: float) -> str:
+    """A share in [0, 1] as a percentage of two significant digits, without an exponent ("100 %", "0.52 %")."""
+    p = 100 * float(share)
+    if p >= 99.5 or p == 0:
+        return f"{p:.0f} %"
+    return f"{float(f'{p:.2g}'):g} %"
 
 
 def _calibration_lines(df, focal_px, baseline_m, sigma_px, cal) -> list[str]:
@@ -176,7 +211,7 @@ def _calibration_lines(df, focal_px, baseline_m, sigma_px, cal) -> list[str]:
     z = df["max_depth_m"].to_numpy(dtype=float)
     x = rig.project(np.column_stack([np.zeros_like(z), np.zeros_like(z), z]))
     share = 1 - depth_variance_shares(rig, x, pixel_covariance(np.full(z.size, sigma_px)), cal.as_dict())["pixels"]
-    parts = [f"{m} {100 * s:.2g} % at {d:.4g} m" for m, s, d in zip(df["method"], share, z)]
+    parts = [f"{m} {_percent(s)} at {d:.4g} m" for m, s, d in zip(df["method"], share, z)]
     return textwrap.wrap("calibration's share of var(Z) (linearised): " + "; ".join(parts) + ". For one rig the "
                          "calibration error is systematic, the same for every point: an ensemble region covers on "
                          "average over rigs, not for yours (chapter: one rig's systematic error).", 97,

@@ -169,7 +169,10 @@ def curve_sets(regime_curves: dict) -> list[dict]:
     ``stream`` (the seed's name: the Gaussian uncorrelated set keeps the historical ``regime_curves``). With
     ``calibration.input_dims``, one more set per yaw ratio ``f sigma_psi / sigma_d`` (0 and each of
     ``calibration.yaw_ratios``, Gaussian, ``corr_u = 0``) with ``yaw_ratio``, ``input_dims`` and ``samples``: the
-    calibrated curves (:func:`stereo_uq.trust.curve_study.measure_curves`)."""
+    calibrated curves (:func:`stereo_uq.trust.curve_study.measure_curves`); with ``calibration.scale_ratios``, one more
+    per scale ratio ``s = sqrt((sigma_f / f)^2 + (sigma_b / b)^2)`` and each of ``calibration.scale_yaw_ratios``, with
+    ``scale_ratio`` too (the focal length drawn at ``sigma_f / f = s``), on the axis and at each of
+    ``calibration.scale_axis_offsets`` (``axis_offset``: the points at ``a = (u_R - c_x) / f``)."""
     sets = []
     for c in regime_curves.get("corr_u", [0.0]):
         sets.append({"noise": {"model": "gaussian"}, "corr_u": float(c)})
@@ -179,10 +182,18 @@ def curve_sets(regime_curves: dict) -> list[dict]:
     for q in ([0.0] + list(cal.get("yaw_ratios", []))) if cal.get("input_dims") else []:
         sets.append({"noise": {"model": "gaussian"}, "corr_u": 0.0, "yaw_ratio": float(q),
                      "input_dims": [int(n) for n in cal["input_dims"]], "samples": int(cal["samples"])})
+    for a in [0.0] + list(cal.get("scale_axis_offsets", [])):
+        for s in cal.get("scale_ratios", []) if cal.get("input_dims") else []:
+            for q in cal.get("scale_yaw_ratios", [0.0]):
+                sets.append({"noise": {"model": "gaussian"}, "corr_u": 0.0, "yaw_ratio": float(q),
+                             "scale_ratio": float(s), "input_dims": [int(n) for n in cal["input_dims"]],
+                             "samples": int(cal["samples"]), **({"axis_offset": float(a)} if a else {})})
     keys = set()
     for st in sets:
         st["key"] = f"{noise_model(st['noise']).key}|corr_u={st['corr_u']:g}" + (
-            f"|yaw_ratio={st['yaw_ratio']:g}" if "input_dims" in st else "")
+            f"|yaw_ratio={st['yaw_ratio']:g}" if "input_dims" in st else "") + (
+            f"|scale_ratio={st['scale_ratio']:g}" if "scale_ratio" in st else "") + (
+            f"|axis_offset={st['axis_offset']:g}" if "axis_offset" in st else "")
         if st["key"] in keys:
             raise ValueError(f"regime_curves: the curve set {st['key']} is listed twice")
         keys.add(st["key"])

@@ -332,13 +332,16 @@ def invariance_sentence(inv: pd.DataFrame, calibrated_coverage_max: float = 0.9)
     bounds = q == "calibration bounds, f sigma_yaw/sigma_d"
     if bounds.any():
         ok = (inv["criterion"] != "coverage") | (inv["limit"] <= calibrated_coverage_max + 1e-12)
-        parts.append("with calibration uncertainty the curves are keyed by the yaw ratio $f\\sigma_\\psi/\\sigma_d$ and "
-                     "the input's dimension $n$ too (the sigma-point methods place their points $\\sqrt{n}$ standard "
-                     "deviations out), and every other rig parameter at the bound the lookup accepts moves the thresholds "
-                     f"by at most {largest(bounds & ok)} ($\\sigma_{{c_x}}$ alone: "
-                     f"{largest((q == 'sigma_cx/sigma_d') & ok)}) at coverage limits up to {calibrated_coverage_max:g}, "
-                     f"the largest a calibrated lookup accepts (at {inv.loc[bounds & ~ok, 'limit'].max():g}: "
-                     f"{largest(bounds & ~ok)})")
+        fb = q == "sigma_b/b for sigma_f/f"
+        parts.append("with calibration uncertainty the curves are keyed by the yaw ratio $f\\sigma_\\psi/\\sigma_d$, "
+                     "by the scale ratio $\\sqrt{(\\sigma_f/f)^2+(\\sigma_b/b)^2}$ and by the input's dimension $n$ "
+                     "(the sigma-point methods place their points $\\sqrt{n}$ standard deviations out), and every other "
+                     f"rig parameter at the bound the lookup accepts moves the thresholds by at most {largest(bounds & ok)} "
+                     f"($\\sigma_{{c_x}}$ alone: {largest((q == 'sigma_cx/sigma_d') & ok)}) at coverage limits up to "
+                     f"{calibrated_coverage_max:g}, the largest a calibrated lookup accepts (at "
+                     f"{inv.loc[bounds & ~ok, 'limit'].max():g}: {largest(bounds & ~ok)})"
+                     + (f"; the baseline in place of the focal length at the same scale ratio moves them by "
+                        f"{largest(fb & ok)}" if fb.any() else ""))
     seed = q == "seed"
     if seed.any():
         parts.append(f"between two seeds the same thresholds differ by up to {largest(seed)}, the Monte Carlo floor")

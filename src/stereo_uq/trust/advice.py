@@ -39,10 +39,14 @@ from stereo_uq.propagation.calibrated import CalibrationSigmas
 from stereo_uq.propagation.registry import METHODS
 from stereo_uq.trust.curves import (
     CALIBRATED_COVERAGE_MAX,
+    SCALE_INERT,
+    CalibratedKey,
     calibrated_key,
+    cautious_thresholds,
     corr_u_range,
     lookup_thresholds,
     shipped_curves,
+    shipped_frame,
 )
 from stereo_uq.trust.sweeps import SWEEP_BLOCK as _BLOCK
 from stereo_uq.trust.sweeps import SWEEP_GROUPS as _GROUPS
@@ -144,25 +148,29 @@ def _checked_inputs(focal_px, baseline_m, sigma_px, corr_u, methods, d_min_px) -
 
 def lookup_applies(corr_u: float, level: float, d_min_px: float, sigma_d: float, calibration=None,
                    noise_model: str = "gaussian", focal_px: float | None = None,
-                   baseline_m: float | None = None, coverage_min: float = DEFAULT_LIMITS["coverage"]) -> str:
+                   baseline_m: float | None = None, coverage_min: float = DEFAULT_LIMITS["coverage"],
+                   off_axis: bool = False) -> str:
     """Why the shipped curves cannot answer (an empty string where they can). With calibration sigmas the rig
     (``focal_px``, ``baseline_m``) is needed: the calibrated curves are keyed by ratios of them
     (:func:`stereo_uq.trust.curves.calibrated_key`), and they answer for coverage limits up to
     :data:`~stereo_uq.trust.curves.CALIBRATED_COVERAGE_MAX`."""
     cal = CalibrationSigmas.from_mapping(calibration)
-    curves = shipped_curves()[0]
+    curves = shipped_frame()
     if cal.any:
         if noise_model != "gaussian":
             return f"calibration uncertainty ({cal.describe()}) with {noise_model} pixel noise"
         why = ("the rig is not given" if focal_px is None or baseline_m is None else
-               calibrated_key(curves, cal, focal_px, baseline_m, sigma_d, corr_u)[2])
+               calibrated_key(curves, cal, focal_px, baseline_m, sigma_d, corr_u).why
+               or (calibrated_key(curves, cal, focal_px, baseline_m, sigma_d, corr_u, off_axis=True).why
+                   if off_axis and cal.sigma_focal_px > 0 else ""))
         if not why and coverage_min > CALIBRATED_COVERAGE_MAX:
             why = (f"coverage_min = {coverage_min:g} > {CALIBRATED_COVERAGE_MAX:g}: nearer the nominal level the "
                    "calibrated curves' bounds are not measured to hold")
         if why:
             return f"calibration uncertainty ({cal.describe()}): {why}"
-    if noise_model not in set(curves["noise_model"]):
-        return f"noise model {noise_model}: the curves hold {sorted(set(curves['noise_model']))}"
+    held = set(curves["noise_model"].unique())  # unique first: iterating an Arrow string column row by row is slow
+    if noise_model not in held:
+        return f"noise model {noise_model}: the curves hold {sorted(held)}"
     lo, hi = corr_u_range(curves, noise_model)
     if not lo - 1e-12 <= corr_u <= hi + 1e-12:
         return f"corr_u = {corr_u:g}: the curves of {noise_model} hold corr_u in [{lo:g}, {hi:g}]"
@@ -175,46 +183,68 @@ def lookup_applies(corr_u: float, level: float, d_min_px: float, sigma_d: float,
 
 
 def shipped_regime(focal_px: float, baseline_m: float, sigma_d: float, corr_u: float = 0.0,
-                   calibration=None) -> tuple[pd.DataFrame | None, str]:
+                   calibration=None, off_axis: bool = False) -> tuple[pd.DataFrame | None, str]:
     """The regime table (:func:`~stereo_uq.evaluation.thresholds.trust_thresholds` rows) of the shipped curves at the
     chapter's limits and level for Gaussian pixel noise of this correlation and, with ``calibration`` sigmas, the
-    calibrated curves of this rig, with where it came from; ``(None, why)`` where the curves cannot answer."""
+    calibrated curves of this rig, with where it came from; ``(None, why)`` where the curves cannot answer.
+    ``off_axis``: for points whose focal-length error is a lateral error (:data:`~stereo_uq.trust.curves.LATERAL_ON_AXIS`),
+    the more cautious of the on- and off-axis scale sets (:func:`~stereo_uq.trust.curves.cautious_thresholds`)."""
     cal = CalibrationSigmas.from_mapping(calibration)
-    why = lookup_applies(corr_u, 0.95, DEFAULT_D_MIN_PX, sigma_d, cal, focal_px=focal_px, baseline_m=baseline_m)
+    why = lookup_applies(corr_u, 0.95, DEFAULT_D_MIN_PX, sigma_d, cal, focal_px=focal_px, baseline_m=baseline_m,
+                         off_axis=off_axis)
     if why:
         return None, why
     if not cal.any:
         return _shipped_regime(corr_u, 0.0, 4), "the curves shipped with stereo_uq (looked up)"
-    q, n, _ = calibrated_key(shipped_curves()[0], cal, focal_px, baseline_m, sigma_d)
-    return (_shipped_regime(0.0, round(q, 6), n), "the calibrated curves shipped with stereo_uq (looked up at "
-            f"f sigma_yaw / sigma_d = {q:.3g}, n = {n} inputs)")
+    key = calibrated_key(shipped_frame(), cal, focal_px, baseline_m, sigma_d)
+    scale = f", sqrt((sigma_f/f)^2 + (sigma_b/b)^2) = {key.scale_ratio:.3g}" if key.scale_ratio else ""
+    off = off_axis and key.scale_ratio > SCALE_INERT
+    return (_shipped_regime(0.0, round(key.yaw_ratio, 6), key.input_dim, round(key.scale_ratio, 7), off),
+            "the calibrated curves shipped with stereo_uq (looked up at "
+            f"f sigma_yaw / sigma_d = {key.yaw_ratio:.3g}{scale}, n = {key.input_dim} inputs"
+            + ("; off the axis, the more cautious of the on- and off-axis scale sets" if off else "") + ")")
 
 
-@functools.lru_cache(maxsize=16)
-def _shipped_regime(corr_u: float, yaw_ratio: float, input_dim: int) -> pd.DataFrame:
-    return lookup_thresholds(shipped_curves()[0], DEFAULT_LIMITS["coverage"], DEFAULT_LIMITS["hellinger"],
-                             corr_u=corr_u, yaw_ratio=yaw_ratio, input_dim=input_dim)
+@functools.lru_cache(maxsize=32)
+def _shipped_regime(corr_u: float, yaw_ratio: float, input_dim: int, scale_ratio: float = 0.0,
+                    off_axis: bool = False) -> pd.DataFrame:
+    return _calibrated_lookup(shipped_frame(), DEFAULT_LIMITS["coverage"], DEFAULT_LIMITS["hellinger"], 0.95,
+                              corr_u, "gaussian", CalibratedKey(yaw_ratio, input_dim, "", scale_ratio), off_axis)
+
+
+def _calibrated_lookup(curves, coverage_min, hellinger_max, level, corr_u, noise_model, key, off_axis: bool):
+    """:func:`~stereo_uq.trust.curves.lookup_thresholds` at a calibrated key; ``off_axis`` (with a scale ratio): the
+    more cautious of the on- and off-axis scale sets."""
+    kw = dict(yaw_ratio=key.yaw_ratio, input_dim=key.input_dim, scale_ratio=key.scale_ratio)
+    thr = lookup_thresholds(curves, coverage_min, hellinger_max, level, corr_u, noise_model, **kw)
+    if off_axis and key.scale_ratio > SCALE_INERT:
+        thr = cautious_thresholds(thr, lookup_thresholds(curves, coverage_min, hellinger_max, level, corr_u,
+                                                         noise_model, off_axis=True, **kw))
+    return thr
 
 
 def looked_up(focal_px: float, baseline_m: float, sigma_px: float, methods, coverage_min: float,
               hellinger_max: float, level: float = 0.95, corr_u: float = 0.0,
-              noise_model: str = "gaussian", calibration=None) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
+              noise_model: str = "gaussian", calibration=None,
+              off_axis: bool = False) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
     """:func:`advise`'s table from the shipped curves (:mod:`stereo_uq.trust.curves`), without a Monte Carlo run:
     ``(verdict, thresholds, provenance)``; the ``check_*`` columns are empty (``advise --verify`` fills them).
     ``corr_u`` is interpolated between the tabulated correlations; ``noise_model`` is a
     :attr:`stereo_uq.geometry.noise.NoiseModel.key` of the table (``sigma_px`` is then the model's scale); with
     ``calibration`` sigmas, the calibrated curves at this rig's yaw ratio and input dimension
-    (:func:`stereo_uq.trust.curves.calibrated_key`; :func:`lookup_applies` says whether they answer)."""
+    (:func:`stereo_uq.trust.curves.calibrated_key`; :func:`lookup_applies` says whether they answer); ``off_axis``:
+    a point whose focal-length error is a lateral error there, the more cautious of the on- and off-axis scale sets."""
     check_limits(coverage_min, level)
-    curves, prov = shipped_curves()
-    q, n = 0.0, 4
+    curves, prov = shipped_frame(), shipped_curves()[1]
+    key = CalibratedKey(0.0, 4, "")
     cal = CalibrationSigmas.from_mapping(calibration)
     if cal.any:
-        q, n, why = calibrated_key(curves, cal, focal_px, baseline_m, sigma_disparity_px(sigma_px, corr_u), corr_u)
-        if why:
-            raise ValueError(f"calibration uncertainty ({cal.describe()}): {why}")
-    thr = lookup_thresholds(curves[curves["method"].isin(methods)], coverage_min, hellinger_max, level, corr_u,
-                            noise_model, yaw_ratio=q, input_dim=n)
+        key = calibrated_key(curves, cal, focal_px, baseline_m, sigma_disparity_px(sigma_px, corr_u), corr_u,
+                             off_axis=off_axis and cal.sigma_focal_px > 0)
+        if key.why:
+            raise ValueError(f"calibration uncertainty ({cal.describe()}): {key.why}")
+    thr = _calibrated_lookup(curves, coverage_min, hellinger_max, level, corr_u, noise_model, key, off_axis)
+    thr = thr[thr["method"].isin(methods)].reset_index(drop=True)  # the whole table looked up: its memo is shared
     v = thr[thr["criterion"] == "verdict"].set_index("method")
     fb, sd = focal_px * baseline_m, sigma_disparity_px(sigma_px, corr_u)
     out = [{**_in_depth(m, v.loc[m], fb, sd), "check_coverage": np.nan, "check_hellinger": np.nan,

@@ -13,7 +13,10 @@ their ``sigma_d`` to :data:`SIGMA_D_DIGITS` significant digits (the curves are f
 table is looked up at its points' median noise. With a yaw sigma, also by the point's place in the image: yaw's
 disparity offset is ``f (1 + a^2) psi`` at ``a = (u_R - c_x) / f``, so a point off the axis meets the yaw of an
 on-axis point ``1 + a^2`` times larger (the physics' invariant, checked against an off-axis Monte Carlo in the
-tests); the factor is rounded up to :data:`YAW_FACTOR_STEP` (:func:`yaw_factors`), a cautious bin. A method
+tests); the factor is rounded up to :data:`YAW_FACTOR_STEP` (:func:`yaw_factors`), a cautious bin. With a
+focal-length sigma, also by whether its error is a lateral error there (``|a| sigma_f`` above
+:data:`~stereo_uq.trust.curves.LATERAL_ON_AXIS` of the pixels' lateral sigma): those points take the more cautious of
+the on- and off-axis scale sets (a quick sweep, where the curves do not apply, is on the axis). A method
 counts as trusted at ``d / sigma_d >= threshold_high``, the cautious end of its threshold's interval; where it was
 trusted over the whole swept range, down to the smallest ``d / sigma_d`` swept.
 """
@@ -34,6 +37,7 @@ from stereo_uq.pipeline.store import read_table
 from stereo_uq.propagation.calibrated import CalibrationSigmas
 from stereo_uq.propagation.registry import COST_ORDER
 from stereo_uq.trust.advice import shipped_regime
+from stereo_uq.trust.curves import LATERAL_ON_AXIS, lateral_ratio
 from stereo_uq.trust.sweeps import sweep, sweep_ratios
 
 __all__ = ["RegimeGroup", "trusted_from", "quick_thresholds", "regime_groups", "describe_sources",
@@ -238,8 +242,12 @@ def regime_groups(thresholds, rig, cv: np.ndarray, cal, allow_sweep: bool = True
     have = pixels is not None and len(pixels) > 0
     factors = yaw_factors(rig, pixels) if (have and cal.sigma_yaw_deg > 0) else None
     pitch = pitch_factors(rig, pixels) if (have and cal.sigma_pitch_deg > 0) else None
+    lateral = None
+    if have and cal.sigma_focal_px > 0:  # the focal length's lateral error off the axis (LATERAL_ON_AXIS)
+        a = (np.asarray(pixels, dtype=float)[:, 2] - rig.cx) / rig.focal_px
+        lateral = (lateral_ratio(a, cal.sigma_focal_px, cv) > LATERAL_ON_AXIS).astype(float)
     groups = _noise_groups(cv, sigma_d)
-    for keys in (factors, pitch):
+    for keys in (factors, pitch, lateral):
         if keys is not None:
             groups = [sub for rows in groups for sub in _split(rows, keys)]
     for rows in groups:
@@ -251,7 +259,8 @@ def regime_groups(thresholds, rig, cv: np.ndarray, cal, allow_sweep: bool = True
         k = 1.0 if factors is None else float(factors[first])
         kp = 1.0 if pitch is None else float(pitch[first])
         cal_k = cal.offset_scaled(yaw=k, pitch=kp)
-        table, source = shipped_regime(rig.focal_px, rig.baseline_m, sd, corr, cal_k)
+        off = lateral is not None and bool(lateral[first])
+        table, source = shipped_regime(rig.focal_px, rig.baseline_m, sd, corr, cal_k, off_axis=off)
         if k != 1.0:
             source = f"{source}; off the axis, the yaw sigma x {k:.3g} (1 + a^2)"
         if kp != 1.0:

@@ -1,0 +1,140 @@
+"""The shipped curves at one key (:func:`curves_at`): interpolation in the uL-uR correlation, the yaw ratio and the
+scale ratio between tabulated curve sets (:mod:`stereo_uq.trust.curves` documents the keys), memoised by the
+identity of the curves table.
+
+Layer: trust.
+"""
+from __future__ import annotations
+
+from collections import OrderedDict
+
+import numpy as np
+import pandas as pd
+
+from stereo_uq.core.grid import same_grid
+from stereo_uq.trust.curve_keys import axis_view, scale_of, scales_around
+
+__all__ = ["curves_at", "calibrated_rows"]
+
+
+#: Results of :func:`curves_at` and of the calibrated rows' filter, by the identity of the curves table they were
+#: computed from (kept alive beside them) and the arguments: a calibrated lookup asks for the same interpolated curves
+#: many times (the widening's neighbours, on and off the axis). The results are shared: callers must not modify them.
+_MEMO: OrderedDict = OrderedDict()
+
+
+def _memo(fn, curves: pd.DataFrame, *args):
+    key = (fn.__name__, id(curves), args)
+    hit = _MEMO.get(key)
+    if hit is not None and hit[0] is curves:
+        _MEMO.move_to_end(key)
+        return hit[1]
+    out = fn(curves, *args)
+    _MEMO[key] = (curves, out)
+    if len(_MEMO) > 256:
+        _MEMO.popitem(last=False)
+    return out
+
+
+def curves_at(curves: pd.DataFrame, corr_u: float = 0.0, noise_model: str = "gaussian", yaw_ratio: float = 0.0,
+              input_dim: int = 4, scale_ratio: float = 0.0, off_axis: bool = False) -> pd.DataFrame:
+    """The curves of one noise model at one ``corr_u`` (pixel noise alone, ``input_dim = 4``) or, for a calibrated
+    input of ``input_dim`` dimensions, at one yaw ratio ``f sigma_psi / sigma_d`` and one scale ratio
+    ``sqrt((sigma_f / f)^2 + (sigma_b / b)^2)`` (Gaussian, ``corr_u = 0``): a tabulated one, or linear interpolation
+    between the two neighbouring tabulated values (every column of coverage, Hellinger and their standard errors;
+    the grids share their ``d / sigma_d``): in the yaw ratio along each tabulated scale ratio, then between the two
+    scale ratios around ``scale_ratio``; ``off_axis``: the scale sets measured off the axis (:func:`axis_view`).
+    Outside the tabulated range, an error saying the range."""
+    return _memo(_curves_at, curves, float(corr_u), noise_model, float(yaw_ratio), int(input_dim), float(scale_ratio),
+                 bool(off_axis))
+
+
+def _curves_at(curves, corr_u, noise_model, yaw_ratio, input_dim, scale_ratio, off_axis) -> pd.DataFrame:
+    g = axis_view(curves, off_axis)
+    g = g[g["noise_model"] == noise_model]
+    if g.empty:
+        raise ValueError(f"the curves hold no noise model {noise_model!r}; they hold "
+                         f"{sorted(set(curves['noise_model'].unique()))}")
+    dims = g["input_dim"].to_numpy() if "input_dim" in g else np.full(len(g), 4)
+    if input_dim == 4:
+        return _between(g[dims == 4], "corr_u", corr_u, noise_model)
+    pixel_only = g[(dims == 4) & (g["corr_u"] == 0.0)]
+    g = g[(dims == input_dim) & (g["corr_u"] == 0.0)]
+    if g.empty or corr_u != 0.0:
+        raise ValueError(f"the calibrated curves hold input dimensions {sorted(set(dims[dims > 4].tolist()))} of "
+                         f"Gaussian noise at corr_u = 0, not n = {input_dim} at corr_u = {corr_u:g}")
+    rows = []
+    for s in scales_around(g, scale_ratio, f"{noise_model} at n = {input_dim}"):
+        row = g[scale_of(g) == s]
+        if s == 0.0:
+            row = _inert_as_pixel_only(row, pixel_only, input_dim)
+        at = _between(row, "yaw_ratio", yaw_ratio, f"{noise_model} at n = {input_dim}, scale ratio {s:g}")
+        rows.append(at.assign(scale_ratio=s))
+    if len(rows) == 1:
+        return rows[0]
+    return _between(pd.concat(rows, ignore_index=True), "scale_ratio", scale_ratio,
+                    f"{noise_model} at n = {input_dim}")
+
+
+def _inert_as_pixel_only(g: pd.DataFrame, pixel_only: pd.DataFrame, input_dim: int) -> pd.DataFrame:
+    """The calibrated curves ``g`` of one input dimension with the rows of yaw ratio 0 of every method that does not
+    depend on ``n`` (not a sigma-point method) taken from the pixel-only curves: there the Monte Carlo draws no rig,
+    the inert parameters change no such method's Gaussian, and the pixel-only curves measured the same quantity
+    with more samples (issue 36: the smaller run stood in for them, 2 sigma off at the crossing)."""
+    from stereo_uq.propagation.registry import SIGMA_POINT_METHODS
+
+    zero = g["yaw_ratio"] == 0.0
+    swap = zero & ~g["method"].isin(SIGMA_POINT_METHODS)
+    if not swap.any() or pixel_only.empty:
+        return g
+    order = ["method", "variant", "d_over_sigma_d"]
+    old = g[swap].sort_values(order, kind="stable").reset_index(drop=True)
+    new = pixel_only[pixel_only["method"].isin(set(old["method"]))].sort_values(order, kind="stable")
+    new = new.reset_index(drop=True)
+    if not (old[["method", "variant"]].equals(new[["method", "variant"]])
+            and same_grid(old["d_over_sigma_d"], new["d_over_sigma_d"])):
+        return g  # not the same grid: keep the calibrated rows
+    new = new.assign(input_dim=input_dim, yaw_ratio=0.0, d_over_sigma_d=old["d_over_sigma_d"].to_numpy())
+    return pd.concat([g[~swap], new[g.columns]], ignore_index=True)
+
+
+def _between(g: pd.DataFrame, key: str, value: float, what: str) -> pd.DataFrame:
+    """:func:`curves_at` along one key column (``corr_u`` or ``yaw_ratio``) of curves ``g`` that differ only in it."""
+    grid = np.unique(g[key].to_numpy(dtype=float))
+    tol = 1e-9 * max(1.0, abs(grid[-1]))  # tabulated keys carry the rounding of their unit conversions
+    if not grid[0] - tol <= value <= grid[-1] + tol:
+        raise ValueError(f"{key} = {value:g} is outside the curves' range [{grid[0]:g}, {grid[-1]:g}] for {what}")
+    j = int(np.clip(np.searchsorted(grid, value), 1, max(grid.size - 1, 1)))
+    vals = g[key].to_numpy(dtype=float)
+    if grid.size == 1 or np.isclose(value, grid[j - 1]) or np.isclose(value, grid[min(j, grid.size - 1)]):
+        return _sorted_set(g, vals == grid[np.argmin(np.abs(grid - value))])
+    lo, hi = (_sorted_set(g, vals == grid[k]) for k in (j - 1, j))
+    if not (np.array_equal(lo["method"].to_numpy(), hi["method"].to_numpy())
+            and np.array_equal(lo["variant"].to_numpy(), hi["variant"].to_numpy())
+            and same_grid(lo["d_over_sigma_d"], hi["d_over_sigma_d"])):  # within GRID_RTOL: parts may come from two hosts
+        raise ValueError(f"the curves of neighbouring {key} do not share their d/sigma_d grid")
+    w = (value - grid[j - 1]) / (grid[j] - grid[j - 1])
+    out = lo.copy()
+    cols = [c for c in lo.columns if c.startswith(("coverage_", "hellinger_exact"))]
+    out[cols] = (1 - w) * lo[cols].to_numpy(dtype=float) + w * hi[cols].to_numpy(dtype=float)
+    out["method_valid"] = lo["method_valid"].to_numpy() & hi["method_valid"].to_numpy()
+    out[key] = float(value)
+    return out
+
+
+def _sorted_set(g: pd.DataFrame, mask: np.ndarray) -> pd.DataFrame:
+    """The rows ``mask`` of ``g`` in the order (method, variant, d/sigma_d), renumbered."""
+    sub = g.iloc[np.flatnonzero(mask)]
+    order = np.lexsort((sub["d_over_sigma_d"].to_numpy(dtype=float), sub["variant"].to_numpy(dtype=str),
+                        sub["method"].to_numpy(dtype=str)))
+    return sub.iloc[order].reset_index(drop=True)
+
+
+
+def calibrated_rows(curves: pd.DataFrame, input_dim: int, noise_model: str) -> pd.DataFrame:
+    """The rows a calibrated lookup of ``input_dim`` can read: that dimension's, and the pixel-only ones (at
+    ``corr_u = 0``) the inert dimensions stand in for."""
+    dims = curves["input_dim"].to_numpy() if "input_dim" in curves else np.full(len(curves), 4)
+    keep = np.isin(dims, (4, input_dim)) & (curves["corr_u"].to_numpy() == 0.0) & (
+        curves["noise_model"].to_numpy() == noise_model)
+    return curves[keep] if not keep.all() else curves
