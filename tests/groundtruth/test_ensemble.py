@@ -205,16 +205,21 @@ def test_correlated_focal_and_baseline_mixture_equals_gauss_hermite_over_the_rig
     assert np.max(np.abs(indep - want)) > 50 * 2e-4
 
 
+def _kept_by_monte_carlo(mu, S, sig: CalibrationSigmas, n: int, seed: int) -> float:
+    """The kept share of ``n`` brute-force draws of pixels and (correlated) rigs: K's independent estimate."""
+    rng = np.random.default_rng(seed)
+    x = rng.multivariate_normal(mu, S, size=n)
+    theta = rng.multivariate_normal(np.zeros(6), sig.covariance, size=n, method="eigh")
+    return float(np.isfinite(triangulate_perturbed(RIG, x, theta, D_MIN)).all(axis=1).mean())
+
+
 def test_correlated_kept_probability_against_brute_force():
     """f, cx and yaw correlated: K against plain Monte Carlo over correlated rigs and pixels."""
     sig = CalibrationSigmas(sigma_focal_px=20.0, sigma_cx_px=3.0, sigma_yaw_deg=0.05,
                             correlation=_corr({(0, 4): 0.7, (2, 4): -0.6, (0, 2): -0.3}))
     mu, S = _point(1.2)
     n = 400_000
-    rng = np.random.default_rng(7)
-    x = rng.multivariate_normal(mu, S, size=n)
-    theta = rng.multivariate_normal(np.zeros(6), sig.covariance, size=n, method="eigh")
-    kept = np.isfinite(triangulate_perturbed(RIG, x, theta, D_MIN)).all(axis=1).mean()
+    kept = _kept_by_monte_carlo(mu, S, sig, n, seed=7)
     K = RigEnsemble(RIG, sig).kept_probability(mu, S, D_MIN)
     # K is a quadrature now (issue 36: 2048 fixed rig draws had left an error of about 1e-3): Monte Carlo's alone
     assert abs(K - kept) < 4 * np.sqrt(kept * (1 - kept) / n)
@@ -287,13 +292,10 @@ def test_per_rig_draws_have_the_correlated_covariance():
 def test_kept_probability_with_a_yaw_wider_than_the_pixels(sig):
     """A yaw whose offset f sigma_psi is several pixel sigmas: K is integrated in closed form over the yaw (given f and
     cx) instead of over uR, where Gauss-Hermite over the yaw had erred by up to 3e-2 (a step function of it); against
-    brute-force Monte Carlo, and the other rule's value where both converge."""
+    brute-force Monte Carlo, and converged in the nodes over f and cx."""
     mu, S = _point(3.3)
     n = 1_000_000
-    rng = np.random.default_rng(11)
-    x = rng.multivariate_normal(mu, S, size=n)
-    theta = rng.multivariate_normal(np.zeros(6), sig.covariance, size=n, method="eigh")
-    kept = np.isfinite(triangulate_perturbed(RIG, x, theta, D_MIN)).all(axis=1).mean()
+    kept = _kept_by_monte_carlo(mu, S, sig, n, seed=11)
     ens = RigEnsemble(RIG, sig)
     K = ens.kept_probability(mu, S, D_MIN)
     assert abs(K - kept) < 4 * np.sqrt(kept * (1 - kept) / n)

@@ -124,7 +124,8 @@ def test_a_calibrated_answer_is_looked_up_and_agrees_with_a_calibrated_sweep(cap
 def test_on_the_axis_the_focal_length_and_the_baseline_act_through_their_scale_ratio_alone():
     """The scale ratio key (issue 36): on the axis f scales the depth and b all of (X, Y, Z) by 1 + their error, and X,
     Y are near 0 there, so f drawn at sigma_f / f = s, b drawn at sigma_b / b = s and both at s / sqrt(2) give the
-    same criteria (common random numbers: the same standard normals, to within their Monte Carlo error)."""
+    same criteria to within the Monte Carlo error of 16384 samples at d / sigma_d 5 to 40 (common random numbers);
+    the invariance table resolves their difference with 262144 (5.8 % of a threshold at the chapter's limits)."""
     ratios = np.geomspace(40.0, 5.0, 4)
     s, f, b = 0.02, 718.856, 0.5372  # the curve rig's
     kw = dict(block_size=16384, input_dims=[6])

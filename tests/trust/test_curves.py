@@ -181,3 +181,19 @@ def test_the_shipped_curves_carry_the_hash_of_the_code_that_measured_them(monkey
         err = capsys.readouterr().err
         assert ("warning: the shipped curves" in err) is warned, err
         assert (cv.curves_code_note() != "") is warned
+
+
+def test_the_lookup_memo_never_answers_from_a_changed_table():
+    """curves_at memoises what it derives from the shipped curves: a caller's table changed in place is looked up
+    afresh, and changing a result handed out does not change the next one."""
+    from stereo_uq.trust.curves import curves_at, shipped_curves, shipped_frame
+
+    mine = shipped_curves()[0]
+    a = curves_at(mine, 0.0, "gaussian", 0.5, 6, 0.007)
+    mine["hellinger_exact"] *= 2.0  # in place, the same object
+    b = curves_at(mine, 0.0, "gaussian", 0.5, 6, 0.007)
+    assert np.allclose(b["hellinger_exact"], 2 * a["hellinger_exact"], equal_nan=True)
+    first = curves_at(shipped_frame(), 0.0, "gaussian", 0.5, 6, 0.007)
+    first["hellinger_exact"] = -1.0
+    again = curves_at(shipped_frame(), 0.0, "gaussian", 0.5, 6, 0.007)
+    assert np.allclose(again["hellinger_exact"], a["hellinger_exact"], equal_nan=True)

@@ -284,7 +284,7 @@ properties:
             items: {type: number, exclusiveMinimum: 0, maximum: 0.1}
             uniqueItems: true
             default: [0.005, 0.01, 0.02]
-            description: "The scale ratios s = sqrt((sigma_f / f)^2 + (sigma_b / b)^2) tabulated besides 0 (ASSUMPTION: to 2 % of f or b, what a calibration from a small chessboard set gives). On the axis f and b move the depth alone, by the factor (1 + df / f)(1 + db / b), so to second order only s matters (the invariance table measures f against b); each set draws the focal length at sigma_f / f = s. The lookup interpolates in s between these and 0, and sweeps above the largest."
+            description: "The scale ratios s = sqrt((sigma_f / f)^2 + (sigma_b / b)^2) tabulated besides 0 (ASSUMPTION: to 2 % of f or b, what a calibration from a small chessboard set gives). On the axis f and b both move the depth by the factor (1 + df / f)(1 + db / b) (b moves X and Y too); each set draws the focal length at sigma_f / f = s, and the invariance table measures the baseline in its place. The lookup interpolates in s between these and 0, and sweeps above the largest."
           scale_yaw_ratios:
             type: array
             items: {type: number, minimum: 0, maximum: 5}

@@ -333,6 +333,7 @@ def invariance_sentence(inv: pd.DataFrame, calibrated_coverage_max: float = 0.9)
     if bounds.any():
         ok = (inv["criterion"] != "coverage") | (inv["limit"] <= calibrated_coverage_max + 1e-12)
         fb = q == "sigma_b/b for sigma_f/f"
+        chapter_limits = np.isclose(inv["limit"], 0.9) | np.isclose(inv["limit"], 0.1)
         parts.append("with calibration uncertainty the curves are keyed by the yaw ratio $f\\sigma_\\psi/\\sigma_d$, "
                      "by the scale ratio $\\sqrt{(\\sigma_f/f)^2+(\\sigma_b/b)^2}$ and by the input's dimension $n$ "
                      "(the sigma-point methods place their points $\\sqrt{n}$ standard deviations out), and every other "
@@ -340,8 +341,10 @@ def invariance_sentence(inv: pd.DataFrame, calibrated_coverage_max: float = 0.9)
                      f"($\\sigma_{{c_x}}$ alone: {largest((q == 'sigma_cx/sigma_d') & ok)}) at coverage limits up to "
                      f"{calibrated_coverage_max:g}, the largest a calibrated lookup accepts (at "
                      f"{inv.loc[bounds & ~ok, 'limit'].max():g}: {largest(bounds & ~ok)})"
-                     + (f"; the baseline in place of the focal length at the same scale ratio moves them by "
-                        f"{largest(fb & ok)}" if fb.any() else ""))
+                     + (f"; the baseline in place of the focal length at the largest scale ratio moves them by "
+                        f"{largest(fb & chapter_limits)} at the chapter's limits and by "
+                        f"{largest(fb)} at the strictest (the curves draw the focal length: a baseline-dominated "
+                        "scale ratio is answered that far off)" if fb.any() else ""))
     seed = q == "seed"
     if seed.any():
         parts.append(f"between two seeds the same thresholds differ by up to {largest(seed)}, the Monte Carlo floor")

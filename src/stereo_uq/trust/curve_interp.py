@@ -14,22 +14,33 @@ import pandas as pd
 from stereo_uq.core.grid import same_grid
 from stereo_uq.trust.curve_keys import axis_view, scale_of, scales_around
 
-__all__ = ["curves_at", "calibrated_rows"]
+__all__ = ["curves_at", "calibrated_rows", "own_table"]
 
 
 #: Results of :func:`curves_at` and of the calibrated rows' filter, by the identity of the curves table they were
 #: computed from (kept alive beside them) and the arguments: a calibrated lookup asks for the same interpolated curves
-#: many times (the widening's neighbours, on and off the axis). The results are shared: callers must not modify them.
+#: many times (the widening's neighbours, on and off the axis). Only tables this package owns and never modifies are
+#: memoised (:func:`own_table`: the shipped curves and the memo's own results), so a caller's table changed in place is
+#: never answered from a stale entry; :func:`curves_at` hands out copies.
 _MEMO: OrderedDict = OrderedDict()
+_OWN: dict = {}
+
+
+def own_table(df: pd.DataFrame) -> pd.DataFrame:
+    """Mark ``df`` as a table this package owns and never modifies (its lookups may be memoised); returns it."""
+    _OWN[id(df)] = df
+    return df
 
 
 def _memo(fn, curves: pd.DataFrame, *args):
+    if _OWN.get(id(curves)) is not curves:
+        return fn(curves, *args)
     key = (fn.__name__, id(curves), args)
     hit = _MEMO.get(key)
     if hit is not None and hit[0] is curves:
         _MEMO.move_to_end(key)
         return hit[1]
-    out = fn(curves, *args)
+    out = own_table(fn(curves, *args))
     _MEMO[key] = (curves, out)
     if len(_MEMO) > 256:
         _MEMO.popitem(last=False)
@@ -46,7 +57,7 @@ def curves_at(curves: pd.DataFrame, corr_u: float = 0.0, noise_model: str = "gau
     scale ratios around ``scale_ratio``; ``off_axis``: the scale sets measured off the axis (:func:`axis_view`).
     Outside the tabulated range, an error saying the range."""
     return _memo(_curves_at, curves, float(corr_u), noise_model, float(yaw_ratio), int(input_dim), float(scale_ratio),
-                 bool(off_axis))
+                 bool(off_axis)).copy()
 
 
 def _curves_at(curves, corr_u, noise_model, yaw_ratio, input_dim, scale_ratio, off_axis) -> pd.DataFrame:

@@ -70,9 +70,10 @@ def scales_around(g: pd.DataFrame, scale_ratio: float, what: str) -> list[float]
 #: sigma_v is (module docstring); the pitch the same to first order in its angle; cx moves X as corr_u does (exact
 #: for the truth and linearisation, not for sigma points). (At twice these bounds the unscented transform's and
 #: cubature's thresholds moved beyond the floor.) The focal length and the baseline are keyed instead, by the scale
-#: ratio ``sqrt((sigma_f / f)^2 + (sigma_b / b)^2)`` (:func:`calibrated_key`): on the axis both scale the depth alone,
-#: by ``(1 + delta_f / f)(1 + delta_b / b)``, the baseline X and Y too, which are then near 0; so to second order
-#: only that ratio matters, and the invariance table measures the baseline against the focal length at the largest.
+#: ratio ``sqrt((sigma_f / f)^2 + (sigma_b / b)^2)`` (:func:`calibrated_key`): on the axis both scale the depth by
+#: ``(1 + delta_f / f)(1 + delta_b / b)``, the baseline X and Y too (the point's direction moves with f only); the
+#: sets draw f, and the invariance table measures the baseline in its place at the largest ratio (5.8 % at the
+#: chapter's limits, 15 % at the strictest: a baseline-dominated ratio is answered that far off).
 CALIBRATION_BOUNDS = {"sigma_cx/sigma_d": 0.25, "sigma_cy/sigma_d": 1.0, "f sigma_pitch/sigma_d": 0.5}
 #: The largest coverage limit a calibrated lookup accepts: nearer the ellipsoid's nominal level the sigma-point
 #: methods' coverage crosses its limit so flatly that the bounded parameters move the threshold beyond the floor

@@ -50,8 +50,9 @@ Monte Carlo floor. Write ``x = (uL, vL, uR, vR)``, ``v_bar = (vL + vR) / 2``, ``
   as the ratio ``f sigma_psi / sigma_d``, the key ``yaw_ratio`` of the calibrated curves (Gaussian noise,
   ``corr_u = 0``; linear interpolation between the tabulated ratios). On the axis the focal length and the baseline
   scale the depth by ``(1 + delta_f / f)(1 + delta_b / b)`` (the baseline X and Y too, near 0 there), so they enter
-  as the scale ratio ``sqrt((sigma_f / f)^2 + (sigma_b / b)^2)``, the key ``scale_ratio`` (each set draws the focal
-  length; the invariance table measures the baseline against it). Off the axis the focal length's error moves Z but
+  as the scale ratio ``sqrt((sigma_f / f)^2 + (sigma_b / b)^2)``, the key ``scale_ratio``; each set draws the focal
+  length, and the invariance table measures the baseline in its place (not the same to within the Monte Carlo floor
+  at the strictest limits: the point's direction moves with f only). Off the axis the focal length's error moves Z but
   not X, a lateral error ``|a| sigma_f`` that pixel noise alone does not see: the scale sets are measured off the
   axis too (``axis_offset``), and points where that error exceeds :data:`LATERAL_ON_AXIS` of the pixels' lateral
   sigma take the more cautious of both (:func:`cautious_thresholds`). The sigma-point
@@ -83,7 +84,7 @@ from stereo_uq.pipeline import store as io
 from stereo_uq.trust.curve_keys import (CALIBRATED_COVERAGE_MAX, CALIBRATION_BOUNDS, SCALE_INERT, CalibratedKey,
                                         LATERAL_ON_AXIS, axis_view, calibrated_key, calibrated_scales,
                                         calibration_ratios, lateral_ratio)
-from stereo_uq.trust.curve_interp import _memo, calibrated_rows, curves_at
+from stereo_uq.trust.curve_interp import _memo, calibrated_rows, curves_at, own_table
 from stereo_uq.trust.curve_measure import CURVE_RIG  # the rig the curves are measured on
 from stereo_uq.trust.curve_widen import cautious_thresholds, widen_for_interpolation
 
@@ -123,8 +124,8 @@ def shipped_curves() -> tuple[pd.DataFrame, dict]:
 
 
 def shipped_frame() -> pd.DataFrame:
-    """The shipped curves themselves, not a copy: for the lookups of this package, which only read them (a caller
-    that may modify them takes :func:`shipped_curves`)."""
+    """The shipped curves themselves, not a copy: for the lookups of this package, which only read them and memoise
+    what they derive from them (do not modify it: a caller that may takes :func:`shipped_curves`)."""
     return _read_shipped()[0]
 
 
@@ -134,7 +135,7 @@ def _read_shipped():
     # the lookups filter these rows dozens of times a call: NumPy object columns take rows far faster than Arrow ones
     for c in ("method", "variant", "noise_model"):
         df[c] = df[c].astype(object)
-    return df, prov
+    return own_table(df), prov
 
 
 #: The module whose code measures the curves (:func:`~stereo_uq.trust.curve_measure.measure_curves`), package-relative.
