@@ -61,30 +61,57 @@ def curves_at(curves: pd.DataFrame, corr_u: float = 0.0, noise_model: str = "gau
 
 
 def _curves_at(curves, corr_u, noise_model, yaw_ratio, input_dim, scale_ratio, off_axis) -> pd.DataFrame:
-    g = axis_view(curves, off_axis)
-    g = g[g["noise_model"] == noise_model]
-    if g.empty:
-        raise ValueError(f"the curves hold no noise model {noise_model!r}; they hold "
-                         f"{sorted(set(curves['noise_model'].unique()))}")
-    dims = g["input_dim"].to_numpy() if "input_dim" in g else np.full(len(g), 4)
     if input_dim == 4:
+        g = axis_view(curves, off_axis)
+        g = g[g["noise_model"] == noise_model]
+        if g.empty:
+            raise ValueError(f"the curves hold no noise model {noise_model!r}; they hold "
+                             f"{sorted(set(curves['noise_model'].unique()))}")
+        dims = g["input_dim"].to_numpy() if "input_dim" in g else np.full(len(g), 4)
         return _between(g[dims == 4], "corr_u", corr_u, noise_model)
-    pixel_only = g[(dims == 4) & (g["corr_u"] == 0.0)]
-    g = g[(dims == input_dim) & (g["corr_u"] == 0.0)]
-    if g.empty or corr_u != 0.0:
-        raise ValueError(f"the calibrated curves hold input dimensions {sorted(set(dims[dims > 4].tolist()))} of "
-                         f"Gaussian noise at corr_u = 0, not n = {input_dim} at corr_u = {corr_u:g}")
+    g, _ = _memo(_dimension_view, curves, noise_model, input_dim, off_axis)
+    if corr_u != 0.0:
+        raise ValueError(f"the calibrated curves are of Gaussian noise at corr_u = 0, not n = {input_dim} at "
+                         f"corr_u = {corr_u:g}")
     rows = []
     for s in scales_around(g, scale_ratio, f"{noise_model} at n = {input_dim}"):
-        row = g[scale_of(g) == s]
-        if s == 0.0:
-            row = _inert_as_pixel_only(row, pixel_only, input_dim)
+        row = _memo(_scale_row, curves, noise_model, input_dim, float(s), off_axis)
         at = _between(row, "yaw_ratio", yaw_ratio, f"{noise_model} at n = {input_dim}, scale ratio {s:g}")
         rows.append(at.assign(scale_ratio=s))
     if len(rows) == 1:
         return rows[0]
     return _between(pd.concat(rows, ignore_index=True), "scale_ratio", scale_ratio,
                     f"{noise_model} at n = {input_dim}")
+
+
+def _dimension_view(curves, noise_model, input_dim, off_axis):
+    """``(calibrated rows of input_dim, pixel-only rows at corr_u = 0)`` of one noise model, on or off the axis."""
+    g = axis_view(curves, off_axis)
+    g = g[g["noise_model"] == noise_model]
+    if g.empty:
+        raise ValueError(f"the curves hold no noise model {noise_model!r}; they hold "
+                         f"{sorted(set(curves['noise_model'].unique()))}")
+    dims = g["input_dim"].to_numpy() if "input_dim" in g else np.full(len(g), 4)
+    mine = g[(dims == input_dim) & (g["corr_u"] == 0.0)]
+    if mine.empty:
+        raise ValueError(f"the calibrated curves hold input dimensions {sorted(set(dims[dims > 4].tolist()))} of "
+                         f"Gaussian noise at corr_u = 0, not n = {input_dim}")
+    return mine, g[(dims == 4) & (g["corr_u"] == 0.0)]
+
+
+def _scale_row(curves, noise_model, input_dim, s, off_axis) -> pd.DataFrame:
+    """The calibrated curves of one input dimension and scale ratio (at 0, the inert dimensions' rows of the methods
+    that do not depend on ``n`` from the pixel-only curves), sorted by yaw ratio, method, variant and ``d / sigma_d``
+    (``attrs["sorted_within"]``: :func:`_between` then takes each yaw ratio's rows without sorting them)."""
+    g, pixel_only = _memo(_dimension_view, curves, noise_model, input_dim, off_axis)
+    row = g[scale_of(g) == s]
+    if s == 0.0:
+        row = _inert_as_pixel_only(row, pixel_only, input_dim)
+    order = np.lexsort((row["d_over_sigma_d"].to_numpy(dtype=float), row["variant"].to_numpy(dtype=str),
+                        row["method"].to_numpy(dtype=str), row["yaw_ratio"].to_numpy(dtype=float)))
+    row = row.iloc[order].reset_index(drop=True)
+    row.attrs["sorted_within"] = "yaw_ratio"
+    return row
 
 
 def _inert_as_pixel_only(g: pd.DataFrame, pixel_only: pd.DataFrame, input_dim: int) -> pd.DataFrame:
@@ -117,9 +144,10 @@ def _between(g: pd.DataFrame, key: str, value: float, what: str) -> pd.DataFrame
         raise ValueError(f"{key} = {value:g} is outside the curves' range [{grid[0]:g}, {grid[-1]:g}] for {what}")
     j = int(np.clip(np.searchsorted(grid, value), 1, max(grid.size - 1, 1)))
     vals = g[key].to_numpy(dtype=float)
+    done = g.attrs.get("sorted_within") == key  # each value's rows already in order
     if grid.size == 1 or np.isclose(value, grid[j - 1]) or np.isclose(value, grid[min(j, grid.size - 1)]):
-        return _sorted_set(g, vals == grid[np.argmin(np.abs(grid - value))])
-    lo, hi = (_sorted_set(g, vals == grid[k]) for k in (j - 1, j))
+        return _sorted_set(g, vals == grid[np.argmin(np.abs(grid - value))], done)
+    lo, hi = (_sorted_set(g, vals == grid[k], done) for k in (j - 1, j))
     if not (np.array_equal(lo["method"].to_numpy(), hi["method"].to_numpy())
             and np.array_equal(lo["variant"].to_numpy(), hi["variant"].to_numpy())
             and same_grid(lo["d_over_sigma_d"], hi["d_over_sigma_d"])):  # within GRID_RTOL: parts may come from two hosts
@@ -133,9 +161,13 @@ def _between(g: pd.DataFrame, key: str, value: float, what: str) -> pd.DataFrame
     return out
 
 
-def _sorted_set(g: pd.DataFrame, mask: np.ndarray) -> pd.DataFrame:
-    """The rows ``mask`` of ``g`` in the order (method, variant, d/sigma_d), renumbered."""
+def _sorted_set(g: pd.DataFrame, mask: np.ndarray, presorted: bool = False) -> pd.DataFrame:
+    """The rows ``mask`` of ``g`` in the order (method, variant, d/sigma_d), renumbered (``presorted``: they are)."""
     sub = g.iloc[np.flatnonzero(mask)]
+    if presorted:
+        out = sub.reset_index(drop=True)
+        out.attrs.pop("sorted_within", None)
+        return out
     order = np.lexsort((sub["d_over_sigma_d"].to_numpy(dtype=float), sub["variant"].to_numpy(dtype=str),
                         sub["method"].to_numpy(dtype=str)))
     return sub.iloc[order].reset_index(drop=True)
