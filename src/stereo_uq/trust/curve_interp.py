@@ -62,12 +62,7 @@ def curves_at(curves: pd.DataFrame, corr_u: float = 0.0, noise_model: str = "gau
 
 def _curves_at(curves, corr_u, noise_model, yaw_ratio, input_dim, scale_ratio, off_axis) -> pd.DataFrame:
     if input_dim == 4:
-        g = axis_view(curves, off_axis)
-        g = g[g["noise_model"] == noise_model]
-        if g.empty:
-            raise ValueError(f"the curves hold no noise model {noise_model!r}; they hold "
-                             f"{sorted(set(curves['noise_model'].unique()))}")
-        dims = g["input_dim"].to_numpy() if "input_dim" in g else np.full(len(g), 4)
+        g, dims = _noise_rows(curves, noise_model, off_axis)
         return _between(g[dims == 4], "corr_u", corr_u, noise_model)
     g, _ = _memo(_dimension_view, curves, noise_model, input_dim, off_axis)
     if corr_u != 0.0:
@@ -84,14 +79,20 @@ def _curves_at(curves, corr_u, noise_model, yaw_ratio, input_dim, scale_ratio, o
                     f"{noise_model} at n = {input_dim}")
 
 
-def _dimension_view(curves, noise_model, input_dim, off_axis):
-    """``(calibrated rows of input_dim, pixel-only rows at corr_u = 0)`` of one noise model, on or off the axis."""
+def _noise_rows(curves, noise_model, off_axis) -> tuple[pd.DataFrame, np.ndarray]:
+    """The rows of one noise model (on or off the axis, :func:`axis_view`) and their input dimensions; an error
+    naming the models held where there are none."""
     g = axis_view(curves, off_axis)
     g = g[g["noise_model"] == noise_model]
     if g.empty:
         raise ValueError(f"the curves hold no noise model {noise_model!r}; they hold "
                          f"{sorted(set(curves['noise_model'].unique()))}")
-    dims = g["input_dim"].to_numpy() if "input_dim" in g else np.full(len(g), 4)
+    return g, (g["input_dim"].to_numpy() if "input_dim" in g else np.full(len(g), 4))
+
+
+def _dimension_view(curves, noise_model, input_dim, off_axis):
+    """``(calibrated rows of input_dim, pixel-only rows at corr_u = 0)`` of one noise model, on or off the axis."""
+    g, dims = _noise_rows(curves, noise_model, off_axis)
     mine = g[(dims == input_dim) & (g["corr_u"] == 0.0)]
     if mine.empty:
         raise ValueError(f"the calibrated curves hold input dimensions {sorted(set(dims[dims > 4].tolist()))} of "
