@@ -12,9 +12,9 @@ import numpy as np
 import pandas as pd
 
 from stereo_uq.core.grid import same_grid
-from stereo_uq.trust.curve_keys import axis_view, scale_of, scales_around
+from stereo_uq.trust.curve_keys import axis_view, dims_of, scale_of, scales_around
 
-__all__ = ["curves_at", "calibrated_rows", "own_table"]
+__all__ = ["curves_at", "calibrated_rows", "dimension_view", "own_table"]
 
 
 #: Results of :func:`curves_at` and of the calibrated rows' filter, by the identity of the curves table they were
@@ -64,7 +64,7 @@ def _curves_at(curves, corr_u, noise_model, yaw_ratio, input_dim, scale_ratio, o
     if input_dim == 4:
         g, dims = _noise_rows(curves, noise_model, off_axis)
         return _between(g[dims == 4], "corr_u", corr_u, noise_model)
-    g, _ = _memo(_dimension_view, curves, noise_model, input_dim, off_axis)
+    g, _ = dimension_view(curves, noise_model, input_dim, off_axis)
     if corr_u != 0.0:
         raise ValueError(f"the calibrated curves are of Gaussian noise at corr_u = 0, not n = {input_dim} at "
                          f"corr_u = {corr_u:g}")
@@ -87,11 +87,16 @@ def _noise_rows(curves, noise_model, off_axis) -> tuple[pd.DataFrame, np.ndarray
     if g.empty:
         raise ValueError(f"the curves hold no noise model {noise_model!r}; they hold "
                          f"{sorted(set(curves['noise_model'].unique()))}")
-    return g, (g["input_dim"].to_numpy() if "input_dim" in g else np.full(len(g), 4))
+    return g, dims_of(g)
+
+
+def dimension_view(curves: pd.DataFrame, noise_model: str, input_dim: int, off_axis: bool = False):
+    """``(calibrated rows of input_dim, pixel-only rows at corr_u = 0)`` of one noise model, on or off the axis
+    (memoised on the package's own tables; the frames are shared: do not modify them)."""
+    return _memo(_dimension_view, curves, noise_model, int(input_dim), bool(off_axis))
 
 
 def _dimension_view(curves, noise_model, input_dim, off_axis):
-    """``(calibrated rows of input_dim, pixel-only rows at corr_u = 0)`` of one noise model, on or off the axis."""
     g, dims = _noise_rows(curves, noise_model, off_axis)
     mine = g[(dims == input_dim) & (g["corr_u"] == 0.0)]
     if mine.empty:
@@ -104,7 +109,7 @@ def _scale_row(curves, noise_model, input_dim, s, off_axis) -> pd.DataFrame:
     """The calibrated curves of one input dimension and scale ratio (at 0, the inert dimensions' rows of the methods
     that do not depend on ``n`` from the pixel-only curves), sorted by yaw ratio, method, variant and ``d / sigma_d``
     (``attrs["sorted_within"]``: :func:`_between` then takes each yaw ratio's rows without sorting them)."""
-    g, pixel_only = _memo(_dimension_view, curves, noise_model, input_dim, off_axis)
+    g, pixel_only = dimension_view(curves, noise_model, input_dim, off_axis)
     row = g[scale_of(g) == s]
     if s == 0.0:
         row = _inert_as_pixel_only(row, pixel_only, input_dim)
@@ -174,11 +179,9 @@ def _sorted_set(g: pd.DataFrame, mask: np.ndarray, presorted: bool = False) -> p
     return sub.iloc[order].reset_index(drop=True)
 
 
-
 def calibrated_rows(curves: pd.DataFrame, input_dim: int, noise_model: str) -> pd.DataFrame:
     """The rows a calibrated lookup of ``input_dim`` can read: that dimension's, and the pixel-only ones (at
     ``corr_u = 0``) the inert dimensions stand in for."""
-    dims = curves["input_dim"].to_numpy() if "input_dim" in curves else np.full(len(curves), 4)
-    keep = np.isin(dims, (4, input_dim)) & (curves["corr_u"].to_numpy() == 0.0) & (
+    keep = np.isin(dims_of(curves), (4, input_dim)) & (curves["corr_u"].to_numpy() == 0.0) & (
         curves["noise_model"].to_numpy() == noise_model)
     return curves[keep] if not keep.all() else curves

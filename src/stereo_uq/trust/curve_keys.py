@@ -13,7 +13,7 @@ import pandas as pd
 from stereo_uq.propagation.calibrated import CalibrationSigmas
 
 __all__ = ["CALIBRATION_BOUNDS", "CALIBRATED_COVERAGE_MAX", "SCALE_INERT", "CalibratedKey", "calibrated_key",
-           "calibrated_scales", "calibration_ratios", "scale_of", "scales_around", "axis_view", "LATERAL_ON_AXIS",
+           "calibrated_scales", "calibration_ratios", "scale_of", "dims_of", "scales_around", "axis_view", "LATERAL_ON_AXIS",
            "lateral_ratio"]
 
 
@@ -38,14 +38,19 @@ def axis_view(curves: pd.DataFrame, off_axis: bool = False) -> pd.DataFrame:
 
 
 def scale_of(g: pd.DataFrame) -> np.ndarray:
+    """Each row's scale ratio (0 in curves without the column)."""
     return g["scale_ratio"].to_numpy(dtype=float) if "scale_ratio" in g else np.zeros(len(g))
+
+
+def dims_of(g: pd.DataFrame) -> np.ndarray:
+    """Each row's input dimension (4, pixels alone, in curves without the column)."""
+    return g["input_dim"].to_numpy() if "input_dim" in g else np.full(len(g), 4)
 
 
 def calibrated_scales(curves: pd.DataFrame, input_dim: int, off_axis: bool = False) -> np.ndarray:
     """The scale ratios tabulated for calibrated inputs of ``input_dim`` dimensions (0 first), on or off the axis."""
     curves = axis_view(curves, off_axis)
-    dims = curves["input_dim"].to_numpy() if "input_dim" in curves else np.full(len(curves), 4)
-    return np.unique(scale_of(curves[dims == input_dim]))
+    return np.unique(scale_of(curves[dims_of(curves) == input_dim]))
 
 
 def scales_around(g: pd.DataFrame, scale_ratio: float, what: str) -> list[float]:
@@ -113,8 +118,7 @@ def calibrated_key(curves: pd.DataFrame, calibration, focal_px: float, baseline_
     r = calibration_ratios(cal, focal_px, baseline_m, sigma_d)
     q, n, s = r["f sigma_yaw/sigma_d"], 4 + len(cal.active), r["scale"]
     key = lambda why: CalibratedKey(q, n, why, s)  # noqa: E731
-    dims = curves["input_dim"].to_numpy() if "input_dim" in curves else np.full(len(curves), 4)
-    held = curves[dims > 4]
+    held = curves[dims_of(curves) > 4]
     if held.empty:
         return key("the curves hold no calibrated sets")
     if cal.correlated:
@@ -128,7 +132,8 @@ def calibrated_key(curves: pd.DataFrame, calibration, focal_px: float, baseline_
     if s > s_top * (1 + 1e-9):
         return key(f"sqrt((sigma_f/f)^2 + (sigma_b/b)^2) = {s:.3g}: the calibrated curves hold it up to {s_top:g}"
                    + (" off the axis" if off_axis else ""))
-    rows = held[(held["input_dim"] == n) & np.isin(scale_of(held), scales_around(held[held["input_dim"] == n], s, ""))]
+    mine = held[held["input_dim"] == n]
+    rows = mine[np.isin(scale_of(mine), scales_around(mine, s, f"n = {n}"))]
     top = float(rows.groupby(scale_of(rows))["yaw_ratio"].max().min())
     if q > top * (1 + 1e-9) + 1e-12:  # tabulated ratios carry the rounding of their unit conversions
         return key(f"f sigma_yaw / sigma_d = {q:.3g}: the calibrated curves hold it up to {top:g}"

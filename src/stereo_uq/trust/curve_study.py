@@ -10,6 +10,7 @@ from stereo_uq.core.grid import grid_index
 from stereo_uq.evaluation.thresholds import CROSSED, TRUST_CRITERIA
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, sigma_disparity_px
 from stereo_uq.trust.curve_measure import CURVE_RIG, INERT_SIGMAS, inert_added, measure_curves
+from stereo_uq.trust.curve_keys import dims_of
 from stereo_uq.trust.curves import CALIBRATION_BOUNDS, curves_at, lookup_thresholds
 
 __all__ = ["measure_curves", "threshold_shifts", "invariance_table", "INVARIANCE_LIMITS", "INERT_SIGMAS", "inert_added"]
@@ -114,7 +115,7 @@ def _calibration_bounds(curves: pd.DataFrame):
     matter); each against the calibrated curves of the same yaw ratio, scale ratio and input dimension."""
     f, b, sd = CURVE_RIG["focal_px"], CURVE_RIG["baseline_m"], sigma_disparity_px(CURVE_RIG["sigma_px"])
     B = CALIBRATION_BOUNDS
-    dims = curves["input_dim"].to_numpy() if "input_dim" in curves else np.full(len(curves), 4)
+    dims = dims_of(curves)
     top = float(curves.loc[dims > 4, "scale_ratio"].max()) if "scale_ratio" in curves and (dims > 4).any() else 0.0
     every = {"sigma_cx_px": B["sigma_cx/sigma_d"] * sd, "sigma_cy_px": B["sigma_cy/sigma_d"] * sd,
              "sigma_pitch_deg": float(np.degrees(B["f sigma_pitch/sigma_d"] * sd / f))}

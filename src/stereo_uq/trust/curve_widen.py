@@ -11,9 +11,10 @@ import functools
 import numpy as np
 import pandas as pd
 
-from stereo_uq.evaluation.thresholds import CRITERIA, CROSSED, TRUST_CRITERIA, crossing, level_column
-from stereo_uq.trust.curve_keys import axis_view, calibrated_scales, scale_of, scales_around
-from stereo_uq.trust.curve_interp import curves_at
+from stereo_uq.evaluation.thresholds import (CRITERIA, CROSSED, NOWHERE, TRUST_CRITERIA, UNDEFINED, WHOLE_RANGE,
+                                            crossing, level_column)
+from stereo_uq.trust.curve_interp import curves_at, dimension_view
+from stereo_uq.trust.curve_keys import calibrated_scales, scale_of, scales_around
 
 __all__ = ["widen_for_interpolation", "cautious_thresholds"]
 
@@ -29,9 +30,7 @@ def widen_for_interpolation(thr: pd.DataFrame, curves: pd.DataFrame, coverage_mi
     (the curves, not the thresholds: a neighbour where the method is trusted over the whole range has curves but no
     threshold), for each key in turn (unchanged at a tabulated value, or with fewer than three);
     ``off_axis``: :func:`axis_view`."""
-    view = axis_view(curves, off_axis)
-    dims = view["input_dim"].to_numpy() if "input_dim" in view else np.full(len(view), 4)
-    mine = view[(dims == input_dim) & (view["corr_u"] == 0.0)]
+    mine = dimension_view(curves, "gaussian", input_dim, off_axis)[0]
     scales = scales_around(mine, scale_ratio, f"n = {input_dim}")
     # the yaw ratios tabulated at every scale ratio read
     yaw_grid = functools.reduce(np.intersect1d, [np.unique(mine.loc[scale_of(mine) == s, "yaw_ratio"].to_numpy(float))
@@ -66,11 +65,10 @@ def _verdict_crossings(m: pd.DataFrame, limits: dict) -> dict:
 
 
 def _quadratic_curves(frames: list, near: np.ndarray, value: float) -> pd.DataFrame:
-    """The curves ``frames`` (tabulated at ``near``, sorted alike) interpolated by the quadratic through them at
-    ``value`` (Lagrange weights on every coverage and Hellinger column; standard errors by the largest)."""
+    """The curves ``frames`` (tabulated at ``near``; :func:`curves_at` orders every one by method, variant and
+    ``d / sigma_d``) interpolated by the quadratic through them at ``value`` (Lagrange weights on every coverage and
+    Hellinger column; standard errors by the largest)."""
     w = [np.prod([(value - near[j]) / (near[i] - near[j]) for j in range(3) if j != i]) for i in range(3)]
-    order = ["method", "variant", "d_over_sigma_d"]
-    frames = [f.sort_values(order, kind="stable").reset_index(drop=True) for f in frames]
     out = frames[0].copy()
     for c in [c for c in out.columns if c.startswith(("coverage_", "hellinger_exact"))]:
         if c.endswith("_se"):
@@ -99,7 +97,6 @@ def cautious_thresholds(a: pd.DataFrame, b: pd.DataFrame) -> pd.DataFrame:
     trusted nowhere or undefined counts as infinite, one trusted over the whole range as its range's end), with the
     interval of that maximum, ``[max(low), max(high)]``. The off-axis lookup's answer where it is not clear which
     table holds (:data:`LATERAL_ON_AXIS`)."""
-    from stereo_uq.evaluation.thresholds import NOWHERE, UNDEFINED, WHOLE_RANGE
 
     def k(r):
         if r["status"] in (NOWHERE, UNDEFINED):
