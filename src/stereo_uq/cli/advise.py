@@ -23,7 +23,7 @@ from stereo_uq.propagation.calibrated import CalibrationSigmas
 from stereo_uq.propagation.registry import METHODS
 from stereo_uq.trust.advice import _checked_inputs, advise, looked_up, lookup_applies
 from stereo_uq.trust.verify import verify_lookup
-from stereo_uq.trust.curves import LATERAL_ON_AXIS, calibrated_key, curves_code_note, lateral_ratio, shipped_frame
+from stereo_uq.trust.curves import calibrated_key, curves_code_note, lateral_off_axis, shipped_frame
 
 __all__ = ["add_parser", "run", "CRITERIA_HELP", "CALIBRATION_FLAGS"]
 
@@ -265,10 +265,8 @@ OFF_AXIS = (0.5, 0.8)
 def _lateral(args, cal: CalibrationSigmas, a: float) -> bool:
     """Whether, at ``a = (u - cx) / f``, the focal length's error is a lateral error the on-axis curves do not hold
     (:data:`~stereo_uq.trust.curves.LATERAL_ON_AXIS`)."""
-    if not (cal.sigma_focal_px > 0 and a):
-        return False
     cov = pixel_covariance(np.array([args.sigma_px]), args.corr_u)[0]
-    return bool(lateral_ratio(a, cal.sigma_focal_px, cov) > LATERAL_ON_AXIS)
+    return bool(lateral_off_axis(a, cal.sigma_focal_px, cov))
 
 
 def _off_axis_lines(args, cal: CalibrationSigmas, methods, noise) -> list[str]:

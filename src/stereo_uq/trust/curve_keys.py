@@ -14,7 +14,7 @@ from stereo_uq.propagation.calibrated import CalibrationSigmas
 
 __all__ = ["CALIBRATION_BOUNDS", "CALIBRATED_COVERAGE_MAX", "SCALE_INERT", "CalibratedKey", "calibrated_key",
            "calibrated_scales", "calibration_ratios", "scale_of", "dims_of", "scales_around", "axis_view", "LATERAL_ON_AXIS",
-           "lateral_ratio"]
+           "lateral_ratio", "lateral_off_axis"]
 
 
 #: Below this scale ratio ``sqrt((sigma_f / f)^2 + (sigma_b / b)^2)`` the focal length and baseline are inert
@@ -159,3 +159,9 @@ def lateral_ratio(axis_offset, sigma_focal_px: float, cov_px) -> np.ndarray:
     c = np.asarray(cov_px, dtype=float)
     s_u = 0.5 * np.sqrt(c[..., 0, 0] + 2 * c[..., 0, 2] + c[..., 2, 2])
     return np.abs(np.asarray(axis_offset, dtype=float)) * float(sigma_focal_px) / s_u
+
+
+def lateral_off_axis(axis_offset, sigma_focal_px: float, cov_px) -> np.ndarray:
+    """Where the focal length's error is a lateral error the on-axis curves do not hold: :func:`lateral_ratio` above
+    :data:`LATERAL_ON_AXIS` (bool, per offset)."""
+    return lateral_ratio(axis_offset, sigma_focal_px, cov_px) > LATERAL_ON_AXIS

@@ -83,7 +83,7 @@ from stereo_uq.evaluation.thresholds import TRUST_CRITERIA, level_column, trust_
 from stereo_uq.pipeline import store as io
 from stereo_uq.trust.curve_keys import (CALIBRATED_COVERAGE_MAX, CALIBRATION_BOUNDS, SCALE_INERT, CalibratedKey,
                                         LATERAL_ON_AXIS, axis_view, calibrated_key, calibrated_scales,
-                                        calibration_ratios, lateral_ratio)
+                                        calibration_ratios, lateral_off_axis, lateral_ratio)
 from stereo_uq.trust.curve_interp import _memo, calibrated_rows, curves_at, own_table
 from stereo_uq.trust.curve_measure import CURVE_RIG  # the rig the curves are measured on
 from stereo_uq.trust.curve_widen import cautious_thresholds, widen_for_interpolation
@@ -94,7 +94,7 @@ __all__ = ["shipped_curves", "shipped_frame", "lookup_thresholds", "widen_for_in
            "shipped_settings_match", "MEASURING_MODULE", "measuring_code_sha256", "curves_code_note",
            "CURVE_SETTINGS_IGNORED", "CALIBRATION_BOUNDS", "CALIBRATED_COVERAGE_MAX", "calibration_ratios", "calibrated_key",
            "CalibratedKey", "calibrated_scales", "SCALE_INERT", "axis_view", "cautious_thresholds", "LATERAL_ON_AXIS",
-           "lateral_ratio"]
+           "lateral_ratio", "lateral_off_axis"]
 
 #: Keys of the config's ``regime_curves`` that do not change the curves themselves.
 CURVE_SETTINGS_IGNORED = ("reuse_shipped",)

@@ -37,7 +37,7 @@ from stereo_uq.pipeline.store import read_table
 from stereo_uq.propagation.calibrated import CalibrationSigmas
 from stereo_uq.propagation.registry import COST_ORDER
 from stereo_uq.trust.advice import shipped_regime
-from stereo_uq.trust.curves import LATERAL_ON_AXIS, lateral_ratio
+from stereo_uq.trust.curves import lateral_off_axis
 from stereo_uq.trust.sweeps import sweep, sweep_ratios
 
 __all__ = ["RegimeGroup", "trusted_from", "quick_thresholds", "regime_groups", "describe_sources",
@@ -185,8 +185,14 @@ def yaw_factors(rig, pixels: np.ndarray) -> np.ndarray:
     yaw's disparity offset exceeds the axis'; dimensionless), for pixels ``(M, 4)`` in px. A factor within 1 %
     above a multiple is taken as that multiple (an on-axis point's right pixel sits ``d`` px off the axis: 1 +
     (d / f)^2 is 1 to far better than the curves resolve)."""
-    a = (np.asarray(pixels, dtype=float)[:, 2] - rig.cx) / rig.focal_px
+    a = _right_offsets(rig, pixels)
     return _rounded_up(1 + a * a)
+
+
+def _right_offsets(rig, pixels: np.ndarray) -> np.ndarray:
+    """Per point, ``a = (u_R - c_x) / f`` (dimensionless) for pixels ``(M, 4)`` in px: where the yaw's offset and the
+    focal length's lateral error depend on the point's place in the image."""
+    return (np.asarray(pixels, dtype=float)[:, 2] - rig.cx) / rig.focal_px
 
 
 def pitch_factors(rig, pixels: np.ndarray) -> np.ndarray:
@@ -244,8 +250,7 @@ def regime_groups(thresholds, rig, cv: np.ndarray, cal, allow_sweep: bool = True
     pitch = pitch_factors(rig, pixels) if (have and cal.sigma_pitch_deg > 0) else None
     lateral = None
     if have and cal.sigma_focal_px > 0:  # the focal length's lateral error off the axis (LATERAL_ON_AXIS)
-        a = (np.asarray(pixels, dtype=float)[:, 2] - rig.cx) / rig.focal_px
-        lateral = (lateral_ratio(a, cal.sigma_focal_px, cv) > LATERAL_ON_AXIS).astype(float)
+        lateral = lateral_off_axis(_right_offsets(rig, pixels), cal.sigma_focal_px, cv).astype(float)
     groups = _noise_groups(cv, sigma_d)
     for keys in (factors, pitch, lateral):
         if keys is not None:
