@@ -6,7 +6,8 @@
 - the fast tier (``pytest -q -n 2 -m "not workflow"``) and (--suite) the whole suite (``pytest -q -n 2``);
 - ``advise`` (the lookup), ``advise --verify``, ``advise --sigma-yaw-deg 0.005`` (the calibrated curves' lookup),
   a realistic focal-length, baseline and yaw sigma (the calibrated curves' scale ratio) against the ensemble sweep
-  the same question took before (the ratio printed),
+  the same question took before (the ratio printed), a real calibration's six sigmas (cx beyond its bound: the
+  twin sets; f and b: both kinds of scale sets) against its ensemble sweep (the ratio printed),
   the same with a focal-length sigma and ``--verify`` (a calibrated Monte Carlo check), and one beyond the
   calibrated curves (``--sigma-yaw-deg 0.1``: an ensemble sweep);
 - ``triangulate_with_uncertainty`` on 1e6 points, from a fresh process (imports included), and its first call
@@ -17,7 +18,8 @@ advise --verify <= 3 s, a calibrated advise and the first calibrated API call <=
 "How long things take" quotes this script's output; rerun it after a change that could move a number
 there.
 
-Run from the project root: python benchmarks/bench_timings.py [--full] [--suite]
+Run from the project root: python benchmarks/bench_timings.py [--full] [--suite] [--lookups] (--lookups: only
+advise's and the library's rows)
 """
 
 import argparse
@@ -60,16 +62,17 @@ def fresh_clone(tmp: Path, *config) -> float:
     return timed([PY, "-m", "snakemake", "--cores", "2", *config], cwd=dest)
 
 
-def main(full: bool, suite: bool):
+def main(full: bool, suite: bool, lookups: bool = False):
     rows = []
-    with tempfile.TemporaryDirectory() as tmp:
-        tmp = Path(tmp)
-        rows.append(("CI config, fresh clone, 2 cores", fresh_clone(tmp, "--configfile", "config/ci.yaml"), 50))
-        if full:
-            rows.append(("full chapter config (PDF included), fresh clone, 2 cores",
-                         fresh_clone(tmp, "--config", "report={chapter_pdf: true}"), 300))
-    rows.append(("fast tier: pytest -q -n 2 -m 'not workflow'",
-                 timed([PY, "-m", "pytest", "-q", "-n", "2", "-m", "not workflow", "-p", "no:cacheprovider"], ROOT), 45))
+    if not lookups:
+        with tempfile.TemporaryDirectory() as tmp:
+            tmp = Path(tmp)
+            rows.append(("CI config, fresh clone, 2 cores", fresh_clone(tmp, "--configfile", "config/ci.yaml"), 50))
+            if full:
+                rows.append(("full chapter config (PDF included), fresh clone, 2 cores",
+                             fresh_clone(tmp, "--config", "report={chapter_pdf: true}"), 300))
+        rows.append(("fast tier: pytest -q -n 2 -m 'not workflow'", timed(
+            [PY, "-m", "pytest", "-q", "-n", "2", "-m", "not workflow", "-p", "no:cacheprovider"], ROOT), 45))
     if suite:
         suite_cmd = [PY, "-m", "pytest", "-q", "-n", "2", "-p", "no:cacheprovider"]
         rows.append(("whole suite: pytest -q -n 2", timed(suite_cmd, ROOT), 300))
@@ -85,6 +88,16 @@ def main(full: bool, suite: bool):
                   "calibration={'sigma_focal_px': 0.8, 'sigma_baseline_m': 0.001, 'sigma_yaw_deg': 0.02})")
     rows.append(("the same by the ensemble sweep it took before the scale ratio was keyed (baseline of the ratio)",
                  best_of([PY, "-c", sweep_same], 1), None))
+    rows.append(("ratio of the two rows above, sweep / lookup (x, not seconds)", rows[-1][1] / rows[-2][1], None))
+    real = ["--sigma-focal-px", "0.8", "--sigma-baseline-m", "0.001", "--sigma-cx-px", "1.56", "--sigma-cy-px", "1.5",
+            "--sigma-yaw-deg", "0.02", "--sigma-pitch-deg", "0.48"]
+    rows.append(("advise " + " ".join(real) + " (a real calibration's sigmas: cx twins, f and b sets)",
+                 best_of(advise + real), 2))
+    sweep_real = (f"from stereo_uq.trust.advice import advise; advise({RIG[1]}, {RIG[3]}, {RIG[5]}, "
+                  "calibration={'sigma_focal_px': 0.8, 'sigma_baseline_m': 0.001, 'sigma_cx_px': 1.56, "
+                  "'sigma_cy_px': 1.5, 'sigma_yaw_deg': 0.02, 'sigma_pitch_deg': 0.48})")
+    rows.append(("the same by the ensemble sweep it took before cx, cy and the pitch were keyed or bounded there",
+                 best_of([PY, "-c", sweep_real], 1), None))
     rows.append(("ratio of the two rows above, sweep / lookup (x, not seconds)", rows[-1][1] / rows[-2][1], None))
     rows.append(("advise --sigma-yaw-deg 0.005 --sigma-focal-px 0.5 --verify", best_of(
         advise + ["--sigma-yaw-deg", "0.005", "--sigma-focal-px", "0.5", "--verify"], 1), None))
@@ -105,5 +118,6 @@ if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--full", action="store_true", help="also the full chapter config (minutes)")
     ap.add_argument("--suite", action="store_true", help="also the whole test suite (minutes)")
+    ap.add_argument("--lookups", action="store_true", help="only advise's and the library's timings (no clone, no tests)")
     a = ap.parse_args()
-    main(a.full, a.suite)
+    main(a.full, a.suite, a.lookups)

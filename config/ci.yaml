@@ -106,7 +106,7 @@ regime_curves:
   noise_models: [{model: student_t, dof: 3.0}]
   invariance_samples: 16384
   calibration: {yaw_ratios: [0.5], input_dims: [5, 10], samples: 16384, scale_ratios: [0.02], scale_yaw_ratios: [0.0, 0.5],
-                scale_axis_offsets: [0.5]}
+                scale_axis_offsets: [0.5], cx_ratios: [30.0], scale_parameters: [focal, baseline]}
 
 realdata:
   scales: [1, 2]

@@ -157,6 +157,8 @@ regime_curves:            # the table advise looks its answers up in (rule ship_
     scale_ratios: [0.005, 0.01, 0.02]              # ASSUMPTION: sqrt((sigma_f/f)^2 + (sigma_b/b)^2) to 2 % (a small chessboard set)
     scale_yaw_ratios: [0.0, 0.2, 0.5, 1.0]         # the yaw ratios tabulated at each scale ratio
     scale_axis_offsets: [0.5]                      # the scale sets again off the axis (f's lateral error)
+    cx_ratios: [30.0]                              # ASSUMPTION: every calibrated set again with sigma_cx = 30 sigma_d
+    scale_parameters: [focal, baseline]            # the scale sets drawing f, and again (on the axis) drawing b
     samples: 262144
 
 realdata:                 # the noise model against a real pair (ASSUMPTION: this matcher stands for yours)

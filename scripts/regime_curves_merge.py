@@ -1,6 +1,6 @@
 """Rule `regime_curves`: the curve sets of rule `regime_curves_part` as one table, keyed by noise_model and
-corr_u, and the calibrated ones by yaw_ratio, scale_ratio and input_dim (the table advise and
-triangulate_with_uncertainty look their answers up in, once shipped).
+corr_u, and the calibrated ones by yaw_ratio, scale_ratio, axis_offset, cx_ratio, baseline_share and input_dim (the
+table advise and triangulate_with_uncertainty look their answers up in, once shipped).
 
 Inputs: results/regime/curves/{part}.parquet, none where the curves shipped with stereo_uq were computed with
 exactly these settings (they are copied then: the same numbers, without the hours). Output:
@@ -31,7 +31,7 @@ def main(part_paths, out_path, curves, seed, d_min_px, log_path=None, run_config
     df = pd.concat(parts, ignore_index=True)
     # a set: a noise model at one corr_u, or a calibrated set (input_dim > 4) at one yaw ratio and scale ratio
     keys = df.assign(calibrated=df["input_dim"] > 4)[["noise_model", "corr_u", "yaw_ratio", "scale_ratio", "axis_offset",
-                                                      "calibrated"]]
+                                                      "cx_ratio", "baseline_share", "calibrated"]]
     keys = keys.drop_duplicates()
     if len(keys) != len(parts):
         raise ValueError(f"regime_curves: {len(parts)} parts hold {len(keys)} distinct curve sets")

@@ -37,6 +37,7 @@ SYMBOLS = {"corr_v": (r"$\rho_v$", "corr_v"), "corr_u": (r"$\rho_u$", "corr_u"),
            "sigma_v/sigma_u": (r"$\sigma_v/\sigma_u$", "sigma_v/sigma_u"),
            "d_min/sigma_d": (r"$d_{\min}/\sigma_d$", "d_min/sigma_d"),
            "sigma_cx/sigma_d": (r"$\sigma_{c_x}/\sigma_d$", "sigma_cx/sigma_d"),
+           "sigma_cx/sigma_d, twin sets": (r"$\sigma_{c_x}/\sigma_d$, twin sets", "sigma_cx/sigma_d, twin sets"),
            "calibration bounds, f sigma_yaw/sigma_d": (r"rig bounds, $f\sigma_\psi/\sigma_d$",
                                                        "rig bounds, f sigma_yaw/sigma_d"),
            "sigma_b/b for sigma_f/f": (r"$\sigma_b/b$ for $\sigma_f/f$", "sigma_b/b for sigma_f/f")}

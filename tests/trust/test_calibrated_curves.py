@@ -74,10 +74,14 @@ def test_calibrated_key_says_why_the_curves_cannot_answer():
     top = calibrated_scales(curves, 6)[-1]
     both = calibrated_key(curves, {"sigma_focal_px": 0.6 * top * f, "sigma_baseline_m": 0.8 * top * b}, f, b, sd)
     assert both.why == "" and both.scale_ratio == pytest.approx(top) and both.input_dim == 6  # hypot(0.6, 0.8) = 1
+    assert both.views == ((0.0, False), (0.0, True))  # a ratio of both: the focal length's sets and the baseline's
+    assert calibrated_key(curves, {"sigma_baseline_m": top * b}, f, b, sd).views == ((0.0, True),)
+    assert calibrated_key(curves, {"sigma_focal_px": top * f, "sigma_baseline_m": 0.05 * top * b}, f, b,
+                          sd).views == ((0.0, False),)  # 0.25 % of the variance: the focal length's alone
     too_wide = calibrated_key(curves, {"sigma_focal_px": 3 * top * f}, f, b, sd).why
     assert f"sqrt((sigma_f/f)^2 + (sigma_b/b)^2) = {3 * top:.3g}: the calibrated curves hold it up to {top:g}" in too_wide
-    wide_cx = calibrated_key(curves, {"sigma_cx_px": 2 * CALIBRATION_BOUNDS["sigma_cx/sigma_d"] * sd}, f, b, sd).why
-    assert "sigma_cx/sigma_d = 0.5 > 0.25" in wide_cx
+    wide_cx = calibrated_key(curves, {"sigma_cx_px": 2 * CALIBRATION_BOUNDS["sigma_cx/sigma_d"] * sd}, f, b, sd)
+    assert wide_cx.why == "" and wide_cx.views == ((0.0, False), (30.0, False))  # and the cx twins
     from stereo_uq.trust.advice import lookup_applies
 
     assert lookup_applies(0.0, 0.95, 0.25, sd, yaw, focal_px=f, baseline_m=b) == ""

@@ -52,7 +52,7 @@ def test_the_issues_point_is_untrusted_off_the_axis_as_its_monte_carlo_says():
     assert list(res.trusted) == [False, True]
     cal = CalibrationSigmas(sigma_yaw_deg=0.05)
     dsd = res.d_over_sigma_d[0]
-    for a, bad in ((26.4 / 33.0, True), (0.0, False)):
+    for a, bad in (((26.4 - B) / 33.0, True), (0.0, False)):  # a in the right image
         m = sweep(F, B, S, [dsd], methods=["linearised"], samples=131072, seed=11, calibration=cal, axis_offset=a)
         h, se = m["hellinger_exact"].iloc[0], m["hellinger_exact_se"].iloc[0]
         assert (h > 0.1 + 2 * se) if bad else (h < 0.1 - 2 * se), (a, h, se)
@@ -79,7 +79,7 @@ def test_advise_says_its_table_is_on_axis_and_gives_the_off_axis_depths(capsys):
     assert f"{v[0]['max_depth_m'].iloc[0]:.4g} [" in row
     assert main(args + ["--axis-offset", "0.8"]) == 0
     out = capsys.readouterr().out
-    assert "at a = (u - cx) / f = 0.8: the yaw sigma x 1.64, 0.03 -> 0.0492 deg" in out
+    assert "at a = (u_R - cx) / f = 0.8: the yaw sigma x 1.64, 0.03 -> 0.0492 deg" in out
     assert main(args + ["--axis-offset", "nan"]) == 2
 
 
@@ -104,18 +104,19 @@ def test_inert_parameters_are_looked_up_in_the_pixel_only_curves_for_methods_tha
 
 def test_a_point_off_the_horizon_meets_its_pitch_bound_first():
     """Issue 36, item 1 (pitch): the pitch's row offset is f (1 + c^2) phi, c = (v_R - c_y) / f. A pitch within the
-    calibrated curves' bound on the horizon (f sigma_pitch / sigma_d = 0.43 <= 0.5) is beyond it at c = 0.6."""
+    calibrated curves' bound on the horizon (0.8 deg <= 1 deg: the bound is an angle, the curvature of tan grows with
+    it) is beyond it at c = 0.6."""
     from stereo_uq.core.errors import CurvesDoNotApplyError
     from stereo_uq.trust.regime_source import pitch_factors
 
     rig = RectifiedStereo(F, B, 607.19, 185.22)
-    pitch = float(np.degrees(0.43 * S * np.sqrt(2) / F))
+    pitch = 0.8
     on, off = rig.project(np.array([[0.0, 0.0, 20.0]])), rig.project(np.array([[0.0, 12.0, 20.0]]))
     assert pitch_factors(rig, on)[0] == 1.0 and pitch_factors(rig, off)[0] == pytest.approx(1.35)
     res = triangulate_with_uncertainty(on, rig, pixel_sigma=S, calibration_sigma={"sigma_pitch_deg": pitch},
                                        allow_sweep=False)
     assert res.valid.all()
-    with pytest.raises(CurvesDoNotApplyError, match="f sigma_pitch/sigma_d = 0.581 > 0.5.*off the horizon"):
+    with pytest.raises(CurvesDoNotApplyError, match="sigma_pitch_deg = 1.08 > 1.*off the horizon"):
         triangulate_with_uncertainty(off, rig, pixel_sigma=S, calibration_sigma={"sigma_pitch_deg": pitch},
                                      allow_sweep=False)
 
@@ -178,7 +179,7 @@ def test_off_the_axis_the_focal_lengths_error_is_looked_up_in_the_cautious_of_bo
     assert "2 sources" in res.thresholds_source and "more cautious of the on- and off-axis" in res.thresholds_source
 
 
-def test_cautious_thresholds_take_the_larger_threshold_and_the_interval_of_the_maximum():
+def test_cautious_thresholds_take_the_larger_threshold_and_the_span_of_both_intervals():
     import pandas as pd
 
     from stereo_uq.evaluation.thresholds import CROSSED, NOWHERE, WHOLE_RANGE
@@ -190,7 +191,7 @@ def test_cautious_thresholds_take_the_larger_threshold_and_the_interval_of_the_m
     a = t([("x", CROSSED, 10.0, 9.0, 11.0), ("y", WHOLE_RANGE, 3.0, 3.0, 3.0), ("z", CROSSED, 5.0, 4.0, 6.0)])
     b = t([("x", CROSSED, 10.5, 8.0, 12.0), ("y", CROSSED, 4.0, 3.5, 4.5), ("z", NOWHERE, np.nan, np.nan, np.nan)])
     c = cautious_thresholds(a, b).set_index("method")
-    assert c.loc["x", ["threshold", "threshold_low", "threshold_high"]].tolist() == [10.5, 9.0, 12.0]
+    assert c.loc["x", ["threshold", "threshold_low", "threshold_high"]].tolist() == [10.5, 8.0, 12.0]
     assert c.loc["y", "status"] == CROSSED and c.loc["y", "threshold"] == 4.0
     assert c.loc["z", "status"] == NOWHERE
 

@@ -425,7 +425,8 @@ def test_the_full_config_reuses_the_shipped_curves_computed_with_its_settings(tm
                "ratio_max": 80.0, "ratio_min": 3.0, "samples": 1048576, "reuse_shipped": True,
                "calibration": {"input_dims": [5, 6, 7, 8, 9, 10], "samples": 262144,
                                "yaw_ratios": [0.1, 0.2, 0.35, 0.5, 0.75, 1.0], "scale_ratios": [0.005, 0.01, 0.02],
-                               "scale_yaw_ratios": [0.0, 0.2, 0.5, 1.0], "scale_axis_offsets": [0.5]}}
+                               "scale_yaw_ratios": [0.0, 0.2, 0.5, 1.0], "scale_axis_offsets": [0.5],
+                               "cx_ratios": [30.0], "scale_parameters": ["focal", "baseline"]}}
     assert shipped_settings_match(shipped, 20261213, 0.25)
     assert not shipped_settings_match(dict(shipped, calibration={"yaw_ratios": [0.5], "input_dims": [5],
                                                                  "samples": 262144}), 20261213, 0.25)

@@ -297,6 +297,19 @@ properties:
             uniqueItems: true
             default: [0.5]
             description: "Each scale-ratio set again with the points off the axis, at a = (u_R - c_x) / f in the right image. Off the axis the focal length's error moves the depth but not X: a lateral error that grows with a sigma_f until it swamps the pixels' lateral noise, after which a larger a changes nothing (an output map). triangulate_with_uncertainty and advise's off-axis columns take the more cautious of the on-axis and these sets wherever |a| sigma_f exceeds a tenth of the pixels' lateral sigma (stereo_uq.trust.curves)."
+          cx_ratios:
+            type: array
+            items: {type: number, exclusiveMinimum: 0}
+            uniqueItems: true
+            default: []
+            description: "Every calibrated set again with the principal point drawn, sigma_cx = cx_ratio sigma_d (the twin sets, column cx_ratio). cx moves X alone, at the nominal depth: linearisation, second order and Gauss-Hermite do not see it (exact), the unscented transform's and cubature's points along it do (their thresholds move by about 5 % at H 0.3 and 30 % at coverage 0.94, saturated from sigma_cx = sigma_d on). A calibrated lookup with sigma_cx beyond CALIBRATION_BOUNDS takes the more cautious of the sets without cx and the twins of the largest ratio, with the span of both intervals, up to that ratio (stereo_uq.trust.curves)."
+          scale_parameters:
+            type: array
+            items: {type: string, enum: [focal, baseline]}
+            uniqueItems: true
+            minItems: 1
+            default: [focal]
+            description: "Which parameter the scale-ratio sets draw: focal (sigma_f / f = the ratio; on and off the axis) and, with baseline, every on-axis scale set again drawing sigma_b / b instead (column baseline_share; the baseline's error moves a point along its ray, so these hold off the axis too). On the axis both scale the depth alike, but the baseline scales X and Y with it: the invariance table measured the swap moving the thresholds by 5.8 % at the chapter's limits and 15 % at the strictest. A lookup whose scale ratio is at least 99 % one parameter's reads that parameter's sets; one of both, the more cautious of both (stereo_uq.trust.curves)."
           samples: {type: integer, minimum: 4096, default: 262144, description: "Monte Carlo samples per point of a calibrated set; its Hellinger distance is judged on every one of them (the pipeline's calibrated scenarios judge it on their first stereo_uq.groundtruth.ensemble.ENSEMBLE_HELLINGER_SAMPLES)."}
       reuse_shipped: {type: boolean, default: true, description: "Where these settings (with the seed and estimand.d_min_px) are exactly those the curves shipped with stereo_uq were computed with, rule regime_curves copies the shipped curves instead of recomputing the same numbers; false recomputes them (before shipping new curves after a change of the code)."}
   calibration_study:

@@ -13,9 +13,9 @@ import numpy as np
 import pandas as pd
 
 from stereo_uq.cli import noise as noisecli
-from stereo_uq.cli.advise_report import report_lines
+from stereo_uq.cli.advise_report import _depth_cell, report_lines
 from stereo_uq.core.perf import tune_allocator
-from stereo_uq.evaluation.thresholds import DEFAULT_LIMITS, UNDEFINED
+from stereo_uq.evaluation.thresholds import CROSSED, DEFAULT_LIMITS
 from stereo_uq.geometry.calibration_files import read_calibration, read_rig_covariance
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, sigma_disparity_px
 from stereo_uq.geometry.noise import NoiseModel, pixel_covariance
@@ -135,10 +135,9 @@ def add_parser(sub) -> None:
                             "calibrated curves within their bounds, beyond them a quick Monte Carlo sweep that draws "
                             "a rig for every sample (advise says which)")
     a.add_argument("--axis-offset", type=float, default=0.0, metavar="A",
-                   help="the point's normalised image coordinate a = (u - cx) / f (default 0: on the optical axis). "
-                        "Only the yaw depends on it: its disparity offset is f (1 + a^2) psi, so an off-axis point "
-                        "meets an on-axis yaw 1 + a^2 times larger; with --sigma-yaw-deg advise also prints the "
-                        "depths at |a| = 0.5 and 0.8 where the curves hold them")
+                   help="the point's a = (u_R - cx) / f in the right image (default 0: on the axis). The yaw's "
+                        "offset f (1 + a^2) psi and the focal length's lateral error depend on it. With a yaw or "
+                        "focal sigma advise prints |a| = 0.5 and 0.8 too")
     a.add_argument("--d-min-px", type=float, default=DEFAULT_D_MIN_PX,
                    help=f"the estimand: disparities <= this are outside the matcher's range (default {DEFAULT_D_MIN_PX})")
 
@@ -241,7 +240,7 @@ def run(args) -> int:
     sd = sigma_disparity_px(args.sigma_px, args.corr_u)
     varies = on_axis.sigma_yaw_deg > 0 or on_axis.sigma_focal_px > 0  # what acts differently off the axis
     if varies:
-        where = "on the optical axis (a = 0)" if args.axis_offset == 0 else f"at a = (u - cx) / f = {args.axis_offset:g}"
+        where = "on the optical axis (a = 0)" if args.axis_offset == 0 else f"at a = (u_R - cx) / f = {args.axis_offset:g}"
         if args.axis_offset and on_axis.sigma_yaw_deg > 0:
             where += (f": the yaw sigma x {1 + args.axis_offset ** 2:.3g}, {on_axis.sigma_yaw_deg:g} -> "
                       f"{cal.sigma_yaw_deg:.4g} deg")
@@ -258,12 +257,12 @@ def run(args) -> int:
     return 0
 
 
-#: The normalised image coordinates |a| = |u - cx| / f at which advise adds the depths (yaw sigmas only).
+#: The normalised image coordinates |a| = |u_R - cx| / f at which advise adds the depths (yaw and focal-length sigmas).
 OFF_AXIS = (0.5, 0.8)
 
 
 def _lateral(args, cal: CalibrationSigmas, a: float) -> bool:
-    """Whether, at ``a = (u - cx) / f``, the focal length's error is a lateral error the on-axis curves do not hold
+    """Whether, at ``a = (u_R - cx) / f``, the focal length's error is a lateral error the on-axis curves do not hold
     (:data:`~stereo_uq.trust.curves.LATERAL_ON_AXIS`)."""
     cov = pixel_covariance(np.array([args.sigma_px]), args.corr_u)[0]
     return bool(lateral_off_axis(a, cal.sigma_focal_px, cov))
@@ -273,7 +272,7 @@ def _off_axis_lines(args, cal: CalibrationSigmas, methods, noise) -> list[str]:
     """Each method's depth at |a| = 0.5 and 0.8, looked up at the off-axis yaw ratio and, with a focal-length sigma,
     in the more cautious of the on- and off-axis scale sets, where the curves hold them."""
     sd = sigma_disparity_px(args.sigma_px, args.corr_u)
-    why = (["the yaw's disparity offset grows as f (1 + a^2) psi, a = (u - cx) / f (looked up at the off-axis yaw "
+    why = (["the yaw's disparity offset grows as f (1 + a^2) psi, a = (u_R - cx) / f (looked up at the off-axis yaw "
             "ratio)"] if cal.sigma_yaw_deg > 0 else []) + (
         ["the focal length's error is a lateral one (the more cautious of the on- and off-axis scale sets)"]
         if cal.sigma_focal_px > 0 else [])
@@ -297,8 +296,8 @@ def _off_axis_lines(args, cal: CalibrationSigmas, methods, noise) -> list[str]:
         for v in cols:
             if v is None:
                 cells.append(f"{'(sweep)':>24}")
-            elif v.loc[m, "status"] == UNDEFINED:
-                cells.append(f"{'undefined':>24}")
+            elif v.loc[m, "status"] != CROSSED:  # undefined, trusted nowhere or over the whole range: no interval
+                cells.append(_depth_cell(v.loc[m, "status"], v.loc[m, "max_depth_m"], unit="").rjust(24))
             else:
                 cells.append(f"{v.loc[m, 'max_depth_m']:.4g} [{v.loc[m, 'max_depth_low_m']:.4g}, "
                              f"{v.loc[m, 'max_depth_high_m']:.4g}]".rjust(24))

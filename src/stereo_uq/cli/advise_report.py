@@ -19,6 +19,7 @@ from stereo_uq.evaluation.thresholds import CROSSED_UNDEFINED, NOWHERE, UNDEFINE
 from stereo_uq.geometry.noise import pixel_covariance
 from stereo_uq.geometry.rectified import RectifiedStereo
 from stereo_uq.propagation.calibrated import CalibrationSigmas
+from stereo_uq.trust.curve_keys import describe_views
 
 __all__ = ["report_lines"]
 
@@ -139,7 +140,13 @@ def _calibration_source(df: pd.DataFrame, cal: CalibrationSigmas) -> list[str]:
     if "calibrated_curves" in df.attrs:
         key = df.attrs["calibrated_curves"]
         q, n, sc = key.yaw_ratio, key.input_dim, key.scale_ratio
-        drew = [w for w, on in (("the yaw", q > 0), ("the focal length (standing in for f and b)", sc > 0)) if on]
+        b = {bl for _, bl in key.views}
+        scale = {frozenset([False]): "the focal length", frozenset([True]): "the baseline",
+                 frozenset([False, True]): "the focal length (other sets the baseline)"}[frozenset(b)]
+        drew = [w for w, on in (("the yaw", q > 0), (scale, sc > 0),
+                                ("the principal point's cx (the twin sets)", any(c > 0 for c, _ in key.views))) if on]
+        kinds = (" The answer is the more cautious of " + describe_views(key.views)
+                 + ", with the span of their intervals." if len(key.views) > 1 else "")
         keyed = f"f sigma_yaw / sigma_d = {q:.3g}" + (f", sqrt((sigma_f/f)^2 + (sigma_b/b)^2) = {sc:.3g}" if sc > 0 else "")
         return textwrap.wrap(f"calibration uncertainty included: {cal.describe()} (one sigma). Looked up in the "
                              f"calibrated curves shipped with stereo_uq at {keyed} and an input of n = {n} (4 pixels, "
@@ -149,8 +156,8 @@ def _calibration_source(df: pd.DataFrame, cal: CalibrationSigmas) -> list[str]:
                                 "no yaw or scale sigma, so these are the pixel-noise curves (the parameters are inert "
                                 "within their bounds), ")
                              + "the methods propagated an input of that dimension, and the other parameters lie "
-                             "within the bounds the table regime_invariance measures (stereo_uq.trust.curves).", 97,
-                             subsequent_indent="  ")
+                             "within the bounds the table regime_invariance measures (stereo_uq.trust.curves)." + kinds,
+                             97, subsequent_indent="  ")
     return textwrap.wrap(f"calibration uncertainty included: {cal.describe()} (one sigma). The Monte Carlo draws "
                          "a rig for every sample and each method propagates (pixels, rig parameters), so the "
                          "covariances judged include it, and the exact distribution is the ensemble's: the "
@@ -185,15 +192,15 @@ def _pixel_only_lines(df: pd.DataFrame, pixel_only) -> list[str]:
     return out
 
 
-def _depth_cell(status: str, depth_m: float) -> str:
-    """A method's largest trusted depth as a table cell, by its status."""
+def _depth_cell(status: str, depth_m: float, unit: str = " m") -> str:
+    """A method's largest trusted depth as a table cell, by its status (``unit`` after the number)."""
     if status == UNDEFINED:
         return "undefined"
     if status == NOWHERE:
-        return f"< {depth_m:.4g} m"
+        return f"< {depth_m:.4g}{unit}"
     if status == WHOLE_RANGE:
-        return f">= {depth_m:.4g} m"
-    return f"{depth_m:.4g} m"
+        return f">= {depth_m:.4g}{unit}"
+    return f"{depth_m:.4g}{unit}"
 
 
 def _percent(share: float) -> str:

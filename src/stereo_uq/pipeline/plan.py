@@ -172,7 +172,11 @@ def curve_sets(regime_curves: dict) -> list[dict]:
     calibrated curves (:func:`stereo_uq.trust.curve_study.measure_curves`); with ``calibration.scale_ratios``, one more
     per scale ratio ``s = sqrt((sigma_f / f)^2 + (sigma_b / b)^2)`` and each of ``calibration.scale_yaw_ratios``, with
     ``scale_ratio`` too (the focal length drawn at ``sigma_f / f = s``), on the axis and at each of
-    ``calibration.scale_axis_offsets`` (``axis_offset``: the points at ``a = (u_R - c_x) / f``)."""
+    ``calibration.scale_axis_offsets`` (``axis_offset``: the points at ``a = (u_R - c_x) / f``); with
+    ``calibration.cx_ratios``, every calibrated set again at each (``cx_ratio``: the principal point drawn at
+    ``sigma_cx = cx_ratio sigma_d``); with ``"baseline"`` in ``calibration.scale_parameters``, the on-axis scale sets
+    again drawing the baseline instead of the focal length (``scale_parameter``), and their cx twins; the later kinds
+    listed after the earlier ones."""
     sets = []
     for c in regime_curves.get("corr_u", [0.0]):
         sets.append({"noise": {"model": "gaussian"}, "corr_u": float(c)})
@@ -188,12 +192,22 @@ def curve_sets(regime_curves: dict) -> list[dict]:
                 sets.append({"noise": {"model": "gaussian"}, "corr_u": 0.0, "yaw_ratio": float(q),
                              "scale_ratio": float(s), "input_dims": [int(n) for n in cal["input_dims"]],
                              "samples": int(cal["samples"]), **({"axis_offset": float(a)} if a else {})})
+    # appended in the order they were introduced, so that every earlier set keeps its index (its part): the cx twins
+    # of the sets above, the scale sets that draw the baseline (on the axis: its error moves the point along its ray,
+    # the same off it), and their cx twins
+    twins = lambda group: [dict(st, cx_ratio=float(c)) for c in cal.get("cx_ratios", []) for st in group]  # noqa: E731
+    calibrated = [st for st in sets if "input_dims" in st]
+    baseline = [dict(st, scale_parameter="baseline") for st in calibrated if "scale_ratio" in st and "axis_offset" not in st
+                and "baseline" in cal.get("scale_parameters", ["focal"])]
+    sets += twins(calibrated) + baseline + twins(baseline)
     keys = set()
     for st in sets:
         st["key"] = f"{noise_model(st['noise']).key}|corr_u={st['corr_u']:g}" + (
             f"|yaw_ratio={st['yaw_ratio']:g}" if "input_dims" in st else "") + (
             f"|scale_ratio={st['scale_ratio']:g}" if "scale_ratio" in st else "") + (
-            f"|axis_offset={st['axis_offset']:g}" if "axis_offset" in st else "")
+            f"|axis_offset={st['axis_offset']:g}" if "axis_offset" in st else "") + (
+            f"|cx_ratio={st['cx_ratio']:g}" if "cx_ratio" in st else "") + (
+            "|baseline" if st.get("scale_parameter") == "baseline" else "")
         if st["key"] in keys:
             raise ValueError(f"regime_curves: the curve set {st['key']} is listed twice")
         keys.add(st["key"])

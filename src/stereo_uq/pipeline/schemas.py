@@ -15,12 +15,11 @@ __all__ = [
     "vec_columns",
 ]
 
-SCHEMA_VERSION = "10"  # 4: every table has a schema; 5: real-data tables; 6: regime_curves; 7: calibration_share;
-
-
+SCHEMA_VERSION = "11"  # 4: every table has a schema; 5: real-data tables; 6: regime_curves; 7: calibration_share;
 # 8: regime_curves keyed by noise_model and corr_u, calibration_rigs, regime_invariance; 9: regime_curves keyed by
 # input_dim and yaw_ratio too (the calibrated curves); 10: and by scale_ratio, sqrt((sigma_f/f)^2 + (sigma_b/b)^2),
-# and axis_offset
+# and axis_offset; 11: and by cx_ratio, sigma_cx / sigma_d (the principal point's twin sets),
+# and baseline_share, which parameter the scale ratio draws
 AXES = ("x", "y", "z")
 
 
@@ -133,7 +132,7 @@ SCHEMAS: dict[str, list[tuple[str, pa.DataType]]] = {
     "regime_curves": _s(["method", "variant"]) + _f(["d_over_sigma_d"]) + _b(["method_valid"]) + _i(["samples"])
     + _f([c for v in CURVE_LEVELS for c in (level_column(v), level_column(v, True))])
     + _f(["hellinger_exact", "hellinger_exact_se", "d_min_over_sigma_d"]) + _s(["noise_model"]) + _f(["corr_u"])
-    + _i(["input_dim"]) + _f(["yaw_ratio", "scale_ratio", "axis_offset"]),
+    + _i(["input_dim"]) + _f(["yaw_ratio", "scale_ratio", "axis_offset", "cx_ratio", "baseline_share"]),
     # stereo_uq.trust.curve_study.invariance_table: how far the thresholds move with the quantities the curves ignore
     "regime_invariance": _s(["quantity", "treatment", "method", "criterion"]) + _f(
         ["value", "limit", "k_base", "k", "shift_rel", "interval_rel"]),

@@ -333,6 +333,7 @@ def invariance_sentence(inv: pd.DataFrame, calibrated_coverage_max: float = 0.9)
     if bounds.any():
         ok = (inv["criterion"] != "coverage") | (inv["limit"] <= calibrated_coverage_max + 1e-12)
         fb = q == "sigma_b/b for sigma_f/f"
+        tw = q == "sigma_cx/sigma_d, twin sets"
         chapter_limits = np.isclose(inv["limit"], 0.9) | np.isclose(inv["limit"], 0.1)
         parts.append("with calibration uncertainty the curves are keyed by the yaw ratio $f\\sigma_\\psi/\\sigma_d$, "
                      "by the scale ratio $\\sqrt{(\\sigma_f/f)^2+(\\sigma_b/b)^2}$ and by the input's dimension $n$ "
@@ -343,8 +344,13 @@ def invariance_sentence(inv: pd.DataFrame, calibrated_coverage_max: float = 0.9)
                      f"{inv.loc[bounds & ~ok, 'limit'].max():g}: {largest(bounds & ~ok)})"
                      + (f"; the baseline in place of the focal length at the largest scale ratio moves them by "
                         f"{largest(fb & chapter_limits)} at the chapter's limits and by "
-                        f"{largest(fb)} at the strictest (the curves draw the focal length: a baseline-dominated "
-                        "scale ratio is answered that far off)" if fb.any() else ""))
+                        f"{largest(fb)} at the strictest (it moves the point along its ray, the focal length does "
+                        "not), so the curves tabulate both, and a ratio of both takes the more cautious answer"
+                        if fb.any() else "")
+                     + (f"; beyond $\\sigma_{{c_x}}$'s bound the lookup also reads twin sets that draw it at "
+                        f"{inv.loc[tw, 'value'].max():g}$\\sigma_d$, which move the thresholds by at most "
+                        f"{largest(tw & ok)} (the unscented transform's and cubature's points along $c_x$ sit at the "
+                        "nominal depth) and takes the more cautious answer" if tw.any() else ""))
     seed = q == "seed"
     if seed.any():
         parts.append(f"between two seeds the same thresholds differ by up to {largest(seed)}, the Monte Carlo floor")

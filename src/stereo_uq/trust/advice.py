@@ -44,10 +44,12 @@ from stereo_uq.trust.curves import (
     calibrated_key,
     cautious_thresholds,
     corr_u_range,
+    kind_view,
     lookup_thresholds,
     shipped_curves,
     shipped_frame,
 )
+from stereo_uq.trust.curve_keys import describe_views
 from stereo_uq.trust.sweeps import SWEEP_BLOCK as _BLOCK
 from stereo_uq.trust.sweeps import SWEEP_GROUPS as _GROUPS
 from stereo_uq.trust.sweeps import sweep, sweep_ratios
@@ -199,27 +201,33 @@ def shipped_regime(focal_px: float, baseline_m: float, sigma_d: float, corr_u: f
     key = calibrated_key(shipped_frame(), cal, focal_px, baseline_m, sigma_d)
     scale = f", sqrt((sigma_f/f)^2 + (sigma_b/b)^2) = {key.scale_ratio:.3g}" if key.scale_ratio else ""
     off = off_axis and key.scale_ratio > SCALE_INERT
-    return (_shipped_regime(0.0, round(key.yaw_ratio, 6), key.input_dim, round(key.scale_ratio, 7), off),
+    kinds = f"; the more cautious of {describe_views(key.views)}" if len(key.views) > 1 else ""
+    return (_shipped_regime(0.0, round(key.yaw_ratio, 6), key.input_dim, round(key.scale_ratio, 7), off, key.views),
             "the calibrated curves shipped with stereo_uq (looked up at "
             f"f sigma_yaw / sigma_d = {key.yaw_ratio:.3g}{scale}, n = {key.input_dim} inputs"
-            + ("; off the axis, the more cautious of the on- and off-axis scale sets" if off else "") + ")")
+            + ("; off the axis, the more cautious of the on- and off-axis scale sets" if off else "") + kinds + ")")
 
 
 @functools.lru_cache(maxsize=32)
 def _shipped_regime(corr_u: float, yaw_ratio: float, input_dim: int, scale_ratio: float = 0.0,
-                    off_axis: bool = False) -> pd.DataFrame:
-    return _calibrated_lookup(shipped_frame(), DEFAULT_LIMITS["coverage"], DEFAULT_LIMITS["hellinger"], 0.95,
-                              corr_u, "gaussian", CalibratedKey(yaw_ratio, input_dim, "", scale_ratio), off_axis)
+                    off_axis: bool = False, views: tuple = ((0.0, False),)) -> pd.DataFrame:
+    return _calibrated_lookup(shipped_frame(), DEFAULT_LIMITS["coverage"], DEFAULT_LIMITS["hellinger"], 0.95, corr_u,
+                              "gaussian", CalibratedKey(yaw_ratio, input_dim, "", scale_ratio, views), off_axis)
 
 
 def _calibrated_lookup(curves, coverage_min, hellinger_max, level, corr_u, noise_model, key, off_axis: bool):
     """:func:`~stereo_uq.trust.curves.lookup_thresholds` at a calibrated key; ``off_axis`` (with a scale ratio): the
-    more cautious of the on- and off-axis scale sets."""
+    more cautious of the on- and off-axis scale sets; with more than one kind of sets in the key's ``views`` (cx
+    twins, baseline sets), the more cautious of their answers (:func:`~stereo_uq.trust.curves.cautious_thresholds`)."""
     kw = dict(yaw_ratio=key.yaw_ratio, input_dim=key.input_dim, scale_ratio=key.scale_ratio)
-    thr = lookup_thresholds(curves, coverage_min, hellinger_max, level, corr_u, noise_model, **kw)
-    if off_axis and key.scale_ratio > SCALE_INERT:
-        thr = cautious_thresholds(thr, lookup_thresholds(curves, coverage_min, hellinger_max, level, corr_u,
+    thr = None
+    for cx, baseline in key.views:
+        table = kind_view(curves, cx, baseline)
+        t = lookup_thresholds(table, coverage_min, hellinger_max, level, corr_u, noise_model, **kw)
+        if off_axis and key.scale_ratio > SCALE_INERT and not baseline:  # the baseline's error is along the ray
+            t = cautious_thresholds(t, lookup_thresholds(table, coverage_min, hellinger_max, level, corr_u,
                                                          noise_model, off_axis=True, **kw))
+        thr = t if thr is None else cautious_thresholds(thr, t)
     return thr
 
 

@@ -6,45 +6,14 @@ Layer: trust.
 """
 from __future__ import annotations
 
-from collections import OrderedDict
-
 import numpy as np
 import pandas as pd
 
 from stereo_uq.core.grid import same_grid
 from stereo_uq.trust.curve_keys import axis_view, dims_of, scale_of, scales_around
+from stereo_uq.trust.curve_memo import _memo
 
-__all__ = ["curves_at", "calibrated_rows", "dimension_view", "own_table"]
-
-
-#: Results of :func:`curves_at` and of the calibrated rows' filter, by the identity of the curves table they were
-#: computed from (kept alive beside them) and the arguments: a calibrated lookup asks for the same interpolated curves
-#: many times (the widening's neighbours, on and off the axis). Only tables this package owns and never modifies are
-#: memoised (:func:`own_table`: the shipped curves and the memo's own results), so a caller's table changed in place is
-#: never answered from a stale entry; :func:`curves_at` hands out copies.
-_MEMO: OrderedDict = OrderedDict()
-_OWN: dict = {}
-
-
-def own_table(df: pd.DataFrame) -> pd.DataFrame:
-    """Mark ``df`` as a table this package owns and never modifies (its lookups may be memoised); returns it."""
-    _OWN[id(df)] = df
-    return df
-
-
-def _memo(fn, curves: pd.DataFrame, *args):
-    if _OWN.get(id(curves)) is not curves:
-        return fn(curves, *args)
-    key = (fn.__name__, id(curves), args)
-    hit = _MEMO.get(key)
-    if hit is not None and hit[0] is curves:
-        _MEMO.move_to_end(key)
-        return hit[1]
-    out = own_table(fn(curves, *args))
-    _MEMO[key] = (curves, out)
-    if len(_MEMO) > 256:
-        _MEMO.popitem(last=False)
-    return out
+__all__ = ["curves_at", "calibrated_rows", "dimension_view"]
 
 
 def curves_at(curves: pd.DataFrame, corr_u: float = 0.0, noise_model: str = "gaussian", yaw_ratio: float = 0.0,
@@ -149,22 +118,31 @@ def _between(g: pd.DataFrame, key: str, value: float, what: str) -> pd.DataFrame
     if not grid[0] - tol <= value <= grid[-1] + tol:
         raise ValueError(f"{key} = {value:g} is outside the curves' range [{grid[0]:g}, {grid[-1]:g}] for {what}")
     j = int(np.clip(np.searchsorted(grid, value), 1, max(grid.size - 1, 1)))
-    vals = g[key].to_numpy(dtype=float)
-    done = g.attrs.get("sorted_within") == key  # each value's rows already in order
     if grid.size == 1 or np.isclose(value, grid[j - 1]) or np.isclose(value, grid[min(j, grid.size - 1)]):
-        return _sorted_set(g, vals == grid[np.argmin(np.abs(grid - value))], done)
-    lo, hi = (_sorted_set(g, vals == grid[k], done) for k in (j - 1, j))
+        return _memo(_tabulated_set, g, key, float(grid[np.argmin(np.abs(grid - value))])).copy()
+    lo, hi = (_memo(_tabulated_set, g, key, float(grid[k])) for k in (j - 1, j))
     if not (np.array_equal(lo["method"].to_numpy(), hi["method"].to_numpy())
             and np.array_equal(lo["variant"].to_numpy(), hi["variant"].to_numpy())
             and same_grid(lo["d_over_sigma_d"], hi["d_over_sigma_d"])):  # within GRID_RTOL: parts may come from two hosts
         raise ValueError(f"the curves of neighbouring {key} do not share their d/sigma_d grid")
     w = (value - grid[j - 1]) / (grid[j] - grid[j - 1])
+    a, b = (_memo(_numeric_block, t) for t in (lo, hi))
     out = lo.copy()
-    cols = [c for c in lo.columns if c.startswith(("coverage_", "hellinger_exact"))]
-    out[cols] = (1 - w) * lo[cols].to_numpy(dtype=float) + w * hi[cols].to_numpy(dtype=float)
+    out[a[0]] = (1 - w) * a[1] + w * b[1]
     out["method_valid"] = lo["method_valid"].to_numpy() & hi["method_valid"].to_numpy()
     out[key] = float(value)
     return out
+
+
+def _tabulated_set(g: pd.DataFrame, key: str, value: float) -> pd.DataFrame:
+    """The rows of ``g`` at one tabulated ``key`` value, ordered (:func:`_sorted_set`)."""
+    return _sorted_set(g, g[key].to_numpy(dtype=float) == value, g.attrs.get("sorted_within") == key)
+
+
+def _numeric_block(t: pd.DataFrame) -> tuple:
+    """``(columns, values)``: the coverage and Hellinger columns of ``t`` that an interpolation weighs."""
+    cols = [c for c in t.columns if c.startswith(("coverage_", "hellinger_exact"))]
+    return cols, t[cols].to_numpy(dtype=float)
 
 
 def _sorted_set(g: pd.DataFrame, mask: np.ndarray, presorted: bool = False) -> pd.DataFrame:

@@ -55,7 +55,8 @@ def measure_curves(ratios, samples: int, seed: int, methods=None, levels=CURVE_L
                    d_min_px: float = DEFAULT_D_MIN_PX, block_size: int = 65536, corr_u: float = 0.0,
                    corr_v: float = 0.0, v_scale: float = 1.0, sigma_px: float | None = None, noise=None,
                    stream: str = "regime_curves", calibration=None, input_dims=None,
-                   yaw_ratio: float = 0.0, scale_ratio: float = 0.0, axis_offset: float = 0.0) -> pd.DataFrame:
+                   yaw_ratio: float = 0.0, scale_ratio: float = 0.0, axis_offset: float = 0.0,
+                   cx_ratio: float = 0.0, scale_parameter: str = "focal") -> pd.DataFrame:
     """Coverage at every level and the exact Hellinger distance, with standard errors, of each method on
     on-axis points at the given ``d / sigma_d`` (table ``regime_curves``).
 
@@ -81,7 +82,17 @@ def measure_curves(ratios, samples: int, seed: int, methods=None, levels=CURVE_L
     ``axis_offset``: the points at ``a = (u_R - c_x) / f`` in the right image instead of on the axis, the yaw then
     drawn so that the per-point key ``f (1 + a^2) sigma_psi / sigma_d`` is ``yaw_ratio``: off the axis the focal
     length's error moves the depth but not X, a lateral error that pixel noise alone does not see (column
-    ``axis_offset``)."""
+    ``axis_offset``).
+
+    ``cx_ratio``: the principal point drawn too, ``sigma_cx = cx_ratio sigma_d`` (px): it moves X alone, at the
+    nominal depth, which the sigma-point methods' points along it see and the truth does not (the twin sets of the
+    calibrated curves, column ``cx_ratio``: this key, 0 where the set is not keyed by cx, which ``calibration`` may
+    still draw within its bound, :data:`stereo_uq.trust.curves.CALIBRATION_BOUNDS`).
+
+    ``scale_parameter``: which parameter the scale ratio draws, ``"focal"`` (``sigma_f / f = scale_ratio``) or
+    ``"baseline"`` (``sigma_b / b``): on the axis both scale the depth alike, but the baseline scales X and Y with it
+    (the point moves along its ray) and the focal length does not (column ``baseline_share``, ``(sigma_b / b)^2`` over
+    the scale ratio squared: 0 for the focal length, 1 for the baseline)."""
     methods = list(methods or METHODS)
     noise = GAUSSIAN if noise is None else noise
     if not noise.elliptical:
@@ -102,13 +113,7 @@ def measure_curves(ratios, samples: int, seed: int, methods=None, levels=CURVE_L
     cov[:, :, [1, 3]] *= v_scale
     cov_prop = cov if noise.is_gaussian else noise.propagation_covariance(cov)[0]
     sd = float(scene["sigma_disparity_px"].iloc[0])
-    phys = CalibrationSigmas.from_mapping(calibration)
-    if yaw_ratio:
-        phys = CalibrationSigmas.from_mapping({**phys.as_dict(),
-                                               "sigma_yaw_deg": float(np.degrees(yaw_ratio * sd / CURVE_RIG["focal_px"]
-                                                                                 / (1 + a * a)))})
-    if scale_ratio:
-        phys = CalibrationSigmas.from_mapping({**phys.as_dict(), "sigma_focal_px": scale_ratio * CURVE_RIG["focal_px"]})
+    phys = _drawn(calibration, sd, a, yaw_ratio, scale_ratio, scale_parameter, cx_ratio)
     if phys.any and not noise.is_gaussian:
         raise ValueError(f"calibration uncertainty is drawn with Gaussian pixel noise only, not {noise.describe()}")
     dims = [int(n) for n in (input_dims or [4 + len(phys.active)]) if int(n) >= 4 + len(phys.active)]
@@ -124,14 +129,17 @@ def measure_curves(ratios, samples: int, seed: int, methods=None, levels=CURVE_L
                            levels=levels)
     yaw_ratio = float(np.radians(phys.sigma_yaw_deg) * CURVE_RIG["focal_px"] * (1 + a * a) / sd) \
         if phys.sigma_yaw_deg > 1e-6 else 0.0
-    scale = float(np.hypot(phys.sigma_focal_px / CURVE_RIG["focal_px"], phys.sigma_baseline_m / CURVE_RIG["baseline_m"]))
+    s_b = phys.sigma_baseline_m / CURVE_RIG["baseline_m"]
+    scale = float(np.hypot(phys.sigma_focal_px / CURVE_RIG["focal_px"], s_b))
     scale = scale if scale > 1e-5 else 0.0  # the inert stand-ins (INERT_SIGMAS) are no scale
+    share = float(s_b**2 / scale**2) if scale else 0.0
     parts = []
     for k in gauss.keys:
         v = gauss.valid[k]
         df = pd.DataFrame({"method": k[0], "variant": k[1], "d_over_sigma_d": scene["d_over_sigma_d"].to_numpy(),
                            "method_valid": v, "samples": d["n"], "input_dim": k[2], "yaw_ratio": yaw_ratio,
-                           "scale_ratio": scale, "axis_offset": a})
+                           "scale_ratio": scale, "axis_offset": a, "cx_ratio": float(cx_ratio),
+                           "baseline_share": share})
         for j, lev in enumerate(levels):
             c = d["coverage_at"][k][:, j]
             df[level_column(lev)] = np.where(v, c, np.nan)
@@ -142,6 +150,26 @@ def measure_curves(ratios, samples: int, seed: int, methods=None, levels=CURVE_L
     out = pd.concat(parts, ignore_index=True)
     out["d_min_over_sigma_d"] = d_min_px / float(scene["sigma_disparity_px"].iloc[0])
     return out.assign(noise_model=noise.key, corr_u=float(corr_u))
+
+
+def _drawn(calibration, sd: float, a: float, yaw_ratio: float, scale_ratio: float, scale_parameter: str,
+           cx_ratio: float) -> CalibrationSigmas:
+    """The rig-parameter sigmas a curve set draws (:func:`measure_curves`' arguments): ``calibration`` and the keyed
+    ones given as ratios, on the curve rig (``sd`` its sigma_d, px; ``a`` the points' offset)."""
+    phys = CalibrationSigmas.from_mapping(calibration)
+    if yaw_ratio:
+        phys = CalibrationSigmas.from_mapping({**phys.as_dict(),
+                                               "sigma_yaw_deg": float(np.degrees(yaw_ratio * sd / CURVE_RIG["focal_px"]
+                                                                                 / (1 + a * a)))})
+    if scale_parameter not in ("focal", "baseline"):
+        raise ValueError(f"scale_parameter must be 'focal' or 'baseline', got {scale_parameter!r}")
+    if scale_ratio:
+        phys = CalibrationSigmas.from_mapping({**phys.as_dict(), **(
+            {"sigma_focal_px": scale_ratio * CURVE_RIG["focal_px"]} if scale_parameter == "focal"
+            else {"sigma_baseline_m": scale_ratio * CURVE_RIG["baseline_m"]})})
+    if cx_ratio:
+        phys = CalibrationSigmas.from_mapping({**phys.as_dict(), "sigma_cx_px": float(cx_ratio) * sd})
+    return phys
 
 
 def _gaussians(model, mu, cov, pids, phys: CalibrationSigmas, dims, methods) -> Gaussians:

@@ -10,8 +10,8 @@ from stereo_uq.core.grid import grid_index
 from stereo_uq.evaluation.thresholds import CROSSED, TRUST_CRITERIA
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, sigma_disparity_px
 from stereo_uq.trust.curve_measure import CURVE_RIG, INERT_SIGMAS, inert_added, measure_curves
-from stereo_uq.trust.curve_keys import dims_of
-from stereo_uq.trust.curves import CALIBRATION_BOUNDS, curves_at, lookup_thresholds
+from stereo_uq.trust.curve_keys import cx_twins, dims_of, scale_of, share_of
+from stereo_uq.trust.curves import CALIBRATION_BOUNDS, curves_at, kind_view, lookup_thresholds
 
 __all__ = ["measure_curves", "threshold_shifts", "invariance_table", "INVARIANCE_LIMITS", "INERT_SIGMAS", "inert_added"]
 
@@ -65,6 +65,7 @@ def invariance_table(curves: pd.DataFrame, ratios, samples: int, seed: int, d_mi
     - ``d_min/sigma_d`` = 1 (the largest the lookup accepts): bounded, measured;
     - ``seed``: the same curves from another seed, the Monte Carlo floor every shift is to be read against;
     - ``corr_u`` and each noise model: tabulated (from ``curves`` itself);
+    - sigma_cx at each cx ratio of the twin sets: tabulated (from ``curves``; n = 5, no yaw or scale);
     - the calibration the calibrated curves answer for within bounds (:data:`stereo_uq.trust.curves.CALIBRATION_BOUNDS`):
       measured at the bounds (:func:`_calibration_bounds`) where ``curves`` holds the calibrated sets.
     """
@@ -85,6 +86,10 @@ def invariance_table(curves: pd.DataFrame, ratios, samples: int, seed: int, d_mi
     for key in sorted(set(curves["noise_model"]) - {"gaussian"}):
         out.append(threshold_shifts(base, curves_at(curves, 0.0, key), f"noise_model={key}", np.nan, "tabulated",
                                     level))
+    for quantity, value, kind, n, sc in _other_kinds(curves):  # what the other kinds of sets tabulate
+        out.append(threshold_shifts(curves_at(curves, 0.0, "gaussian", 0.0, n, sc),
+                                    curves_at(kind_view(curves, *kind), 0.0, "gaussian", 0.0, n, sc), quantity, value,
+                                    "tabulated", level))
     for quantity, value, sigmas, q, n, sc in _calibration_bounds(curves):
         try:  # the calibrated curves this run holds at (q, sc, n); without them the lookup has none to bound either
             ref_cal = curves_at(curves, 0.0, "gaussian", q, n, sc)
@@ -107,23 +112,33 @@ def invariance_table(curves: pd.DataFrame, ratios, samples: int, seed: int, d_mi
     return pd.concat(out, ignore_index=True)
 
 
+def _other_kinds(curves: pd.DataFrame):
+    """The invariance table's rows of the other kinds of calibrated sets (:func:`stereo_uq.trust.curves.kind_view`),
+    each against the default sets at the same key: ``(quantity, value, (cx_ratio, baseline), input_dim, scale_ratio)``
+    of the cx twins (n = 5, no yaw or scale) and of the sets that draw the baseline (n = 5, the largest scale ratio)."""
+    rows = [("sigma_cx/sigma_d, twin sets", float(c), (float(c), False), 5, 0.0) for c in cx_twins(curves)]
+    b = (share_of(curves) >= 0.5) & (scale_of(curves) > 0)
+    if b.any():
+        top = float(scale_of(curves)[b].max())
+        rows.append(("sigma_b/b for sigma_f/f", top, (0.0, True), 5, top))
+    return rows
+
+
 def _calibration_bounds(curves: pd.DataFrame):
     """The invariance table's calibrated rows: ``(quantity, value, sigmas, yaw_ratio, input_dim, scale_ratio)`` of
-    sigma_cx at its bound alone; of every parameter of :data:`stereo_uq.trust.curves.CALIBRATION_BOUNDS` at its bound
-    at once with a yaw ratio of 0.5 and the focal length and baseline sharing the largest tabulated scale ratio; and
-    of the baseline alone at that scale ratio (the curves draw the focal length: on the axis only the ratio is to
-    matter); each against the calibrated curves of the same yaw ratio, scale ratio and input dimension."""
-    f, b, sd = CURVE_RIG["focal_px"], CURVE_RIG["baseline_m"], sigma_disparity_px(CURVE_RIG["sigma_px"])
+    sigma_cx at its bound alone, and of every parameter of :data:`stereo_uq.trust.curves.CALIBRATION_BOUNDS` at its
+    bound at once with a yaw ratio of 0.5 and the focal length at the largest tabulated scale ratio (the baseline in
+    its place is tabulated, :func:`_other_kinds`); each against the calibrated curves of the same yaw ratio, scale
+    ratio and input dimension."""
+    f, sd = CURVE_RIG["focal_px"], sigma_disparity_px(CURVE_RIG["sigma_px"])
     B = CALIBRATION_BOUNDS
     dims = dims_of(curves)
     top = float(curves.loc[dims > 4, "scale_ratio"].max()) if "scale_ratio" in curves and (dims > 4).any() else 0.0
     every = {"sigma_cx_px": B["sigma_cx/sigma_d"] * sd, "sigma_cy_px": B["sigma_cy/sigma_d"] * sd,
-             "sigma_pitch_deg": float(np.degrees(B["f sigma_pitch/sigma_d"] * sd / f))}
+             "sigma_pitch_deg": B["sigma_pitch_deg"]}
     rows = [("sigma_cx/sigma_d", B["sigma_cx/sigma_d"], {"sigma_cx_px": every["sigma_cx_px"]}, 0.0, 5, 0.0)]
     if top > 0:
-        split = {"sigma_focal_px": top / np.sqrt(2) * f, "sigma_baseline_m": top / np.sqrt(2) * b}
-        rows += [("calibration bounds, f sigma_yaw/sigma_d", 0.5, {**every, **split}, 0.5, 10, top),
-                 ("sigma_b/b for sigma_f/f", top, {"sigma_baseline_m": top * b}, 0.0, 5, top)]
+        rows.append(("calibration bounds, f sigma_yaw/sigma_d", 0.5, {**every, "sigma_focal_px": top * f}, 0.5, 9, top))
     else:
         rows.append(("calibration bounds, f sigma_yaw/sigma_d", 0.5, every, 0.5, 8, 0.0))
     return tuple(rows)

@@ -1,6 +1,6 @@
 """The calibrated lookup's widening for its interpolation in the yaw and scale ratios
 (:func:`widen_for_interpolation`), and the more cautious of two regime tables (:func:`cautious_thresholds`): the
-off-axis answer (:mod:`stereo_uq.trust.curves`).
+off-axis answer, and the answer of several kinds of sets (:mod:`stereo_uq.trust.curves`).
 
 Layer: trust.
 """
@@ -95,8 +95,9 @@ def cautious_thresholds(a: pd.DataFrame, b: pd.DataFrame) -> pd.DataFrame:
     """Per method and criterion the more cautious of two regime tables (rows of
     :func:`~stereo_uq.evaluation.thresholds.trust_thresholds`; the same methods): the larger threshold ``k`` (a method
     trusted nowhere or undefined counts as infinite, one trusted over the whole range as its range's end), with the
-    interval of that maximum, ``[max(low), max(high)]``. The off-axis lookup's answer where it is not clear which
-    table holds (:data:`LATERAL_ON_AXIS`)."""
+    span of both intervals, ``[min(low), max(high)]``, where both are crossed: the answer where the truth lies between
+    the two tables, not clearly at either (the off-axis lookup, :data:`LATERAL_ON_AXIS`; sigma_cx between its bound
+    and the twin sets', :data:`CALIBRATION_BOUNDS`)."""
 
     def k(r):
         if r["status"] in (NOWHERE, UNDEFINED):
@@ -112,6 +113,6 @@ def cautious_thresholds(a: pd.DataFrame, b: pd.DataFrame) -> pd.DataFrame:
                 if c in o.index:
                     out.at[i, c] = o[c]
         if r["status"] == CROSSED and o["status"] == CROSSED:
-            out.at[i, "threshold_low"] = max(float(r["threshold_low"]), float(o["threshold_low"]))
+            out.at[i, "threshold_low"] = min(float(r["threshold_low"]), float(o["threshold_low"]))
             out.at[i, "threshold_high"] = max(float(r["threshold_high"]), float(o["threshold_high"]))
     return out

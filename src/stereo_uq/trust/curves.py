@@ -50,12 +50,17 @@ Monte Carlo floor. Write ``x = (uL, vL, uR, vR)``, ``v_bar = (vL + vR) / 2``, ``
   as the ratio ``f sigma_psi / sigma_d``, the key ``yaw_ratio`` of the calibrated curves (Gaussian noise,
   ``corr_u = 0``; linear interpolation between the tabulated ratios). On the axis the focal length and the baseline
   scale the depth by ``(1 + delta_f / f)(1 + delta_b / b)`` (the baseline X and Y too, near 0 there), so they enter
-  as the scale ratio ``sqrt((sigma_f / f)^2 + (sigma_b / b)^2)``, the key ``scale_ratio``; each set draws the focal
-  length, and the invariance table measures the baseline in its place (not the same to within the Monte Carlo floor
-  at the strictest limits: the point's direction moves with f only). Off the axis the focal length's error moves Z but
-  not X, a lateral error ``|a| sigma_f`` that pixel noise alone does not see: the scale sets are measured off the
-  axis too (``axis_offset``), and points where that error exceeds :data:`LATERAL_ON_AXIS` of the pixels' lateral
-  sigma take the more cautious of both (:func:`cautious_thresholds`). The sigma-point
+  as the scale ratio ``sqrt((sigma_f / f)^2 + (sigma_b / b)^2)``, the key ``scale_ratio``; the sets draw the focal
+  length, and again the baseline (``baseline_share`` 1: not the same beyond the Monte Carlo floor, the point's
+  direction moves with f only), and a ratio of both is looked up in both, the more cautious answer
+  (:data:`~stereo_uq.trust.curve_keys.SHARE_PURE`). Off the axis the focal length's error moves Z but
+  not X, a lateral error ``|a| sigma_f`` that pixel noise alone does not see: the focal length's scale sets are
+  measured off the axis too (``axis_offset``; the baseline's error is along the ray, the same off it), and points
+  where that error exceeds :data:`LATERAL_ON_AXIS` of the pixels' lateral sigma take the more cautious of both
+  (:func:`cautious_thresholds`). The principal point's cx moves X alone at the nominal depth, which the unscented
+  transform's and cubature's points see: beyond its bound (:data:`CALIBRATION_BOUNDS`) the lookup also reads twin
+  sets that draw it (``cx_ratio``) and takes the more cautious answer; cy and the pitch are row errors, inert for
+  every method. The sigma-point
   methods depend on ``n`` itself: their points sit ``sqrt(n)`` standard deviations out, so the UT's and
   cubature's Hellinger distances grow with ``n`` at a fixed yaw, and Gauss-Hermite's ``5**n`` nodes exceed the
   propagator's cap from ``n = 8`` (undefined there). So ``n`` is a key too, each made up by inert parameters
@@ -82,9 +87,10 @@ from stereo_uq.core.sourcehash import module_sha256
 from stereo_uq.evaluation.thresholds import TRUST_CRITERIA, level_column, trust_thresholds
 from stereo_uq.pipeline import store as io
 from stereo_uq.trust.curve_keys import (CALIBRATED_COVERAGE_MAX, CALIBRATION_BOUNDS, SCALE_INERT, CalibratedKey,
-                                        LATERAL_ON_AXIS, axis_view, calibrated_key, calibrated_scales,
+                                        LATERAL_ON_AXIS, axis_view, calibrated_key, calibrated_scales, kind_view,
                                         calibration_ratios, lateral_off_axis, lateral_ratio)
-from stereo_uq.trust.curve_interp import _memo, calibrated_rows, curves_at, own_table
+from stereo_uq.trust.curve_interp import calibrated_rows, curves_at
+from stereo_uq.trust.curve_memo import _memo, own_table
 from stereo_uq.trust.curve_measure import CURVE_RIG  # the rig the curves are measured on
 from stereo_uq.trust.curve_widen import cautious_thresholds, widen_for_interpolation
 
@@ -94,7 +100,7 @@ __all__ = ["shipped_curves", "shipped_frame", "lookup_thresholds", "widen_for_in
            "shipped_settings_match", "MEASURING_MODULE", "measuring_code_sha256", "curves_code_note",
            "CURVE_SETTINGS_IGNORED", "CALIBRATION_BOUNDS", "CALIBRATED_COVERAGE_MAX", "calibration_ratios", "calibrated_key",
            "CalibratedKey", "calibrated_scales", "SCALE_INERT", "axis_view", "cautious_thresholds", "LATERAL_ON_AXIS",
-           "lateral_ratio", "lateral_off_axis"]
+           "lateral_ratio", "lateral_off_axis", "kind_view"]
 
 #: Keys of the config's ``regime_curves`` that do not change the curves themselves.
 CURVE_SETTINGS_IGNORED = ("reuse_shipped",)

@@ -14,6 +14,7 @@ import pandas as pd
 from stereo_uq.evaluation.thresholds import regime_table
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, check_d_min, depth_at_ratio, sigma_disparity_px
 from stereo_uq.geometry.noise import GAUSSIAN
+from stereo_uq.groundtruth.ensemble import ENSEMBLE_HELLINGER_SAMPLES
 from stereo_uq.groundtruth.settings import MonteCarloSettings
 from stereo_uq.pipeline.scenes import build_scene
 from stereo_uq.pipeline.stages import mc_merge, mc_shard, propagate_scene, scene_metrics
@@ -100,14 +101,17 @@ def sweep(focal_px: float, baseline_m: float, sigma_px: float, ratios, corr_u: f
     with ``calibration`` sigmas (:class:`stereo_uq.propagation.calibrated.CalibrationSigmas`) the Monte Carlo draws a
     rig for every sample and the methods propagate the augmented input; ``noise`` is the pixel noise model
     (:class:`~stereo_uq.geometry.noise.NoiseModel`, default Gaussian; ``sigma_px`` is its scale); ``axis_offset``:
-    the points at ``X / Z = a`` instead of on the axis (an off-axis check); ``hellinger_samples``: with calibration,
-    the samples a point's Hellinger distance is judged on (default
+    the points at ``a = (u_R - c_x) / f`` in the right image instead of on the axis (an off-axis check; where the yaw
+    and the focal length's lateral error are keyed, :mod:`stereo_uq.trust.curve_keys`); ``hellinger_samples``: with
+    calibration, the samples a point's Hellinger distance is judged on (default
     :data:`~stereo_uq.groundtruth.ensemble.ENSEMBLE_HELLINGER_SAMPLES`; ``advise --verify`` takes all)."""
     methods = list(methods or METHODS)
-    scene = sweep_scene(focal_px, baseline_m, sigma_px, ratios, corr_u, axis_offset=axis_offset)
+    scene = sweep_scene(focal_px, baseline_m, sigma_px, ratios, corr_u, lateral_m=baseline_m if axis_offset else 0.0,
+                        axis_offset=axis_offset)
     settings = MonteCarloSettings(seed, samples, SWEEP_BLOCK, SWEEP_GROUPS, d_min_px, calibration=calibration,
                                   noise=GAUSSIAN if noise is None else noise,
-                                  **({} if hellinger_samples is None else {"ensemble_hellinger_samples": hellinger_samples}))
+                                  ensemble_hellinger_samples=ENSEMBLE_HELLINGER_SAMPLES if hellinger_samples is None
+                                  else hellinger_samples)
     mc_df, groups_df = mc_merge([mc_shard(scene, settings, 1, 0)], scene, settings, unstable_rel_se)
     # a method undefined at far sweep points is expected: the table flags it (failure), no log line per point
     prop = [propagate_scene(scene, m, {}, noise=settings.noise, calibration=settings.calibration, warn=False)
