@@ -97,3 +97,24 @@ def test_a_calibrated_lookup_is_resolved_by_verify_and_one_moved_off_it_is_caugh
     bad = verify_lookup(**kw, thresholds=moved)[0]
     said = bad["check_consistent"].iloc[0]
     assert said is not None and not bool(said), bad["check_note"].iloc[0]
+
+
+def test_verify_off_the_axis_checks_the_off_axis_lookup_with_points_there():
+    """Issue 36: --verify with --axis-offset had checked the on-axis lookup on the axis. Now its Monte Carlo's points
+    sit at a = (u_R - cx) / f, where the focal length's error is a lateral one: the off-axis lookup (the more cautious
+    of the on- and off-axis scale sets) agrees there, and the on-axis answer, which that error moves by 5-7 %, does
+    not."""
+    from stereo_uq.trust.advice import looked_up
+
+    f, b, s = 718.856, 0.5372, 0.5
+    cal = {"sigma_focal_px": 0.02 * f}
+    kw = dict(focal_px=f, baseline_m=b, sigma_px=s, methods=["linearised"], coverage_min=0.9, hellinger_max=0.1,
+              calibration=cal, axis_offset=0.5)
+    df, thr = verify_lookup(**kw)
+    r = df.iloc[0]
+    assert r["check_consistent"] is not None and bool(r["check_consistent"]), r["check_note"]
+    on_axis = looked_up(f, b, s, ["linearised"], 0.9, 0.1, calibration=cal)[1]
+    v_on, v_off = (t[(t["criterion"] == "verdict") & (t["method"] == "linearised")].iloc[0] for t in (on_axis, thr))
+    assert v_on["threshold"] < v_off["threshold"]
+    said = verify_lookup(**kw, thresholds=on_axis)[0]["check_consistent"].iloc[0]
+    assert said is not None and not bool(said)

@@ -136,8 +136,8 @@ def add_parser(sub) -> None:
                             "a rig for every sample (advise says which)")
     a.add_argument("--axis-offset", type=float, default=0.0, metavar="A",
                    help="the point's a = (u_R - cx) / f in the right image (default 0: on the axis). The yaw's "
-                        "offset f (1 + a^2) psi and the focal length's lateral error depend on it. With a yaw or "
-                        "focal sigma advise prints |a| = 0.5 and 0.8 too")
+                        "offset f (1 + a^2) psi and the focal length's lateral error depend on it; --verify and a "
+                        "sweep put their points there. With a yaw or focal sigma advise prints |a| = 0.5 and 0.8 too")
     a.add_argument("--d-min-px", type=float, default=DEFAULT_D_MIN_PX,
                    help=f"the estimand: disparities <= this are outside the matcher's range (default {DEFAULT_D_MIN_PX})")
 
@@ -180,9 +180,10 @@ def _file_calibration(args, flags: CalibrationSigmas) -> CalibrationSigmas:
     return cal
 
 
-def _answer(args, cal, noise) -> pd.DataFrame:
+def _answer(args, cal, noise, on_axis) -> pd.DataFrame:
     """The verdict table: looked up in the shipped curves, or from a quick sweep (``--verify``, or where the
-    curves do not apply)."""
+    curves do not apply); ``cal`` the sigmas as an on-axis point meets them at ``--axis-offset`` (the lookup's),
+    ``on_axis`` as given (a Monte Carlo's, whose points sit at the offset)."""
     methods, d_min = _checked_inputs(args.focal_px, args.baseline_m, args.sigma_px, args.corr_u, args.methods,
                                      args.d_min_px)
     off = _lateral(args, cal, args.axis_offset)
@@ -194,21 +195,22 @@ def _answer(args, cal, noise) -> pd.DataFrame:
     if not noise.is_gaussian:
         print(f"pixel noise: {noise.describe()} of scale {args.sigma_px:g} px (d/sigma_d by the scale)", flush=True)
     if why:
-        print(f"outside the shipped curves ({why}): a quick Monte Carlo sweep on this rig instead", flush=True)
+        print(f"outside the shipped curves ({why}): a quick Monte Carlo sweep on this rig instead"
+              + (f", its points at a = {args.axis_offset:g} in the right image" if args.axis_offset else ""), flush=True)
         df, _ = advise(args.focal_px, args.baseline_m, args.sigma_px, args.corr_u, methods, args.samples,
                        args.coverage_min, args.hellinger_max, args.kl_max, level=args.coverage_level, d_min_px=d_min,
-                       calibration=cal, noise=noise)
+                       calibration=on_axis, noise=noise, axis_offset=args.axis_offset)
         return df
     note = curves_code_note()  # the answer is the shipped curves': say if other code measured them
     if note:
         print(f"warning: {note}", file=sys.stderr, flush=True)
     if args.verify:
-        if off:
-            print("note: --verify's Monte Carlo is on the axis with the off-axis yaw; the focal length's lateral error "
-                  "off the axis is not in it (it checks the on-axis lookup)", flush=True)
+        if args.axis_offset:
+            print(f"--verify's Monte Carlo draws its points at a = {args.axis_offset:g} in the right image, where the "
+                  "yaw and the focal length act as they do there", flush=True)
         df = verify_lookup(args.focal_px, args.baseline_m, args.sigma_px, methods, args.coverage_min,
                            args.hellinger_max, args.coverage_level, args.corr_u, noise, args.samples,
-                           d_min_px=d_min, kl_max=args.kl_max, calibration=cal)[0]
+                           d_min_px=d_min, kl_max=args.kl_max, calibration=on_axis, axis_offset=args.axis_offset)[0]
     else:
         df = looked_up(args.focal_px, args.baseline_m, args.sigma_px, methods, args.coverage_min, args.hellinger_max,
                        args.coverage_level, args.corr_u, noise.key, calibration=cal, off_axis=off)[0]
@@ -232,7 +234,7 @@ def run(args) -> int:
         on_axis = cal
         cal = cal.off_axis(args.axis_offset)
         noise = _noise_of(args)
-        df = _answer(args, cal, noise)
+        df = _answer(args, cal, noise, on_axis)
         beside = _pixel_only(args, df) if cal.any else None
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -244,7 +246,7 @@ def run(args) -> int:
         if args.axis_offset and on_axis.sigma_yaw_deg > 0:
             where += (f": the yaw sigma x {1 + args.axis_offset ** 2:.3g}, {on_axis.sigma_yaw_deg:g} -> "
                       f"{cal.sigma_yaw_deg:.4g} deg")
-        if _lateral(args, on_axis, args.axis_offset) and not args.verify:
+        if _lateral(args, on_axis, args.axis_offset):
             where += ("; the focal length's error a lateral one there: the more cautious of the on- and off-axis "
                       "scale sets")
         print(textwrap.fill(f"the table is for a point {where}", 97, subsequent_indent="  "))

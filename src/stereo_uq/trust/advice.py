@@ -276,7 +276,8 @@ def advise(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float = 
            samples: int = 200_000, coverage_min: float = DEFAULT_LIMITS["coverage"],
            hellinger_max: float = DEFAULT_LIMITS["hellinger"], kl_max: float = DEFAULT_LIMITS["kl"],
            level: float = 0.95, seed: int = 1, d_min_px: float = DEFAULT_D_MIN_PX, n_ratios: int = 32,
-           ratio_range=(60.0, 3.0), calibration=None, noise=None) -> tuple[pd.DataFrame, pd.DataFrame]:
+           ratio_range=(60.0, 3.0), calibration=None, noise=None,
+           axis_offset: float = 0.0) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Per method: the largest trusted depth (metres) with its interval, and an independent boundary check.
 
     With ``calibration`` sigmas (:class:`stereo_uq.propagation.calibrated.CalibrationSigmas` or its mapping) the sweep
@@ -317,6 +318,9 @@ def advise(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float = 
         Calibration sigmas (px, m, deg).
     noise : NoiseModel, optional
         The pixel noise model (default Gaussian).
+    axis_offset : float
+        The points at ``a = (u_R - c_x) / f`` in the right image (dimensionless; 0: on the axis), where the yaw's
+        offset and the focal length's lateral error act as they do there.
 
     Returns
     -------
@@ -341,7 +345,7 @@ def advise(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float = 
     limits = {"coverage": coverage_min, "hellinger": hellinger_max, "kl": kl_max}
     criteria = tuple(CRITERIA)
     ratios = sweep_ratios(ratio_range, n_ratios, sigma_disparity_px(sigma_px, corr_u), d_min_px)
-    kw = dict(calibration=cal, noise=noise)
+    kw = dict(calibration=cal, noise=noise, axis_offset=float(axis_offset))
     metrics = sweep(focal_px, baseline_m, sigma_px, ratios, corr_u, methods, samples, seed, level, d_min_px, **kw)
     thr = trust_thresholds(metrics, limits, criteria=criteria)
     verdict = thr[thr["criterion"] == "verdict"].set_index("method")

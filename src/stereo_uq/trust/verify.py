@@ -23,8 +23,10 @@ import pandas as pd
 
 from stereo_uq.evaluation.thresholds import CRITERIA, CROSSED, DEFAULT_LIMITS, TRUST_CRITERIA, UNDEFINED
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, sigma_disparity_px
+from stereo_uq.geometry.noise import pixel_covariance
 from stereo_uq.propagation.calibrated import CalibrationSigmas
 from stereo_uq.trust.advice import _boundary_check, _check_samples, _checked_inputs, _in_depth, _passes, looked_up
+from stereo_uq.trust.curve_keys import lateral_off_axis
 from stereo_uq.trust.sweeps import SWEEP_BLOCK, SWEEP_GROUPS, sweep
 
 __all__ = ["verify_lookup", "bracket_check", "MAX_SAMPLES", "MAX_ENSEMBLE_SAMPLES", "RESOLUTION"]
@@ -91,18 +93,22 @@ def _samples_for(samples: int, resolution: float, width: float, cap: int = MAX_S
 def verify_lookup(focal_px: float, baseline_m: float, sigma_px: float, methods, coverage_min: float,
                   hellinger_max: float, level: float = 0.95, corr_u: float = 0.0, noise=None, samples: int = 200_000,
                   seed: int = 1, d_min_px: float = DEFAULT_D_MIN_PX, kl_max: float = DEFAULT_LIMITS["kl"],
-                  calibration=None, thresholds=None):
+                  calibration=None, thresholds=None, axis_offset: float = 0.0):
     """The shipped curves' answer (:func:`~stereo_uq.trust.advice.looked_up`) checked on this rig: ``(verdict,
     thresholds)`` as :func:`~stereo_uq.trust.advice.advise`, the ``check_*`` columns filled (module docstring);
     ``check_samples`` says how many samples a point took. ``thresholds``: a regime table to check instead of the
-    lookup's (a test perturbs one to see the check catch it)."""
+    lookup's (a test perturbs one to see the check catch it). ``axis_offset``: points at ``a = (u_R - c_x) / f``
+    (``calibration`` as on the axis): the lookup's at that offset (the yaw scaled, the focal length's lateral error
+    where it matters) checked by a Monte Carlo of points there."""
     methods, d_min_px = _checked_inputs(focal_px, baseline_m, sigma_px, corr_u, methods, d_min_px)
     _check_samples(samples)
     key = "gaussian" if noise is None else noise.key
-    cal = CalibrationSigmas.from_mapping(calibration)
+    cal, a = CalibrationSigmas.from_mapping(calibration), float(axis_offset)
     if thresholds is None:
+        cov = pixel_covariance(np.array([sigma_px]), corr_u)[0]
         _, thresholds, _ = looked_up(focal_px, baseline_m, sigma_px, methods, coverage_min, hellinger_max, level,
-                                     corr_u, key, calibration=cal)
+                                     corr_u, key, calibration=cal.off_axis(a),
+                                     off_axis=bool(lateral_off_axis(a, cal.sigma_focal_px, cov)))
     verdict = thresholds[thresholds["criterion"] == "verdict"].set_index("method")
     limits = {"coverage": coverage_min, "hellinger": hellinger_max, "kl": kl_max}
     crossed = [m for m in methods if verdict.loc[m, "status"] == CROSSED]
@@ -110,7 +116,7 @@ def verify_lookup(focal_px: float, baseline_m: float, sigma_px: float, methods, 
     out = {}
     if rest:
         single = _boundary_check(focal_px, baseline_m, sigma_px, corr_u, rest, verdict, limits, tuple(CRITERIA),
-                                 samples, seed, level, d_min_px, noise=noise, calibration=cal)
+                                 samples, seed, level, d_min_px, noise=noise, calibration=cal, axis_offset=a)
         for r in single.to_dict("records"):
             out[r["method"]] = {**r, "check_samples": samples if verdict.loc[r["method"], "status"] != UNDEFINED else 0}
     fb, sd = focal_px * baseline_m, sigma_disparity_px(sigma_px, corr_u)
@@ -122,7 +128,8 @@ def verify_lookup(focal_px: float, baseline_m: float, sigma_px: float, methods, 
         n = samples
         while True:
             rows = sweep(focal_px, baseline_m, sigma_px, [k_near, k_far], corr_u, [m], n, seed, level, d_min_px,
-                         calibration=cal, noise=noise, hellinger_samples=n if cal.any else None).sort_values("point_id")
+                         calibration=cal, noise=noise, hellinger_samples=n if cal.any else None,
+                         axis_offset=a).sort_values("point_id")
             near, far = rows.iloc[0], rows.iloc[1]
             ok, note, res = bracket_check(near, far, k_near, k_far, limits, depth["binding_criterion"],
                                           lambda k: fb / (k * sd))
