@@ -117,3 +117,16 @@ def test_a_principal_point_beyond_its_bound_is_answered_inside_its_interval():
             w = within[(within["criterion"] == "verdict") & (within["method"] == name)].iloc[0]
             missed += not (r["threshold_low"] <= w["threshold_high"] and w["threshold_low"] <= r["threshold_high"])
     assert missed >= 2, missed
+
+
+def test_the_invariance_tables_rows_find_their_sets_in_every_config():
+    """The table regime_invariance's row of every bound at once is measured at the smallest tabulated n that holds
+    its parameters (with only n = 5 and 10 tabulated, as in the CI config, 10: a fixed 9 had found no curves there and
+    the row, with the chapter's sentence on it, was silently dropped); the other kinds of sets get a tabulated row."""
+    from stereo_uq.trust.curve_study import _calibration_bounds, _other_kinds
+
+    curves = shipped_frame()
+    for dims, n in (([4, 5, 6, 7, 8, 9, 10], 9), ([4, 5, 10], 10)):
+        rows = {r[0]: r for r in _calibration_bounds(curves[np.isin(curves["input_dim"], dims)])}
+        assert rows["calibration bounds, f sigma_yaw/sigma_d"][4] == n
+    assert {r[0] for r in _other_kinds(curves)} == {"sigma_cx/sigma_d, twin sets", "sigma_b/b for sigma_f/f"}

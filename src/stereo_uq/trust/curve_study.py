@@ -128,8 +128,8 @@ def _calibration_bounds(curves: pd.DataFrame):
     """The invariance table's calibrated rows: ``(quantity, value, sigmas, yaw_ratio, input_dim, scale_ratio)`` of
     sigma_cx at its bound alone, and of every parameter of :data:`stereo_uq.trust.curves.CALIBRATION_BOUNDS` at its
     bound at once with a yaw ratio of 0.5 and the focal length at the largest tabulated scale ratio (the baseline in
-    its place is tabulated, :func:`_other_kinds`); each against the calibrated curves of the same yaw ratio, scale
-    ratio and input dimension."""
+    its place is tabulated, :func:`_other_kinds`), at the smallest tabulated input dimension that holds them; each
+    against the calibrated curves of the same yaw ratio, scale ratio and input dimension."""
     f, sd = CURVE_RIG["focal_px"], sigma_disparity_px(CURVE_RIG["sigma_px"])
     B = CALIBRATION_BOUNDS
     dims = dims_of(curves)
@@ -138,7 +138,9 @@ def _calibration_bounds(curves: pd.DataFrame):
              "sigma_pitch_deg": B["sigma_pitch_deg"]}
     rows = [("sigma_cx/sigma_d", B["sigma_cx/sigma_d"], {"sigma_cx_px": every["sigma_cx_px"]}, 0.0, 5, 0.0)]
     if top > 0:
-        rows.append(("calibration bounds, f sigma_yaw/sigma_d", 0.5, {**every, "sigma_focal_px": top * f}, 0.5, 9, top))
-    else:
-        rows.append(("calibration bounds, f sigma_yaw/sigma_d", 0.5, every, 0.5, 8, 0.0))
+        every = {**every, "sigma_focal_px": top * f}
+    # the smallest tabulated input dimension that holds them all and the yaw (the others made up by inert parameters)
+    held = np.unique(dims[dims >= 4 + len(every) + 1])
+    if held.size:
+        rows.append(("calibration bounds, f sigma_yaw/sigma_d", 0.5, every, 0.5, int(held[0]), top))
     return tuple(rows)
