@@ -130,3 +130,28 @@ def test_the_invariance_tables_rows_find_their_sets_in_every_config():
         rows = {r[0]: r for r in _calibration_bounds(curves[np.isin(curves["input_dim"], dims)])}
         assert rows["calibration bounds, f sigma_yaw/sigma_d"][4] == n
     assert {r[0] for r in _other_kinds(curves)} == {"sigma_cx/sigma_d, twin sets", "sigma_b/b for sigma_f/f"}
+
+
+def test_a_real_calibrations_six_sigmas_are_looked_up_and_agree_with_its_monte_carlo():
+    """The shipped chessboard calibration's bootstrap sigmas, independent (the order of results/calibration/
+    real_verdict on the CI config: its 640 x 480 rig at 0.3 px; cx 3.2 sigma_d, pitch 0.31 deg, f sigma_yaw / sigma_d
+    0.79, scale ratio 0.0034 mostly the baseline's) were beyond the calibrated curves' bounds and swept; they are
+    looked up now, in four kinds of sets, and an independent calibrated Monte Carlo on that rig crosses inside the
+    looked-up interval."""
+    from stereo_uq.evaluation.thresholds import DEFAULT_LIMITS
+    from stereo_uq.trust.advice import looked_up
+    from stereo_uq.trust.sweeps import sweep
+
+    f, b, s = 518.84, 0.08345, 0.3
+    cal = CalibrationSigmas(sigma_focal_px=0.98, sigma_baseline_m=0.00023, sigma_cx_px=1.36, sigma_cy_px=0.51,
+                            sigma_yaw_deg=0.037, sigma_pitch_deg=0.31)
+    key = calibrated_key(shipped_frame(), cal, f, b, s * np.sqrt(2))
+    assert key.why == "" and len(key.views) == 4 and key.input_dim == 10
+    methods = ["linearised", "unscented"]
+    thr = looked_up(f, b, s, methods, 0.9, 0.1, calibration=cal)[1]
+    m = sweep(f, b, s, np.geomspace(17.0, 12.5, 7), methods=methods, samples=131072, seed=17, calibration=cal)
+    mc = trust_thresholds(m, DEFAULT_LIMITS)
+    for name in methods:
+        look = thr[(thr["criterion"] == "verdict") & (thr["method"] == name)].iloc[0]
+        r = mc[(mc["criterion"] == "verdict") & (mc["method"] == name)].iloc[0]
+        assert r["threshold_low"] <= look["threshold_high"] and look["threshold_low"] <= r["threshold_high"], (name, r)
