@@ -91,8 +91,8 @@ def main(full: bool, suite: bool, lookups: bool = False):
     rows.append(("ratio of the two rows above, sweep / lookup (x, not seconds)", rows[-1][1] / rows[-2][1], None))
     real = ["--sigma-focal-px", "0.8", "--sigma-baseline-m", "0.001", "--sigma-cx-px", "1.56", "--sigma-cy-px", "1.5",
             "--sigma-yaw-deg", "0.02", "--sigma-pitch-deg", "0.25"]
-    rows.append(("advise " + " ".join(real) + " (a real calibration's sigmas, the pitch at its bound: cx twins, f and b sets)",
-                 best_of(advise + real), 2))
+    rows.append(("advise " + " ".join(real) + " (a real calibration's sigmas, the pitch at its bound: cx twins, "
+                 "f and b sets)", best_of(advise + real), 2))
     sweep_real = (f"from stereo_uq.trust.advice import advise; advise({RIG[1]}, {RIG[3]}, {RIG[5]}, "
                   "calibration={'sigma_focal_px': 0.8, 'sigma_baseline_m': 0.001, 'sigma_cx_px': 1.56, "
                   "'sigma_cy_px': 1.5, 'sigma_yaw_deg': 0.02, 'sigma_pitch_deg': 0.25})")
