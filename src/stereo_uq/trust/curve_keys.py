@@ -167,9 +167,9 @@ def scales_around(g: pd.DataFrame, scale_ratio: float, what: str) -> list[float]
 #: The focal length and the baseline are keyed instead, by the scale ratio ``sqrt((sigma_f / f)^2 + (sigma_b / b)^2)``
 #: (:func:`calibrated_key`): on the axis both scale the depth by ``(1 + delta_f / f)(1 + delta_b / b)``, the baseline
 #: X and Y too (the point moves along its ray; its direction moves with f only). Not the same: the baseline in the
-#: focal length's place moved the thresholds by 5.8 % at the chapter's limits and 15 % at the strictest, so the scale
-#: sets are tabulated drawing each (``baseline_share`` 0 and 1), and a ratio of both is looked up in both
-#: (:data:`SHARE_PURE`).
+#: focal length's place moved the thresholds by 5.8 % at the chapter's limits and 15 % at the strictest (the tabulated
+#: sets: 3.9 % and 19.7 %), so the scale sets are tabulated drawing each (``baseline_share`` 0 and 1), and a ratio of
+#: both is looked up in both (:data:`SHARE_PURE`).
 CALIBRATION_BOUNDS = {"sigma_cx/sigma_d": 0.25, "sigma_cy/sigma_d": 30.0, "sigma_pitch_deg": 0.25}
 #: The largest coverage limit a calibrated lookup accepts: nearer the ellipsoid's nominal level the sigma-point
 #: methods' coverage crosses its limit so flatly that the bounded parameters move the threshold beyond the floor
