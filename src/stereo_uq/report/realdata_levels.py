@@ -52,7 +52,7 @@ def levels_view(df: pd.DataFrame):
     cols = [Column("fit$\\to$test", "fitted -> tested", lambda r, latex: r["fit_test"] if latex
                    else r["fit_test_html"], "l"),
             Column("Model", "model", lambda r, latex: r["model"].replace("%", r"\%") if latex else r["model"],
-                   r">{\raggedright\arraybackslash}p{2.9cm}")]
+                   r">{\raggedright\arraybackslash}p{2.8cm}")]
     for v in SHOWN_LEVELS:
         cols.append(Column(f"{v:g}", f"{v:g}", lambda r, latex, v=v: value_se(r[f"c{v}"], r[f"s{v}"], latex)))
     cols += [Column("kept", "kept", lambda r, latex: number(r["kept"], 2, latex)),
