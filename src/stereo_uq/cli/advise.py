@@ -18,12 +18,13 @@ from stereo_uq.core.perf import tune_allocator
 from stereo_uq.evaluation.thresholds import CROSSED, DEFAULT_LIMITS
 from stereo_uq.geometry.calibration_files import read_calibration, read_rig_covariance
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, sigma_disparity_px
-from stereo_uq.geometry.noise import NoiseModel, pixel_covariance
+from stereo_uq.geometry.noise import NoiseModel
 from stereo_uq.propagation.calibrated import CalibrationSigmas
 from stereo_uq.propagation.registry import METHODS
 from stereo_uq.trust.advice import _checked_inputs, advise, looked_up, lookup_applies
 from stereo_uq.trust.verify import verify_lookup
-from stereo_uq.trust.curves import calibrated_key, curves_code_note, lateral_off_axis, shipped_frame
+from stereo_uq.trust.curve_keys import lateral_at
+from stereo_uq.trust.curves import calibrated_key, curves_code_note, shipped_frame
 
 __all__ = ["add_parser", "run", "CRITERIA_HELP", "CALIBRATION_FLAGS"]
 
@@ -266,8 +267,7 @@ OFF_AXIS = (0.5, 0.8)
 def _lateral(args, cal: CalibrationSigmas, a: float) -> bool:
     """Whether, at ``a = (u_R - cx) / f``, the focal length's error is a lateral error the on-axis curves do not hold
     (:data:`~stereo_uq.trust.curves.LATERAL_ON_AXIS`)."""
-    cov = pixel_covariance(np.array([args.sigma_px]), args.corr_u)[0]
-    return bool(lateral_off_axis(a, cal.sigma_focal_px, cov))
+    return lateral_at(a, cal.sigma_focal_px, args.sigma_px, args.corr_u)
 
 
 def _off_axis_lines(args, cal: CalibrationSigmas, methods, noise) -> list[str]:

@@ -141,8 +141,7 @@ def _calibration_source(df: pd.DataFrame, cal: CalibrationSigmas) -> list[str]:
         key = df.attrs["calibrated_curves"]
         q, n, sc = key.yaw_ratio, key.input_dim, key.scale_ratio
         b = {bl for _, bl in key.views}
-        scale = {frozenset([False]): "the focal length", frozenset([True]): "the baseline",
-                 frozenset([False, True]): "the focal length (other sets the baseline)"}[frozenset(b)]
+        scale = "the baseline" if b == {True} else "the focal length" + (" (other sets the baseline)" if True in b else "")
         drew = [w for w, on in (("the yaw", q > 0), (scale, sc > 0),
                                 ("the principal point's cx (the twin sets)", any(c > 0 for c, _ in key.views))) if on]
         kinds = (" The answer is the more cautious of " + describe_views(key.views)

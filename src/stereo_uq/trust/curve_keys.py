@@ -11,13 +11,14 @@ from typing import NamedTuple
 import numpy as np
 import pandas as pd
 
+from stereo_uq.geometry.noise import pixel_covariance
 from stereo_uq.propagation.calibrated import CalibrationSigmas
 from stereo_uq.trust.curve_memo import _memo
 
 __all__ = ["CALIBRATION_BOUNDS", "CALIBRATED_COVERAGE_MAX", "SCALE_INERT", "CalibratedKey", "calibrated_key",
-           "calibrated_scales", "calibration_ratios", "scale_of", "dims_of", "cx_of", "cx_twins", "share_of", "set_view",
-           "kind_view", "describe_views", "SHARE_PURE",
-           "scales_around", "axis_view", "LATERAL_ON_AXIS", "lateral_ratio", "lateral_off_axis"]
+           "calibrated_scales", "calibration_ratios", "scale_of", "dims_of", "cx_of", "cx_twins", "share_of",
+           "baseline_sets", "set_view", "kind_view", "describe_views", "SHARE_PURE", "scales_around", "axis_view",
+           "LATERAL_ON_AXIS", "lateral_ratio", "lateral_off_axis", "lateral_at"]
 
 
 #: Below this scale ratio ``sqrt((sigma_f / f)^2 + (sigma_b / b)^2)`` the focal length and baseline are inert
@@ -42,7 +43,7 @@ def _axis_view(curves: pd.DataFrame, off_axis: bool = False) -> pd.DataFrame:
         if c.size and (c != c.min()).any():
             curves = curves[c == c.min()]
     if "baseline_share" in curves:
-        b = (curves["baseline_share"].to_numpy(dtype=float) >= 0.5) & (scale_of(curves) > 0)
+        b = baseline_sets(curves)
         if b.any() and (~b & (scale_of(curves) > 0)).any():
             curves = curves[~b]
     if "axis_offset" not in curves:
@@ -81,6 +82,12 @@ def share_of(g: pd.DataFrame) -> np.ndarray:
     return g["baseline_share"].to_numpy(dtype=float) if "baseline_share" in g else np.zeros(len(g))
 
 
+def baseline_sets(g: pd.DataFrame) -> np.ndarray:
+    """Which rows belong to scale sets that draw the baseline (bool per row; the sets without a scale ratio draw
+    neither)."""
+    return (share_of(g) >= 0.5) & (scale_of(g) > 0)
+
+
 def set_view(curves: pd.DataFrame, cx_ratio: float = 0.0, baseline: bool = False) -> pd.DataFrame:
     """The calibrated curves of one kind, read like the curves themselves: the sets at one cx ratio (``sigma_cx /
     sigma_d``: 0, or the twin sets that draw cx at it), with the scale sets that draw the baseline instead of the focal
@@ -90,7 +97,7 @@ def set_view(curves: pd.DataFrame, cx_ratio: float = 0.0, baseline: bool = False
     if cx_ratio and not at.any():
         raise ValueError(f"the curves hold cx twin sets at sigma_cx / sigma_d in {cx_twins(curves).tolist()}, "
                          f"not {float(cx_ratio):g}")
-    s, b = scale_of(curves), share_of(curves) >= 0.5
+    s, b = scale_of(curves), baseline_sets(curves)
     keep = at & ((s == 0) | (b if baseline else ~b))
     if baseline and not (keep & (s > 0)).any():
         raise ValueError("the curves hold no scale sets that draw the baseline"
@@ -303,3 +310,9 @@ def lateral_off_axis(axis_offset, sigma_focal_px: float, cov_px) -> np.ndarray:
     """Where the focal length's error is a lateral error the on-axis curves do not hold: :func:`lateral_ratio` above
     :data:`LATERAL_ON_AXIS` (bool, per offset)."""
     return lateral_ratio(axis_offset, sigma_focal_px, cov_px) > LATERAL_ON_AXIS
+
+
+def lateral_at(axis_offset: float, sigma_focal_px: float, sigma_px: float, corr_u: float = 0.0) -> bool:
+    """:func:`lateral_off_axis` for one offset ``a`` and pixel noise of ``sigma_px`` (px) with the uL-uR correlation
+    ``corr_u``: whether a point there takes the more cautious of the on- and off-axis scale sets."""
+    return bool(lateral_off_axis(axis_offset, sigma_focal_px, pixel_covariance(np.array([sigma_px]), corr_u)[0]))

@@ -10,7 +10,7 @@ from stereo_uq.core.grid import grid_index
 from stereo_uq.evaluation.thresholds import CROSSED, TRUST_CRITERIA
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, sigma_disparity_px
 from stereo_uq.trust.curve_measure import CURVE_RIG, INERT_SIGMAS, inert_added, measure_curves
-from stereo_uq.trust.curve_keys import cx_twins, dims_of, scale_of, share_of
+from stereo_uq.trust.curve_keys import baseline_sets, cx_twins, dims_of, scale_of
 from stereo_uq.trust.curves import CALIBRATION_BOUNDS, curves_at, kind_view, lookup_thresholds
 
 __all__ = ["measure_curves", "threshold_shifts", "invariance_table", "INVARIANCE_LIMITS", "INERT_SIGMAS", "inert_added"]
@@ -117,7 +117,7 @@ def _other_kinds(curves: pd.DataFrame):
     each against the default sets at the same key: ``(quantity, value, (cx_ratio, baseline), input_dim, scale_ratio)``
     of the cx twins (n = 5, no yaw or scale) and of the sets that draw the baseline (n = 5, the largest scale ratio)."""
     rows = [("sigma_cx/sigma_d, twin sets", float(c), (float(c), False), 5, 0.0) for c in cx_twins(curves)]
-    b = (share_of(curves) >= 0.5) & (scale_of(curves) > 0)
+    b = baseline_sets(curves)
     if b.any():
         top = float(scale_of(curves)[b].max())
         rows.append(("sigma_b/b for sigma_f/f", top, (0.0, True), 5, top))

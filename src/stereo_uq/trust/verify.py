@@ -23,10 +23,9 @@ import pandas as pd
 
 from stereo_uq.evaluation.thresholds import CRITERIA, CROSSED, DEFAULT_LIMITS, TRUST_CRITERIA, UNDEFINED
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, sigma_disparity_px
-from stereo_uq.geometry.noise import pixel_covariance
 from stereo_uq.propagation.calibrated import CalibrationSigmas
 from stereo_uq.trust.advice import _boundary_check, _check_samples, _checked_inputs, _in_depth, _passes, looked_up
-from stereo_uq.trust.curve_keys import lateral_off_axis
+from stereo_uq.trust.curve_keys import lateral_at
 from stereo_uq.trust.sweeps import SWEEP_BLOCK, SWEEP_GROUPS, sweep
 
 __all__ = ["verify_lookup", "bracket_check", "MAX_SAMPLES", "MAX_ENSEMBLE_SAMPLES", "RESOLUTION"]
@@ -105,10 +104,9 @@ def verify_lookup(focal_px: float, baseline_m: float, sigma_px: float, methods, 
     key = "gaussian" if noise is None else noise.key
     cal, a = CalibrationSigmas.from_mapping(calibration), float(axis_offset)
     if thresholds is None:
-        cov = pixel_covariance(np.array([sigma_px]), corr_u)[0]
         _, thresholds, _ = looked_up(focal_px, baseline_m, sigma_px, methods, coverage_min, hellinger_max, level,
                                      corr_u, key, calibration=cal.off_axis(a),
-                                     off_axis=bool(lateral_off_axis(a, cal.sigma_focal_px, cov)))
+                                     off_axis=lateral_at(a, cal.sigma_focal_px, sigma_px, corr_u))
     verdict = thresholds[thresholds["criterion"] == "verdict"].set_index("method")
     limits = {"coverage": coverage_min, "hellinger": hellinger_max, "kl": kl_max}
     crossed = [m for m in methods if verdict.loc[m, "status"] == CROSSED]
