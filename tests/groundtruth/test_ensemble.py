@@ -311,3 +311,35 @@ def test_kept_probability_rules_agree_where_both_converge():
         over_ur = ens.kept_probability(mu, S, D_MIN, nodes=96)  # f sigma_psi = s_r is not above it: this rule
         over_yaw = ens._kept_over_yaw(mu, S, D_MIN, 24)
         assert abs(over_ur - over_yaw) < 1e-9
+
+
+def _hellinger_to_moment_gaussian(sig, y, mu, S, draws=IMPORTANCE_DRAWS):
+    lq = gaussian_log_density(y, y.mean(axis=0), np.cov(y.T))
+    lp = RigEnsemble(RIG, sig, draws=draws).log_density(mu, S, y, D_MIN)
+    e = hellinger_terms(lq, lp)
+    return hellinger_from_sums(len(y), e.sum(), e @ e), lp
+
+
+def test_a_pitch_with_the_focal_length_drawn_is_inert_and_its_density_converged():
+    """Pitch moves the row only: Y = Z eta with eta independent of Z, so scaling the pitch sigma is an affine map of
+    the law, and the Hellinger distance to the moment-matched Gaussian is the same at 0.25 and 1 degree (on the same
+    draws). With the focal length drawn (2 %) the pitch's row offset f' phi is a product of drawn parameters: a
+    proposal linearised at the nominal rig had ``dvL / df`` wrong by phi, heavy-tailed weights, and a distance
+    that fell with the pitch by many standard errors (issue 36); the default draws agree with 256 per sample."""
+    mu, S = _point(11.0)
+    rng = np.random.default_rng(8)
+    x = rng.multivariate_normal(mu, S, size=20000)
+    e = rng.standard_normal((20000, 6))
+    out = []
+    for pitch in (0.25, 1.0):
+        sig = CalibrationSigmas(sigma_focal_px=0.02 * RIG.focal_px, sigma_pitch_deg=pitch, sigma_yaw_deg=0.01)
+        y = triangulate_perturbed(RIG, x, e * sig.theta_sigmas, D_MIN)
+        y = y[np.isfinite(y).all(axis=1)]
+        (h, se), lp = _hellinger_to_moment_gaussian(sig, y, mu, S)
+        out.append((h, se))
+        if pitch == 1.0:
+            (h256, se256), lp256 = _hellinger_to_moment_gaussian(sig, y, mu, S, draws=256)
+            assert np.std(lp - lp256) < 0.01  # per sample: the proposal is nearly the integrand
+            assert abs(h - h256) < 0.1 * se256
+    (h0, se0), (h1, se1) = out
+    assert abs(h1 - h0) < 0.2 * max(se0, se1), (h0, h1, se0)

@@ -20,7 +20,9 @@ up to the curvature of ``x(y, z)`` (tiny: ``tan``'s over a few milliradians, ``1
 Estimator
 ---------
 Importance sampling with a proposal fitted to each sample: linearising ``x(y, z) ~ x0(y) + G(y) (z - z0)`` makes
-the integrand Gaussian in ``z`` with precision ``G^T S^-1 G + diag(0, S_theta^-1)``; ``J`` draws from that Gaussian
+the integrand Gaussian in ``z`` with precision ``G^T S^-1 G + diag(0, S_theta^-1)``, linearised at the nominal rig and
+again (a second Gauss-Newton step) at that Gaussian's mode where this moves it (products of drawn parameters: the
+pitch's row offset ``f' phi`` and the yaw's ``f' psi`` with ``f'`` drawn; issue 36); ``J`` draws from that Gaussian
 (fixed antithetic standard-normal pairs) weighted by integrand / proposal give an unbiased estimate of the
 integral at every sample, whose weights are nearly constant because the proposal is nearly the integrand.
 Without calibration it is exact for any ``J`` (the integrand is then exactly Gaussian in ``vR``): tested
@@ -50,6 +52,9 @@ __all__ = ["RigEnsemble", "IMPORTANCE_DRAWS", "ENSEMBLE_HELLINGER_SAMPLES", "KEP
 
 #: Importance draws per sample (antithetic pairs of fixed standard normals).
 IMPORTANCE_DRAWS = 4
+#: A second Gauss-Newton step of a sample's proposal (:meth:`RigEnsemble._proposal`) replaces the first where it
+#: moves the proposal by more than this, in the first's whitened coordinates (:func:`_proposal_moved`).
+PROPOSAL_TOLERANCE = 1e-3
 #: The samples per point (whole blocks from the first) on which the pipeline judges an ensemble's Hellinger
 #: distance: the estimate costs a few microseconds a sample, and 65536 samples give it a standard error of a
 #: few thousandths near the default limit 0.1.
@@ -67,6 +72,17 @@ _LOG_2PI = np.log(2 * np.pi)
 def _antithetic_normals(n: int, dim: int, seed: int) -> np.ndarray:
     e = np.random.default_rng(seed).standard_normal((n // 2, dim))
     return np.concatenate([e, -e])
+
+
+def _proposal_moved(chol, prec, prec2, step) -> np.ndarray:
+    """Per sample, whether the second Gauss-Newton step changed the proposal ``N(z_hat, prec^-1)`` (Cholesky factor
+    ``chol`` of ``prec``) by more than :data:`PROPOSAL_TOLERANCE`: the largest change of the precision in the whitened
+    coordinates, ``|chol^-1 (prec2 - prec) chol^-T|``, or of the mode, ``|chol^T step|``."""
+    ci = np.linalg.inv(chol)
+    with np.errstate(invalid="ignore", over="ignore"):
+        dp = np.abs(ci @ (prec2 - prec) @ np.swapaxes(ci, 1, 2)).max(axis=(1, 2))
+        dz = np.abs(np.einsum("sji,sj->si", chol, step)).max(axis=1)
+    return np.maximum(dp, dz) > PROPOSAL_TOLERANCE
 
 
 def _theta6(active, theta_a: np.ndarray) -> np.ndarray:
@@ -141,25 +157,22 @@ class RigEnsemble:
         """``log`` of the module docstring's double integral at points ``P (S, 3)``, by importance sampling."""
         L = np.linalg.cholesky(S)
         Linv = np.linalg.inv(L)
-        prec_x = Linv.T @ Linv
         sig_t = self.sigmas.theta_sigmas[list(self.active)]
         m = 1 + sig_t.size
+        cov_t, corr = self._theta_cov()
         z0 = np.zeros((len(P), m))
         z0[:, 0] = mu[3]
-        x0 = self.pixels(P, z0)[0]
+        prec_t = np.linalg.inv(cov_t) if corr else np.diag(1.0 / sig_t**2)
         steps = np.concatenate([[1e-3 * np.sqrt(S[3, 3])], 1e-3 * sig_t])
-        G = np.empty((len(P), 4, m))
-        for j in range(m):
-            dz = np.zeros(m)
-            dz[j] = steps[j]
-            G[:, :, j] = (self.pixels(P, z0 + dz)[0] - self.pixels(P, z0 - dz)[0]) / (2 * steps[j])
-        GtP = np.swapaxes(G, 1, 2) @ prec_x  # (S, m, 4)
-        prec = GtP @ G
-        cov_t, corr = self._theta_cov()
-        prec[:, 1:, 1:] += np.linalg.inv(cov_t) if corr else np.diag(1.0 / sig_t**2)
+        prec, z_hat = self._proposal(mu, Linv.T @ Linv, P, z0, prec_t, steps)
         chol = np.linalg.cholesky(prec)
-        rhs = np.einsum("sia,sa->si", GtP, mu - x0)
-        z_hat = z0 + np.linalg.solve(prec, rhs[..., None])[..., 0]
+        prec2, z_hat2 = self._proposal(mu, Linv.T @ Linv, P, z_hat, prec_t, steps)
+        # where the second mode is a rig that cannot see the point (b' <= 0, or f' b' / Z <= d_min: a point far outside
+        # every rig's reach, of negligible density) the first linearisation was too far off for the second to be better
+        moved = _proposal_moved(chol, prec, prec2, z_hat2 - z_hat) & self._sees(P, z_hat2, d_min)
+        if moved.any():  # a second Gauss-Newton step where the first had not converged
+            prec[moved], z_hat[moved] = prec2[moved], z_hat2[moved]
+            chol[moved] = np.linalg.cholesky(prec2[moved])
         eps = np.broadcast_to(_antithetic_normals(self.draws, m, _SEED), (len(P), self.draws, m))  # (S, J, m)
         chol_t_inv = np.linalg.inv(np.swapaxes(chol, 1, 2))
         eps, log_trunc = self._truncated(P, z_hat, chol_t_inv, eps, d_min)
@@ -182,6 +195,35 @@ class RigEnsemble:
         safe = np.where(inside, top, 0.0)
         total = np.mean(np.exp(log_w - safe[:, None]), axis=1)
         return np.where(inside, safe + np.log(np.where(inside, total, 1.0)), -np.inf)
+
+    def _proposal(self, mu, prec_x, P, z_lin, prec_t, steps):
+        """One Gauss-Newton step of the proposal: the integrand linearised at ``z_lin (S, m)``,
+        ``x(y, z) ~ x(y, z_lin) + G (z - z_lin)``, is Gaussian in ``z`` with precision ``G^T S^-1 G + diag(0, S_theta^-1)``
+        and mode ``z_hat``; returns both. Linearised at the mode rather than at the nominal rig, ``G`` holds the
+        products of drawn parameters (the pitch's row offset ``f' phi`` with ``f'`` drawn) at the values the
+        integrand puts its mass on: at the nominal rig it had ``dvL / df`` wrong by ``phi``, and a proposal too narrow in
+        ``f`` (weights with heavy tails) where the pitch dominates the row."""
+        m = z_lin.shape[1]
+        x_lin = self.pixels(P, z_lin)[0]
+        G = np.empty((len(P), 4, m))
+        for j in range(m):
+            dz = np.zeros(m)
+            dz[j] = steps[j]
+            G[:, :, j] = (self.pixels(P, z_lin + dz)[0] - self.pixels(P, z_lin - dz)[0]) / (2 * steps[j])
+        GtP = np.swapaxes(G, 1, 2) @ prec_x  # (S, m, 4)
+        prec = GtP @ G
+        prec[:, 1:, 1:] += prec_t
+        rhs = np.einsum("sia,sa->si", GtP, mu - x_lin)
+        rhs[:, 1:] -= z_lin[:, 1:] @ prec_t  # the prior's pull towards the nominal rig (0 at the first step)
+        return prec, z_lin + np.linalg.solve(prec, rhs[..., None])[..., 0]
+
+    def _sees(self, P, z, d_min) -> np.ndarray:
+        """Per sample, whether the rig at ``z (S, m)`` keeps the point: finite, ``f' > 0``, ``b' > 0`` and
+        ``f' b' / Z > d_min``."""
+        t = _theta6(self.active, z[:, 1:])
+        f, b = self.rig.focal_px + t[:, 0], self.rig.baseline_m + t[:, 1]
+        with np.errstate(invalid="ignore"):
+            return np.isfinite(z).all(axis=1) & (f > 0) & (b > 0) & (f * b > d_min * P[:, 2])
 
     def _truncated(self, P, z_hat, chol_t_inv, eps, d_min):
         """The proposal's draws moved into the support ``f' b' / Z > d_min`` (a half-space in ``z`` to first order:
