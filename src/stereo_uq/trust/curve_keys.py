@@ -159,11 +159,13 @@ def scales_around(g: pd.DataFrame, scale_ratio: float, what: str) -> list[float]
 #: - The pitch moves the right row by ``f tan``-curved amounts, ``f (1 + c^2) phi`` to first order: an inert row
 #:   error as cy's, whatever its size against sigma_d; what is not inert is the curvature, which grows with the angle
 #:   itself (relatively ``c phi``), so its bound is an angle (deg). Measured alone at 1 deg (17.7 sigma_d on the
-#:   curve rig): within the floor. But with the focal length drawn too (sigma_f / f = 0.02, linearisation, n = 9) the
-#:   measured thresholds move beyond the floor from 0.5 deg on (-4 % at H 0.1, -23 % at H 0.05; at 1 deg -22 % and
-#:   -44 %), which the physics does not explain (Y is then W Z' with W Gaussian and independent of the drawn depth
-#:   Z', an output map as before): the ensemble density's estimate is suspect there, and the bound is 0.25 deg, where
-#:   nothing moved.
+#:   curve rig): within the floor. With the focal length drawn too (sigma_f / f = 0.02) the row offset ``f' phi`` is
+#:   a product of drawn parameters, which the ensemble density's proposal once linearised at the nominal rig: its
+#:   weights were heavy-tailed and the measured thresholds moved with the pitch (-22 % at H 0.1 at 1 deg). With the
+#:   proposal's second Gauss-Newton step (:mod:`stereo_uq.groundtruth.ensemble`) the thresholds at 0.25, 0.5 and 1 deg
+#:   agree to 1.4 % (on the same draws), as the physics says (Y is then W Z' with W Gaussian and independent of the
+#:   drawn depth Z', an output map as before): the bound is 1 deg, beyond the 0.31-0.48 deg of real chessboard
+#:   calibrations, and the invariance table measures it with every other bound at once.
 #: - cx moves X alone at the nominal depth, as corr_u's common part does: exact for the truth, linearisation, second
 #:   order and Gauss-Hermite, not for the unscented transform and cubature, whose points along it sit at the nominal
 #:   depth where the truth's X spread comes at every depth (their thresholds move 5 % at H 0.3 and 30 % at coverage
@@ -177,7 +179,7 @@ def scales_around(g: pd.DataFrame, scale_ratio: float, what: str) -> list[float]
 #: focal length's place moved the thresholds by 5.8 % at the chapter's limits and 15 % at the strictest (the tabulated
 #: sets: 3.9 % and 19.7 %), so the scale sets are tabulated drawing each (``baseline_share`` 0 and 1), and a ratio of
 #: both is looked up in both (:data:`SHARE_PURE`).
-CALIBRATION_BOUNDS = {"sigma_cx/sigma_d": 0.25, "sigma_cy/sigma_d": 30.0, "sigma_pitch_deg": 0.25}
+CALIBRATION_BOUNDS = {"sigma_cx/sigma_d": 0.25, "sigma_cy/sigma_d": 30.0, "sigma_pitch_deg": 1.0}
 #: The largest coverage limit a calibrated lookup accepts: nearer the ellipsoid's nominal level the sigma-point
 #: methods' coverage crosses its limit so flatly that the bounded parameters move the threshold beyond the floor
 #: (the invariance table's calibrated rows at the limit 0.94).
