@@ -56,6 +56,27 @@ assert r.points.shape == (1, 3)
 """
 
 
+def _matrix(name: str, rows: int, cols: int, values) -> str:
+    return (f"{name}: !!opencv-matrix\n   rows: {rows}\n   cols: {cols}\n   dt: d\n"
+            f"   data: [ {', '.join(repr(float(v)) for v in values)} ]\n")
+
+
+def real_calibration_file(folder: Path) -> Path:
+    """An OpenCV FileStorage file of the shipped chessboard calibration's rectified rig and bootstrap covariance
+    (tests/trust/test_correlated.py's, rounded): correlated parameters, as every real calibration's are."""
+    sys.path.insert(0, str(ROOT / "tests" / "trust"))
+    from test_correlated import REAL_B, REAL_CORRELATION, REAL_F, REAL_SIGMAS
+
+    f, cx, cy = REAL_F, 337.68, 243.91
+    cov = REAL_CORRELATION * (REAL_SIGMAS[:, None] * REAL_SIGMAS[None, :])
+    path = folder / "real_rig.yaml"
+    path.write_text("%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\n"
+                    + _matrix("P1", 3, 4, [f, 0, cx, 0, 0, f, cy, 0, 0, 0, 1, 0])
+                    + _matrix("P2", 3, 4, [f, 0, cx, -f * REAL_B, 0, f, cy, 0, 0, 0, 1, 0])
+                    + _matrix("rig_covariance", 6, 6, cov.ravel()))
+    return path
+
+
 def fresh_clone(tmp: Path, *config) -> float:
     dest = tmp / f"clone{len(list(tmp.iterdir()))}"
     subprocess.run(["git", "clone", "-q", str(ROOT), str(dest)], check=True)
@@ -98,6 +119,16 @@ def main(full: bool, suite: bool, lookups: bool = False):
                   "'sigma_cy_px': 1.5, 'sigma_yaw_deg': 0.02, 'sigma_pitch_deg': 0.25})")
     rows.append(("the same by the ensemble sweep it took before cx, cy and the pitch were keyed or bounded there",
                  best_of([PY, "-c", sweep_real], 1), None))
+    rows.append(("ratio of the two rows above, sweep / lookup (x, not seconds)", rows[-1][1] / rows[-2][1], None))
+    with tempfile.TemporaryDirectory() as tmp:
+        real_file = ["--calibration", str(real_calibration_file(Path(tmp))), "--sigma-px", "0.3"]
+        rows.append(("advise --calibration (a real calibration's correlated covariance, 640 x 480 at 0.3 px: looked up "
+                     "in independent brackets)", best_of([PY, "-m", "stereo_uq", "advise", *real_file]), 2))
+        sweep_file = ("import sys; from stereo_uq.trust import curve_corr; "
+                      "curve_corr.DECORRELATION_MAX = -1.0; from stereo_uq.cli.main import main; "
+                      f"sys.exit(main(['advise', *{real_file!r}]))")
+        rows.append(("the same by the ensemble sweep it took before correlations were looked up",
+                     best_of([PY, "-c", sweep_file], 1), None))
     rows.append(("ratio of the two rows above, sweep / lookup (x, not seconds)", rows[-1][1] / rows[-2][1], None))
     rows.append(("advise --sigma-yaw-deg 0.005 --sigma-focal-px 0.5 --verify", best_of(
         advise + ["--sigma-yaw-deg", "0.005", "--sigma-focal-px", "0.5", "--verify"], 1), None))

@@ -159,8 +159,9 @@ def triangulate_with_uncertainty(pixels, rig, *args, pixel_sigma=None, pixel_cov
     calibration_cov : (6, 6) array_like, optional, keyword-only
         The full covariance of the rig's parameters (focal length px, baseline m, cx px, cy px, yaw rad, pitch rad;
         e.g. ``stereo-uq calibrate``'s ``rig_covariance``), correlations included; give this or
-        ``calibration_sigma``. Correlated parameters are judged by a quick sweep (the shipped curves are for
-        independent ones).
+        ``calibration_sigma``. Correlated parameters are looked up in the shipped curves (which draw independent
+        ones) as the more cautious of independent calibrations whose depth is an affine map of theirs to first order
+        (:mod:`stereo_uq.trust.curve_corr`), and swept where that reduction does not hold.
     uncertainty_model : str, dict, path or PerMatchModel, optional, keyword-only
         Each point's pixel noise from a per-match model instead of ``pixel_sigma``/``pixel_cov``: a matcher family
         (``"own"``, ``"sgbm"``, ``"bm"``: the shipped default, fitted on both shipped scenes), the JSON file of

@@ -146,6 +146,12 @@ def _calibration_source(df: pd.DataFrame, cal: CalibrationSigmas) -> list[str]:
                                 ("the principal point's cx (the twin sets)", any(c > 0 for c, _ in key.views))) if on]
         kinds = (" The answer is the more cautious of " + describe_views(key.views)
                  + ", with the span of their intervals." if len(key.views) > 1 else "")
+        if key.brackets:
+            kinds += (f" Your parameters are correlated: the depth is then, to first order, an affine map of an "
+                      "independent calibration's with the marginal yaw and a scale ratio that depends on the depth "
+                      f"(from {min(k.scale_ratio for k in key.brackets):.3g} to {sc:.3g} over the curves' range), so "
+                      f"the answer is the more cautious of {len(key.brackets)} such independent calibrations, with the "
+                      "span of their intervals (stereo_uq.trust.curve_corr).")
         keyed = f"f sigma_yaw / sigma_d = {q:.3g}" + (f", sqrt((sigma_f/f)^2 + (sigma_b/b)^2) = {sc:.3g}" if sc > 0 else "")
         return textwrap.wrap(f"calibration uncertainty included: {cal.describe()} (one sigma). Looked up in the "
                              f"calibrated curves shipped with stereo_uq at {keyed} and an input of n = {n} (4 pixels, "

@@ -13,6 +13,7 @@ import pandas as pd
 
 from stereo_uq.geometry.noise import pixel_covariance
 from stereo_uq.propagation.calibrated import CalibrationSigmas
+from stereo_uq.trust.curve_corr import decorrelated_brackets
 from stereo_uq.trust.curve_memo import _memo
 
 __all__ = ["CALIBRATION_BOUNDS", "CALIBRATED_COVERAGE_MAX", "SCALE_INERT", "CalibratedKey", "calibrated_key",
@@ -211,13 +212,16 @@ class CalibratedKey(NamedTuple):
     the calibrated curves cannot answer it (an empty string where they can), and ``views``: the kinds of sets
     (:func:`set_view`, pairs ``(cx_ratio, baseline)``) whose answers the lookup takes the more cautious of: the
     default sets alone, or also the cx twins (sigma_cx beyond its bound, :data:`CALIBRATION_BOUNDS`), and the sets
-    that draw the baseline in place of or beside the focal length (:data:`SHARE_PURE`)."""
+    that draw the baseline in place of or beside the focal length (:data:`SHARE_PURE`). ``brackets``: for correlated
+    parameters, the keys of the independent calibrations the lookup takes the more cautious of
+    (:mod:`stereo_uq.trust.curve_corr`; this key is then the one of the largest scale ratio among them)."""
 
     yaw_ratio: float
     input_dim: int
     why: str
     scale_ratio: float = 0.0
     views: tuple = ((0.0, False),)
+    brackets: tuple = ()
 
 
 def calibrated_key(curves: pd.DataFrame, calibration, focal_px: float, baseline_m: float, sigma_d: float,
@@ -231,6 +235,8 @@ def calibrated_key(curves: pd.DataFrame, calibration, focal_px: float, baseline_
 
 
 def _calibrated_key(curves, cal: CalibrationSigmas, focal_px, baseline_m, sigma_d, corr_u, off_axis) -> CalibratedKey:
+    if cal.correlated:
+        return _correlated_key(curves, cal, focal_px, baseline_m, sigma_d, corr_u, off_axis)
     r = calibration_ratios(cal, focal_px, baseline_m, sigma_d)
     q, n, s = r["f sigma_yaw/sigma_d"], 4 + len(cal.active), r["scale"]
     cx, w, why, cxs = r["sigma_cx/sigma_d"], r["baseline_share"], "", [0.0]
@@ -259,6 +265,22 @@ def _calibrated_key(curves, cal: CalibrationSigmas, focal_px, baseline_m, sigma_
     return CalibratedKey(q, n, why, s, views if not why else ((0.0, False),))
 
 
+def _correlated_key(curves, cal: CalibrationSigmas, focal_px, baseline_m, sigma_d, corr_u, off_axis) -> CalibratedKey:
+    """A correlated calibration's key: its independent brackets' (:func:`stereo_uq.trust.curve_corr.decorrelated_brackets`
+    over the curves' range of d / sigma_d), each of which must answer."""
+    r = calibration_ratios(cal, focal_px, baseline_m, sigma_d)
+    q, n = r["f sigma_yaw/sigma_d"], 4 + len(cal.active)
+    grid = curves["d_over_sigma_d"].to_numpy(dtype=float)
+    cals, why = decorrelated_brackets(cal, focal_px, baseline_m, sigma_d, (float(grid.min()), float(grid.max())),
+                                      np.unique(scale_of(curves)))
+    if why:
+        return CalibratedKey(q, n, why)
+    keys = tuple(calibrated_key(curves, c, focal_px, baseline_m, sigma_d, corr_u, off_axis) for c in cals)
+    why = next((k.why for k in keys if k.why), "")
+    top = max(keys, key=lambda k: k.scale_ratio)
+    return top._replace(why=why, brackets=() if why else keys)
+
+
 def _why(curves: pd.DataFrame, cal: CalibrationSigmas, r: dict, corr_u: float, off_axis: bool, twin: bool) -> str:
     """Why the curves ``curves`` (the default sets, or a :func:`set_view`) cannot answer a calibrated question of
     ratios ``r`` (:func:`calibration_ratios`); ``twin``: sigma_cx is answered by the twins, not its bound."""
@@ -267,8 +289,6 @@ def _why(curves: pd.DataFrame, cal: CalibrationSigmas, r: dict, corr_u: float, o
     held = curves[dims_of(curves) > 4]
     if held.empty:
         return "the curves hold no calibrated sets"
-    if cal.correlated:
-        return "correlated calibration parameters: the calibrated curves are for independent ones"
     if abs(corr_u) > 1e-12:
         return f"corr_u = {corr_u:g}: the calibrated curves are for corr_u = 0"
     if n not in set(held["input_dim"].unique()):

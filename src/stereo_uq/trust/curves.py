@@ -66,8 +66,9 @@ Monte Carlo floor. Write ``x = (uL, vL, uR, vR)``, ``v_bar = (vL + vR) / 2``, ``
   propagator's cap from ``n = 8`` (undefined there). So ``n`` is a key too, each made up by inert parameters
   (:func:`stereo_uq.trust.curve_measure.inert_added`). The other parameters enter within
   :data:`CALIBRATION_BOUNDS` (the reasons are there), which the invariance table measures at the bounds;
-  beyond them, above the largest yaw or scale ratio, with correlated parameters or at ``corr_u != 0``,
-  :func:`calibrated_key` says why and a quick calibrated sweep answers instead.
+  beyond them, above the largest yaw or scale ratio or at ``corr_u != 0``, :func:`calibrated_key` says why and a
+  quick calibrated sweep answers instead. Correlated parameters are looked up in independent brackets
+  (:mod:`stereo_uq.trust.curve_corr`: the depth is an affine map of an independent calibration's to first order).
 
 So a few curves per method and criterion answer every rectified rig: the shipped table
 ``data/regime_curves.parquet`` (made by the rules ``regime_curves_part`` and ``regime_curves`` and copied
