@@ -102,7 +102,8 @@ def trusted_from(thresholds: pd.DataFrame, method: str, d_over_sigma_d) -> np.nd
     return x >= r["threshold_high"]
 
 
-def quick_thresholds(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float, calibration=()):
+def quick_thresholds(focal_px: float, baseline_m: float, sigma_px: float, corr_u: float, calibration=(),
+                     axis_offset: float = 0.0):
     """A quick sweep's regime table and how long it took, once per rig and noise in a process.
 
     Parameters
@@ -116,6 +117,9 @@ def quick_thresholds(focal_px: float, baseline_m: float, sigma_px: float, corr_u
     calibration : tuple
         The items of a calibration-sigma mapping: the sweep then draws a rig for every sample, and the
         Hellinger criterion judges by the ensemble's mixture density (:mod:`stereo_uq.groundtruth.ensemble`).
+    axis_offset : float
+        ``a = (u_R - c_x) / f`` of the sweep's points in the right image (dimensionless; 0: on the axis), where the
+        yaw and the focal length's lateral error act as they do there.
 
     Returns
     -------
@@ -123,20 +127,20 @@ def quick_thresholds(focal_px: float, baseline_m: float, sigma_px: float, corr_u
     seconds : float
         The sweep's wall time (0 when it was already in this process's cache).
     """
-    key = _quick_key(focal_px, baseline_m, sigma_px, corr_u, calibration)
+    key = _quick_key(focal_px, baseline_m, sigma_px, corr_u, calibration, axis_offset)
     if key in _QUICK:
         return _QUICK[key][0], 0.0
     t0 = time.perf_counter()
     ratios = sweep_ratios(QUICK_SWEEP_RATIOS[:2], QUICK_SWEEP_RATIOS[2], sigma_disparity_px(sigma_px, corr_u))
     m = sweep(focal_px, baseline_m, sigma_px, ratios, corr_u, list(COST_ORDER),
-              calibration=CalibrationSigmas.from_mapping(dict(calibration)))
+              calibration=CalibrationSigmas.from_mapping(dict(calibration)), axis_offset=float(axis_offset))
     table = trust_thresholds(m, DEFAULT_LIMITS)
     _QUICK[key] = (table, time.perf_counter() - t0)
     return table, _QUICK[key][1]
 
 
-def _quick_key(focal_px, baseline_m, sigma_px, corr_u, calibration) -> tuple:
-    return float(focal_px), float(baseline_m), float(sigma_px), float(corr_u), tuple(calibration)
+def _quick_key(focal_px, baseline_m, sigma_px, corr_u, calibration, axis_offset=0.0) -> tuple:
+    return float(focal_px), float(baseline_m), float(sigma_px), float(corr_u), tuple(calibration), float(axis_offset)
 
 
 def _significant(x: np.ndarray, digits: int) -> np.ndarray:
@@ -273,15 +277,22 @@ def regime_groups(thresholds, rig, cv: np.ndarray, cal, allow_sweep: bool = True
         if table is None:
             if not allow_sweep:
                 raise CurvesDoNotApplyError(source)
-            items = sorted(cal_k.as_dict().items()) + ([("correlation", cal_k.correlation)] if cal_k.correlated else [])
-            key = _quick_key(rig.focal_px, rig.baseline_m, float(f"{sig:.6g}"), corr, items)
+            # the sweep's points sit at the group's offset in the right image (its yaw factor's, rounded up; or, with
+            # the focal length's lateral error alone, the group's median), where the yaw and f act as they do there
+            a = (float(np.sqrt(k - 1.0)) if factors is not None else
+                 float(np.median(np.abs(_right_offsets(rig, pixels if rows is None else pixels[rows])))) if off else 0.0)
+            a = round(a, 3)
+            cal_a = cal.offset_scaled(pitch=kp)
+            items = sorted(cal_a.as_dict().items()) + ([("correlation", cal_a.correlation)] if cal_a.correlated else [])
+            key = _quick_key(rig.focal_px, rig.baseline_m, float(f"{sig:.6g}"), corr, items, a)
             if key not in _QUICK:
                 warnings.warn(f"the shipped curves do not apply ({source}): a quick Monte Carlo sweep on this rig and "
                               "noise runs instead, about 5-10 s (once per rig and noise in a process; pass "
                               "allow_sweep=False to raise instead, or thresholds= a regime table)", SweepWarning,
                               stacklevel=4)
             table, seconds = quick_thresholds(*key)
-            source = f"a quick sweep on this rig and noise ({seconds:.1f} s); outside the shipped curves: {source}"
+            at = f", its points at a = {a:g} in the right image" if a else ""
+            source = f"a quick sweep on this rig and noise{at} ({seconds:.1f} s); outside the shipped curves: {source}"
         out.append(RegimeGroup(rows, table, source))
     return out
 
