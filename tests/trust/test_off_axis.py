@@ -222,16 +222,18 @@ def test_the_calibrated_interval_holds_the_interpolation_in_the_scale_ratio():
     assert at["threshold"] == look(grid[1], widen=False)["threshold"]
 
 
-def test_a_sweep_beyond_the_curves_puts_its_points_where_the_points_are():
+def test_a_sweep_beyond_the_curves_puts_its_points_where_the_points_are(monkeypatch):
     """Beyond the calibrated curves (a focal-length sigma of 3 % here) the library's per-point quick sweep once put
     every point on the axis with its yaw scaled, which leaves out the focal length's lateral error |a| sigma_f off
     the axis; it now draws its points at the group's offset in the right image, says so, and its table is the one a
     sweep at that offset gives."""
     from stereo_uq.core.errors import SweepWarning
     from stereo_uq.propagation.registry import COST_ORDER
-    from stereo_uq.trust.regime_source import QUICK_SWEEP_RATIOS, _QUICK
+    from stereo_uq.trust import regime_source
+    from stereo_uq.trust.regime_source import _QUICK
     from stereo_uq.trust.sweeps import sweep_ratios
 
+    monkeypatch.setattr(regime_source, "QUICK_SWEEP_RATIOS", (40.0, 5.0, 6))  # a coarser sweep: the plumbing's test
     _QUICK.clear()
     rig = RectifiedStereo(F, B, 607.19, 185.22)
     a = 0.6
@@ -241,10 +243,11 @@ def test_a_sweep_beyond_the_curves_puts_its_points_where_the_points_are():
         res = triangulate_with_uncertainty(px, rig, pixel_sigma=S, calibration_sigma=cal)
     (u_r,) = (px[:, 2] - rig.cx) / F
     assert f"its points at a = {round(u_r, 3):g} in the right image" in res.thresholds_source
-    ratios = sweep_ratios(QUICK_SWEEP_RATIOS[:2], QUICK_SWEEP_RATIOS[2], S * np.sqrt(2))
+    ratios = sweep_ratios((40.0, 5.0), 6, S * np.sqrt(2))
     want = trust_thresholds(sweep(F, B, S, ratios, 0.0, list(COST_ORDER), calibration=CalibrationSigmas(**cal),
                                   axis_offset=round(u_r, 3)), DEFAULT_LIMITS)
     got = next(iter(_QUICK.values()))[0]
     for m in ("linearised", "unscented"):
         g, w = (t[(t["method"] == m) & (t["criterion"] == "verdict")].iloc[0] for t in (got, want))
         assert g["threshold"] == pytest.approx(w["threshold"], rel=1e-12)
+    _QUICK.clear()  # its coarse tables are no one else's

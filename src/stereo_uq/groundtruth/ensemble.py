@@ -55,6 +55,9 @@ IMPORTANCE_DRAWS = 4
 #: A second Gauss-Newton step of a sample's proposal (:meth:`RigEnsemble._proposal`) replaces the first where it
 #: moves the proposal by more than this, in the first's whitened coordinates (:func:`_proposal_moved`).
 PROPOSAL_TOLERANCE = 1e-3
+#: The relative sigma (of f and b; the angles' in rad) from which a parameter counts as drawn for the products of
+#: drawn parameters (:meth:`RigEnsemble._products_drawn`): the second step is taken only then.
+PRODUCT_SIGMA = 1e-6
 #: The samples per point (whole blocks from the first) on which the pipeline judges an ensemble's Hellinger
 #: distance: the estimate costs a few microseconds a sample, and 65536 samples give it a standard error of a
 #: few thousandths near the default limit 0.1.
@@ -166,13 +169,14 @@ class RigEnsemble:
         steps = np.concatenate([[1e-3 * np.sqrt(S[3, 3])], 1e-3 * sig_t])
         prec, z_hat = self._proposal(mu, Linv.T @ Linv, P, z0, prec_t, steps)
         chol = np.linalg.cholesky(prec)
-        prec2, z_hat2 = self._proposal(mu, Linv.T @ Linv, P, z_hat, prec_t, steps)
-        # where the second mode is a rig that cannot see the point (b' <= 0, or f' b' / Z <= d_min: a point far outside
-        # every rig's reach, of negligible density) the first linearisation was too far off for the second to be better
-        moved = _proposal_moved(chol, prec, prec2, z_hat2 - z_hat) & self._sees(P, z_hat2, d_min)
-        if moved.any():  # a second Gauss-Newton step where the first had not converged
-            prec[moved], z_hat[moved] = prec2[moved], z_hat2[moved]
-            chol[moved] = np.linalg.cholesky(prec2[moved])
+        if self._products_drawn:
+            prec2, z_hat2 = self._proposal(mu, Linv.T @ Linv, P, z_hat, prec_t, steps)
+            # where the second mode is a rig that cannot see the point (b' <= 0, or f' b' / Z <= d_min: far outside
+            # every rig's reach, of negligible density) the first linearisation was too far off for the second to help
+            moved = _proposal_moved(chol, prec, prec2, z_hat2 - z_hat) & self._sees(P, z_hat2, d_min)
+            if moved.any():  # a second Gauss-Newton step where the first had not converged
+                prec[moved], z_hat[moved] = prec2[moved], z_hat2[moved]
+                chol[moved] = np.linalg.cholesky(prec2[moved])
         eps = np.broadcast_to(_antithetic_normals(self.draws, m, _SEED), (len(P), self.draws, m))  # (S, J, m)
         chol_t_inv = np.linalg.inv(np.swapaxes(chol, 1, 2))
         eps, log_trunc = self._truncated(P, z_hat, chol_t_inv, eps, d_min)
@@ -216,6 +220,16 @@ class RigEnsemble:
         rhs = np.einsum("sia,sa->si", GtP, mu - x_lin)
         rhs[:, 1:] -= z_lin[:, 1:] @ prec_t  # the prior's pull towards the nominal rig (0 at the first step)
         return prec, z_lin + np.linalg.solve(prec, rhs[..., None])[..., 0]
+
+    @property
+    def _products_drawn(self) -> bool:
+        """Whether the pixels depend on a product of drawn parameters (the focal length with the yaw, the pitch or the
+        baseline: ``f' psi``, ``f' phi``, ``f' b'``), the curvature a second Gauss-Newton step follows: the focal
+        length's relative sigma and another's above :data:`PRODUCT_SIGMA` (the inert stand-ins of the curves,
+        1e-9 and below, are not drawn in this sense)."""
+        s = self.sigmas
+        others = (np.radians(s.sigma_yaw_deg), np.radians(s.sigma_pitch_deg), s.sigma_baseline_m / self.rig.baseline_m)
+        return s.sigma_focal_px / self.rig.focal_px > PRODUCT_SIGMA and max(others) > PRODUCT_SIGMA
 
     def _sees(self, P, z, d_min) -> np.ndarray:
         """Per sample, whether the rig at ``z (S, m)`` keeps the point: finite, ``f' > 0``, ``b' > 0`` and
