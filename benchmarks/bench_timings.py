@@ -29,6 +29,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 sys.path.insert(0, str(Path(__file__).parent))
 from _common import best_of, machine, timed  # noqa: E402
 
@@ -63,12 +65,15 @@ def _matrix(name: str, rows: int, cols: int, values) -> str:
 
 def real_calibration_file(folder: Path) -> Path:
     """An OpenCV FileStorage file of the shipped chessboard calibration's rectified rig and bootstrap covariance
-    (tests/trust/test_correlated.py's, rounded): correlated parameters, as every real calibration's are."""
+    (tests/trust/test_correlated.py's, rounded): correlated parameters, as every real calibration's are; its pitch
+    sigma (0.41 deg) put at the pitch's bound (0.25 deg), which it exceeds."""
     sys.path.insert(0, str(ROOT / "tests" / "trust"))
     from test_correlated import REAL_B, REAL_CORRELATION, REAL_F, REAL_SIGMAS
 
     f, cx, cy = REAL_F, 337.68, 243.91
-    cov = REAL_CORRELATION * (REAL_SIGMAS[:, None] * REAL_SIGMAS[None, :])
+    s = REAL_SIGMAS.copy()
+    s[5] = np.radians(0.25)
+    cov = REAL_CORRELATION * (s[:, None] * s[None, :])
     path = folder / "real_rig.yaml"
     path.write_text("%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\n"
                     + _matrix("P1", 3, 4, [f, 0, cx, 0, 0, f, cy, 0, 0, 0, 1, 0])
@@ -122,8 +127,9 @@ def main(full: bool, suite: bool, lookups: bool = False):
     rows.append(("ratio of the two rows above, sweep / lookup (x, not seconds)", rows[-1][1] / rows[-2][1], None))
     with tempfile.TemporaryDirectory() as tmp:
         real_file = ["--calibration", str(real_calibration_file(Path(tmp))), "--sigma-px", "0.3"]
-        rows.append(("advise --calibration (a real calibration's correlated covariance, 640 x 480 at 0.3 px: looked up "
-                     "in independent brackets)", best_of([PY, "-m", "stereo_uq", "advise", *real_file]), 2))
+        what = ("advise --calibration (a real calibration's correlated covariance, its pitch at the bound; 640 x 480 "
+                "at 0.3 px: looked up in independent brackets)")
+        rows.append((what, best_of([PY, "-m", "stereo_uq", "advise", *real_file]), 2))
         sweep_file = ("import sys; from stereo_uq.trust import curve_corr; "
                       "curve_corr.DECORRELATION_MAX = -1.0; from stereo_uq.cli.main import main; "
                       f"sys.exit(main(['advise', *{real_file!r}]))")

@@ -24,8 +24,12 @@ REAL_CORRELATION = np.array([[1.0, 0.56, -0.07, 0.07, 0.56, 0.44],
 REAL_F, REAL_B = 518.84, 0.08345
 
 
-def _real():
-    return CalibrationSigmas.from_covariance(REAL_CORRELATION * np.outer(REAL_SIGMAS, REAL_SIGMAS))
+def _real(pitch_deg: float | None = None):
+    """The real covariance; ``pitch_deg``: its pitch sigma put there (the correlations kept)."""
+    s = REAL_SIGMAS.copy()
+    if pitch_deg is not None:
+        s[5] = np.radians(pitch_deg)
+    return CalibrationSigmas.from_covariance(REAL_CORRELATION * np.outer(s, s))
 
 
 def _depths(rig, cal, d0, sigma_px, n, seed):
@@ -71,16 +75,18 @@ def test_a_correlation_too_strong_for_the_reduction_is_refused():
 
 
 def test_a_real_calibrations_correlated_covariance_is_looked_up_and_agrees_with_its_monte_carlo():
-    """Issue 36: every real calibration file's covariance is correlated (baseline and yaw by 0.99), and it swept for
-    24 s. It is looked up now, in the independent brackets of curve_corr, and a correlated Monte Carlo on that rig
-    (numpy's draws of the full covariance) crosses inside the looked-up interval; the library's per-point answer
-    needs no sweep."""
+    """Issue 36: every real calibration file's covariance is correlated (baseline and yaw by 0.99), and it swept. It is
+    looked up now, in the independent brackets of curve_corr (its pitch, 0.41 deg, beyond the pitch's bound, put at
+    the bound, 0.25 deg), and a correlated Monte Carlo on that rig (numpy's draws of the full covariance) crosses
+    inside the looked-up interval; the library's per-point answer needs no sweep. With its own pitch it is refused
+    for the pitch, not for the correlation."""
     from stereo_uq import triangulate_with_uncertainty
     from stereo_uq.trust.advice import looked_up
     from stereo_uq.trust.sweeps import sweep
 
     s = 0.3
-    cal = _real()
+    assert "sigma_pitch_deg = 0.41 > 0.25" in calibrated_key(shipped_frame(), _real(), REAL_F, REAL_B, s * np.sqrt(2)).why
+    cal = _real(pitch_deg=0.25)
     key = calibrated_key(shipped_frame(), cal, REAL_F, REAL_B, s * np.sqrt(2))
     assert cal.correlated and key.why == "" and len(key.brackets) >= 2 and key.input_dim == 10
     methods = ["linearised", "unscented"]

@@ -165,8 +165,11 @@ def scales_around(g: pd.DataFrame, scale_ratio: float, what: str) -> list[float]
 #:   weights were heavy-tailed and the measured thresholds moved with the pitch (-22 % at H 0.1 at 1 deg). With the
 #:   proposal's second Gauss-Newton step (:mod:`stereo_uq.groundtruth.ensemble`) the thresholds at 0.25, 0.5 and 1 deg
 #:   agree to 1.4 % (on the same draws), as the physics says (Y is then W Z' with W Gaussian and independent of the
-#:   drawn depth Z', an output map as before): the bound is 1 deg, beyond the 0.31-0.48 deg of real chessboard
-#:   calibrations, and the invariance table measures it with every other bound at once.
+#:   drawn depth Z', an output map as before). But with cy drawn as well (at its bound) the invariance table's
+#:   every-bound row at 1 deg moved the thresholds by -15 % at H 0.1 (full config, interval 3 %), and the density's
+#:   weights are heavy-tailed again from 0.5 deg (``log p`` from 64 draws 0.01-0.04 off those from 4 and 512): the
+#:   pitch's row offset bends the ridge the proposal follows. So the bound stays 0.25 deg, where the row measured within
+#:   the floor; real chessboard calibrations' 0.31-0.48 deg sweep.
 #: - cx moves X alone at the nominal depth, as corr_u's common part does: exact for the truth, linearisation, second
 #:   order and Gauss-Hermite, not for the unscented transform and cubature, whose points along it sit at the nominal
 #:   depth where the truth's X spread comes at every depth (their thresholds move 5 % at H 0.3 and 30 % at coverage
@@ -180,7 +183,7 @@ def scales_around(g: pd.DataFrame, scale_ratio: float, what: str) -> list[float]
 #: focal length's place moved the thresholds by 5.8 % at the chapter's limits and 15 % at the strictest (the tabulated
 #: sets: 3.9 % and 19.7 %), so the scale sets are tabulated drawing each (``baseline_share`` 0 and 1), and a ratio of
 #: both is looked up in both (:data:`SHARE_PURE`).
-CALIBRATION_BOUNDS = {"sigma_cx/sigma_d": 0.25, "sigma_cy/sigma_d": 30.0, "sigma_pitch_deg": 1.0}
+CALIBRATION_BOUNDS = {"sigma_cx/sigma_d": 0.25, "sigma_cy/sigma_d": 30.0, "sigma_pitch_deg": 0.25}
 #: The largest coverage limit a calibrated lookup accepts: nearer the ellipsoid's nominal level the sigma-point
 #: methods' coverage crosses its limit so flatly that the bounded parameters move the threshold beyond the floor
 #: (the invariance table's calibrated rows at the limit 0.94).
