@@ -202,11 +202,10 @@ def shipped_regime(focal_px: float, baseline_m: float, sigma_d: float, corr_u: f
     scale = f", sqrt((sigma_f/f)^2 + (sigma_b/b)^2) = {key.scale_ratio:.3g}" if key.scale_ratio else ""
     off = off_axis and key.scale_ratio > SCALE_INERT
     kinds = f"; the more cautious of {describe_views(key.views)}" if len(key.views) > 1 else ""
-    table = None
-    for k in key.brackets or (key,):  # correlated parameters: their independent brackets (curve_corr)
-        t = _shipped_regime(0.0, round(k.yaw_ratio, 6), k.input_dim, round(k.scale_ratio, 7),
-                            off_axis and k.scale_ratio > SCALE_INERT, k.views)
-        table = t if table is None else cautious_thresholds(table, t)
+    # correlated parameters: the more cautious of their independent brackets (curve_corr)
+    table = functools.reduce(cautious_thresholds, (
+        _shipped_regime(0.0, round(k.yaw_ratio, 6), k.input_dim, round(k.scale_ratio, 7),
+                        off_axis and k.scale_ratio > SCALE_INERT, k.views) for k in key.brackets or (key,)))
     return (table, "the calibrated curves shipped with stereo_uq (looked up at "
             f"f sigma_yaw / sigma_d = {key.yaw_ratio:.3g}{scale}, n = {key.input_dim} inputs"
             + ("; off the axis, the more cautious of the on- and off-axis scale sets" if off else "") + kinds
@@ -227,11 +226,9 @@ def _calibrated_lookup(curves, coverage_min, hellinger_max, level, corr_u, noise
     more cautious of the on- and off-axis scale sets; with more than one kind of sets in the key's ``views`` (cx
     twins, baseline sets), the more cautious of their answers (:func:`~stereo_uq.trust.curves.cautious_thresholds`)."""
     if key.brackets:  # correlated parameters: the more cautious of their independent brackets (curve_corr)
-        thr = None
-        for k in key.brackets:
-            t = _calibrated_lookup(curves, coverage_min, hellinger_max, level, corr_u, noise_model, k, off_axis)
-            thr = t if thr is None else cautious_thresholds(thr, t)
-        return thr
+        return functools.reduce(cautious_thresholds, (
+            _calibrated_lookup(curves, coverage_min, hellinger_max, level, corr_u, noise_model, k, off_axis)
+            for k in key.brackets))
     kw = dict(yaw_ratio=key.yaw_ratio, input_dim=key.input_dim, scale_ratio=key.scale_ratio)
     thr = None
     for cx, baseline in key.views:

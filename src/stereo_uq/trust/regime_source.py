@@ -252,9 +252,9 @@ def regime_groups(thresholds, rig, cv: np.ndarray, cal, allow_sweep: bool = True
     have = pixels is not None and len(pixels) > 0
     factors = yaw_factors(rig, pixels) if (have and cal.sigma_yaw_deg > 0) else None
     pitch = pitch_factors(rig, pixels) if (have and cal.sigma_pitch_deg > 0) else None
-    lateral = None
+    lateral, offsets = None, (_right_offsets(rig, pixels) if have else None)
     if have and cal.sigma_focal_px > 0:  # the focal length's lateral error off the axis (LATERAL_ON_AXIS)
-        lateral = lateral_off_axis(_right_offsets(rig, pixels), cal.sigma_focal_px, cv).astype(float)
+        lateral = lateral_off_axis(offsets, cal.sigma_focal_px, cv).astype(float)
     groups = _noise_groups(cv, sigma_d)
     for keys in (factors, pitch, lateral):
         if keys is not None:
@@ -280,7 +280,7 @@ def regime_groups(thresholds, rig, cv: np.ndarray, cal, allow_sweep: bool = True
             # the sweep's points sit at the group's offset in the right image (its yaw factor's, rounded up; or, with
             # the focal length's lateral error alone, the group's median), where the yaw and f act as they do there
             a = (float(np.sqrt(k - 1.0)) if factors is not None else
-                 float(np.median(np.abs(_right_offsets(rig, pixels if rows is None else pixels[rows])))) if off else 0.0)
+                 float(np.median(np.abs(offsets if rows is None else offsets[rows]))) if off else 0.0)
             a = round(a, 3)
             cal_a = cal.offset_scaled(pitch=kp)
             items = sorted(cal_a.as_dict().items()) + ([("correlation", cal_a.correlation)] if cal_a.correlated else [])
