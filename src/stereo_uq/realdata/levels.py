@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
-from scipy.special import ndtri
 
 from stereo_uq.groundtruth.seeding import scenario_seed
 from stereo_uq.realdata.bootstrap import block_bootstrap_se, correlation_length_px
@@ -92,6 +91,8 @@ def pooled_models(tables: dict, block_px: int, near_edge_px: float, bins: int = 
 
 def intervals(models: dict, model: str, test: pd.DataFrame, level: float):
     """``(kept, half_px)``: which test matches ``model`` gives an interval at ``level``, and its half width (px)."""
+    from scipy.special import ndtri  # here, not at import: advise's lookups import this module and never call it
+
     z = float(ndtri(0.5 + level / 2))
     if model == "robust":
         return np.ones(len(test), bool), np.full(len(test), z * models["robust"])
@@ -169,6 +170,8 @@ def levels_table(tables: dict, recipe: dict, settings: dict, seed: int):
     (DataFrame, dict)
         The table and the fitted models per (scene, matcher) and per (:data:`POOLED`, matcher).
     """
+    from scipy.special import ndtri
+
     levels, near_edge_px, bins = settings["levels"], settings["near_edge_px"], settings["scale_bins"]
     block_px = int(settings["checkerboard_block_px"])
     bootstrap_block_px, replicates, stride = (settings[k] for k in ("bootstrap_block_px", "bootstrap_replicates",

@@ -46,8 +46,8 @@ from stereo_uq.trust.curves import (
     corr_u_range,
     kind_view,
     lookup_thresholds,
-    shipped_curves,
     shipped_frame,
+    shipped_provenance,
 )
 from stereo_uq.trust.curve_keys import describe_views
 from stereo_uq.trust.sweeps import SWEEP_BLOCK as _BLOCK
@@ -253,7 +253,7 @@ def looked_up(focal_px: float, baseline_m: float, sigma_px: float, methods, cove
     (:func:`stereo_uq.trust.curves.calibrated_key`; :func:`lookup_applies` says whether they answer); ``off_axis``:
     a point whose focal-length error is a lateral error there, the more cautious of the on- and off-axis scale sets."""
     check_limits(coverage_min, level)
-    curves, prov = shipped_frame(), shipped_curves()[1]
+    curves, prov = shipped_frame(), shipped_provenance()
     key = CalibratedKey(0.0, 4, "")
     cal = CalibrationSigmas.from_mapping(calibration)
     if cal.any:

@@ -13,7 +13,7 @@ from stereo_uq.core.grid import same_grid
 from stereo_uq.trust.curve_keys import axis_view, dims_of, scale_of, scales_around
 from stereo_uq.trust.curve_memo import _memo
 
-__all__ = ["curves_at", "calibrated_rows", "dimension_view"]
+__all__ = ["curves_at", "curve_arrays", "calibrated_rows", "dimension_view", "numeric_columns"]
 
 
 def curves_at(curves: pd.DataFrame, corr_u: float = 0.0, noise_model: str = "gaussian", yaw_ratio: float = 0.0,
@@ -25,27 +25,73 @@ def curves_at(curves: pd.DataFrame, corr_u: float = 0.0, noise_model: str = "gau
     the grids share their ``d / sigma_d``): in the yaw ratio along each tabulated scale ratio, then between the two
     scale ratios around ``scale_ratio``; ``off_axis``: the scale sets measured off the axis (:func:`axis_view`).
     Outside the tabulated range, an error saying the range."""
-    return _memo(_curves_at, curves, float(corr_u), noise_model, float(yaw_ratio), int(input_dim), float(scale_ratio),
-                 bool(off_axis)).copy()
-
-
-def _curves_at(curves, corr_u, noise_model, yaw_ratio, input_dim, scale_ratio, off_axis) -> pd.DataFrame:
-    if input_dim == 4:
-        g, dims = _noise_rows(curves, noise_model, off_axis)
-        return _between(g[dims == 4], "corr_u", corr_u, noise_model)
-    g, _ = dimension_view(curves, noise_model, input_dim, off_axis)
+    if int(input_dim) == 4:
+        return _memo(_pixel_only_at, curves, float(corr_u), noise_model, bool(off_axis)).copy()
     if corr_u != 0.0:
         raise ValueError(f"the calibrated curves are of Gaussian noise at corr_u = 0, not n = {input_dim} at "
                          f"corr_u = {corr_u:g}")
-    rows = []
-    for s in scales_around(g, scale_ratio, f"{noise_model} at n = {input_dim}"):
-        row = _memo(_scale_row, curves, noise_model, input_dim, float(s), off_axis)
-        at = _between(row, "yaw_ratio", yaw_ratio, f"{noise_model} at n = {input_dim}, scale ratio {s:g}")
-        rows.append(at.assign(scale_ratio=s))
-    if len(rows) == 1:
-        return rows[0]
-    return _between(pd.concat(rows, ignore_index=True), "scale_ratio", scale_ratio,
-                    f"{noise_model} at n = {input_dim}")
+    return _frame(*curve_arrays(curves, yaw_ratio, input_dim, scale_ratio, off_axis, noise_model))
+
+
+def _pixel_only_at(curves, corr_u, noise_model, off_axis) -> pd.DataFrame:
+    g, dims = _noise_rows(curves, noise_model, off_axis)
+    return _between(g[dims == 4], "corr_u", corr_u, noise_model)
+
+
+def curve_arrays(curves: pd.DataFrame, yaw_ratio: float, input_dim: int, scale_ratio: float, off_axis: bool = False,
+                 noise_model: str = "gaussian") -> tuple:
+    """:func:`curves_at` of a calibrated input as arrays (memoised; shared, do not modify them): ``(template, values,
+    valid, yaw_ratio, scale_ratio)``, the tabulated set whose other columns the answer takes, its coverage and
+    Hellinger columns (:func:`_numeric_block`'s order), ``method_valid``, and the keys (:func:`_frame` makes the
+    table; the widening of :mod:`stereo_uq.trust.curve_widen` reads the arrays)."""
+    return _memo(_curve_arrays, curves, noise_model, float(yaw_ratio), int(input_dim), float(scale_ratio),
+                 bool(off_axis))
+
+
+def _curve_arrays(curves, noise_model, yaw_ratio, input_dim, scale_ratio, off_axis) -> tuple:
+    g, _ = dimension_view(curves, noise_model, input_dim, off_axis)
+    at = [_yaw_at(_memo(_scale_row, curves, noise_model, input_dim, float(s), off_axis), yaw_ratio,
+                  f"{noise_model} at n = {input_dim}, scale ratio {s:g}") + (float(s),)
+          for s in scales_around(g, scale_ratio, f"{noise_model} at n = {input_dim}")]
+    if len(at) == 1:
+        return at[0]
+    near = _bracket(np.array([a[-1] for a in at]), "scale_ratio", scale_ratio, f"{noise_model} at n = {input_dim}")
+    if isinstance(near, float):
+        return at[[a[-1] for a in at].index(near)]
+    (lo, a, valid_lo, yaw, _), (hi, b, valid_hi, *_), w = *at, near[2]
+    _same_sets(lo, hi, "scale_ratio")
+    return lo, (1 - w) * a + w * b, valid_lo & valid_hi, yaw, float(scale_ratio)
+
+
+def _yaw_at(row: pd.DataFrame, value: float, what: str) -> tuple:
+    """:func:`_between` along the yaw ratio of one scale ratio's rows, as arrays: ``(template, values, valid,
+    yaw_ratio)``, the tabulated set the answer takes its other columns from, its interpolated coverage and Hellinger
+    columns (:func:`_numeric_block`), ``method_valid`` and the yaw ratio it holds (:func:`_frame` makes the table):
+    a calibrated lookup interpolates in the yaw and then in the scale ratio, and builds one table at the end."""
+    near = _bracket(np.unique(row["yaw_ratio"].to_numpy(dtype=float)), "yaw_ratio", value, what)
+    if isinstance(near, float):
+        t = _memo(_tabulated_set, row, "yaw_ratio", near)
+        return t, _memo(_numeric_block, t)[1], t["method_valid"].to_numpy(), near
+    lo, hi, w = near
+    lo, hi = (_memo(_tabulated_set, row, "yaw_ratio", k) for k in (lo, hi))
+    _same_sets(lo, hi, "yaw_ratio")
+    a, b = (_memo(_numeric_block, t)[1] for t in (lo, hi))
+    return lo, (1 - w) * a + w * b, lo["method_valid"].to_numpy() & hi["method_valid"].to_numpy(), float(value)
+
+
+def numeric_columns(template: pd.DataFrame) -> list:
+    """The coverage and Hellinger columns an interpolation weighs, in the order of :func:`curve_arrays`' values."""
+    return _memo(_numeric_block, template)[0]
+
+
+def _frame(template: pd.DataFrame, values: np.ndarray, valid: np.ndarray, yaw_ratio: float,
+           scale_ratio: float) -> pd.DataFrame:
+    """The table of :func:`_yaw_at`'s arrays at one scale ratio (a copy of the template with them)."""
+    out = template.copy()
+    out[_memo(_numeric_block, template)[0]] = values
+    out["method_valid"] = valid
+    out["yaw_ratio"], out["scale_ratio"] = yaw_ratio, scale_ratio
+    return out
 
 
 def _noise_rows(curves, noise_model, off_axis) -> tuple[pd.DataFrame, np.ndarray]:
@@ -112,26 +158,40 @@ def _inert_as_pixel_only(g: pd.DataFrame, pixel_only: pd.DataFrame, input_dim: i
 
 
 def _between(g: pd.DataFrame, key: str, value: float, what: str) -> pd.DataFrame:
-    """:func:`curves_at` along one key column (``corr_u`` or ``yaw_ratio``) of curves ``g`` that differ only in it."""
-    grid = np.unique(g[key].to_numpy(dtype=float))
-    tol = 1e-9 * max(1.0, abs(grid[-1]))  # tabulated keys carry the rounding of their unit conversions
-    if not grid[0] - tol <= value <= grid[-1] + tol:
-        raise ValueError(f"{key} = {value:g} is outside the curves' range [{grid[0]:g}, {grid[-1]:g}] for {what}")
-    j = int(np.clip(np.searchsorted(grid, value), 1, max(grid.size - 1, 1)))
-    if grid.size == 1 or np.isclose(value, grid[j - 1]) or np.isclose(value, grid[min(j, grid.size - 1)]):
-        return _memo(_tabulated_set, g, key, float(grid[np.argmin(np.abs(grid - value))])).copy()
-    lo, hi = (_memo(_tabulated_set, g, key, float(grid[k])) for k in (j - 1, j))
-    if not (np.array_equal(lo["method"].to_numpy(), hi["method"].to_numpy())
-            and np.array_equal(lo["variant"].to_numpy(), hi["variant"].to_numpy())
-            and same_grid(lo["d_over_sigma_d"], hi["d_over_sigma_d"])):  # within GRID_RTOL: parts may come from two hosts
-        raise ValueError(f"the curves of neighbouring {key} do not share their d/sigma_d grid")
-    w = (value - grid[j - 1]) / (grid[j] - grid[j - 1])
+    """:func:`curves_at` along one key column (``corr_u``) of curves ``g`` that differ only in it."""
+    near = _bracket(np.unique(g[key].to_numpy(dtype=float)), key, value, what)
+    if isinstance(near, float):
+        return _memo(_tabulated_set, g, key, near).copy()
+    lo, hi, w = near
+    lo, hi = (_memo(_tabulated_set, g, key, k) for k in (lo, hi))
+    _same_sets(lo, hi, key)
     a, b = (_memo(_numeric_block, t) for t in (lo, hi))
     out = lo.copy()
     out[a[0]] = (1 - w) * a[1] + w * b[1]
     out["method_valid"] = lo["method_valid"].to_numpy() & hi["method_valid"].to_numpy()
     out[key] = float(value)
     return out
+
+
+def _bracket(grid: np.ndarray, key: str, value: float, what: str):
+    """Where ``value`` lies on the tabulated ``grid`` (sorted) of ``key``: a tabulated value it equals (a float, the
+    grid's own), or ``(low, high, w)``, the two around it and the weight of the high one; an error saying the range
+    outside it."""
+    tol = 1e-9 * max(1.0, abs(grid[-1]))  # tabulated keys carry the rounding of their unit conversions
+    if not grid[0] - tol <= value <= grid[-1] + tol:
+        raise ValueError(f"{key} = {value:g} is outside the curves' range [{grid[0]:g}, {grid[-1]:g}] for {what}")
+    j = int(np.clip(np.searchsorted(grid, value), 1, max(grid.size - 1, 1)))
+    if grid.size == 1 or np.isclose(value, grid[j - 1]) or np.isclose(value, grid[min(j, grid.size - 1)]):
+        return float(grid[np.argmin(np.abs(grid - value))])
+    return float(grid[j - 1]), float(grid[j]), (value - grid[j - 1]) / (grid[j] - grid[j - 1])
+
+
+def _same_sets(lo: pd.DataFrame, hi: pd.DataFrame, key: str) -> None:
+    """An error unless neighbouring tabulated sets hold the same methods, variants and ``d / sigma_d`` grid."""
+    if not (np.array_equal(lo["method"].to_numpy(), hi["method"].to_numpy())
+            and np.array_equal(lo["variant"].to_numpy(), hi["variant"].to_numpy())
+            and same_grid(lo["d_over_sigma_d"], hi["d_over_sigma_d"])):  # within GRID_RTOL: parts may come from two hosts
+        raise ValueError(f"the curves of neighbouring {key} do not share their d/sigma_d grid")
 
 
 def _tabulated_set(g: pd.DataFrame, key: str, value: float) -> pd.DataFrame:

@@ -289,7 +289,7 @@ def _why(curves: pd.DataFrame, cal: CalibrationSigmas, r: dict, corr_u: float, o
     ratios ``r`` (:func:`calibration_ratios`); ``twin``: sigma_cx is answered by the twins, not its bound."""
     every, curves = curves, axis_view(curves, off_axis)
     q, n, s = r["f sigma_yaw/sigma_d"], 4 + len(cal.active), r["scale"]
-    held = curves[dims_of(curves) > 4]
+    held = _memo(_calibrated_sets, curves)
     if held.empty:
         return "the curves hold no calibrated sets"
     if abs(corr_u) > 1e-12:
@@ -301,9 +301,7 @@ def _why(curves: pd.DataFrame, cal: CalibrationSigmas, r: dict, corr_u: float, o
     if s > s_top * (1 + 1e-9):
         return (f"sqrt((sigma_f/f)^2 + (sigma_b/b)^2) = {s:.3g}: the calibrated curves hold it up to {s_top:g}"
                 + (" off the axis" if off_axis else ""))
-    mine = held[held["input_dim"] == n]
-    rows = mine[np.isin(scale_of(mine), scales_around(mine, s, f"n = {n}"))]
-    top = float(rows.groupby(scale_of(rows))["yaw_ratio"].max().min())
+    top = _memo(_top_yaw_ratio, held, n, s)
     if q > top * (1 + 1e-9) + 1e-12:  # tabulated ratios carry the rounding of their unit conversions
         return (f"f sigma_yaw / sigma_d = {q:.3g}: the calibrated curves hold it up to {top:g}"
                 + (f" at this scale ratio ({s:.3g})" if top < float(held["yaw_ratio"].max()) * (1 - 1e-9) else ""))
@@ -312,6 +310,19 @@ def _why(curves: pd.DataFrame, cal: CalibrationSigmas, r: dict, corr_u: float, o
     if over:
         return "beyond the calibrated curves' bounds: " + ", ".join(over)
     return ""
+
+
+def _calibrated_sets(curves: pd.DataFrame) -> pd.DataFrame:
+    """The calibrated rows (input dimension above 4) of ``curves``."""
+    return curves[dims_of(curves) > 4]
+
+
+def _top_yaw_ratio(held: pd.DataFrame, n: int, s: float) -> float:
+    """The largest yaw ratio the calibrated sets ``held`` of input dimension ``n`` tabulate at every scale ratio a
+    lookup at ``s`` reads."""
+    mine = held[held["input_dim"] == n]
+    rows = mine[np.isin(scale_of(mine), scales_around(mine, s, f"n = {n}"))]
+    return float(rows.groupby(scale_of(rows))["yaw_ratio"].max().min())
 
 
 #: Off the axis the focal length's error is a lateral error of ``|a| sigma_f`` px beside the pixels' lateral sigma

@@ -13,7 +13,7 @@ import pandas as pd
 
 from stereo_uq.evaluation.thresholds import (CRITERIA, CROSSED, NOWHERE, TRUST_CRITERIA, UNDEFINED, WHOLE_RANGE,
                                             crossing, level_column)
-from stereo_uq.trust.curve_interp import curves_at, dimension_view
+from stereo_uq.trust.curve_interp import curve_arrays, dimension_view, numeric_columns
 from stereo_uq.trust.curve_keys import calibrated_scales, scale_of, scales_around
 
 __all__ = ["widen_for_interpolation", "cautious_thresholds"]
@@ -35,7 +35,7 @@ def widen_for_interpolation(thr: pd.DataFrame, curves: pd.DataFrame, coverage_mi
     # the yaw ratios tabulated at every scale ratio read
     yaw_grid = functools.reduce(np.intersect1d, [np.unique(mine.loc[scale_of(mine) == s, "yaw_ratio"].to_numpy(float))
                                                  for s in scales])
-    at = lambda q, s: curves_at(curves, 0.0, "gaussian", float(q), input_dim, float(s), off_axis)  # noqa: E731
+    at = lambda q, s: curve_arrays(curves, float(q), input_dim, float(s), off_axis)  # noqa: E731
     limits = {"coverage": coverage_min, "hellinger": hellinger_max}
     out = thr.copy()
     for grid, value, along in ((yaw_grid, yaw_ratio, lambda g: at(g, scale_ratio)),
@@ -43,52 +43,56 @@ def widen_for_interpolation(thr: pd.DataFrame, curves: pd.DataFrame, coverage_mi
         if grid.size < 3 or np.isclose(grid, value, rtol=0, atol=1e-9).any() or (grid.size and value == 0):
             continue
         near = np.sort(grid[np.argsort(np.abs(grid - value))[:3]])
-        quad = _quadratic_curves([along(g) for g in near], near, value)
-        _widen_by_gap(out, _verdict_crossings(quad.assign(coverage=quad[level_column(level)]), limits))
+        _widen_by_gap(out, _verdict_crossings(*_quadratic_curves([along(g) for g in near], near, value), level, limits))
     return out
 
 
-def _verdict_crossings(m: pd.DataFrame, limits: dict) -> dict:
-    """Per method, the verdict's threshold of curves ``m`` (the largest crossing of the trust criteria, a criterion
-    never violated counting at the range's end): what the widening compares, without the intervals."""
+def _verdict_crossings(template: pd.DataFrame, values: np.ndarray, valid: np.ndarray, level: float,
+                       limits: dict) -> dict:
+    """Per method, the verdict's threshold of the curves ``values`` (:func:`curve_arrays`' arrays; the largest
+    crossing of the trust criteria, a criterion never violated counting at the range's end): what the widening
+    compares, without the intervals."""
+    cols = numeric_columns(template)
+    column = {"coverage": cols.index(level_column(level))}
+    column.update({c: cols.index(CRITERIA[c][0]) for c in TRUST_CRITERIA if c != "coverage"})
+    method = template["method"].to_numpy()
+    x_all = template["d_over_sigma_d"].to_numpy(dtype=float)
     out = {}
-    for method, g in m.groupby("method", sort=False):
-        x = g["d_over_sigma_d"].to_numpy(dtype=float)
-        valid = g["method_valid"].to_numpy()
+    for m in pd.unique(method):
+        rows = method == m
+        x, ok = x_all[rows], valid[rows]
         ks = []
         for crit in TRUST_CRITERIA:
-            col, _, bad, _ = CRITERIA[crit]
-            y = np.where(valid, g[col].to_numpy(dtype=float), 0.0 if bad == "below" else np.inf)
+            bad = CRITERIA[crit][2]
+            y = np.where(ok, values[rows, column[crit]], 0.0 if bad == "below" else np.inf)
             ks.append(crossing(x, y, limits[crit], bad))
-        out[method] = max(ks)
+        out[m] = max(ks)
     return out
 
 
-def _quadratic_curves(frames: list, near: np.ndarray, value: float) -> pd.DataFrame:
-    """The curves ``frames`` (tabulated at ``near``; :func:`curves_at` orders every one by method, variant and
-    ``d / sigma_d``) interpolated by the quadratic through them at ``value`` (Lagrange weights on every coverage and
-    Hellinger column; standard errors by the largest)."""
+def _quadratic_curves(frames: list, near: np.ndarray, value: float) -> tuple:
+    """The curves ``frames`` (:func:`curve_arrays`' arrays, tabulated at ``near``; every one ordered by method,
+    variant and ``d / sigma_d``) interpolated by the quadratic through them at ``value`` (Lagrange weights on every
+    coverage and Hellinger column; standard errors by the largest): ``(template, values, valid)``."""
     w = [np.prod([(value - near[j]) / (near[i] - near[j]) for j in range(3) if j != i]) for i in range(3)]
-    out = frames[0].copy()
-    for c in [c for c in out.columns if c.startswith(("coverage_", "hellinger_exact"))]:
-        if c.endswith("_se"):
-            out[c] = np.maximum.reduce([f[c].to_numpy() for f in frames])
-        else:
-            out[c] = sum(wi * f[c].to_numpy() for wi, f in zip(w, frames))
-    out["method_valid"] = np.logical_and.reduce([f["method_valid"].to_numpy() for f in frames])
-    return out
+    se = np.array([c.endswith("_se") for c in numeric_columns(frames[0][0])])
+    vals = [f[1] for f in frames]
+    out = np.where(se, np.maximum.reduce(vals), sum(wi * v for wi, v in zip(w, vals)))
+    return frames[0][0], out, np.logical_and.reduce([f[2] for f in frames])
 
 
 def _widen_by_gap(out: pd.DataFrame, other: dict) -> None:
     """Move each crossed verdict's interval of ``out`` (in place) out by the gap between its threshold and the one of
     ``other`` (method -> threshold, :func:`_verdict_crossings`)."""
-    for i in out.index[(out["criterion"] == "verdict") & (out["status"] == CROSSED)]:
-        k = other.get(out.at[i, "method"], np.nan)
-        if not np.isfinite(k):
-            continue
-        gap = abs(float(k) - float(out.at[i, "threshold"]))
-        out.at[i, "threshold_low"] = float(out.at[i, "threshold_low"]) - gap
-        out.at[i, "threshold_high"] = float(out.at[i, "threshold_high"]) + gap
+    k = out["method"].map(other).to_numpy(dtype=float)
+    rows = ((out["criterion"] == "verdict") & (out["status"] == CROSSED)).to_numpy() & np.isfinite(k)
+    if not rows.any():
+        return
+    gap = np.abs(k[rows] - out["threshold"].to_numpy(dtype=float)[rows])
+    for col, sign in (("threshold_low", -1.0), ("threshold_high", 1.0)):
+        v = out[col].to_numpy(dtype=float).copy()
+        v[rows] += sign * gap
+        out[col] = v
 
 
 def cautious_thresholds(a: pd.DataFrame, b: pd.DataFrame) -> pd.DataFrame:
@@ -99,20 +103,27 @@ def cautious_thresholds(a: pd.DataFrame, b: pd.DataFrame) -> pd.DataFrame:
     the two tables, not clearly at either (the off-axis lookup, :data:`LATERAL_ON_AXIS`; sigma_cx between its bound
     and the twin sets', :data:`CALIBRATION_BOUNDS`)."""
 
-    def k(r):
-        if r["status"] in (NOWHERE, UNDEFINED):
-            return np.inf
-        return float(r["range_min"]) if r["status"] == WHOLE_RANGE else float(r["threshold"])
+    def k(t):
+        status = t["status"].to_numpy(dtype=object)
+        k = np.where(status == WHOLE_RANGE, t["range_min"].to_numpy(dtype=float), t["threshold"].to_numpy(dtype=float))
+        return np.where(np.isin(status, (NOWHERE, UNDEFINED)), np.inf, k)
 
-    bi = b.set_index(["method", "criterion"])
+    where = {km: i for i, km in enumerate(zip(b["method"].to_numpy(), b["criterion"].to_numpy()))}
+    keys = list(zip(a["method"].to_numpy(), a["criterion"].to_numpy()))
+    lacking = [km for km in keys if km not in where]
+    if lacking:
+        raise KeyError(f"cautious_thresholds: the second table lacks {lacking}")
+    o = b.iloc[[where[km] for km in keys]]
+    o.index = a.index
+    take = k(o) > k(a)
+    common = [c for c in a.columns if c in o.columns]
     out = a.copy()
-    for i, r in a.iterrows():
-        o = bi.loc[(r["method"], r["criterion"])]
-        if k(o) > k(r):
-            for c in out.columns:
-                if c in o.index:
-                    out.at[i, c] = o[c]
-        if r["status"] == CROSSED and o["status"] == CROSSED:
-            out.at[i, "threshold_low"] = min(float(r["threshold_low"]), float(o["threshold_low"]))
-            out.at[i, "threshold_high"] = max(float(r["threshold_high"]), float(o["threshold_high"]))
+    if take.any():
+        out[common] = a[common].where(pd.DataFrame({c: ~take for c in common}, index=a.index), o[common])
+    both = ((a["status"] == CROSSED) & (o["status"] == CROSSED)).to_numpy()
+    if both.any():
+        lo, hi = out["threshold_low"].to_numpy(dtype=float).copy(), out["threshold_high"].to_numpy(dtype=float).copy()
+        lo[both] = np.minimum(a["threshold_low"].to_numpy(dtype=float), o["threshold_low"].to_numpy(dtype=float))[both]
+        hi[both] = np.maximum(a["threshold_high"].to_numpy(dtype=float), o["threshold_high"].to_numpy(dtype=float))[both]
+        out["threshold_low"], out["threshold_high"] = lo, hi
     return out

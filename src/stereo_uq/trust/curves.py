@@ -95,7 +95,8 @@ from stereo_uq.trust.curve_memo import _memo, own_table
 from stereo_uq.trust.curve_measure import CURVE_RIG  # the rig the curves are measured on
 from stereo_uq.trust.curve_widen import cautious_thresholds, widen_for_interpolation
 
-__all__ = ["shipped_curves", "shipped_frame", "lookup_thresholds", "widen_for_interpolation", "SHIPPED", "curve_rig",
+__all__ = ["shipped_curves", "shipped_frame", "shipped_provenance",
+           "lookup_thresholds", "widen_for_interpolation", "SHIPPED", "curve_rig",
            "curves_at",
            "corr_u_range",
            "shipped_settings_match", "MEASURING_MODULE", "measuring_code_sha256", "curves_code_note",
@@ -128,6 +129,11 @@ def shipped_curves() -> tuple[pd.DataFrame, dict]:
         The config hash, settings and code hash that measured them."""
     df, prov = _read_shipped()
     return df.copy(), dict(prov)
+
+
+def shipped_provenance() -> dict:
+    """The shipped curves' provenance alone (a copy), without copying the table."""
+    return dict(_read_shipped()[1])
 
 
 def shipped_frame() -> pd.DataFrame:
@@ -179,7 +185,7 @@ def curves_code_note(provenance: dict | None = None) -> str:
     -------
     str
     """
-    prov = shipped_curves()[1] if provenance is None else provenance
+    prov = shipped_provenance() if provenance is None else provenance
     have, now = prov.get("measuring_code_sha256"), measuring_code_sha256()
     if have == now:
         return ""
