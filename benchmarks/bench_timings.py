@@ -65,14 +65,13 @@ def _matrix(name: str, rows: int, cols: int, values) -> str:
 
 def real_calibration_file(folder: Path) -> Path:
     """An OpenCV FileStorage file of the shipped chessboard calibration's rectified rig and bootstrap covariance
-    (tests/trust/test_correlated.py's, rounded): correlated parameters, as every real calibration's are; its pitch
-    sigma (0.41 deg) put at the pitch's bound (0.25 deg), which it exceeds."""
+    (tests/trust/test_correlated.py's, rounded): correlated parameters, as every real calibration's are, its pitch
+    sigma (0.41 deg) its own (within the pitch's bound, 1 deg)."""
     sys.path.insert(0, str(ROOT / "tests" / "trust"))
     from test_correlated import REAL_B, REAL_CORRELATION, REAL_F, REAL_SIGMAS
 
     f, cx, cy = REAL_F, 337.68, 243.91
     s = REAL_SIGMAS.copy()
-    s[5] = np.radians(0.25)
     cov = REAL_CORRELATION * (s[:, None] * s[None, :])
     path = folder / "real_rig.yaml"
     path.write_text("%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\n"

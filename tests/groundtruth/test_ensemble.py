@@ -343,3 +343,25 @@ def test_a_pitch_with_the_focal_length_drawn_is_inert_and_its_density_converged(
             assert abs(h - h256) < 0.1 * se256
     (h0, se0), (h1, se1) = out
     assert abs(h1 - h0) < 0.2 * max(se0, se1), (h0, h1, se0)
+
+
+def test_a_pitch_with_cy_and_the_focal_length_drawn_does_not_depend_on_the_fixed_normals(monkeypatch):
+    """With cy drawn too (at its bound, 30 sigma_d) the rows tie cy, the pitch's offset ``f' phi`` and the pixels in
+    one ridge, which bends with ``f'`` in the angle: a Gaussian proposal in ``phi`` missed it, and the estimate then
+    depended on which fixed normals it drew (issue 36: other seeds moved the mean log p by up to 0.25 at 1 deg on the
+    KITTI rig). In the offset the ridge is straight: every seed's four draws agree with 512, and with each other."""
+    import stereo_uq.groundtruth.ensemble as ens
+
+    mu, S = _point(11.0)
+    sd = np.sqrt(0.5)
+    sig = CalibrationSigmas(sigma_focal_px=0.02 * RIG.focal_px, sigma_pitch_deg=1.0, sigma_cy_px=30 * sd,
+                            sigma_cx_px=0.25 * sd, sigma_yaw_deg=np.degrees(0.5 * sd / RIG.focal_px))
+    y = _samples(mu, S, sig, 2000, seed=3)
+    means = {}
+    for draws, seed in ((512, 5), (4, ens._SEED), (4, 1), (4, 2), (4, 3)):
+        monkeypatch.setattr(ens, "_SEED", seed)
+        means[(draws, seed)] = RigEnsemble(RIG, sig, draws=draws).log_density(mu, S, y, D_MIN).mean()
+    ref = means.pop((512, 5))
+    # measured: every one within 3e-4 of 512 draws (the proposal in the angle: up to 0.024, its default seed 0.006)
+    assert abs(means[(4, 20261217)] - ref) < 0.002, (ref, means)
+    assert max(abs(m - ref) for m in means.values()) < 0.005, (ref, means)

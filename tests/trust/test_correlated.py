@@ -76,17 +76,17 @@ def test_a_correlation_too_strong_for_the_reduction_is_refused():
 
 def test_a_real_calibrations_correlated_covariance_is_looked_up_and_agrees_with_its_monte_carlo():
     """Issue 36: every real calibration file's covariance is correlated (baseline and yaw by 0.99), and it swept. It is
-    looked up now, in the independent brackets of curve_corr (its pitch, 0.41 deg, beyond the pitch's bound, put at
-    the bound, 0.25 deg), and a correlated Monte Carlo on that rig (numpy's draws of the full covariance) crosses
-    inside the looked-up interval; the library's per-point answer needs no sweep. With its own pitch it is refused
+    looked up now, in the independent brackets of curve_corr (with its own pitch, 0.41 deg, within the pitch's bound
+    of 1 deg), and a correlated Monte Carlo on that rig (numpy's draws of the full covariance) crosses inside the
+    looked-up interval; the library's per-point answer needs no sweep. With a pitch beyond the bound it is refused
     for the pitch, not for the correlation."""
     from stereo_uq import triangulate_with_uncertainty
     from stereo_uq.trust.advice import looked_up
     from stereo_uq.trust.sweeps import sweep
 
     s = 0.3
-    assert "sigma_pitch_deg = 0.41 > 0.25" in calibrated_key(shipped_frame(), _real(), REAL_F, REAL_B, s * np.sqrt(2)).why
-    cal = _real(pitch_deg=0.25)
+    assert "sigma_pitch_deg = 1.2 > 1" in calibrated_key(shipped_frame(), _real(1.2), REAL_F, REAL_B, s * np.sqrt(2)).why
+    cal = _real()
     key = calibrated_key(shipped_frame(), cal, REAL_F, REAL_B, s * np.sqrt(2))
     assert cal.correlated and key.why == "" and len(key.brackets) >= 2 and key.input_dim == 10
     methods = ["linearised", "unscented"]

@@ -104,18 +104,18 @@ def test_inert_parameters_are_looked_up_in_the_pixel_only_curves_for_methods_tha
 
 def test_a_point_off_the_horizon_meets_its_pitch_bound_first():
     """Issue 36, item 1 (pitch): the pitch's row offset is f (1 + c^2) phi, c = (v_R - c_y) / f. A pitch within the
-    calibrated curves' bound on the horizon (0.2 deg <= 0.25 deg: the bound is an angle) is beyond it at c = 0.6."""
+    calibrated curves' bound on the horizon (0.8 deg <= 1 deg: the bound is an angle) is beyond it at c = 0.6."""
     from stereo_uq.core.errors import CurvesDoNotApplyError
     from stereo_uq.trust.regime_source import pitch_factors
 
     rig = RectifiedStereo(F, B, 607.19, 185.22)
-    pitch = 0.2
+    pitch = 0.8
     on, off = rig.project(np.array([[0.0, 0.0, 20.0]])), rig.project(np.array([[0.0, 12.0, 20.0]]))
     assert pitch_factors(rig, on)[0] == 1.0 and pitch_factors(rig, off)[0] == pytest.approx(1.35)
     res = triangulate_with_uncertainty(on, rig, pixel_sigma=S, calibration_sigma={"sigma_pitch_deg": pitch},
                                        allow_sweep=False)
     assert res.valid.all()
-    with pytest.raises(CurvesDoNotApplyError, match="sigma_pitch_deg = 0.27 > 0.25.*off the horizon"):
+    with pytest.raises(CurvesDoNotApplyError, match="sigma_pitch_deg = 1.08 > 1.*off the horizon"):
         triangulate_with_uncertainty(off, rig, pixel_sigma=S, calibration_sigma={"sigma_pitch_deg": pitch},
                                      allow_sweep=False)
 

@@ -82,9 +82,9 @@ def test_the_calibrated_key_reads_cx_twins_beyond_its_bound_and_bounds_cy_and_th
     over = calibrated_key(curves, {"sigma_cx_px": 1.5 * top * SD}, F, B, SD)
     assert f"sigma_cx/sigma_d = {1.5 * top:.3g}: the calibrated curves hold it up to {top:g}" in over.why
     assert over.views == ((0.0, False),)
-    rows = calibrated_key(curves, {"sigma_cy_px": 25 * SD, "sigma_pitch_deg": 0.24}, F, B, SD)
+    rows = calibrated_key(curves, {"sigma_cy_px": 25 * SD, "sigma_pitch_deg": 0.95}, F, B, SD)
     assert rows.why == "" and rows.input_dim == 6
-    assert "sigma_pitch_deg = 0.3 > 0.25" in calibrated_key(curves, {"sigma_pitch_deg": 0.3}, F, B, SD).why
+    assert "sigma_pitch_deg = 1.2 > 1" in calibrated_key(curves, {"sigma_pitch_deg": 1.2}, F, B, SD).why
     assert "sigma_cy/sigma_d = 40 > 30" in calibrated_key(curves, {"sigma_cy_px": 40 * SD}, F, B, SD).why
     no_twins = curves[curves["cx_ratio"] == 0]
     assert "hold no twin sets" in calibrated_key(no_twins, {"sigma_cx_px": 2 * SD}, F, B, SD).why
@@ -135,8 +135,8 @@ def test_the_invariance_tables_rows_find_their_sets_in_every_config():
 def test_a_real_calibrations_six_sigmas_are_looked_up_and_agree_with_its_monte_carlo():
     """The shipped chessboard calibration's bootstrap sigmas, independent (the order of results/calibration/
     real_verdict on the CI config: its 640 x 480 rig at 0.3 px; cx 3.2 sigma_d, pitch 0.31 deg, f sigma_yaw / sigma_d
-    0.79, scale ratio 0.0034 mostly the baseline's) were beyond the calibrated curves' bounds and swept. The pitch
-    still is (bound 0.25 deg: CALIBRATION_BOUNDS); at that bound the rest are looked up, in four kinds of sets, and an
+    0.79, scale ratio 0.0034 mostly the baseline's) were beyond the calibrated curves' bounds and swept, the pitch the
+    last (its bound was 0.25 deg, now 1 deg: CALIBRATION_BOUNDS). All six are looked up, in four kinds of sets, and an
     independent calibrated Monte Carlo on that rig crosses inside the looked-up interval."""
     from stereo_uq.evaluation.thresholds import DEFAULT_LIMITS
     from stereo_uq.trust.advice import looked_up
@@ -145,8 +145,6 @@ def test_a_real_calibrations_six_sigmas_are_looked_up_and_agree_with_its_monte_c
     f, b, s = 518.84, 0.08345, 0.3
     cal = CalibrationSigmas(sigma_focal_px=0.98, sigma_baseline_m=0.00023, sigma_cx_px=1.36, sigma_cy_px=0.51,
                             sigma_yaw_deg=0.037, sigma_pitch_deg=0.31)
-    assert "sigma_pitch_deg = 0.31 > 0.25" in calibrated_key(shipped_frame(), cal, f, b, s * np.sqrt(2)).why
-    cal = CalibrationSigmas(**{**cal.as_dict(), "sigma_pitch_deg": 0.25})
     key = calibrated_key(shipped_frame(), cal, f, b, s * np.sqrt(2))
     assert key.why == "" and len(key.views) == 4 and key.input_dim == 10
     methods = ["linearised", "unscented"]

@@ -22,7 +22,9 @@ Estimator
 Importance sampling with a proposal fitted to each sample: linearising ``x(y, z) ~ x0(y) + G(y) (z - z0)`` makes
 the integrand Gaussian in ``z`` with precision ``G^T S^-1 G + diag(0, S_theta^-1)``, linearised at the nominal rig and
 again (a second Gauss-Newton step) at that Gaussian's mode where this moves it (products of drawn parameters: the
-pitch's row offset ``f' phi`` and the yaw's ``f' psi`` with ``f'`` drawn; issue 36); ``J`` draws from that Gaussian
+pitch's row offset ``f' phi`` and the yaw's ``f' psi`` with ``f'`` drawn; issue 36), in coordinates where the pitch,
+drawn with the focal length, is its row offset ``f' phi`` (px; the rows then tie cy, that offset and the pixels in a
+straight ridge, which bends with ``f'`` in the angle, :attr:`RigEnsemble._offset_column`); ``J`` draws from that Gaussian
 (fixed antithetic standard-normal pairs) weighted by integrand / proposal give an unbiased estimate of the
 integral at every sample, whose weights are nearly constant because the proposal is nearly the integrand.
 Without calibration it is exact for any ``J`` (the integrand is then exactly Gaussian in ``vR``): tested
@@ -167,10 +169,17 @@ class RigEnsemble:
         z0[:, 0] = mu[3]
         prec_t = np.linalg.inv(cov_t) if corr else np.diag(1.0 / sig_t**2)
         steps = np.concatenate([[1e-3 * np.sqrt(S[3, 3])], 1e-3 * sig_t])
-        prec, z_hat = self._proposal(mu, Linv.T @ Linv, P, z0, prec_t, steps)
+        off = self._offset_column
+        if off is not None:  # the proposal's pitch coordinate is the row offset f' phi (px): its prior at the nominal f
+            scale = np.ones(sig_t.size)
+            scale[off - 1] = 1.0 / self.rig.focal_px
+            steps[off] *= self.rig.focal_px
+            prec_t = prec_t * np.outer(scale, scale)
+        prec_x = Linv.T @ Linv
+        prec, z_hat = self._proposal(mu, prec_x, P, z0, prec_t, steps)
         chol = np.linalg.cholesky(prec)
         if self._products_drawn:
-            prec2, z_hat2 = self._proposal(mu, Linv.T @ Linv, P, z_hat, prec_t, steps)
+            prec2, z_hat2 = self._proposal(mu, prec_x, P, z_hat, prec_t, steps)
             # where the second mode is a rig that cannot see the point (b' <= 0, or f' b' / Z <= d_min: far outside
             # every rig's reach, of negligible density) the first linearisation was too far off for the second to help
             moved = _proposal_moved(chol, prec, prec2, z_hat2 - z_hat) & self._sees(P, z_hat2, d_min)
@@ -184,6 +193,7 @@ class RigEnsemble:
         z = z_hat[:, None, :] + np.einsum("sij,skj->ski", chol_t_inv, eps)  # (S, J, m)
         log_q = -0.5 * np.sum(eps**2, axis=2) - 0.5 * m * _LOG_2PI - log_trunc[:, None] + np.log(
             np.diagonal(chol, axis1=1, axis2=2)).sum(axis=1)[:, None]
+        z, log_jac = self._angles(z)
         x, log_det, d = self.pixels(P[:, None, :], z)
         r = (x - mu) @ Linv.T
         log_px = -0.5 * np.sum(r**2, axis=-1) - np.log(np.diag(L)).sum() - 2 * _LOG_2PI
@@ -193,7 +203,7 @@ class RigEnsemble:
             log_pt = -0.5 * np.sum(w**2, axis=-1) - np.log(np.diag(L_t)).sum() - 0.5 * sig_t.size * _LOG_2PI
         else:
             log_pt = -0.5 * np.sum((z[..., 1:] / sig_t) ** 2, axis=-1) - np.log(sig_t).sum() - 0.5 * sig_t.size * _LOG_2PI
-        log_w = np.where(d > d_min, log_px + log_pt + log_det - log_q, -np.inf)
+        log_w = np.where(d > d_min, log_px + log_pt + log_det + log_jac - log_q, -np.inf)
         top = np.max(log_w, axis=1)
         inside = np.isfinite(top)  # False: every draw outside the support (a point no rig of the ensemble keeps)
         safe = np.where(inside, top, 0.0)
@@ -208,18 +218,46 @@ class RigEnsemble:
         integrand puts its mass on: at the nominal rig it had ``dvL / df`` wrong by ``phi``, and a proposal too narrow in
         ``f`` (weights with heavy tails) where the pitch dominates the row."""
         m = z_lin.shape[1]
-        x_lin = self.pixels(P, z_lin)[0]
+        px = lambda z: self.pixels(P, self._angles(z)[0])[0]  # noqa: E731
+        x_lin = px(z_lin)
         G = np.empty((len(P), 4, m))
         for j in range(m):
             dz = np.zeros(m)
             dz[j] = steps[j]
-            G[:, :, j] = (self.pixels(P, z_lin + dz)[0] - self.pixels(P, z_lin - dz)[0]) / (2 * steps[j])
+            G[:, :, j] = (px(z_lin + dz) - px(z_lin - dz)) / (2 * steps[j])
         GtP = np.swapaxes(G, 1, 2) @ prec_x  # (S, m, 4)
         prec = GtP @ G
         prec[:, 1:, 1:] += prec_t
         rhs = np.einsum("sia,sa->si", GtP, mu - x_lin)
         rhs[:, 1:] -= z_lin[:, 1:] @ prec_t  # the prior's pull towards the nominal rig (0 at the first step)
         return prec, z_lin + np.linalg.solve(prec, rhs[..., None])[..., 0]
+
+    @property
+    def _offset_column(self) -> int | None:
+        """The column of ``z`` (``1 +`` its place among the active parameters) that holds the pitch as its row offset
+        ``f' phi`` (px) rather than the angle, where the focal length and the pitch are both drawn (relative sigmas
+        above :data:`PRODUCT_SIGMA`); else None (every coordinate the parameter itself). The right row moves by
+        ``f' phi``: in the angle the integrand's ridge along the rows (the pitch's offset against cy and the pixels'
+        rows) bends with ``f'``, and a Gaussian proposal misses it (fixed normals of other seeds moved log p by up to
+        0.25 at 1 deg with cy at 30 sigma_d); in the offset it is straight."""
+        s = self.sigmas
+        if not (5 in self.active and 0 in self.active and s.sigma_focal_px / self.rig.focal_px > PRODUCT_SIGMA
+                and np.radians(s.sigma_pitch_deg) > PRODUCT_SIGMA):
+            return None
+        return 1 + self.active.index(5)
+
+    def _angles(self, z: np.ndarray):
+        """``(z, log |d z / d z_offset|)``: the proposal's coordinates ``z (..., m)`` as the parameters themselves
+        (the pitch's offset ``f' phi`` back to ``phi``, :attr:`_offset_column`) and the log Jacobian ``-log f'`` of
+        the change (0, and ``z`` itself, where there is none)."""
+        off = self._offset_column
+        if off is None:
+            return z, 0.0
+        f = self.rig.focal_px + z[..., 1 + self.active.index(0)]
+        out = z.copy()
+        with np.errstate(divide="ignore", invalid="ignore"):  # f' <= 0: outside the support (d <= 0)
+            out[..., off] = z[..., off] / f
+            return out, -np.log(np.abs(f))
 
     @property
     def _products_drawn(self) -> bool:

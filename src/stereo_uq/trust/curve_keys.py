@@ -161,15 +161,18 @@ def scales_around(g: pd.DataFrame, scale_ratio: float, what: str) -> list[float]
 #:   error as cy's, whatever its size against sigma_d; what is not inert is the curvature, which grows with the angle
 #:   itself (relatively ``c phi``), so its bound is an angle (deg). Measured alone at 1 deg (17.7 sigma_d on the
 #:   curve rig): within the floor. With the focal length drawn too (sigma_f / f = 0.02) the row offset ``f' phi`` is
-#:   a product of drawn parameters, which the ensemble density's proposal once linearised at the nominal rig: its
-#:   weights were heavy-tailed and the measured thresholds moved with the pitch (-22 % at H 0.1 at 1 deg). With the
-#:   proposal's second Gauss-Newton step (:mod:`stereo_uq.groundtruth.ensemble`) the thresholds at 0.25, 0.5 and 1 deg
-#:   agree to 1.4 % (on the same draws), as the physics says (Y is then W Z' with W Gaussian and independent of the
-#:   drawn depth Z', an output map as before). But with cy drawn as well (at its bound) the invariance table's
-#:   every-bound row at 1 deg moved the thresholds by -15 % at H 0.1 (full config, interval 3 %), and the density's
-#:   weights are heavy-tailed again from 0.5 deg (``log p`` from 64 draws 0.01-0.04 off those from 4 and 512): the
-#:   pitch's row offset bends the ridge the proposal follows. So the bound stays 0.25 deg, where the row measured within
-#:   the floor; real chessboard calibrations' 0.31-0.48 deg sweep.
+#:   a product of drawn parameters, and with cy drawn as well the rows tie cy, ``f' phi`` and the pixels in one ridge
+#:   that bends with ``f'`` in the angle: the ensemble density's Gaussian proposal in the angle missed it (its weights
+#:   heavy-tailed, its estimate dependent on which fixed normals it drew), and the invariance table's every-bound row
+#:   moved the thresholds by -15 % at H 0.1 at 1 deg, an artefact the bound was once held at 0.25 deg for. The proposal
+#:   now draws the pitch as its offset ``f' phi`` (px; :mod:`stereo_uq.groundtruth.ensemble`), where the ridge is
+#:   straight: four draws of any seed agree with 4096 to 3e-4 in log p (the angle: up to 0.25), and the every-bound
+#:   row (cy 30 sigma_d, cx 0.25 sigma_d, f 2 %, yaw ratio 0.5, full config, 262144 samples) moves every threshold at
+#:   H 0.1 and coverage 0.9 by -1.9 % to +0.8 % at 1 deg (intervals 1.9-3.8 %), at H 0.05 by -1.3 % to +1.8 %
+#:   (intervals 7-8 %; the inverse-depth Gaussian -2.0 %, interval 0.3 %: a lookup more cautious than the truth), at
+#:   H 0.3 the unscented transform and cubature by -2 % (interval 1 %, at every pitch alike: cx's and cy's, not the
+#:   pitch's, and cautious). At 0.5 and 0.25 deg: H 0.1 within +-0.6 %, H 0.05 +4 % to +10 % (linearised at 0.25 deg
+#:   +9.6 %, its interval 7.7 %). So the bound is 1 deg, beyond real chessboard calibrations' 0.31-0.48 deg.
 #: - cx moves X alone at the nominal depth, as corr_u's common part does: exact for the truth, linearisation, second
 #:   order and Gauss-Hermite, not for the unscented transform and cubature, whose points along it sit at the nominal
 #:   depth where the truth's X spread comes at every depth (their thresholds move 5 % at H 0.3 and 30 % at coverage
@@ -183,7 +186,7 @@ def scales_around(g: pd.DataFrame, scale_ratio: float, what: str) -> list[float]
 #: focal length's place moved the thresholds by 5.8 % at the chapter's limits and 15 % at the strictest (the tabulated
 #: sets: 3.9 % and 19.7 %), so the scale sets are tabulated drawing each (``baseline_share`` 0 and 1), and a ratio of
 #: both is looked up in both (:data:`SHARE_PURE`).
-CALIBRATION_BOUNDS = {"sigma_cx/sigma_d": 0.25, "sigma_cy/sigma_d": 30.0, "sigma_pitch_deg": 0.25}
+CALIBRATION_BOUNDS = {"sigma_cx/sigma_d": 0.25, "sigma_cy/sigma_d": 30.0, "sigma_pitch_deg": 1.0}
 #: The largest coverage limit a calibrated lookup accepts: nearer the ellipsoid's nominal level the sigma-point
 #: methods' coverage crosses its limit so flatly that the bounded parameters move the threshold beyond the floor
 #: (the invariance table's calibrated rows at the limit 0.94).
