@@ -37,6 +37,7 @@ from stereo_uq.geometry.calibration_files import check_rig_range
 from stereo_uq.geometry.estimand import DEFAULT_D_MIN_PX, check_d_min, sigma_disparity_px
 from stereo_uq.propagation.calibrated import CalibrationSigmas
 from stereo_uq.propagation.registry import METHODS
+from stereo_uq.trust.curve_memo import _memo
 from stereo_uq.trust.curves import (
     CALIBRATED_COVERAGE_MAX,
     SCALE_INERT,
@@ -148,6 +149,11 @@ def _checked_inputs(focal_px, baseline_m, sigma_px, corr_u, methods, d_min_px) -
     return methods, check_d_min(d_min_px, "--d-min-px")
 
 
+def _noise_models(curves: pd.DataFrame) -> frozenset:
+    """The noise models the curves hold (unique first: iterating an Arrow string column row by row is slow)."""
+    return frozenset(curves["noise_model"].unique())
+
+
 def lookup_applies(corr_u: float, level: float, d_min_px: float, sigma_d: float, calibration=None,
                    noise_model: str = "gaussian", focal_px: float | None = None,
                    baseline_m: float | None = None, coverage_min: float = DEFAULT_LIMITS["coverage"],
@@ -170,7 +176,7 @@ def lookup_applies(corr_u: float, level: float, d_min_px: float, sigma_d: float,
                    "calibrated curves' bounds are not measured to hold")
         if why:
             return f"calibration uncertainty ({cal.describe()}): {why}"
-    held = set(curves["noise_model"].unique())  # unique first: iterating an Arrow string column row by row is slow
+    held = _memo(_noise_models, curves)
     if noise_model not in held:
         return f"noise model {noise_model}: the curves hold {sorted(held)}"
     lo, hi = corr_u_range(curves, noise_model)

@@ -68,7 +68,7 @@ def _yaw_at(row: pd.DataFrame, value: float, what: str) -> tuple:
     yaw_ratio)``, the tabulated set the answer takes its other columns from, its interpolated coverage and Hellinger
     columns (:func:`_numeric_block`), ``method_valid`` and the yaw ratio it holds (:func:`_frame` makes the table):
     a calibrated lookup interpolates in the yaw and then in the scale ratio, and builds one table at the end."""
-    near = _bracket(np.unique(row["yaw_ratio"].to_numpy(dtype=float)), "yaw_ratio", value, what)
+    near = _bracket(_memo(_key_grid, row, "yaw_ratio"), "yaw_ratio", value, what)
     if isinstance(near, float):
         t = _memo(_tabulated_set, row, "yaw_ratio", near)
         return t, _memo(_numeric_block, t)[1], t["method_valid"].to_numpy(), near
@@ -159,7 +159,7 @@ def _inert_as_pixel_only(g: pd.DataFrame, pixel_only: pd.DataFrame, input_dim: i
 
 def _between(g: pd.DataFrame, key: str, value: float, what: str) -> pd.DataFrame:
     """:func:`curves_at` along one key column (``corr_u``) of curves ``g`` that differ only in it."""
-    near = _bracket(np.unique(g[key].to_numpy(dtype=float)), key, value, what)
+    near = _bracket(_memo(_key_grid, g, key), key, value, what)
     if isinstance(near, float):
         return _memo(_tabulated_set, g, key, near).copy()
     lo, hi, w = near
@@ -171,6 +171,11 @@ def _between(g: pd.DataFrame, key: str, value: float, what: str) -> pd.DataFrame
     out["method_valid"] = lo["method_valid"].to_numpy() & hi["method_valid"].to_numpy()
     out[key] = float(value)
     return out
+
+
+def _key_grid(g: pd.DataFrame, key: str) -> np.ndarray:
+    """The tabulated values of ``key`` in ``g``, sorted (memoised: shared, do not modify it)."""
+    return np.unique(g[key].to_numpy(dtype=float))
 
 
 def _bracket(grid: np.ndarray, key: str, value: float, what: str):
@@ -188,10 +193,14 @@ def _bracket(grid: np.ndarray, key: str, value: float, what: str):
 
 def _same_sets(lo: pd.DataFrame, hi: pd.DataFrame, key: str) -> None:
     """An error unless neighbouring tabulated sets hold the same methods, variants and ``d / sigma_d`` grid."""
-    if not (np.array_equal(lo["method"].to_numpy(), hi["method"].to_numpy())
-            and np.array_equal(lo["variant"].to_numpy(), hi["variant"].to_numpy())
-            and same_grid(lo["d_over_sigma_d"], hi["d_over_sigma_d"])):  # within GRID_RTOL: parts may come from two hosts
+    (m_lo, v_lo, d_lo), (m_hi, v_hi, d_hi) = (_memo(_set_signature, t) for t in (lo, hi))
+    if not (m_lo == m_hi and v_lo == v_hi and same_grid(d_lo, d_hi)):  # within GRID_RTOL: parts may come from two hosts
         raise ValueError(f"the curves of neighbouring {key} do not share their d/sigma_d grid")
+
+
+def _set_signature(t: pd.DataFrame) -> tuple:
+    """``(methods, variants, d / sigma_d)`` of a tabulated set, row by row: what neighbouring sets must share."""
+    return (tuple(t["method"].to_numpy()), tuple(t["variant"].to_numpy()), t["d_over_sigma_d"].to_numpy(dtype=float))
 
 
 def _tabulated_set(g: pd.DataFrame, key: str, value: float) -> pd.DataFrame:

@@ -14,7 +14,7 @@ import pandas as pd
 from stereo_uq.geometry.noise import pixel_covariance
 from stereo_uq.propagation.calibrated import CalibrationSigmas
 from stereo_uq.trust.curve_corr import decorrelated_brackets
-from stereo_uq.trust.curve_memo import _memo
+from stereo_uq.trust.curve_memo import _memo, own_table
 
 __all__ = ["CALIBRATION_BOUNDS", "CALIBRATED_COVERAGE_MAX", "SCALE_INERT", "CalibratedKey", "calibrated_key",
            "calibrated_scales", "calibration_ratios", "scale_of", "dims_of", "cx_of", "cx_twins", "share_of",
@@ -39,21 +39,22 @@ def _axis_view(curves: pd.DataFrame, off_axis: bool = False) -> pd.DataFrame:
     scale ratio, which off-axis points share exactly (pixel noise alone is invariant in the offset, and the yaw is
     keyed per point); of a table holding several kinds of sets, the default kind: the smallest cx ratio (0, the sets
     without cx) and the scale sets that draw the focal length (the others are read through :func:`set_view`)."""
+    keep = np.ones(len(curves), bool)  # one filter of the whole table at the end (it is large)
     if "cx_ratio" in curves:
         c = curves["cx_ratio"].to_numpy(dtype=float)
         if c.size and (c != c.min()).any():
-            curves = curves[c == c.min()]
+            keep &= c == c.min()
+    s = scale_of(curves)
     if "baseline_share" in curves:
         b = baseline_sets(curves)
-        if b.any() and (~b & (scale_of(curves) > 0)).any():
-            curves = curves[~b]
+        if (b & keep).any() and (~b & (s > 0) & keep).any():
+            keep &= ~b
     if "axis_offset" not in curves:
-        return curves if not off_axis else curves[scale_of(curves) == 0]
-    a = curves["axis_offset"].to_numpy(dtype=float)
-    if not off_axis:
-        return curves[a == 0]
-    s = scale_of(curves)
-    return curves[((s == 0) & (a == 0)) | ((s > 0) & (a > 0))]
+        keep &= (s == 0) if off_axis else True
+    else:
+        a = curves["axis_offset"].to_numpy(dtype=float)
+        keep &= (((s == 0) & (a == 0)) | ((s > 0) & (a > 0))) if off_axis else a == 0
+    return curves if keep.all() else curves[keep]
 
 
 def scale_of(g: pd.DataFrame) -> np.ndarray:
@@ -129,14 +130,23 @@ def describe_views(views) -> str:
 
 
 def calibrated_scales(curves: pd.DataFrame, input_dim: int, off_axis: bool = False) -> np.ndarray:
-    """The scale ratios tabulated for calibrated inputs of ``input_dim`` dimensions (0 first), on or off the axis."""
+    """The scale ratios tabulated for calibrated inputs of ``input_dim`` dimensions (0 first), on or off the axis
+    (memoised on the package's own tables; shared: do not modify it)."""
+    return _memo(_calibrated_scales, curves, int(input_dim), bool(off_axis))
+
+
+def _calibrated_scales(curves: pd.DataFrame, input_dim: int, off_axis: bool) -> np.ndarray:
     curves = axis_view(curves, off_axis)
     return np.unique(scale_of(curves[dims_of(curves) == input_dim]))
 
 
+def _scale_grid(g: pd.DataFrame) -> np.ndarray:
+    return np.unique(scale_of(g))
+
+
 def scales_around(g: pd.DataFrame, scale_ratio: float, what: str) -> list[float]:
     """The tabulated scale ratios a lookup at ``scale_ratio`` reads: the one it equals, or the two around it."""
-    grid = np.unique(scale_of(g))
+    grid = _memo(_scale_grid, g)
     if grid.size == 1 and grid[0] == 0.0 and scale_ratio <= SCALE_INERT:
         return [0.0]
     if not grid[0] - 1e-9 <= scale_ratio <= grid[-1] * (1 + 1e-9) + 1e-12:
@@ -323,9 +333,14 @@ def _calibrated_sets(curves: pd.DataFrame) -> pd.DataFrame:
 def _top_yaw_ratio(held: pd.DataFrame, n: int, s: float) -> float:
     """The largest yaw ratio the calibrated sets ``held`` of input dimension ``n`` tabulate at every scale ratio a
     lookup at ``s`` reads."""
-    mine = held[held["input_dim"] == n]
-    rows = mine[np.isin(scale_of(mine), scales_around(mine, s, f"n = {n}"))]
-    return float(rows.groupby(scale_of(rows))["yaw_ratio"].max().min())
+    mine, tops = _memo(_yaw_tops, held, n)
+    return float(min(tops[k] for k in scales_around(mine, s, f"n = {n}")))
+
+
+def _yaw_tops(held: pd.DataFrame, n: int) -> tuple:
+    """``(rows, {scale ratio: the largest yaw ratio tabulated there})`` of the calibrated sets of input dimension ``n``."""
+    mine = own_table(held[held["input_dim"] == n])
+    return mine, {float(k): float(v) for k, v in mine.groupby(scale_of(mine))["yaw_ratio"].max().items()}
 
 
 #: Off the axis the focal length's error is a lateral error of ``|a| sigma_f`` px beside the pixels' lateral sigma

@@ -84,7 +84,7 @@ def _quadratic_curves(frames: list, near: np.ndarray, value: float) -> tuple:
 def _widen_by_gap(out: pd.DataFrame, other: dict) -> None:
     """Move each crossed verdict's interval of ``out`` (in place) out by the gap between its threshold and the one of
     ``other`` (method -> threshold, :func:`_verdict_crossings`)."""
-    k = out["method"].map(other).to_numpy(dtype=float)
+    k = np.array([other.get(m, np.nan) for m in out["method"].to_numpy()], dtype=float)
     rows = ((out["criterion"] == "verdict") & (out["status"] == CROSSED)).to_numpy() & np.isfinite(k)
     if not rows.any():
         return
@@ -116,10 +116,13 @@ def cautious_thresholds(a: pd.DataFrame, b: pd.DataFrame) -> pd.DataFrame:
     o = b.iloc[[where[km] for km in keys]]
     o.index = a.index
     take = k(o) > k(a)
-    common = [c for c in a.columns if c in o.columns]
     out = a.copy()
-    if take.any():
-        out[common] = a[common].where(pd.DataFrame({c: ~take for c in common}, index=a.index), o[common])
+    if take.any():  # the rows of o where it is the more cautious (one concat and one take: these tables are small)
+        common = [c for c in a.columns if c in o.columns]
+        both_rows = pd.concat([a[common], o[common]], ignore_index=True)
+        picked = both_rows.iloc[np.where(take, np.arange(len(a)) + len(a), np.arange(len(a)))]
+        picked.index = a.index
+        out = picked if len(common) == len(a.columns) else out.assign(**{c: picked[c] for c in common})
     both = ((a["status"] == CROSSED) & (o["status"] == CROSSED)).to_numpy()
     if both.any():
         lo, hi = out["threshold_low"].to_numpy(dtype=float).copy(), out["threshold_high"].to_numpy(dtype=float).copy()

@@ -213,7 +213,11 @@ def shipped_settings_match(curves: dict, seed: int, d_min_px: float) -> bool:
 
 
 def corr_u_range(curves: pd.DataFrame, noise_model: str = "gaussian") -> tuple[float, float]:
-    """The ``corr_u`` range the curves of ``noise_model`` are tabulated over."""
+    """The ``corr_u`` range the curves of ``noise_model`` are tabulated over (memoised on the package's own tables)."""
+    return _memo(_corr_u_range, curves, noise_model)
+
+
+def _corr_u_range(curves: pd.DataFrame, noise_model: str) -> tuple[float, float]:
     c = curves.loc[curves["noise_model"] == noise_model, "corr_u"]
     return (float(c.min()), float(c.max())) if len(c) else (np.nan, np.nan)
 
