@@ -15,6 +15,7 @@ threshold is the same to the last bit (``tests/core/test_interp.py`` compares th
 
 from __future__ import annotations
 
+import bisect
 import math
 
 import numpy as np
@@ -68,7 +69,7 @@ def pchip(x, y):
         v = float(v)
         if math.isnan(v):
             return math.nan
-        i = 0 if v < knots[0] else min(int(np.searchsorted(knots, v, side="right")) - 1, last)
+        i = 0 if v < knots[0] else min(bisect.bisect_right(knots, v) - 1, last)  # np.searchsorted's side="right"
         s = v - knots[i]
         c0, c1, c2, c3 = coef[i]
         res, z = 0.0 + c3, s  # PPoly's order: lowest power first, z = s**k built by products

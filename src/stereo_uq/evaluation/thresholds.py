@@ -112,9 +112,15 @@ def interpolation_range(x, y, limit: float, bad: str) -> tuple[float, float]:
     default stencil and on one shifted each way, and the straight line between the bracketing points. Where
     the grid is coarse for the curve's bend the interpolants disagree, and the threshold's interval must
     include that disagreement, not only the Monte Carlo error (a dense grid makes it small)."""
+    lo, hi, _ = _interpolations(x, y, limit, bad)
+    return lo, hi
+
+
+def _interpolations(x, y, limit: float, bad: str) -> tuple[float, float, float]:
+    """:func:`interpolation_range` and the default stencil's crossing (its first interpolant), computed once."""
     alts = [crossing(x, y, limit, bad, st) for st in ((2, 2), (3, 1), (1, 3))]
     alts.append(crossing(x, y, limit, bad, linear=True))
-    return float(min(alts)), float(max(alts))
+    return float(min(alts)), float(max(alts)), alts[0]
 
 
 def _status(x, y, valid, lim, bad) -> str:
@@ -181,9 +187,9 @@ def trust_thresholds(metrics: pd.DataFrame, limits: dict, z: float = INTERVAL_Z,
             opt = y + z * s if bad == "below" else np.maximum(y - z * s, 0)  # moved towards trust
             pes = y - z * s if bad == "below" else y + z * s
             a, b = crossing(x, opt, lim, bad), crossing(x, pes, lim, bad)
-            i_lo, i_hi = interpolation_range(x, y, lim, bad)  # the grid's share of the uncertainty
+            i_lo, i_hi, k = _interpolations(x, y, lim, bad)  # the grid's share of the uncertainty; k at (2, 2)
             crit_rows[crit] = {"method": method, "variant": variant, "criterion": crit, "role": role, "limit": lim,
-                               "threshold": crossing(x, y, lim, bad), "threshold_low": min(a, b, i_lo),
+                               "threshold": k, "threshold_low": min(a, b, i_lo),
                                "threshold_high": max(a, b, i_hi), "status": _status(x, y, valid, lim, bad),
                                "range_min": float(x.min()), "range_max": float(x.max())}
         rows += crit_rows.values()
