@@ -70,6 +70,17 @@ def test_captions_render_to_latex_with_config_values():
     assert "95 \\% ellipsoid" in tex and "$(X/Z, Y/Z, 1/Z)$" in tex and "{{" not in tex
 
 
+def test_the_invariance_caption_states_the_bounds_the_lookup_uses():
+    """The caption of table regime_invariance names the calibration bounds its every-bound row measures: the ones
+    stereo_uq.trust.curves.CALIBRATION_BOUNDS holds (the pitch's moved from 0.25 to 1 deg, issue 36)."""
+    from stereo_uq.trust.curves import CALIBRATION_BOUNDS as B
+
+    cfg = yaml.safe_load((ROOT / "config" / "ci.yaml").read_text())
+    text = rst_to_latex(render_caption((ROOT / "workflow/report/table_regime_invariance.rst").read_text(), cfg))
+    assert f"the pitch {B['sigma_pitch_deg']:g} deg" in text, text
+    assert f"$\\sigma_{{c_x}}$ {B['sigma_cx/sigma_d']:g}" in text and f"{B['sigma_cy/sigma_d']:g} $\\sigma_d$" in text
+
+
 def test_the_invariance_and_one_rig_sentences_say_the_tables_numbers():
     import pandas as pd
 

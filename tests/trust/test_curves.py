@@ -195,5 +195,9 @@ def test_the_lookup_memo_never_answers_from_a_changed_table():
     assert np.allclose(b["hellinger_exact"], 2 * a["hellinger_exact"], equal_nan=True)
     first = curves_at(shipped_frame(), 0.0, "gaussian", 0.5, 6, 0.007)
     first["hellinger_exact"] = -1.0
+    first.loc[first.index[0], "coverage_950"] = 9.0  # in place: the memoised arrays behind it (curve_arrays) stay
+    first.iloc[:, first.columns.get_loc("method_valid")] = ~first["method_valid"].to_numpy()
     again = curves_at(shipped_frame(), 0.0, "gaussian", 0.5, 6, 0.007)
     assert np.allclose(again["hellinger_exact"], a["hellinger_exact"], equal_nan=True)
+    assert again["coverage_950"].iloc[0] == a["coverage_950"].iloc[0]
+    assert again["method_valid"].equals(a["method_valid"])

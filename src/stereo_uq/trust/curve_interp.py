@@ -86,10 +86,11 @@ def numeric_columns(template: pd.DataFrame) -> list:
 
 def _frame(template: pd.DataFrame, values: np.ndarray, valid: np.ndarray, yaw_ratio: float,
            scale_ratio: float) -> pd.DataFrame:
-    """The table of :func:`_yaw_at`'s arrays at one scale ratio (a copy of the template with them)."""
+    """The table of :func:`_yaw_at`'s arrays at one scale ratio (a copy of the template with copies of them: the
+    arrays are memoised, and a caller may change its table)."""
     out = template.copy()
-    out[_memo(_numeric_block, template)[0]] = values
-    out["method_valid"] = valid
+    out[_memo(_numeric_block, template)[0]] = np.array(values, dtype=float, copy=True)
+    out["method_valid"] = np.array(valid, dtype=bool, copy=True)
     out["yaw_ratio"], out["scale_ratio"] = yaw_ratio, scale_ratio
     return out
 
