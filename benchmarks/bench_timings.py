@@ -29,8 +29,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-
 sys.path.insert(0, str(Path(__file__).parent))
 from _common import best_of, machine, timed  # noqa: E402
 
@@ -115,18 +113,18 @@ def main(full: bool, suite: bool, lookups: bool = False):
                  best_of([PY, "-c", sweep_same], 1), None))
     rows.append(("ratio of the two rows above, sweep / lookup (x, not seconds)", rows[-1][1] / rows[-2][1], None))
     real = ["--sigma-focal-px", "0.8", "--sigma-baseline-m", "0.001", "--sigma-cx-px", "1.56", "--sigma-cy-px", "1.5",
-            "--sigma-yaw-deg", "0.02", "--sigma-pitch-deg", "0.25"]
-    rows.append(("advise " + " ".join(real) + " (a real calibration's sigmas, the pitch at its bound: cx twins, "
-                 "f and b sets)", best_of(advise + real), 2))
+            "--sigma-yaw-deg", "0.02", "--sigma-pitch-deg", "0.31"]
+    rows.append(("advise " + " ".join(real) + " (a real calibration's sigmas: cx twins, f and b sets, the pitch "
+                 "within its bound)", best_of(advise + real), 2))
     sweep_real = (f"from stereo_uq.trust.advice import advise; advise({RIG[1]}, {RIG[3]}, {RIG[5]}, "
                   "calibration={'sigma_focal_px': 0.8, 'sigma_baseline_m': 0.001, 'sigma_cx_px': 1.56, "
-                  "'sigma_cy_px': 1.5, 'sigma_yaw_deg': 0.02, 'sigma_pitch_deg': 0.25})")
+                  "'sigma_cy_px': 1.5, 'sigma_yaw_deg': 0.02, 'sigma_pitch_deg': 0.31})")
     rows.append(("the same by the ensemble sweep it took before cx, cy and the pitch were keyed or bounded there",
                  best_of([PY, "-c", sweep_real], 1), None))
     rows.append(("ratio of the two rows above, sweep / lookup (x, not seconds)", rows[-1][1] / rows[-2][1], None))
     with tempfile.TemporaryDirectory() as tmp:
         real_file = ["--calibration", str(real_calibration_file(Path(tmp))), "--sigma-px", "0.3"]
-        what = ("advise --calibration (a real calibration's correlated covariance, its pitch at the bound; 640 x 480 "
+        what = ("advise --calibration (a real calibration's correlated covariance, its own pitch; 640 x 480 "
                 "at 0.3 px: looked up in independent brackets)")
         rows.append((what, best_of([PY, "-m", "stereo_uq", "advise", *real_file]), 2))
         sweep_file = ("import sys; from stereo_uq.trust import curve_corr; "

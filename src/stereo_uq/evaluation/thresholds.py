@@ -82,6 +82,12 @@ def crossing(x, y, limit: float, bad: str, stencil: tuple[int, int] = (2, 2), li
     points before the first violating one and the ``b`` from it on; ``linear``: the straight line between the
     bracketing points instead (:func:`interpolation_range` compares them).
     """
+    return _crossing_at(_scan(x, y, limit, bad), stencil, linear)
+
+
+def _scan(x, y, limit: float, bad: str):
+    """What every interpolant of :func:`crossing` shares: the answer itself where no interpolation is needed (a
+    float), else ``(x, k, lx, ly, ll)``, the points from the largest ``x``, the first violating one and the logs."""
     order = np.argsort(x)[::-1]
     x, y = np.asarray(x, dtype=float)[order], np.asarray(y, dtype=float)[order]
     viol = y < limit if bad == "below" else y > limit
@@ -94,7 +100,14 @@ def crossing(x, y, limit: float, bad: str, stencil: tuple[int, int] = (2, 2), li
         ly, ll = np.log(np.maximum(y, 1e-300)), np.log(limit)
     else:
         ly, ll = y, limit
-    lx = np.log(x)
+    return x, k, np.log(x), ly, ll
+
+
+def _crossing_at(scan, stencil: tuple[int, int] = (2, 2), linear: bool = False) -> float:
+    """:func:`crossing` from its :func:`_scan`, for one stencil (or the straight line)."""
+    if isinstance(scan, float):
+        return scan
+    x, k, lx, ly, ll = scan
     lo, hi = lx[k], lx[k - 1]  # violating, trusted
     idx = np.arange(max(0, k - stencil[0]), min(x.size, k + stencil[1]))
     idx = idx[np.isfinite(ly[idx]) & (np.abs(ly[idx]) < 600)]
@@ -118,8 +131,9 @@ def interpolation_range(x, y, limit: float, bad: str) -> tuple[float, float]:
 
 def _interpolations(x, y, limit: float, bad: str) -> tuple[float, float, float]:
     """:func:`interpolation_range` and the default stencil's crossing (its first interpolant), computed once."""
-    alts = [crossing(x, y, limit, bad, st) for st in ((2, 2), (3, 1), (1, 3))]
-    alts.append(crossing(x, y, limit, bad, linear=True))
+    scan = _scan(x, y, limit, bad)  # the interpolants differ only after it
+    alts = [_crossing_at(scan, st) for st in ((2, 2), (3, 1), (1, 3))]
+    alts.append(_crossing_at(scan, linear=True))
     return float(min(alts)), float(max(alts)), alts[0]
 
 
