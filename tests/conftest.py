@@ -45,3 +45,12 @@ def ci_run(tmp_path_factory):
             snakemake(project, "--cores", "2", "--configfile", "config/ci.yaml")
             done.write_text("complete\n")
     return project
+
+
+def pytest_collection_modifyitems(config, items):
+    """One test that needs the shared CI run first: under pytest-xdist its worker then makes the run (minutes, not all
+    of both cores) while the other works through the fast tests, instead of both meeting it at the end, where one
+    waits for it; the order is otherwise the collection's."""
+    first = next((i for i, item in enumerate(items) if "ci_run" in getattr(item, "fixturenames", ())), None)
+    if first:
+        items.insert(0, items.pop(first))

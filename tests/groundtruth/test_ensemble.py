@@ -280,7 +280,7 @@ def test_the_linearised_covariance_with_correlation_is_the_monte_carlo_one_far_o
 def test_per_rig_draws_have_the_correlated_covariance():
     sig = CalibrationSigmas(sigma_focal_px=2.0, sigma_baseline_m=0.001, sigma_yaw_deg=0.01,
                             correlation=_corr({(1, 4): 0.9}))
-    df = rig_study(RIG, [10.0], {"c": 0.5}, sig, rigs=4000, samples=1000, seed=(1, 2))
+    df = rig_study(RIG, [10.0], {"c": 0.5}, sig, rigs=4000, samples=100, seed=(1, 2))  # the draws, not the samples
     t = df[["theta_focal", "theta_baseline", "theta_yaw"]].to_numpy()
     r = np.corrcoef(t.T)
     assert abs(r[1, 2] - 0.9) < 0.02 and abs(r[0, 1]) < 0.06
