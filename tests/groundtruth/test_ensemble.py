@@ -357,11 +357,11 @@ def test_a_pitch_with_cy_and_the_focal_length_drawn_does_not_depend_on_the_fixed
     sig = CalibrationSigmas(sigma_focal_px=0.02 * RIG.focal_px, sigma_pitch_deg=1.0, sigma_cy_px=30 * sd,
                             sigma_cx_px=0.25 * sd, sigma_yaw_deg=np.degrees(0.5 * sd / RIG.focal_px))
     y = _samples(mu, S, sig, 2000, seed=3)
-    means = {}
-    for draws, seed in ((512, 5), (4, ens._SEED), (4, 1), (4, 2), (4, 3)):
+    means, default = {}, ens._SEED
+    for draws, seed in ((512, 5), (4, default), (4, 1), (4, 2), (4, 3)):
         monkeypatch.setattr(ens, "_SEED", seed)
         means[(draws, seed)] = RigEnsemble(RIG, sig, draws=draws).log_density(mu, S, y, D_MIN).mean()
     ref = means.pop((512, 5))
     # measured: every one within 3e-4 of 512 draws (the proposal in the angle: up to 0.024, its default seed 0.006)
-    assert abs(means[(4, 20261217)] - ref) < 0.002, (ref, means)
+    assert abs(means[(4, default)] - ref) < 0.002, (ref, means)
     assert max(abs(m - ref) for m in means.values()) < 0.005, (ref, means)
