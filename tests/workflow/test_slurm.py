@@ -34,7 +34,11 @@ def slurm():
 def test_slurm_run_equals_local_run(slurm, ci_run, tmp_path):
     local = ci_run
     cluster = make_project(tmp_path / "cluster")
-    snakemake(cluster, "data", "--workflow-profile", "workflow/profiles/slurm", "--configfile", "config/ci.yaml",
+    # what is compared (DATA): every scenario's metrics and what they are made of, not the rest of `data` (the real
+    # calibration's verdict alone is 40 s of one core, and nothing of it is compared)
+    metrics = sorted(str(p.relative_to(local)) for p in (local / "results" / "metrics").glob("*.parquet"))
+    assert metrics
+    snakemake(cluster, *metrics, "--workflow-profile", "workflow/profiles/slurm", "--configfile", "config/ci.yaml",
                     "--slurm-status-command", "squeue", "--slurm-init-seconds-before-status-checks", "2",
                     timeout=900)
     # the Monte Carlo shards really ran as SLURM jobs; local rules did not
