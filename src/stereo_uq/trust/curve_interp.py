@@ -30,7 +30,8 @@ def curves_at(curves: pd.DataFrame, corr_u: float = 0.0, noise_model: str = "gau
     if corr_u != 0.0:
         raise ValueError(f"the calibrated curves are of Gaussian noise at corr_u = 0, not n = {input_dim} at "
                          f"corr_u = {corr_u:g}")
-    return _frame(*curve_arrays(curves, yaw_ratio, input_dim, scale_ratio, off_axis, noise_model))
+    template, values, valid, yaw, scale = curve_arrays(curves, yaw_ratio, input_dim, scale_ratio, off_axis, noise_model)
+    return _table(template, values, valid, yaw_ratio=yaw, scale_ratio=scale)
 
 
 def _pixel_only_at(curves, corr_u, noise_model, off_axis) -> pd.DataFrame:
@@ -42,7 +43,7 @@ def curve_arrays(curves: pd.DataFrame, yaw_ratio: float, input_dim: int, scale_r
                  noise_model: str = "gaussian") -> tuple:
     """:func:`curves_at` of a calibrated input as arrays (memoised; shared, do not modify them): ``(template, values,
     valid, yaw_ratio, scale_ratio)``, the tabulated set whose other columns the answer takes, its coverage and
-    Hellinger columns (:func:`_numeric_block`'s order), ``method_valid``, and the keys (:func:`_frame` makes the
+    Hellinger columns (:func:`_numeric_block`'s order), ``method_valid``, and the keys (:func:`_table` makes the
     table; the widening of :mod:`stereo_uq.trust.curve_widen` reads the arrays)."""
     return _memo(_curve_arrays, curves, noise_model, float(yaw_ratio), int(input_dim), float(scale_ratio),
                  bool(off_axis))
@@ -50,8 +51,8 @@ def curve_arrays(curves: pd.DataFrame, yaw_ratio: float, input_dim: int, scale_r
 
 def _curve_arrays(curves, noise_model, yaw_ratio, input_dim, scale_ratio, off_axis) -> tuple:
     g, _ = dimension_view(curves, noise_model, input_dim, off_axis)
-    at = [_yaw_at(_memo(_scale_row, curves, noise_model, input_dim, float(s), off_axis), yaw_ratio,
-                  f"{noise_model} at n = {input_dim}, scale ratio {s:g}") + (float(s),)
+    at = [_along(_memo(_scale_row, curves, noise_model, input_dim, float(s), off_axis), "yaw_ratio", yaw_ratio,
+                 f"{noise_model} at n = {input_dim}, scale ratio {s:g}") + (float(s),)
           for s in scales_around(g, scale_ratio, f"{noise_model} at n = {input_dim}")]
     if len(at) == 1:
         return at[0]
@@ -63,18 +64,19 @@ def _curve_arrays(curves, noise_model, yaw_ratio, input_dim, scale_ratio, off_ax
     return lo, (1 - w) * a + w * b, valid_lo & valid_hi, yaw, float(scale_ratio)
 
 
-def _yaw_at(row: pd.DataFrame, value: float, what: str) -> tuple:
-    """:func:`_between` along the yaw ratio of one scale ratio's rows, as arrays: ``(template, values, valid,
-    yaw_ratio)``, the tabulated set the answer takes its other columns from, its interpolated coverage and Hellinger
-    columns (:func:`_numeric_block`), ``method_valid`` and the yaw ratio it holds (:func:`_frame` makes the table):
-    a calibrated lookup interpolates in the yaw and then in the scale ratio, and builds one table at the end."""
-    near = _bracket(_memo(_key_grid, row, "yaw_ratio"), "yaw_ratio", value, what)
+def _along(g: pd.DataFrame, key: str, value: float, what: str) -> tuple:
+    """The curves ``g``, which differ only in the key column ``key``, at ``value`` of it, as arrays: ``(template,
+    values, valid, key_value)``, the tabulated set the answer takes its other columns from, its coverage and Hellinger
+    columns (:func:`_numeric_block`) at ``value`` (a tabulated set's own, or linear between the two around it),
+    ``method_valid`` and the key's value it holds (:func:`_table` makes the table: a calibrated lookup interpolates in
+    the yaw and then in the scale ratio, and builds one table at the end)."""
+    near = _bracket(_memo(_key_grid, g, key), key, value, what)
     if isinstance(near, float):
-        t = _memo(_tabulated_set, row, "yaw_ratio", near)
+        t = _memo(_tabulated_set, g, key, near)
         return t, _memo(_numeric_block, t)[1], t["method_valid"].to_numpy(), near
     lo, hi, w = near
-    lo, hi = (_memo(_tabulated_set, row, "yaw_ratio", k) for k in (lo, hi))
-    _same_sets(lo, hi, "yaw_ratio")
+    lo, hi = (_memo(_tabulated_set, g, key, k) for k in (lo, hi))
+    _same_sets(lo, hi, key)
     a, b = (_memo(_numeric_block, t)[1] for t in (lo, hi))
     return lo, (1 - w) * a + w * b, lo["method_valid"].to_numpy() & hi["method_valid"].to_numpy(), float(value)
 
@@ -84,14 +86,14 @@ def numeric_columns(template: pd.DataFrame) -> list:
     return _memo(_numeric_block, template)[0]
 
 
-def _frame(template: pd.DataFrame, values: np.ndarray, valid: np.ndarray, yaw_ratio: float,
-           scale_ratio: float) -> pd.DataFrame:
-    """The table of :func:`_yaw_at`'s arrays at one scale ratio (a copy of the template with copies of them: the
-    arrays are memoised, and a caller may change its table)."""
+def _table(template: pd.DataFrame, values: np.ndarray, valid: np.ndarray, **keys: float) -> pd.DataFrame:
+    """The table of :func:`_along`'s arrays: a copy of the template with copies of them (the arrays are memoised, and
+    a caller may change its table) and the key columns ``keys`` set."""
     out = template.copy()
-    out[_memo(_numeric_block, template)[0]] = np.array(values, dtype=float, copy=True)
+    out[numeric_columns(template)] = np.array(values, dtype=float, copy=True)
     out["method_valid"] = np.array(valid, dtype=bool, copy=True)
-    out["yaw_ratio"], out["scale_ratio"] = yaw_ratio, scale_ratio
+    for key, v in keys.items():
+        out[key] = v
     return out
 
 
@@ -160,18 +162,8 @@ def _inert_as_pixel_only(g: pd.DataFrame, pixel_only: pd.DataFrame, input_dim: i
 
 def _between(g: pd.DataFrame, key: str, value: float, what: str) -> pd.DataFrame:
     """:func:`curves_at` along one key column (``corr_u``) of curves ``g`` that differ only in it."""
-    near = _bracket(_memo(_key_grid, g, key), key, value, what)
-    if isinstance(near, float):
-        return _memo(_tabulated_set, g, key, near).copy()
-    lo, hi, w = near
-    lo, hi = (_memo(_tabulated_set, g, key, k) for k in (lo, hi))
-    _same_sets(lo, hi, key)
-    a, b = (_memo(_numeric_block, t) for t in (lo, hi))
-    out = lo.copy()
-    out[a[0]] = (1 - w) * a[1] + w * b[1]
-    out["method_valid"] = lo["method_valid"].to_numpy() & hi["method_valid"].to_numpy()
-    out[key] = float(value)
-    return out
+    template, values, valid, at = _along(g, key, value, what)
+    return _table(template, values, valid, **{key: at})
 
 
 def _key_grid(g: pd.DataFrame, key: str) -> np.ndarray:

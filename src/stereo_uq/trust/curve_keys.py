@@ -50,7 +50,8 @@ def _axis_view(curves: pd.DataFrame, off_axis: bool = False) -> pd.DataFrame:
         if (b & keep).any() and (~b & (s > 0) & keep).any():
             keep &= ~b
     if "axis_offset" not in curves:
-        keep &= (s == 0) if off_axis else True
+        if off_axis:
+            keep &= s == 0
     else:
         a = curves["axis_offset"].to_numpy(dtype=float)
         keep &= (((s == 0) & (a == 0)) | ((s > 0) & (a > 0))) if off_axis else a == 0
@@ -314,7 +315,7 @@ def _why(curves: pd.DataFrame, cal: CalibrationSigmas, r: dict, corr_u: float, o
     if s > s_top * (1 + 1e-9):
         return (f"sqrt((sigma_f/f)^2 + (sigma_b/b)^2) = {s:.3g}: the calibrated curves hold it up to {s_top:g}"
                 + (" off the axis" if off_axis else ""))
-    top = _memo(_top_yaw_ratio, held, n, s)
+    top = _top_yaw_ratio(held, n, s)
     if q > top * (1 + 1e-9) + 1e-12:  # tabulated ratios carry the rounding of their unit conversions
         return (f"f sigma_yaw / sigma_d = {q:.3g}: the calibrated curves hold it up to {top:g}"
                 + (f" at this scale ratio ({s:.3g})" if top < float(held["yaw_ratio"].max()) * (1 - 1e-9) else ""))
